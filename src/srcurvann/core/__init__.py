@@ -1,0 +1,1 @@
+"""Machinery shared by every stage: config, executor, atomic output, seeding."""

@@ -1,0 +1,136 @@
+"""The typed schema of ``params.yaml`` and the loader that applies ``key=value`` overrides.
+
+``params.yaml`` is the one source of values: the schema below only gives each key its type, so a
+key missing from the file is an error rather than a silent default. Unknown keys and values of the
+wrong type are rejected with a message naming the key. Overrides use omegaconf's dotted syntax
+(``perforate.max_fraction=0.05``, ``patches.fps_seeds=[2,5]``), the same keys that
+``dvc exp run -S`` sets.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import List, Optional
+
+from omegaconf import MISSING, DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+DEFAULT_PARAMS = Path("params.yaml")
+
+
+class ConfigError(ValueError):
+    """A params file or override that does not fit the schema."""
+
+
+@dataclass
+class SyntheticConfig:
+    n: int = MISSING
+    faces: int = MISSING
+    seed: int = MISSING
+    grid: int = MISSING
+
+
+@dataclass
+class DataConfig:
+    source: str = MISSING
+    synthetic: SyntheticConfig = field(default_factory=SyntheticConfig)
+
+
+@dataclass
+class SelectConfig:
+    extensions: List[str] = MISSING
+    min_faces: int = MISSING
+    max_faces: int = MISSING
+    keep_largest_component: bool = MISSING
+    repair_winding: bool = MISSING
+    merge_tolerance: float = MISSING
+    min_face_area: float = MISSING
+
+
+@dataclass
+class SplitConfig:
+    test_fraction: float = MISSING
+    val_fraction: float = MISSING
+
+
+@dataclass
+class PerforateConfig:
+    n_holes: int = MISSING
+    min_fraction: float = MISSING
+    max_fraction: float = MISSING
+    max_retries: int = MISSING
+    splits: List[str] = MISSING
+
+
+@dataclass
+class RunConfig:
+    workers: int = MISSING
+    scheduler: Optional[str] = MISSING
+
+
+@dataclass
+class Params:
+    seed: int = MISSING
+    data: DataConfig = field(default_factory=DataConfig)
+    select: SelectConfig = field(default_factory=SelectConfig)
+    split: SplitConfig = field(default_factory=SplitConfig)
+    perforate: PerforateConfig = field(default_factory=PerforateConfig)
+    run: RunConfig = field(default_factory=RunConfig)
+
+
+def _explain(exc: OmegaConfBaseException, where: str) -> ConfigError:
+    key = getattr(exc, "full_key", None) or "?"
+    msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    return ConfigError(f"{where}: key '{key}': {msg}")
+
+
+def load_params(path=DEFAULT_PARAMS, overrides=()) -> DictConfig:
+    """Load ``path`` into the typed schema and apply ``key=value`` overrides.
+
+    Parameters
+    ----------
+    path : path-like
+        The params file (``params.yaml``).
+    overrides : sequence of str
+        ``key=value`` strings in omegaconf dotted syntax.
+
+    Returns
+    -------
+    cfg : DictConfig
+        Read-only, typed; ``cfg.perforate.max_fraction`` etc.
+
+    Raises
+    ------
+    ConfigError
+        For a missing file, an unknown key, a wrong type or a key without a value; the message
+        names the file or override and the key.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: params file not found")
+    schema = OmegaConf.structured(Params)
+    try:
+        loaded = OmegaConf.load(path)
+    except Exception as exc:  # yaml errors come in many types
+        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    try:
+        cfg = OmegaConf.merge(schema, loaded)
+    except OmegaConfBaseException as exc:
+        raise _explain(exc, str(path)) from exc
+    for item in overrides:
+        if "=" not in item or item.startswith(("+", "~")):
+            raise ConfigError(f"override '{item}': expected key=value")
+        try:
+            cfg = OmegaConf.merge(cfg, OmegaConf.from_dotlist([item]))
+        except OmegaConfBaseException as exc:
+            raise _explain(exc, f"override '{item}'") from exc
+    missing = sorted(OmegaConf.missing_keys(cfg))
+    if missing:
+        raise ConfigError(f"{path}: no value for key(s) {', '.join(missing)}")
+    OmegaConf.set_readonly(cfg, True)
+    return cfg
+
+
+def to_kwargs(section: DictConfig) -> dict:
+    """A plain ``dict`` of one section, for library functions that take keyword arguments."""
+    return OmegaConf.to_container(section, resolve=True)

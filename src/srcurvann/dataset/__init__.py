@@ -1,0 +1,1 @@
+"""Building the data set: procedural shapes, model selection, splits and perforation."""

@@ -1,0 +1,276 @@
+"""Perforating test meshes with realistic holes (paper, "Creating holes in 3D models for testing").
+
+Five seeds are chosen by farthest-point sampling (squared Euclidean, max-min, the first seed drawn
+at random). All seeds then grow together ring by ring over vertex adjacency until a random number
+of vertices, drawn uniformly in ``[min_fraction, max_fraction)`` of all vertices, is selected; the
+last ring is cut to the exact count, keeping the vertices nearest their hole's seed so holes stay
+round. Every face touching a selected vertex is removed, then vertices no face uses. The result
+must be one component whose holes are simple boundary loops with no non-manifold vertex; a draw
+that fails this is retried with a new first seed and count, up to ``max_retries`` times.
+
+Indexing: the perforated mesh keeps the ground truth's surviving vertices in their original order,
+so perforated vertex ``i`` is ground-truth vertex ``kept[i]``, where ``kept`` is the sorted
+complement of ``removed_vertices``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from srcurvann.mesh import topology as topo
+
+
+class PerforationError(ValueError):
+    """No valid perforation within the retry budget; the message says why the last draw failed."""
+
+
+def farthest_point_sampling(V, k: int, first: int):
+    """``k`` vertex ids, each maximizing the minimum squared distance to those already chosen.
+
+    Parameters
+    ----------
+    V : (n,3) float array
+    k : int
+    first : int
+        The first sample.
+
+    Returns
+    -------
+    idx : (k,) int64 array
+    """
+    idx = np.empty(k, dtype=np.int64)
+    idx[0] = first
+    d = np.sum((V - V[first]) ** 2, axis=1)
+    for i in range(1, k):
+        idx[i] = int(np.argmax(d))
+        d = np.minimum(d, np.sum((V - V[idx[i]]) ** 2, axis=1))
+    return idx
+
+
+def grow_holes(V, A, seeds, target: int):
+    """Grow every seed ring by ring over adjacency ``A`` until ``target`` vertices are selected.
+
+    Returns
+    -------
+    label : (n,) int64 array, the hole of each selected vertex (index into ``seeds``), -1 elsewhere.
+    """
+    n = len(V)
+    label = np.full(n, -1, dtype=np.int64)
+    label[seeds] = np.arange(len(seeds))
+    count = len(np.unique(seeds))
+    while count < target:
+        sel = label >= 0
+        # the hole each ring vertex joins: the lowest-numbered selected neighbor's hole
+        ring_of = np.full(n, -1, dtype=np.int64)
+        for h in range(len(seeds) - 1, -1, -1):
+            touch = (A @ (label == h).astype(np.float64)) > 0
+            ring_of[touch & ~sel] = h
+        ring = np.flatnonzero(ring_of >= 0)
+        if len(ring) == 0:
+            break
+        need = target - count
+        if len(ring) > need:
+            dist = np.sum((V[ring] - V[seeds[ring_of[ring]]]) ** 2, axis=1)
+            ring = ring[np.lexsort((ring, dist))[:need]]
+        label[ring] = ring_of[ring]
+        count += len(ring)
+    return label
+
+
+@dataclass
+class Perforation:
+    """A perforated mesh and the record of what was removed (ground-truth indexing)."""
+
+    V: np.ndarray
+    F: np.ndarray
+    kept: np.ndarray
+    removed_vertices: np.ndarray
+    removed_faces: np.ndarray
+    seeds: np.ndarray
+    holes: list = field(default_factory=list)
+    target: int = 0
+    attempts: int = 0
+
+    @property
+    def fraction(self) -> float:
+        return len(self.removed_vertices) / float(len(self.kept) + len(self.removed_vertices))
+
+
+def _check(F2, n2):
+    """Why a perforated mesh is unusable, or ``None``."""
+    rep = topo.topology_report(F2, n2)
+    if rep.components != 1:
+        return f"{rep.components} components after removal"
+    if rep.nonmanifold_vertices or rep.nonmanifold_edges:
+        return f"{rep.nonmanifold_vertices} non-manifold vertices after removal"
+    try:
+        loops = topo.boundary_loops(F2)
+    except topo.LoopError as exc:
+        return str(exc)
+    if not loops:
+        return "no hole"
+    return None
+
+
+def _holes(F, removed_faces, kept, loops):
+    """Group removed faces into holes and attach each boundary loop to its hole."""
+    sub = F[removed_faces]
+    n_h, hlabel = topo.face_components(sub)
+    # the removed face on the other side of each boundary edge
+    H = np.sort(topo.halfedges(sub), axis=1)
+    owner = {tuple(e): removed_faces[i // 3] for i, e in enumerate(H.tolist())}
+    face_hole = dict(zip(removed_faces.tolist(), hlabel.tolist()))
+    holes = [{"faces": removed_faces[hlabel == h].tolist(), "loops": [], "loops_gt": []}
+             for h in range(n_h)]
+    for lp in loops:
+        a, b = sorted((int(kept[lp[0]]), int(kept[lp[1]])))
+        h = face_hole[owner[(a, b)]]
+        holes[h]["loops"].append(lp.tolist())
+        holes[h]["loops_gt"].append(kept[lp].tolist())
+    return [h for h in holes if h["loops"]]
+
+
+def perforate(V, F, *, rng, n_holes: int, min_fraction: float, max_fraction: float,
+              max_retries: int) -> Perforation:
+    """Punch ``n_holes`` grown holes into a closed mesh.
+
+    Parameters
+    ----------
+    V : (n,3) float array
+    F : (m,3) int array
+        Closed, manifold, one component (a selected mesh).
+    rng : numpy.random.Generator
+    n_holes : int
+        Farthest-point seeds (the paper uses 5).
+    min_fraction, max_fraction : float
+        The removed-vertex count is drawn in ``[min_fraction, max_fraction)`` of ``n``.
+    max_retries : int
+        Draws to try before giving up.
+
+    Returns
+    -------
+    Perforation
+
+    Raises
+    ------
+    PerforationError
+        When no draw gives one component with simple boundary loops.
+    """
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    n = len(V)
+    if not 0 < min_fraction < max_fraction <= 1:
+        raise ValueError("perforate: need 0 < min_fraction < max_fraction <= 1")
+    A = topo.vertex_adjacency(F, n)
+    lo = max(n_holes, int(np.ceil(min_fraction * n)))
+    hi = int(np.ceil(max_fraction * n))  # exclusive, so the count stays below max_fraction * n
+    if hi <= lo:
+        raise PerforationError(f"mesh too small ({n} vertices) for {n_holes} holes "
+                               f"below {max_fraction:.0%} of its vertices")
+    why = "no attempt"
+    for attempt in range(1, max_retries + 1):
+        seeds = farthest_point_sampling(V, n_holes, int(rng.integers(n)))
+        target = int(rng.integers(lo, hi))
+        label = grow_holes(V, A, seeds, target)
+        gone = label >= 0
+        removed_faces = np.flatnonzero(gone[F].any(axis=1))
+        V2, F2, kept = topo.remove_unreferenced(V, F[~gone[F].any(axis=1)])
+        if len(kept) <= (1 - max_fraction) * n:
+            why = f"removal orphaned vertices: {n - len(kept)} removed, limit below {max_fraction:.0%}"
+            continue
+        why = _check(F2, len(V2))
+        if why is not None:
+            continue
+        loops = topo.boundary_loops(F2)
+        removed = np.setdiff1d(np.arange(n), kept)
+        return Perforation(V=V2, F=F2, kept=kept, removed_vertices=removed,
+                           removed_faces=removed_faces, seeds=seeds,
+                           holes=_holes(F, removed_faces, kept, loops), target=target,
+                           attempts=attempt)
+    raise PerforationError(f"no valid perforation in {max_retries} draws; last: {why}")
+
+
+HOLES_COLUMNS = ("name", "ok", "holes", "loops", "removed_vertices", "fraction", "attempts",
+                 "reason")
+
+
+def perforate_file(item, *, out_dir, seed, n_holes, min_fraction, max_fraction,
+                   max_retries) -> dict:
+    """Perforate one selected mesh; write ``meshes/NAME.ply`` and ``holes/NAME.json``.
+
+    The random stream is ``rng_for(seed, "perforate", name)``: independent of other models,
+    of the executor, and of the training-mask stream.
+    """
+    from srcurvann.core.atomic import write_json
+    from srcurvann.core.seeding import rng_for
+    from srcurvann.mesh.io import load_mesh, save_ply
+
+    name, path = item
+    V, F = load_mesh(path)
+    p = perforate(V, F, rng=rng_for(seed, "perforate", name), n_holes=n_holes,
+                  min_fraction=min_fraction, max_fraction=max_fraction, max_retries=max_retries)
+    out_dir = Path(out_dir)
+    save_ply(out_dir / "meshes" / f"{name}.ply", p.V, p.F)
+    record = {
+        "name": name, "seed": seed, "attempts": p.attempts, "target_vertices": p.target,
+        "n_vertices_gt": len(V), "n_faces_gt": len(F), "fraction": p.fraction,
+        "seeds": p.seeds.tolist(), "removed_vertices": p.removed_vertices.tolist(),
+        "removed_faces": p.removed_faces.tolist(), "holes": p.holes,
+        "indexing": "perforated vertex i is ground-truth vertex kept[i], kept = sorted "
+                    "complement of removed_vertices; faces and loops_gt use ground-truth ids",
+    }
+    write_json(out_dir / "holes" / f"{name}.json", record)
+    return {"name": name, "ok": True, "holes": len(p.holes),
+            "loops": sum(len(h["loops"]) for h in p.holes),
+            "removed_vertices": len(p.removed_vertices), "fraction": round(p.fraction, 6),
+            "attempts": p.attempts, "reason": ""}
+
+
+def perforate_dataset(src, out, *, seed: int, perforate: dict, workers: int = 1,
+                      scheduler=None) -> list:
+    """Perforate the selected meshes of the chosen splits into ``out``.
+
+    Parameters
+    ----------
+    src : path-like
+        The ``select`` output (``manifest.csv``, ``meshes/``).
+    out : path-like
+        Written as a whole: ``meshes/``, ``holes/`` and ``holes.csv``.
+    perforate : dict
+        The ``perforate`` params section (``splits`` picks which models).
+    """
+    import csv
+    import io
+    import sys
+
+    from srcurvann.core.atomic import staged_dir, write_text
+    from srcurvann.core.executor import map_items
+    from srcurvann.dataset.select import read_manifest
+
+    src = Path(src)
+    kw = dict(perforate)
+    splits = set(kw.pop("splits"))
+    rows = [r for r in read_manifest(src / "manifest.csv") if r["accepted"] and r["split"] in splits]
+    items = [(r["name"], src / "meshes" / f"{r['name']}.ply") for r in rows]
+    with staged_dir(out) as stage:
+        (stage / "meshes").mkdir()
+        (stage / "holes").mkdir()
+        res = map_items(perforate_file, items, names=[n for n, _ in items], workers=workers,
+                        scheduler=scheduler, desc="perforate", out_dir=stage, seed=seed, **kw)
+        table = [r.value if r.ok else dict.fromkeys(HOLES_COLUMNS, "") | {"name": r.name, "ok": False,
+                                                                         "reason": r.error}
+                 for r in res]
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=HOLES_COLUMNS, lineterminator="\n")
+        w.writeheader()
+        w.writerows(table)
+        write_text(stage / "holes.csv", buf.getvalue())
+    ok = sum(1 for t in table if t["ok"])
+    print(f"perforate: {ok} of {len(table)} meshes perforated (splits: {sorted(splits)})",
+          file=sys.stderr)
+    for t in table:
+        if not t["ok"]:
+            print(f"  failed {t['name']}: {t['reason']}", file=sys.stderr)
+    return table

@@ -1,0 +1,252 @@
+"""Combinatorial checks on triangle meshes, vectorized over half-edges.
+
+Conventions: face ``f`` has directed half-edges ``F[f,0]->F[f,1]``, ``F[f,1]->F[f,2]`` and
+``F[f,2]->F[f,0]``. An undirected edge used by one face is a boundary edge, by more than two a
+non-manifold edge. Two faces that traverse their shared edge in the same direction have
+inconsistent winding. A vertex is manifold when its incident faces form one fan (a disk, or a
+half-disk on the boundary).
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Optional
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+
+def halfedges(F):
+    """Directed half-edges of every face.
+
+    Returns
+    -------
+    H : (3m,2) int64 array, row ``3f+j`` is ``(F[f,j], F[f,(j+1)%3])``.
+    """
+    F = np.asarray(F, dtype=np.int64)
+    return np.stack([F, np.roll(F, -1, axis=1)], axis=2).reshape(-1, 2)
+
+
+def unique_edges(F):
+    """Undirected edges with their use counts.
+
+    Returns
+    -------
+    E : (k,2) int64 array, sorted endpoints.
+    inv : (3m,) int64 array, the edge of each half-edge (as in :func:`halfedges`).
+    count : (k,) int64 array, how many half-edges use each edge.
+    """
+    H = np.sort(halfedges(F), axis=1)
+    E, inv, count = np.unique(H, axis=0, return_inverse=True, return_counts=True)
+    return E, inv.reshape(-1), count
+
+
+def boundary_halfedges(F):
+    """Half-edges whose undirected edge belongs to one face only, ``(b,2)`` in face order."""
+    _, inv, count = unique_edges(F)
+    return halfedges(F)[count[inv] == 1]
+
+
+def _corner_fans(F):
+    """Fan label of every corner ``3f+j``: corners ``(f, v)`` and ``(g, v)`` share a label when
+    faces ``f`` and ``g`` are joined around ``v`` by a chain of edges through ``v``."""
+    F = np.asarray(F, dtype=np.int64)
+    m = len(F)
+    H = halfedges(F)                                   # (3m, 2)
+    _, inv, _ = unique_edges(F)
+    h = np.arange(3 * m)
+    corner_a = h                                       # corner holding H[h, 0]
+    corner_b = (h // 3) * 3 + (h % 3 + 1) % 3          # corner holding H[h, 1]
+    order = np.argsort(inv, kind="stable")
+    inv_sorted = inv[order]
+    same = inv_sorted[1:] == inv_sorted[:-1]           # consecutive half-edges of one edge
+    h0, h1 = order[:-1][same], order[1:][same]
+    va = np.stack([corner_a[h0], corner_b[h0]], 1)     # (pairs, 2) corners of (a, b) in f
+    vb = np.stack([corner_a[h1], corner_b[h1]], 1)
+    same_dir = H[h0, 0] == H[h1, 0]
+    vb = np.where(same_dir[:, None], vb, vb[:, ::-1])  # align the two faces' corners by vertex
+    g = sp.coo_matrix((np.ones(va.size), (va.reshape(-1), vb.reshape(-1))), shape=(3 * m, 3 * m))
+    return connected_components(g, directed=False)[1]
+
+
+def vertex_fans(F, n_vertices: int):
+    """How many face fans meet at each vertex (0 for an unreferenced vertex, 1 when manifold)."""
+    F = np.asarray(F, dtype=np.int64)
+    pairs = np.unique(np.stack([F.reshape(-1), _corner_fans(F)], 1), axis=0)
+    return np.bincount(pairs[:, 0], minlength=n_vertices)
+
+
+def split_nonmanifold_vertices(V, F):
+    """Give each extra fan of a non-manifold vertex its own copy of the vertex.
+
+    The first fan (in corner order) keeps the original id, so manifold vertices keep their ids and
+    order; copies are appended. Edge-manifold input becomes vertex-manifold.
+
+    Returns
+    -------
+    V2 : (n+k,3) float64 array
+    F2 : (m,3) int64 array
+    source : (n+k,) int64 array, the original vertex of every output vertex.
+    """
+    F = np.asarray(F, dtype=np.int64)
+    corner_v = F.reshape(-1)
+    label = _corner_fans(F)
+    pairs, first, inv = np.unique(np.stack([corner_v, label], 1), axis=0,
+                                  return_index=True, return_inverse=True)
+    inv = inv.reshape(-1)
+    # order the fans of each vertex by first appearance; fan 0 keeps the vertex id
+    order = np.lexsort((first, pairs[:, 0]))
+    rank = np.empty(len(pairs), np.int64)
+    start = np.r_[0, np.flatnonzero(np.diff(pairs[order, 0])) + 1]
+    run = np.repeat(start, np.diff(np.r_[start, len(order)]))
+    rank[order] = np.arange(len(order)) - run
+    extra = np.flatnonzero(rank > 0)
+    new_id = pairs[:, 0].copy()
+    extra = extra[np.argsort(first[extra], kind="stable")]
+    new_id[extra] = len(V) + np.arange(len(extra))
+    source = np.r_[np.arange(len(V)), pairs[extra, 0]]
+    return V[source], new_id[inv].reshape(-1, 3), source
+
+
+def face_components(F, n_vertices: Optional[int] = None):
+    """Label faces by connected component, faces sharing an edge being connected.
+
+    Faces that touch only at a vertex are separate components (the pinch is a non-manifold
+    vertex), so parts glued at a point, like Suzanne's eyes, count as components of their own.
+
+    Returns
+    -------
+    n : int
+    label : (m,) int64 array, components numbered by their first face.
+    """
+    F = np.asarray(F, dtype=np.int64)
+    m = len(F)
+    if m == 0:
+        return 0, np.zeros(0, np.int64)
+    _, inv, _ = unique_edges(F)
+    order = np.argsort(inv, kind="stable")
+    same = inv[order][1:] == inv[order][:-1]
+    f0, f1 = order[:-1][same] // 3, order[1:][same] // 3
+    g = sp.coo_matrix((np.ones(len(f0)), (f0, f1)), shape=(m, m))
+    n, label = connected_components(g, directed=False)
+    _, first = np.unique(label, return_index=True)
+    rank = np.empty(n, np.int64)
+    rank[np.argsort(first)] = np.arange(n)
+    return int(n), rank[label]
+
+
+def vertex_adjacency(F, n_vertices: int):
+    """Symmetric ``(n,n)`` CSR adjacency of the mesh edges."""
+    E, _, _ = unique_edges(F)
+    A = sp.coo_matrix((np.ones(len(E)), (E[:, 0], E[:, 1])), shape=(n_vertices, n_vertices))
+    return (A + A.T).tocsr()
+
+
+class LoopError(ValueError):
+    """Boundary half-edges that do not form simple loops (a vertex where two holes touch)."""
+
+
+def boundary_loops(F):
+    """The boundary as ordered vertex loops, each following the face orientation.
+
+    Returns
+    -------
+    loops : list of (k,) int64 arrays, longest first, each starting at its smallest vertex id.
+
+    Raises
+    ------
+    LoopError
+        When a vertex starts two boundary half-edges (loops are then not simple).
+    """
+    B = boundary_halfedges(F)
+    if len(B) == 0:
+        return []
+    if len(np.unique(B[:, 0])) != len(B):
+        raise LoopError("a vertex lies on two boundary loops (non-simple boundary)")
+    nxt = dict(zip(B[:, 0].tolist(), B[:, 1].tolist()))
+    seen = set()
+    loops = []
+    for start in sorted(nxt):
+        if start in seen:
+            continue
+        loop = [start]
+        seen.add(start)
+        v = nxt[start]
+        while v != start:
+            if v in seen or v not in nxt:
+                raise LoopError("boundary half-edges do not close into loops")
+            loop.append(v)
+            seen.add(v)
+            v = nxt[v]
+        loops.append(np.array(loop, dtype=np.int64))
+    loops.sort(key=lambda lp: (-len(lp), int(lp[0])))
+    return loops
+
+
+@dataclass
+class TopologyReport:
+    """Counts that decide whether a mesh is a closed, oriented, manifold single surface."""
+
+    n_vertices: int
+    n_faces: int
+    n_edges: int
+    boundary_edges: int
+    nonmanifold_edges: int
+    inconsistent_edges: int
+    nonmanifold_vertices: int
+    unreferenced_vertices: int
+    components: int
+    euler: int
+    genus: Optional[int]
+
+    @property
+    def closed_manifold(self) -> bool:
+        return (self.boundary_edges == 0 and self.nonmanifold_edges == 0
+                and self.nonmanifold_vertices == 0 and self.inconsistent_edges == 0)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def topology_report(F, n_vertices: int) -> TopologyReport:
+    """Count boundary, non-manifold and inconsistently wound elements of ``F``."""
+    F = np.asarray(F, dtype=np.int64)
+    E, inv, count = unique_edges(F)
+    H = halfedges(F)
+    twins = count[inv] == 2
+    # with two faces on an edge, consistent winding means opposite directions
+    key = H[twins]
+    dup = np.unique(key, axis=0, return_counts=True)[1]
+    inconsistent = int((dup > 1).sum())
+    fans = vertex_fans(F, n_vertices)
+    ncomp, _ = face_components(F, n_vertices)
+    euler = int(n_vertices - (fans == 0).sum()) - len(E) + len(F)
+    closed = bool((count == 1).sum() == 0 and (count > 2).sum() == 0)
+    genus = (2 - euler) // 2 if closed and ncomp == 1 and (fans > 1).sum() == 0 else None
+    return TopologyReport(
+        n_vertices=int(n_vertices), n_faces=len(F), n_edges=len(E),
+        boundary_edges=int((count == 1).sum()), nonmanifold_edges=int((count > 2).sum()),
+        inconsistent_edges=inconsistent, nonmanifold_vertices=int((fans > 1).sum()),
+        unreferenced_vertices=int((fans == 0).sum()), components=ncomp, euler=euler,
+        genus=genus)
+
+
+def remove_unreferenced(V, F):
+    """Drop vertices no face uses; returns ``(V, F, kept)`` with ``kept`` the old ids, in order."""
+    used = np.zeros(len(V), dtype=bool)
+    used[np.asarray(F).reshape(-1)] = True
+    kept = np.flatnonzero(used)
+    remap = np.full(len(V), -1, dtype=np.int64)
+    remap[kept] = np.arange(len(kept))
+    return V[kept], remap[F], kept
+
+
+def signed_volume(V, F) -> float:
+    """Enclosed volume by the divergence theorem; positive when normals point outward."""
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+
+
+def face_areas(V, F):
+    """``(m,)`` triangle areas."""
+    return 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)

@@ -1,0 +1,90 @@
+"""The pipeline's stages as one table: what paths each takes and which library call it makes.
+
+``stages/NAME.py`` (what ``dvc.yaml`` runs) and ``srcurvann NAME`` (the console script) both go
+through :func:`stage_main`, so a stage run by DVC and an ad-hoc run read the same ``params.yaml``,
+take the same ``key=value`` overrides and call the same library function.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+from srcurvann.core.config import ConfigError, load_params, to_kwargs
+
+
+@dataclass(frozen=True)
+class Stage:
+    help: str
+    paths: dict            # option name -> default path (None: taken from params)
+    run: Callable          # run(paths: dict[str, Path], cfg) -> int exit code
+
+
+def _generate(p, cfg):
+    from srcurvann.dataset.synthetic import generate_dataset
+
+    s = cfg.data.synthetic
+    infos = generate_dataset(p["out"], n=s.n, faces=s.faces, seed=s.seed, grid=s.grid,
+                             workers=cfg.run.workers, scheduler=cfg.run.scheduler)
+    return 0 if len(infos) == s.n else 1
+
+
+def _select(p, cfg):
+    from srcurvann.dataset.select import select_dataset
+
+    src = p["src"] if p["src"] is not None else Path(cfg.data.source)
+    rows = select_dataset(src, p["out"], p["reports"], select=to_kwargs(cfg.select),
+                          split=to_kwargs(cfg.split), seed=cfg.seed, workers=cfg.run.workers,
+                          scheduler=cfg.run.scheduler)
+    if not any(r["accepted"] for r in rows):
+        print(f"select: no usable mesh under {src}; see {p['out']}/manifest.csv", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _perforate(p, cfg):
+    from srcurvann.dataset.perforate import perforate_dataset
+
+    perforate_dataset(p["src"], p["out"], seed=cfg.seed, perforate=to_kwargs(cfg.perforate),
+                      workers=cfg.run.workers, scheduler=cfg.run.scheduler)
+    return 0
+
+
+STAGES = {
+    "generate": Stage("write the procedural default data set (data.synthetic)",
+                      {"out": "data/synthetic"}, _generate),
+    "select": Stage("keep closed, manifold, one-component meshes from data.source; normalize; split",
+                    {"src": None, "out": "data/selected", "reports": "reports/select"}, _select),
+    "perforate": Stage("punch farthest-point-seeded holes into the test meshes",
+                       {"src": "data/selected", "out": "data/perforated"}, _perforate),
+}
+
+
+def add_stage_arguments(parser: argparse.ArgumentParser, name: str) -> None:
+    """The options every run of stage ``name`` takes: its paths, ``--params`` and overrides."""
+    for opt, default in STAGES[name].paths.items():
+        parser.add_argument(f"--{opt}", type=Path, default=None if default is None else Path(default),
+                            help=f"default: {default if default is not None else 'from params'}")
+    parser.add_argument("--params", type=Path, default=Path("params.yaml"))
+    parser.add_argument("overrides", nargs="*", metavar="key=value",
+                        help="params overrides, e.g. perforate.max_fraction=0.05")
+
+
+def run_stage(name: str, args: argparse.Namespace) -> int:
+    """Load params with overrides and run stage ``name``; a config error exits with code 2."""
+    try:
+        cfg = load_params(args.params, args.overrides)
+    except ConfigError as exc:
+        print(f"{name}: {exc}", file=sys.stderr)
+        return 2
+    paths = {opt: getattr(args, opt) for opt in STAGES[name].paths}
+    return STAGES[name].run(paths, cfg)
+
+
+def stage_main(name: str, argv=None) -> int:
+    """Entry point of ``stages/NAME.py``."""
+    parser = argparse.ArgumentParser(prog=f"stages/{name}.py", description=STAGES[name].help)
+    add_stage_arguments(parser, name)
+    return run_stage(name, parser.parse_args(argv))
