@@ -2,7 +2,7 @@
 # tracked by no stage); paths are written here and passed to the stage scripts.
 stages:
   generate:
-    cmd: python stages/generate.py --out data/synthetic
+    cmd: python -m stages.generate --out data/synthetic
     deps:
       - stages/generate.py
       - src/srcurvann/pipeline.py
@@ -15,7 +15,7 @@ stages:
       - data/synthetic
 
   select:
-    cmd: python stages/select.py --src ${data.source} --out data/selected --reports reports/select
+    cmd: python -m stages.select --src ${data.source} --out data/selected --reports reports/select
     deps:
       - stages/select.py
       - src/srcurvann/pipeline.py
@@ -42,7 +42,7 @@ stages:
           cache: false
 
   perforate:
-    cmd: python stages/perforate.py --src data/selected --out data/perforated
+    cmd: python -m stages.perforate --src data/selected --out data/perforated
     deps:
       - stages/perforate.py
       - src/srcurvann/pipeline.py

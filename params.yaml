@@ -6,13 +6,19 @@ seed: 0
 data:
   source: data/synthetic        # a folder of meshes (any layout, GSO included) or the procedural set
   synthetic:                    # the procedural default data set written by the `generate` stage
-    n: 24                       # shapes
-    faces: 8000                 # target faces per shape
+    n: 4                        # shapes
+    faces: 2000                 # target faces per shape
     seed: 0
-    grid: 96                    # marching-cubes resolution per axis
+    grid: 48                    # marching-cubes resolution per axis
 
 select:
-  extensions: ["obj", "off", "ply", "stl", "glb", "gltf"]   # quoted: YAML reads a bare off as false
+  extensions:                                               # quoted: YAML reads a bare off as false
+  - obj
+  - off
+  - ply
+  - stl
+  - glb
+  - gltf
   min_faces: 1000
   max_faces: 1000000
   keep_largest_component: false
@@ -29,8 +35,9 @@ perforate:
   min_fraction: 0.02            # removed vertices drawn uniformly in [min, max) of all vertices
   max_fraction: 0.1
   max_retries: 10
-  splits: [test]                # which splits get perforated
+  splits:                       # which splits get perforated
 
+  - test
 run:                            # machine settings: no stage lists these, so changing them re-runs nothing
   workers: 2
-  scheduler: null               # null: local processes; "local": a Dask LocalCluster; or tcp://host:8786
+  scheduler:                    # null: local processes; "local": a Dask LocalCluster; or tcp://host:8786

@@ -84,7 +84,7 @@ def run_stage(name: str, args: argparse.Namespace) -> int:
 
 
 def stage_main(name: str, argv=None) -> int:
-    """Entry point of ``stages/NAME.py``."""
-    parser = argparse.ArgumentParser(prog=f"stages/{name}.py", description=STAGES[name].help)
+    """Entry point of ``python -m stages.NAME``."""
+    parser = argparse.ArgumentParser(prog=f"python -m stages.{name}", description=STAGES[name].help)
     add_stage_arguments(parser, name)
     return run_stage(name, parser.parse_args(argv))
