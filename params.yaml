@@ -6,19 +6,13 @@ seed: 0
 data:
   source: data/synthetic        # a folder of meshes (any layout, GSO included) or the procedural set
   synthetic:                    # the procedural default data set written by the `generate` stage
-    n: 4                        # shapes
-    faces: 2000                 # target faces per shape
+    n: 24                       # shapes
+    faces: 8000                 # target faces per shape
     seed: 0
-    grid: 48                    # marching-cubes resolution per axis
+    grid: 96                    # marching-cubes resolution per axis
 
 select:
-  extensions:                                               # quoted: YAML reads a bare off as false
-  - obj
-  - off
-  - ply
-  - stl
-  - glb
-  - gltf
+  extensions: [.obj, .off, .ply, .stl, .glb, .gltf]   # with dots: YAML 1.1 reads a bare off as false
   min_faces: 1000
   max_faces: 1000000
   keep_largest_component: false

@@ -8,6 +8,7 @@ native library) costs only the items it held, which are retried one at a time in
 """
 from __future__ import annotations
 
+import logging
 import multiprocessing as mp
 import sys
 import traceback
@@ -85,7 +86,7 @@ def _run_dask(fn, items, kwargs, workers, scheduler, bar):
     cluster = None
     if scheduler == "local":
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs="error")
+                               dashboard_address=None, silence_logs=logging.ERROR)
         client = Client(cluster)
     else:
         client = Client(scheduler)
@@ -148,8 +149,9 @@ def map_items(fn: Callable, items: Sequence, *, names: Optional[Sequence[str]] =
     return [ItemResult(n, ok, v if ok else None, None if ok else v) for n, (ok, v) in zip(names, raw)]
 
 
-def report_failures(results: Sequence[ItemResult], what: str, stream=sys.stderr) -> int:
+def report_failures(results: Sequence[ItemResult], what: str, stream=None) -> int:
     """Print one line per failed item (name and reason); return how many failed."""
+    stream = sys.stderr if stream is None else stream
     bad = [r for r in results if not r.ok]
     if bad:
         print(f"{what}: {len(bad)} of {len(results)} failed:", file=stream)

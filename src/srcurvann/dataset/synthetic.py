@@ -178,8 +178,7 @@ def generate_dataset(out, *, n: int, faces: int, seed: int, grid: int, workers: 
         infos = [r.value for r in res if r.ok]
         write_json(stage / "shapes.json", {"params": {"n": n, "faces": faces, "seed": seed,
                                                       "grid": grid}, "shapes": infos})
-    genus = [s["genus"] for s in infos]
-    print(f"generate: {len(infos)} of {n} shapes, genus counts "
-          f"{dict(zip(*np.unique(genus, return_counts=True)))}" if infos else "generate: none",
-          file=sys.stderr)
+    genus = np.bincount([s["genus"] for s in infos], minlength=1)
+    print(f"generate: {len(infos)} of {n} shapes; shapes per genus: "
+          + ", ".join(f"g{g}: {c}" for g, c in enumerate(genus) if c), file=sys.stderr)
     return infos

@@ -1,0 +1,44 @@
+import os
+
+import pytest
+
+from srcurvann.core.executor import map_items, report_failures
+
+
+def square_or_fail(x, *, offset=0):
+    if x == 3:
+        raise ValueError("three is not allowed")
+    if x == 5:
+        os._exit(1)  # a worker killed by native code
+    return x * x + offset
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_order_kwargs_and_failures(workers):
+    items = [0, 1, 2, 3, 4] if workers == 1 else [0, 1, 2, 3, 4, 5, 6]
+    res = map_items(square_or_fail, items, names=[f"m{i}" for i in items], workers=workers,
+                    offset=1, desc="test")
+    assert [r.name for r in res] == [f"m{i}" for i in items]
+    ok = {r.name: r.value for r in res if r.ok}
+    assert ok["m0"] == 1 and ok["m4"] == 17
+    bad = {r.name: r.error for r in res if not r.ok}
+    assert "three is not allowed" in bad["m3"] and bad["m3"].startswith("ValueError")
+    if workers == 2:
+        assert "died" in bad["m5"] and ok["m6"] == 37  # only the crashing item is lost
+        assert set(bad) == {"m3", "m5"}
+
+
+def test_report_failures_names_items(capsys):
+    res = map_items(square_or_fail, [2, 3], names=["two", "three"])
+    assert report_failures(res, "stage") == 1
+    err = capsys.readouterr().err
+    assert "three: ValueError: three is not allowed" in err
+
+
+@pytest.mark.slow
+def test_dask_local_cluster_matches_local():
+    items = [0, 1, 2, 3, 4]
+    local = map_items(square_or_fail, items, workers=2)
+    dask = map_items(square_or_fail, items, workers=2, scheduler="local")
+    assert [(r.ok, r.value) for r in local] == [(r.ok, r.value) for r in dask]
+    assert "three" in dask[3].error

@@ -1,0 +1,77 @@
+import csv
+import json
+
+import numpy as np
+
+from srcurvann.cli import main as cli_main
+from srcurvann.mesh import topology as topo
+from srcurvann.mesh.io import load_mesh
+from stages import generate, perforate, select
+from conftest import tree_digest
+
+
+def run_pipeline(root, params):
+    p = ["--params", str(params)]
+    assert generate.main(["--out", str(root / "synthetic"), *p]) == 0
+    assert select.main(["--src", str(root / "synthetic"), "--out", str(root / "selected"),
+                        "--reports", str(root / "reports"), *p]) == 0
+    assert perforate.main(["--src", str(root / "selected"), "--out", str(root / "perforated"), *p]) == 0
+
+
+def test_tiny_pipeline_outputs_and_byte_identical_rerun(tmp_path, tiny_params):
+    run_pipeline(tmp_path / "a", tiny_params)
+    a = tmp_path / "a"
+    rows = list(csv.DictReader(open(a / "selected" / "manifest.csv")))
+    assert len(rows) == 3 and all(r["accepted"] == "True" for r in rows)
+    assert {r["split"] for r in rows} <= {"train", "val", "test"}
+    test_models = [r["name"] for r in rows if r["split"] == "test"]
+    assert len(test_models) == 1
+    assert sorted(p.stem for p in (a / "perforated" / "meshes").glob("*.ply")) == test_models
+    for r in rows:
+        V, F = load_mesh(a / "selected" / "meshes" / f"{r['name']}.ply")
+        assert np.linalg.norm(V.max(0) - V.min(0)) == np.float64(1.0) or abs(
+            np.linalg.norm(V.max(0) - V.min(0)) - 1) < 1e-12
+        assert int(r["F"]) == len(F)
+    name = test_models[0]
+    Vp, Fp = load_mesh(a / "perforated" / "meshes" / f"{name}.ply")
+    rec = json.loads((a / "perforated" / "holes" / f"{name}.json").read_text())
+    assert len(topo.boundary_loops(Fp)) == sum(len(h["loops"]) for h in rec["holes"])
+    assert (a / "reports" / "polygons.png").stat().st_size > 1000
+    # no staging leftovers
+    assert not list(a.glob(".*"))
+    run_pipeline(tmp_path / "b", tiny_params)
+    for sub in ("synthetic", "selected", "perforated", "reports"):
+        assert tree_digest(a / sub) == tree_digest(tmp_path / "b" / sub), sub
+
+
+def test_overrides_and_config_errors(tmp_path, tiny_params, capsys):
+    rc = generate.main(["--out", str(tmp_path / "s"), "--params", str(tiny_params),
+                        "data.synthetic.n=1"])
+    assert rc == 0 and len(list((tmp_path / "s").glob("*.ply"))) == 1
+    rc = generate.main(["--out", str(tmp_path / "t"), "--params", str(tiny_params),
+                        "data.synthetic.n=lots"])
+    assert rc == 2 and "data.synthetic.n" in capsys.readouterr().err
+    assert not (tmp_path / "t").exists()
+
+
+def test_select_keeps_going_over_bad_files(tmp_path, tiny_params):
+    src = tmp_path / "src"
+    src.mkdir()
+    generate.main(["--out", str(src / "good"), "--params", str(tiny_params), "data.synthetic.n=1"])
+    (src / "empty.obj").write_bytes(b"")
+    (src / "junk.ply").write_bytes(b"ply\nformat nonsense\n")
+    (src / "open.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    rc = select.main(["--src", str(src), "--out", str(tmp_path / "sel"), "--reports",
+                      str(tmp_path / "rep"), "--params", str(tiny_params)])
+    assert rc == 0
+    rows = {r["name"]: r for r in csv.DictReader(open(tmp_path / "sel" / "manifest.csv"))}
+    assert rows["good__synth-0000"]["accepted"] == "True"
+    assert "empty file" in rows["empty"]["reason"]
+    assert rows["junk"]["reason"].startswith("unreadable")
+    assert "open" in rows["open"]["reason"]
+
+
+def test_cli_check(tmp_path, tiny_params, capsys):
+    (tmp_path / "open.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    assert cli_main(["check", str(tmp_path / "open.obj"), "--params", str(tiny_params)]) == 1
+    assert "rejected: open" in capsys.readouterr().out

@@ -1,0 +1,45 @@
+import numpy as np
+import pytest
+
+from srcurvann.core.seeding import rng_for
+from srcurvann.dataset.synthetic import synthetic_shape
+from srcurvann.mesh import topology as topo
+from srcurvann.mesh.io import ply_bytes
+
+
+def shape(i, faces=1500, grid=40):
+    return synthetic_shape(rng_for(0, "synthetic", i), faces=faces, grid=grid)
+
+
+@pytest.mark.parametrize("i", range(4))
+def test_shapes_are_closed_manifold_single_and_sized(i):
+    V, F, info = shape(i)
+    rep = topo.topology_report(F, len(V))
+    assert rep.closed_manifold and rep.components == 1 and rep.unreferenced_vertices == 0
+    assert info["genus"] == rep.genus
+    assert abs(len(F) - 1500) <= 2
+    assert topo.signed_volume(V, F) > 0
+
+
+def test_deterministic_and_seed_dependent():
+    a = ply_bytes(*shape(1)[:2])
+    assert a == ply_bytes(*shape(1)[:2])
+    assert a != ply_bytes(*shape(2)[:2])
+
+
+def test_curvature_variety_and_handles():
+    import igl
+
+    genus = []
+    spread = []
+    for i in range(8):
+        V, F, info = shape(i, faces=3000, grid=64)
+        genus.append(info["genus"])
+        L = igl.cotmatrix(V, F)
+        M = igl.massmatrix(V, F, igl.MASSMATRIX_TYPE_VORONOI)
+        Hn = -(L @ V) / M.diagonal()[:, None] / 2
+        H = np.sum(Hn * igl.per_vertex_normals(V, F), 1) * np.linalg.norm(V.max(0) - V.min(0))
+        spread.append((np.percentile(H, 5), np.percentile(H, 95)))
+    assert max(genus) >= 1, "some shapes must have handles"
+    # both convex and concave regions, not a near-sphere of constant curvature
+    assert all(lo < 0 < hi and hi - lo > 3 for lo, hi in spread)
