@@ -72,7 +72,7 @@ def test_missing_and_unsupported(tmp_path):
         load_mesh(tmp_path / "x.xyz")
 
 
-@pytest.mark.parametrize("ext", ["obj", "off", "stl", "ply"])
+@pytest.mark.parametrize("ext", ["obj", "off", "stl", "ply", "glb"])
 def test_save_mesh_formats_reload(tmp_path, ext):
     V, F = icosphere(1)
     save_mesh(tmp_path / f"m.{ext}", V, F)

@@ -75,3 +75,12 @@ def test_cli_check(tmp_path, tiny_params, capsys):
     (tmp_path / "open.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
     assert cli_main(["check", str(tmp_path / "open.obj"), "--params", str(tiny_params)]) == 1
     assert "rejected: open" in capsys.readouterr().out
+
+
+def test_polygon_histogram_uses_the_papers_inclusive_bins(tmp_path):
+    from srcurvann.dataset.select import polygon_histogram
+
+    polygon_histogram([4000, 4001, 8000, 8001, 40001, 2_000_000], tmp_path / "h.png", tmp_path / "h.csv")
+    rows = dict(line.split(",") for line in (tmp_path / "h.csv").read_text().splitlines()[1:])
+    assert rows["0-4000"] == "1" and rows["4001-8000"] == "2" and rows["8001-12000"] == "1"
+    assert rows["40001-2000000"] == "2"

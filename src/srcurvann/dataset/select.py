@@ -130,8 +130,10 @@ def polygon_histogram(faces, png_path, csv_path) -> None:
 
     faces = np.asarray(faces, dtype=np.int64)
     edges = np.array(HIST_EDGES, dtype=np.int64)
-    top = max(edges[-1], int(faces.max()) + 1 if len(faces) else 0)
-    counts = np.histogram(faces, bins=np.r_[edges[:-1], top])[0] if len(faces) else np.zeros(len(edges) - 1, int)
+    top = max(int(edges[-1]), int(faces.max()) if len(faces) else 0)
+    # the paper's bins include their upper end (0-4000, 4001-8000, ...); larger counts go last
+    idx = np.searchsorted(edges[1:-1], faces, side="left")
+    counts = np.bincount(idx, minlength=len(edges) - 1)
     labels = [f"{lo + (lo > 0)}-{hi}" for lo, hi in zip(edges[:-1], edges[1:])]
     labels[-1] = f"{edges[-2] + 1}-{'1M' if top <= 1_000_000 else top}"
     write_text(csv_path, "bin,models\n" + "".join(f"{b},{c}\n" for b, c in zip(labels, counts)))
