@@ -14,12 +14,20 @@ complement of ``removed_vertices``.
 """
 from __future__ import annotations
 
+import csv
+import io
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from srcurvann.core.atomic import staged_dir, write_json, write_text
+from srcurvann.core.executor import map_items
+from srcurvann.core.seeding import rng_for
+from srcurvann.dataset.select import read_manifest
 from srcurvann.mesh import topology as topo
+from srcurvann.mesh.io import load_mesh, save_ply
 
 
 class PerforationError(ValueError):
@@ -203,10 +211,6 @@ def perforate_file(item, *, out_dir, seed, n_holes, min_fraction, max_fraction,
     The random stream is ``rng_for(seed, "perforate", name)``: independent of other models,
     of the executor, and of the training-mask stream.
     """
-    from srcurvann.core.atomic import write_json
-    from srcurvann.core.seeding import rng_for
-    from srcurvann.mesh.io import load_mesh, save_ply
-
     name, path = item
     V, F = load_mesh(path)
     p = perforate(V, F, rng=rng_for(seed, "perforate", name), n_holes=n_holes,
@@ -241,14 +245,6 @@ def perforate_dataset(src, out, *, seed: int, perforate: dict, workers: int = 1,
     perforate : dict
         The ``perforate`` params section (``splits`` picks which models).
     """
-    import csv
-    import io
-    import sys
-
-    from srcurvann.core.atomic import staged_dir, write_text
-    from srcurvann.core.executor import map_items
-    from srcurvann.dataset.select import read_manifest
-
     src = Path(src)
     kw = dict(perforate)
     splits = set(kw.pop("splits"))

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from srcurvann.core.atomic import staged_dir, write_text
+from srcurvann.core.atomic import staged_dir, write_bytes, write_text
 from srcurvann.core.executor import map_items
 from srcurvann.dataset.clean import Rejected, clean_mesh, normalize
 from srcurvann.dataset.split import assign_splits
@@ -151,8 +151,6 @@ def polygon_histogram(faces, png_path, csv_path) -> None:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", metadata={"Software": None})
     plt.close(fig)
-    from srcurvann.core.atomic import write_bytes
-
     write_bytes(png_path, buf.getvalue())
 
 
