@@ -22,7 +22,8 @@ def _view(azim, elev):
 
 
 def draw_mesh(ax, V, F, values=None, *, azim=30.0, elev=20.0, cmap="jet", vlim=None):
-    """Draw ``(V, F)`` into a matplotlib axis, optionally colored by per-vertex ``values``."""
+    """Draw ``(V, F)`` into a matplotlib axis, colored by per-vertex ``values``: scalars through
+    ``cmap`` (``vlim`` or the 2-98 percentiles), or ``(n,3)`` RGB in 0..255 as given."""
     from matplotlib import colormaps
     from matplotlib.collections import PolyCollection
 
@@ -34,6 +35,8 @@ def draw_mesh(ax, V, F, values=None, *, azim=30.0, elev=20.0, cmap="jet", vlim=N
     shade = 0.25 + 0.75 * np.clip(np.abs(facing), 0, 1)
     if values is None:
         base = np.tile([0.75, 0.75, 0.78], (len(F), 1))
+    elif np.ndim(values) == 2:                               # per-vertex RGB in 0..255
+        base = np.asarray(values, dtype=np.float64)[F].mean(1) / 255.0
     else:
         lo, hi = vlim if vlim is not None else np.percentile(values, [2, 98])
         t = np.clip((values[F].mean(1) - lo) / max(hi - lo, 1e-12), 0, 1)

@@ -1,0 +1,1 @@
+"""Curvature images: per-vertex mean curvature, its color encoding and decoding."""
