@@ -72,6 +72,16 @@ def mesh_sheet(meshes, path, *, titles=None, values=None, cols=4, size=3.0, **kw
         else:
             ax.axis("off")
     fig.tight_layout()
+    save_png(fig, path)
+
+
+def save_png(fig, path) -> None:
+    """Write a matplotlib figure as PNG atomically, without the version stamp, then close it.
+
+    Equal figures give equal bytes, so report PNGs stay reproducible DVC outputs.
+    """
+    import matplotlib.pyplot as plt
+
     buf = io.BytesIO()
     fig.savefig(buf, format="png", metadata={"Software": None})
     plt.close(fig)

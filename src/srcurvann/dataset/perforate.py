@@ -126,15 +126,16 @@ def _holes(F, removed_faces, kept, loops):
     """Group removed faces into holes and attach each boundary loop to its hole."""
     sub = F[removed_faces]
     n_h, hlabel = topo.face_components(sub)
-    # the removed face on the other side of each boundary edge
+    # the removed face on the other side of each loop's first edge, by sorted edge key
+    n = int(F.max()) + 1
     H = np.sort(topo.halfedges(sub), axis=1)
-    owner = {tuple(e): removed_faces[i // 3] for i, e in enumerate(H.tolist())}
-    face_hole = dict(zip(removed_faces.tolist(), hlabel.tolist()))
+    keys = H[:, 0] * n + H[:, 1]
+    order = np.argsort(keys, kind="stable")
     holes = [{"faces": removed_faces[hlabel == h].tolist(), "loops": [], "loops_gt": []}
              for h in range(n_h)]
     for lp in loops:
         a, b = sorted((int(kept[lp[0]]), int(kept[lp[1]])))
-        h = face_hole[owner[(a, b)]]
+        h = hlabel[order[np.searchsorted(keys[order], a * n + b)] // 3]
         holes[h]["loops"].append(lp.tolist())
         holes[h]["loops_gt"].append(kept[lp].tolist())
     return [h for h in holes if h["loops"]]

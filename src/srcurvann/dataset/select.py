@@ -16,11 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from srcurvann.core.atomic import staged_dir, write_bytes, write_text
+from srcurvann.core.atomic import staged_dir, write_text
 from srcurvann.core.executor import map_items
 from srcurvann.dataset.clean import Rejected, clean_mesh, normalize
 from srcurvann.dataset.split import assign_splits
 from srcurvann.mesh.io import MeshError, load_mesh, save_ply
+from srcurvann.viz import save_png
 
 MANIFEST_COLUMNS = ("name", "source", "V", "F", "genus", "scale", "center_x", "center_y",
                     "center_z", "accepted", "split", "reason", "notes")
@@ -148,10 +149,7 @@ def polygon_histogram(faces, png_path, csv_path) -> None:
                 transform=ax.transAxes, ha="right", va="top")
     ax.set_title(f"{len(faces)} selected models")
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", metadata={"Software": None})
-    plt.close(fig)
-    write_bytes(png_path, buf.getvalue())
+    save_png(fig, png_path)
 
 
 def select_dataset(src, out, reports, *, select: dict, split: dict, seed: int, workers: int = 1,
