@@ -56,3 +56,24 @@ stages:
       - perforate
     outs:
       - data/perforated
+
+  patches:
+    cmd: python -m stages.patches --src data/selected --out data/patches --reports reports/patches
+    deps:
+      - stages/patches.py
+      - src/srcurvann/pipeline.py
+      - src/srcurvann/core
+      - src/srcurvann/mesh
+      - src/srcurvann/images
+      - src/srcurvann/dataset/patches.py
+      - src/srcurvann/dataset/select.py
+      - data/selected
+    params:
+      - seed
+      - curvature
+      - patches
+      - masks
+    outs:
+      - data/patches
+      - reports/patches/contact.png:
+          cache: false

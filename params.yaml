@@ -29,9 +29,34 @@ perforate:
   min_fraction: 0.02            # removed vertices drawn uniformly in [min, max) of all vertices
   max_fraction: 0.1
   max_retries: 10
-  splits:                       # which splits get perforated
+  splits: [test]                # which splits get perforated
 
-  - test
+curvature:                      # per-vertex mean curvature -> [0, 1] -> rainbow (H > 0 convex = blue)
+  transform: arctan             # arctan (no clipping) or clip (linear, saturating at +-scale)
+  scale: 8.0                    # inverse bounding-box diagonals; a normalized sphere has H = 3.5
+
+patches:
+  splits: [train, val, test]    # test-model images feed only the image evaluation, never training
+  image_size: 128               # 128 trains on a CPU; 256 or 512 for full-scale runs
+  margin: 4                     # free pixels around the parametrized patch
+  param: harmonic               # harmonic (boundary on a circle by arc length) or lscm
+  fps_seeds: [2, 5, 10]         # geodesic farthest-point Voronoi segmentations (17 patches)
+  sdf:                          # shape-diameter-function segmentation (Shapira et al. 2008)
+    enabled: true
+    rays: 30                    # rays per face
+    cone_angle: 120.0           # full cone opening, degrees
+    max_clusters: 5             # GMM components tried; k chosen by BIC
+    smoothing: 0.5              # graph-cut weight of the crease-aware smoothness term
+  min_faces: 100                # pieces below max(min_faces, min_faces_fraction * faces) are slivers
+  min_faces_fraction: 0.005
+  max_split_depth: 8            # bisections tried to cut a non-disk piece into disks
+  contact_sheet: 32             # (image, mask) pairs in reports/patches/contact.png
+
+masks:                          # one training hole per patch image (augment adds moved copies)
+  center_sigma: 0.25            # std of the center's distance from the image center, half sides
+  min_fraction: 0.1             # hole holds more than this share of the patch's vertices ...
+  max_fraction: 0.3             # ... drawn uniformly up to this
+
 run:                            # machine settings: no stage lists these, so changing them re-runs nothing
   workers: 2
   scheduler:                    # null: local processes; "local": a Dask LocalCluster; or tcp://host:8786

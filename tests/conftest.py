@@ -18,6 +18,9 @@ TINY = {
     "data.synthetic.grid": 40,
     "select.min_faces": 100,
     "split.test_fraction": 0.4,
+    "patches.image_size": 48,
+    "patches.fps_seeds": [2, 5],
+    "patches.contact_sheet": 4,
     "run.workers": 1,
 }
 

@@ -6,8 +6,9 @@ import numpy as np
 from srcurvann.cli import main as cli_main
 from srcurvann.mesh import topology as topo
 from srcurvann.mesh.io import load_mesh
-from stages import generate, perforate, select
+from stages import generate, patches, perforate, select
 from conftest import tree_digest
+from srcurvann.dataset.patches import read_index
 
 
 def run_pipeline(root, params):
@@ -16,6 +17,8 @@ def run_pipeline(root, params):
     assert select.main(["--src", str(root / "synthetic"), "--out", str(root / "selected"),
                         "--reports", str(root / "reports"), *p]) == 0
     assert perforate.main(["--src", str(root / "selected"), "--out", str(root / "perforated"), *p]) == 0
+    assert patches.main(["--src", str(root / "selected"), "--out", str(root / "patches"),
+                         "--reports", str(root / "reports"), *p]) == 0
 
 
 def test_tiny_pipeline_outputs_and_byte_identical_rerun(tmp_path, tiny_params):
@@ -40,7 +43,14 @@ def test_tiny_pipeline_outputs_and_byte_identical_rerun(tmp_path, tiny_params):
     # no staging leftovers
     assert not list(a.glob(".*"))
     run_pipeline(tmp_path / "b", tiny_params)
-    for sub in ("synthetic", "selected", "perforated", "reports"):
+    idx = read_index(a / "patches" / "index.parquet")
+    assert set(idx["model"]) == {r["name"] for r in rows}
+    assert set(idx.groupby("model")["split"].nunique()) == {1}
+    for key in idx["key"]:
+        for sub in ("curv", "mask", "valid"):
+            assert (a / "patches" / sub / f"{key}.png").is_file()
+    assert (a / "reports" / "contact.png").stat().st_size > 1000
+    for sub in ("synthetic", "selected", "perforated", "patches", "reports"):
         assert tree_digest(a / sub) == tree_digest(tmp_path / "b" / sub), sub
 
 

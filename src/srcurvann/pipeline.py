@@ -52,6 +52,16 @@ def _perforate(p, cfg):
     return 0
 
 
+def _patches(p, cfg):
+    from srcurvann.dataset.patches import patches_dataset
+
+    rows = patches_dataset(p["src"], p["out"], p["reports"], seed=cfg.seed,
+                           patches=to_kwargs(cfg.patches), curvature=to_kwargs(cfg.curvature),
+                           masks=to_kwargs(cfg.masks), workers=cfg.run.workers,
+                           scheduler=cfg.run.scheduler)
+    return 0 if rows else 1
+
+
 STAGES = {
     "generate": Stage("write the procedural default data set (data.synthetic)",
                       {"out": "data/synthetic"}, _generate),
@@ -59,6 +69,9 @@ STAGES = {
                     {"src": None, "out": "data/selected", "reports": "reports/select"}, _select),
     "perforate": Stage("punch farthest-point-seeded holes into the test meshes",
                        {"src": "data/selected", "out": "data/perforated"}, _perforate),
+    "patches": Stage("segment, parametrize and render curvature images with hole masks",
+                     {"src": "data/selected", "out": "data/patches", "reports": "reports/patches"},
+                     _patches),
 }
 
 

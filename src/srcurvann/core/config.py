@@ -63,6 +63,42 @@ class PerforateConfig:
 
 
 @dataclass
+class CurvatureConfig:
+    transform: str = MISSING
+    scale: float = MISSING
+
+
+@dataclass
+class SDFConfig:
+    enabled: bool = MISSING
+    rays: int = MISSING
+    cone_angle: float = MISSING
+    max_clusters: int = MISSING
+    smoothing: float = MISSING
+
+
+@dataclass
+class PatchesConfig:
+    splits: List[str] = MISSING
+    image_size: int = MISSING
+    margin: int = MISSING
+    param: str = MISSING
+    fps_seeds: List[int] = MISSING
+    sdf: SDFConfig = field(default_factory=SDFConfig)
+    min_faces: int = MISSING
+    min_faces_fraction: float = MISSING
+    max_split_depth: int = MISSING
+    contact_sheet: int = MISSING
+
+
+@dataclass
+class MasksConfig:
+    center_sigma: float = MISSING
+    min_fraction: float = MISSING
+    max_fraction: float = MISSING
+
+
+@dataclass
 class RunConfig:
     workers: int = MISSING
     scheduler: Optional[str] = MISSING
@@ -75,6 +111,9 @@ class Params:
     select: SelectConfig = field(default_factory=SelectConfig)
     split: SplitConfig = field(default_factory=SplitConfig)
     perforate: PerforateConfig = field(default_factory=PerforateConfig)
+    curvature: CurvatureConfig = field(default_factory=CurvatureConfig)
+    patches: PatchesConfig = field(default_factory=PatchesConfig)
+    masks: MasksConfig = field(default_factory=MasksConfig)
     run: RunConfig = field(default_factory=RunConfig)
 
 

@@ -250,3 +250,23 @@ def signed_volume(V, F) -> float:
 def face_areas(V, F):
     """``(m,)`` triangle areas."""
     return 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)
+
+
+def face_adjacency(F):
+    """Pairs of faces sharing a manifold edge (an edge used by exactly two faces).
+
+    Returns
+    -------
+    pairs : (k,2) int64 array of face ids, ``pairs[:,0] < pairs[:,1]``, sorted.
+    edges : (k,2) int64 array, the shared edge's sorted endpoints.
+    """
+    E, inv, count = unique_edges(F)
+    order = np.argsort(inv, kind="stable")
+    shared = np.repeat(count == 2, count)                     # per half-edge in ``order``
+    he = order[shared].reshape(-1, 2)                         # the two half-edges of each edge
+    pairs = np.sort(he // 3, axis=1)
+    edges = E[count == 2]
+    keep = pairs[:, 0] != pairs[:, 1]
+    pairs, edges = pairs[keep], edges[keep]
+    o = np.lexsort((pairs[:, 1], pairs[:, 0]))
+    return pairs[o], edges[o]
