@@ -77,3 +77,77 @@ stages:
       - data/patches
       - reports/patches/contact.png:
           cache: false
+
+  augment:
+    cmd: python -m stages.augment --src data/patches --out data/shards
+    deps:
+      - stages/augment.py
+      - src/srcurvann/pipeline.py
+      - src/srcurvann/core
+      - src/srcurvann/images/render.py
+      - src/srcurvann/dataset/augment.py
+      - src/srcurvann/dataset/patches.py
+      - data/patches
+    params:
+      - seed
+      - augment
+    outs:
+      - data/shards
+
+  train:
+    foreach: ${train.archs}
+    do:
+      cmd: python -m stages.train --arch ${item} --shards data/shards --out models/${item} --logs metrics/train/${item}
+      deps:
+        - stages/train.py
+        - src/srcurvann/pipeline.py
+        - src/srcurvann/data.py
+        - src/srcurvann/inpaint/train.py
+        - src/srcurvann/inpaint/nets
+        - data/shards
+      params:
+        - seed
+        - data.skip_corrupt
+        - train.steps
+        - train.batch_size
+        - train.lr
+        - train.lr_d
+        - train.betas
+        - train.loss
+        - train.perceptual_weights
+        - train.shuffle_buffer
+        - train.eval_every
+        - train.eval_batches
+        - train.init_from
+        - train.amp
+        - train.${item}
+      outs:
+        - models/${item}:
+            persist: true
+        - metrics/train/${item}:
+            cache: false
+            persist: true
+
+  evaluate_images:
+    cmd: python -m stages.evaluate_images --shards data/shards --models models --out metrics/inpainting.json --report reports/inpainting.md
+    deps:
+      - stages/evaluate_images.py
+      - src/srcurvann/pipeline.py
+      - src/srcurvann/data.py
+      - src/srcurvann/inpaint
+      - src/srcurvann/images/colormap.py
+      - data/shards
+      - models
+    params:
+      - train.archs
+      - evaluate_images
+    metrics:
+      - metrics/inpainting.json:
+          cache: false
+    outs:
+      - reports/inpainting.md:
+          cache: false
+
+plots:
+  - metrics/train:
+      x: step

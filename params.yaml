@@ -5,6 +5,7 @@ seed: 0
 
 data:
   source: data/synthetic        # a folder of meshes (any layout, GSO included) or the procedural set
+  skip_corrupt: false           # loader: skip a corrupt shard with a warning instead of failing
   synthetic:                    # the procedural default data set written by the `generate` stage
     n: 24                       # shapes
     faces: 8000                 # target faces per shape
@@ -56,6 +57,48 @@ masks:                          # one training hole per patch image (augment add
   center_sigma: 0.25            # std of the center's distance from the image center, half sides
   min_fraction: 0.1             # hole holds more than this share of the patch's vertices ...
   max_fraction: 0.3             # ... drawn uniformly up to this
+
+augment:                        # patch images -> WebDataset shards (data/shards)
+  variants: [id, r90, r180, r270, fliph, flipv]   # the paper's 4 rotations and 2 flips
+  mask_variants: 5              # extra masks per variant, by moving the hole rigidly
+  min_coverage: 0.05            # a moved hole keeps at least this share of the valid pixels
+  max_tries: 20
+  augment_splits: [train, val]  # other splits (test) keep the identity and their own mask
+  shard_size: 1000              # samples per tar
+
+train:                          # one model per architecture (dvc.yaml foreach), from scratch here
+  archs: [lama, aot]            # what `dvc repro` trains; models/ARCH/model.pt
+  steps: 600                    # optimizer steps (one D and one G update each): ~10 min on 2 cores
+  batch_size: 8
+  lr: 1.0e-3                    # generator Adam
+  lr_d: 1.0e-4                  # discriminator Adam
+  betas: [0.5, 0.999]
+  loss:
+    l1_hole: 1.0                # L1 weight in the hole
+    l1_known: 0.1               # L1 weight on the known patch pixels
+    adv: 0.01                   # adversarial term
+    fm: 1.0                     # feature matching (LaMa)
+    r1: 0.001                   # R1 penalty on real images (LaMa)
+    perceptual: 0.1             # VGG-19 perceptual term, only with perceptual_weights
+  perceptual_weights:           # a torchvision vgg19 state dict (.pth) to enable the perceptual loss
+  workers: 1                    # DataLoader workers per process
+  shuffle_buffer: 1000
+  log_every: 25
+  eval_every: 200
+  eval_batches: 8
+  ckpt_every: 200
+  init_from:                    # a checkpoint to fine-tune from (strict keys); null trains from scratch
+  resume: true                  # continue from models/ARCH/checkpoint.pt when its config matches
+  amp: true                     # float16 autocast on CUDA (ignored on CPU)
+  lama:                         # sizes; Big-LaMa is ngf 64, n_blocks 18
+    generator: {ngf: 32, n_down: 3, n_blocks: 3}
+    discriminator: {ndf: 32, n_layers: 3}
+  aot:                          # the paper's AOT-GAN is dim 256, n_blocks 8
+    generator: {dim: 64, n_blocks: 4}
+    discriminator: {ndf: 32, n_layers: 3}
+
+evaluate_images:                # image metrics on the test shards, learned models and these
+  classical: [biharmonic, telea, ns]
 
 run:                            # machine settings: no stage lists these, so changing them re-runs nothing
   workers: 2

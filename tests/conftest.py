@@ -21,6 +21,8 @@ TINY = {
     "patches.image_size": 48,
     "patches.fps_seeds": [2, 5],
     "patches.contact_sheet": 4,
+    "augment.mask_variants": 1,
+    "augment.shard_size": 100,
     "run.workers": 1,
 }
 
@@ -82,3 +84,47 @@ def shared_meshes():
     if not SHARED.is_dir():
         pytest.skip("../shared/meshes is absent")
     return SHARED
+
+
+AUG = dict(variants=["id", "r90", "r180", "r270", "fliph", "flipv"], mask_variants=2,
+           min_coverage=0.05, max_tries=20, augment_splits=["train", "val"], shard_size=50)
+
+
+@pytest.fixture(scope="session")
+def patch_dir(tmp_path_factory):
+    """A patches-stage folder with 5 models in three splits (32 px images, FPS k=2 and 5)."""
+    from srcurvann.core.atomic import write_bytes
+    from srcurvann.dataset.patches import index_bytes, mesh_patches
+    from srcurvann.images.render import png_bytes
+
+    root = tmp_path_factory.mktemp("patches")
+    for sub in ("curv", "mask", "valid"):
+        (root / sub).mkdir()
+    rows = []
+    shapes = [icosphere(3), torus(n_major=32, n_minor=12)]
+    for i, split in enumerate(["train", "train", "train", "val", "test"]):
+        V, F = shapes[(i + 1) % 2]              # the test model is the torus: curvature varies
+        images, _ = mesh_patches(V / np.ptp(V, 0).max(), F, name=f"m{i}", seed=i, image_size=32,
+                                 margin=2, param="harmonic", fps_seeds=[2, 5],
+                                 sdf=dict(enabled=False, rays=0, cone_angle=0.0, max_clusters=1,
+                                          smoothing=0.0),
+                                 min_faces=20, min_faces_fraction=0.0, max_split_depth=8,
+                                 curvature=dict(transform="arctan", scale=8.0),
+                                 masks=dict(center_sigma=0.25, min_fraction=0.1, max_fraction=0.3))
+        for row, rgb, mask, valid in images:
+            for sub, arr in (("curv", rgb), ("mask", mask), ("valid", valid)):
+                write_bytes(root / sub / f"{row['key']}.png", png_bytes(arr))
+            rows.append(row | {"split": split})
+    write_bytes(root / "index.parquet", index_bytes(rows))
+    return root
+
+
+@pytest.fixture(scope="session")
+def shard_dir(patch_dir, tmp_path_factory):
+    from srcurvann.dataset.augment import augment_dataset
+
+    out = tmp_path_factory.mktemp("shards") / "shards"
+    augment_dataset(patch_dir, out, seed=0, augment=AUG, workers=1)
+    return out
+
+

@@ -6,7 +6,7 @@ import numpy as np
 from srcurvann.cli import main as cli_main
 from srcurvann.mesh import topology as topo
 from srcurvann.mesh.io import load_mesh
-from stages import generate, patches, perforate, select
+from stages import augment, generate, patches, perforate, select
 from conftest import tree_digest
 from srcurvann.dataset.patches import read_index
 
@@ -19,6 +19,7 @@ def run_pipeline(root, params):
     assert perforate.main(["--src", str(root / "selected"), "--out", str(root / "perforated"), *p]) == 0
     assert patches.main(["--src", str(root / "selected"), "--out", str(root / "patches"),
                          "--reports", str(root / "reports"), *p]) == 0
+    assert augment.main(["--src", str(root / "patches"), "--out", str(root / "shards"), *p]) == 0
 
 
 def test_tiny_pipeline_outputs_and_byte_identical_rerun(tmp_path, tiny_params):
@@ -50,7 +51,9 @@ def test_tiny_pipeline_outputs_and_byte_identical_rerun(tmp_path, tiny_params):
         for sub in ("curv", "mask", "valid"):
             assert (a / "patches" / sub / f"{key}.png").is_file()
     assert (a / "reports" / "contact.png").stat().st_size > 1000
-    for sub in ("synthetic", "selected", "perforated", "patches", "reports"):
+    stats = json.loads((a / "shards" / "stats.json").read_text())
+    assert sum(s["patches"] for s in stats["splits"].values()) == len(idx)
+    for sub in ("synthetic", "selected", "perforated", "patches", "shards", "reports"):
         assert tree_digest(a / sub) == tree_digest(tmp_path / "b" / sub), sub
 
 

@@ -1,6 +1,6 @@
 """The ``srcurvann`` console script.
 
-``srcurvann generate|select|perforate|patches [--opt PATH] [key=value ...]`` runs a pipeline stage exactly
+``srcurvann generate|select|perforate|patches|augment|train|evaluate_images [--opt PATH] [key=value ...]`` runs a pipeline stage exactly
 as ``dvc repro`` does (same params, same library call); ``srcurvann check FILE ...`` says for each
 mesh file whether ``select`` would accept it, and why not.
 """

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
@@ -20,6 +20,7 @@ class Stage:
     help: str
     paths: dict            # option name -> default path (None: taken from params)
     run: Callable          # run(paths: dict[str, Path], cfg) -> int exit code
+    options: dict = field(default_factory=dict)   # other string options -> default
 
 
 def _generate(p, cfg):
@@ -62,6 +63,57 @@ def _patches(p, cfg):
     return 0 if rows else 1
 
 
+def _augment(p, cfg):
+    from srcurvann.dataset.augment import augment_dataset
+
+    stats = augment_dataset(p["src"], p["out"], seed=cfg.seed, augment=to_kwargs(cfg.augment),
+                            workers=cfg.run.workers, scheduler=cfg.run.scheduler)
+    return 0 if stats["splits"] else 1
+
+
+def _train(p, cfg):
+    from srcurvann.inpaint.nets import ARCHS
+    from srcurvann.inpaint.train import CheckpointError, train
+
+    arch = p["arch"]
+    if arch not in ARCHS:
+        print(f"train: unknown architecture '{arch}' (expected one of {tuple(ARCHS)})",
+              file=sys.stderr)
+        return 2
+    out = p["out"] or Path("models") / arch                 # defaults follow the architecture
+    logs = p["logs"] or Path("metrics") / "train" / arch
+    try:
+        s = train(arch, p["shards"], out, cfg=to_kwargs(cfg.train), seed=cfg.seed, log_dir=logs,
+                  skip_corrupt=cfg.data.skip_corrupt)
+    except CheckpointError as exc:
+        print(f"train: {exc}", file=sys.stderr)
+        return 2
+    print(f"train {arch}: {s['step']} steps, {s['images_per_s']:.1f} images/s on {s['device']}, "
+          f"val L1 (hole) {s.get('val_l1_hole', float('nan')):.4f}", file=sys.stderr)
+    return 0
+
+
+def _evaluate_images(p, cfg):
+    from srcurvann.core.atomic import write_json, write_text
+    from srcurvann.inpaint import get_inpainter
+    from srcurvann.inpaint.evaluate import evaluate_methods, load_test_samples, markdown_table
+
+    samples = load_test_samples(p["shards"])
+    if not samples:
+        print(f"evaluate_images: no test samples in {p['shards']}", file=sys.stderr)
+        return 1
+    methods = {}
+    for arch in cfg.train.archs:
+        methods[arch] = get_inpainter(arch, checkpoint=Path(p["models"]) / arch / "model.pt")
+    for name in cfg.evaluate_images.classical:
+        methods[name] = get_inpainter(name)
+    res = evaluate_methods(samples, methods)
+    write_json(p["out"], {"test_samples": len(samples), "methods": res})
+    write_text(p["report"], markdown_table(res))
+    print(markdown_table(res), file=sys.stderr)
+    return 0
+
+
 STAGES = {
     "generate": Stage("write the procedural default data set (data.synthetic)",
                       {"out": "data/synthetic"}, _generate),
@@ -72,6 +124,15 @@ STAGES = {
     "patches": Stage("segment, parametrize and render curvature images with hole masks",
                      {"src": "data/selected", "out": "data/patches", "reports": "reports/patches"},
                      _patches),
+    "augment": Stage("augment patch images into WebDataset shards split by model",
+                     {"src": "data/patches", "out": "data/shards"}, _augment),
+    "train": Stage("train (or fine-tune) one inpainting architecture on the shards",
+                   {"shards": "data/shards", "out": None, "logs": None}, _train,
+                   {"arch": "lama"}),
+    "evaluate_images": Stage("image metrics of the trained and classical inpainters on the test shards",
+                             {"shards": "data/shards", "models": "models",
+                              "out": "metrics/inpainting.json", "report": "reports/inpainting.md"},
+                             _evaluate_images),
 }
 
 
@@ -79,7 +140,9 @@ def add_stage_arguments(parser: argparse.ArgumentParser, name: str) -> None:
     """The options every run of stage ``name`` takes: its paths, ``--params`` and overrides."""
     for opt, default in STAGES[name].paths.items():
         parser.add_argument(f"--{opt}", type=Path, default=None if default is None else Path(default),
-                            help=f"default: {default if default is not None else 'from params'}")
+                            help=f"default: {default if default is not None else 'from params or the architecture'}")
+    for opt, default in STAGES[name].options.items():
+        parser.add_argument(f"--{opt}", default=default, help=f"default: {default}")
     parser.add_argument("--params", type=Path, default=Path("params.yaml"))
     parser.add_argument("overrides", nargs="*", metavar="key=value",
                         help="params overrides, e.g. perforate.max_fraction=0.05")
@@ -92,7 +155,7 @@ def run_stage(name: str, args: argparse.Namespace) -> int:
     except ConfigError as exc:
         print(f"{name}: {exc}", file=sys.stderr)
         return 2
-    paths = {opt: getattr(args, opt) for opt in STAGES[name].paths}
+    paths = {opt: getattr(args, opt) for opt in (*STAGES[name].paths, *STAGES[name].options)}
     return STAGES[name].run(paths, cfg)
 
 

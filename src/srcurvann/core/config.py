@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import List, Optional
+from typing import Any, Dict, List, Optional
 
 from omegaconf import MISSING, DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
@@ -33,6 +33,7 @@ class SyntheticConfig:
 @dataclass
 class DataConfig:
     source: str = MISSING
+    skip_corrupt: bool = MISSING
     synthetic: SyntheticConfig = field(default_factory=SyntheticConfig)
 
 
@@ -99,6 +100,60 @@ class MasksConfig:
 
 
 @dataclass
+class AugmentConfig:
+    variants: List[str] = MISSING
+    mask_variants: int = MISSING
+    min_coverage: float = MISSING
+    max_tries: int = MISSING
+    augment_splits: List[str] = MISSING
+    shard_size: int = MISSING
+
+
+@dataclass
+class LossConfig:
+    l1_hole: float = MISSING
+    l1_known: float = MISSING
+    adv: float = MISSING
+    fm: float = MISSING
+    r1: float = MISSING
+    perceptual: float = MISSING
+
+
+@dataclass
+class ArchSizeConfig:
+    generator: Dict[str, Any] = MISSING
+    discriminator: Dict[str, Any] = MISSING
+
+
+@dataclass
+class TrainConfig:
+    archs: List[str] = MISSING
+    steps: int = MISSING
+    batch_size: int = MISSING
+    lr: float = MISSING
+    lr_d: float = MISSING
+    betas: List[float] = MISSING
+    loss: LossConfig = field(default_factory=LossConfig)
+    perceptual_weights: Optional[str] = MISSING
+    workers: int = MISSING
+    shuffle_buffer: int = MISSING
+    log_every: int = MISSING
+    eval_every: int = MISSING
+    eval_batches: int = MISSING
+    ckpt_every: int = MISSING
+    init_from: Optional[str] = MISSING
+    resume: bool = MISSING
+    amp: bool = MISSING
+    lama: ArchSizeConfig = field(default_factory=ArchSizeConfig)
+    aot: ArchSizeConfig = field(default_factory=ArchSizeConfig)
+
+
+@dataclass
+class EvaluateImagesConfig:
+    classical: List[str] = MISSING
+
+
+@dataclass
 class RunConfig:
     workers: int = MISSING
     scheduler: Optional[str] = MISSING
@@ -114,6 +169,9 @@ class Params:
     curvature: CurvatureConfig = field(default_factory=CurvatureConfig)
     patches: PatchesConfig = field(default_factory=PatchesConfig)
     masks: MasksConfig = field(default_factory=MasksConfig)
+    augment: AugmentConfig = field(default_factory=AugmentConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)
+    evaluate_images: EvaluateImagesConfig = field(default_factory=EvaluateImagesConfig)
     run: RunConfig = field(default_factory=RunConfig)
 
 

@@ -1,0 +1,201 @@
+"""Streaming the shard set: :class:`ShardDataset`, a webdataset pipeline behind a torch
+``IterableDataset``, used by training and evaluation.
+
+Each item is a dict of tensors: ``image`` (3,H,W) float in [0, 1], ``mask`` (1,H,W) float, 1 =
+hole, ``valid`` (1,H,W) float, 1 = inside the patch, plus ``key`` and the sample's ``meta`` dict.
+
+- **Splitting**: shards are dealt to the DDP ranks (``torch.distributed`` when initialized) times
+  DataLoader workers, ``shards[i::n]``, so every sample is read once per epoch (with fewer shards
+  than consumers, samples are dealt instead).
+- **Determinism**: for a given ``seed`` and epoch (``set_epoch``) the shard order and the shuffle
+  buffer's draws are fixed, so a DataLoader with a fixed worker count yields the same sequence.
+- **Integrity**: every sample must have its four members, and every shard must hold the number of
+  samples ``stats.json`` records for it. A corrupt or truncated shard raises
+  :class:`CorruptShardError` naming it; with ``skip_corrupt`` it is skipped with a warning
+  instead (its samples already yielded stay yielded: shards are streamed).
+"""
+from __future__ import annotations
+
+import io
+import json
+import random
+import tarfile
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+MEMBERS = ("curv.png", "mask.png", "valid.png", "json")
+
+
+class CorruptShardError(RuntimeError):
+    """A shard that cannot be read completely; the message names the file and the reason."""
+
+    def __init__(self, path, reason: str):
+        self.path, self.reason = str(path), reason
+        super().__init__(f"{path}: corrupt shard: {reason}")
+
+
+def read_stats(root) -> dict:
+    path = Path(root) / "stats.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no stats.json; is {root} the output of the augment stage?")
+    return json.loads(path.read_text())
+
+
+def _decode_png(data: bytes) -> np.ndarray:
+    from PIL import Image
+
+    with Image.open(io.BytesIO(data)) as im:
+        im.load()
+        return np.asarray(im)
+
+
+def iter_shard(path, expected: int | None = None):
+    """Yield ``(key, {suffix: bytes})`` samples of one tar, checking completeness."""
+    from webdataset import tariterators
+
+    n = 0
+    try:
+        with open(path, "rb") as fh:
+            files = ({**f, "__url__": str(path)} for f in tariterators.tar_file_iterator(fh))
+            for sample in tariterators.group_by_keys(files):
+                missing = [m for m in MEMBERS if m not in sample]
+                if missing:
+                    raise CorruptShardError(path, f"sample {sample.get('__key__')} lacks {missing}")
+                n += 1
+                yield sample["__key__"], sample
+    except CorruptShardError:
+        raise
+    except (tarfile.TarError, OSError, EOFError, ValueError) as exc:
+        raise CorruptShardError(path, f"{type(exc).__name__}: {exc} (after {n} samples)") from exc
+    if expected is not None and n != expected:
+        raise CorruptShardError(path, f"{n} samples read, stats.json records {expected} (truncated?)")
+
+
+def to_tensors(key: str, sample: dict) -> dict:
+    """Decode one raw sample into the tensors described in the module notes."""
+    import torch
+
+    curv = _decode_png(sample["curv.png"])
+    mask = _decode_png(sample["mask.png"])
+    valid = _decode_png(sample["valid.png"])
+    return {
+        "image": torch.from_numpy(np.ascontiguousarray(curv.transpose(2, 0, 1))).float() / 255.0,
+        "mask": torch.from_numpy((mask > 127)[None].astype(np.float32)),
+        "valid": torch.from_numpy((valid > 127)[None].astype(np.float32)),
+        "key": key,
+        "meta": json.loads(sample["json"]),
+    }
+
+
+def _rank_world():
+    import torch.distributed as dist
+
+    if dist.is_available() and dist.is_initialized():
+        return dist.get_rank(), dist.get_world_size()
+    return 0, 1
+
+
+try:
+    from torch.utils.data import IterableDataset as _Base
+except ImportError:  # the data stages run without torch; only the loader needs it
+    _Base = object
+
+
+class ShardDataset(_Base):
+    """The samples of one split of a shard set (see module notes).
+
+    Parameters
+    ----------
+    root : path-like
+        The augment output (``stats.json`` and ``SPLIT-*.tar``).
+    split : str
+    shuffle_buffer : int
+        0 reads in shard order; otherwise a reservoir of this many samples.
+    seed : int
+    skip_corrupt : bool
+        Skip (with a warning) instead of raising on a corrupt shard.
+    """
+
+    def __init__(self, root, split: str, *, shuffle_buffer: int = 0, seed: int = 0,
+                 skip_corrupt: bool = False):
+        self.root = Path(root)
+        stats = read_stats(self.root)
+        if split not in stats["splits"]:
+            raise KeyError(f"{self.root}: no split '{split}' (has {sorted(stats['splits'])})")
+        self.shards = dict(sorted(stats["splits"][split]["shards"].items()))
+        self.split, self.shuffle_buffer, self.seed = split, shuffle_buffer, seed
+        self.skip_corrupt = skip_corrupt
+        self.epoch = 0
+
+    def __len__(self):
+        return sum(self.shards.values())
+
+    def set_epoch(self, epoch: int) -> None:
+        self.epoch = int(epoch)
+
+    def _my_shards(self):
+        """This consumer's shards and sample stride: ``(names, stride, offset, who)``.
+
+        Shards are dealt ``shards[i::n]`` over the ``n`` = ranks x workers consumers; with fewer
+        shards than consumers every consumer reads all shards and keeps every ``n``-th sample
+        instead, so no rank ever runs dry.
+        """
+        import torch.utils.data as tud
+
+        names = list(self.shards)
+        random.Random(f"{self.seed}:{self.epoch}:shards").shuffle(names)
+        rank, world = _rank_world()
+        info = tud.get_worker_info()
+        wid, nw = (0, 1) if info is None else (info.id, info.num_workers)
+        n, me = world * nw, rank * nw + wid
+        who = f"{rank}:{wid}"
+        if len(names) >= n:
+            return names[me::n], 1, 0, who
+        return names, n, me, who
+
+    def _raw(self, names, stride=1, offset=0):
+        i = 0
+        for name in names:
+            try:
+                for item in iter_shard(self.root / name, self.shards[name]):
+                    if i % stride == offset:
+                        yield item
+                    i += 1
+            except CorruptShardError as exc:
+                if not self.skip_corrupt:
+                    raise
+                warnings.warn(f"skipping {exc}", RuntimeWarning, stacklevel=2)
+
+    def __iter__(self):
+        names, stride, offset, who = self._my_shards()
+        raw = self._raw(names, stride, offset)
+        if self.shuffle_buffer > 1:
+            raw = _shuffle(raw, self.shuffle_buffer, random.Random(f"{self.seed}:{self.epoch}:{who}"))
+        for key, sample in raw:
+            yield to_tensors(key, sample)
+
+
+def _shuffle(it, size: int, rng: random.Random):
+    """Reservoir shuffle: fill ``size`` items, then emit a random one per new item."""
+    buf = []
+    for x in it:
+        if len(buf) < size:
+            buf.append(x)
+            continue
+        i = rng.randrange(size)
+        buf[i], x = x, buf[i]
+        yield x
+    rng.shuffle(buf)
+    yield from buf
+
+
+def collate(batch):
+    """Stack tensors, keep keys and meta as lists (for ``DataLoader(collate_fn=collate)``)."""
+    import torch
+
+    return {"image": torch.stack([b["image"] for b in batch]),
+            "mask": torch.stack([b["mask"] for b in batch]),
+            "valid": torch.stack([b["valid"] for b in batch]),
+            "key": [b["key"] for b in batch], "meta": [b["meta"] for b in batch]}

@@ -1,0 +1,3 @@
+"""Image inpainters behind one interface (:mod:`srcurvann.inpaint.base`): learned networks
+(:mod:`.nets`) and classical methods (:mod:`.classical`), selected by name."""
+from srcurvann.inpaint.base import Inpainter, available, get_inpainter  # noqa: F401

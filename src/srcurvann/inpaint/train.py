@@ -1,0 +1,375 @@
+"""Training (or fine-tuning) one inpainting architecture on the shard set.
+
+One loop for every architecture: per step, one discriminator update then one generator update
+on a batch of (curvature image, hole mask, validity) from :class:`srcurvann.data.ShardDataset`.
+
+Generator loss: ``l1_hole * L1(hole) + l1_known * L1(known)`` (inside the patch; outside pixels
+are background and are never inpainted), plus ``adv`` times the adversarial term, plus for
+``ns_r1`` ``fm`` times feature matching, plus ``perceptual`` times a VGG-19 perceptual loss when
+``perceptual_weights`` names a weights file (nothing is downloaded; without it the term is off and
+the log says so). Discriminators see full images; the generated image is the composite.
+
+Devices: CUDA with AMP (float16 autocast and a GradScaler) when available, CPU otherwise. Under
+``torchrun`` (``WORLD_SIZE`` > 1) the models are wrapped in DDP (NCCL on CUDA, gloo on CPU), each
+rank reads its own part of the stream, rank 0 writes checkpoints and logs.
+
+Checkpoints (``OUT/checkpoint.pt``, atomic): both networks, both optimizers, the scaler, the step,
+the data position (epoch, batch in epoch) and the RNG states, with a fingerprint of the training
+config. ``resume`` continues from it when the fingerprint matches (a changed config starts over,
+saying so); the data stream is fast-forwarded to the saved position, so a resumed run reproduces an
+uninterrupted one. ``init_from`` loads generator (and, when present, discriminator) weights with
+strict keys before step 0: fine-tuning from a user's checkpoint. The inference file
+``OUT/model.pt`` holds the generator only (architecture name, kwargs, state dict).
+"""
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import random
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from srcurvann.core.atomic import write_bytes, write_json
+from srcurvann.data import ShardDataset, collate
+from srcurvann.inpaint.nets import build
+from srcurvann.inpaint.nets.aot import gaussian_blur
+from srcurvann.inpaint.nets.common import (VGGPerceptual, down_mask, feature_matching, masked_l1,
+                                           net_input, r1_penalty)
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that does not fit the model; the message names the file and the keys."""
+
+
+def _save(path, obj) -> None:
+    buf = io.BytesIO()
+    torch.save(obj, buf)
+    write_bytes(path, buf.getvalue())
+
+
+def fingerprint(cfg: dict) -> str:
+    keep = {k: v for k, v in cfg.items()
+            if k not in ("resume", "steps", "log_every", "eval_every", "eval_batches", "ckpt_every")}
+    return hashlib.sha256(json.dumps(keep, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def load_state(module, state: dict, path, what: str) -> None:
+    """``load_state_dict(strict=True)`` with an error naming the file and the mismatched keys."""
+    try:
+        module.load_state_dict(state, strict=True)
+    except RuntimeError as exc:
+        own, theirs = set(module.state_dict()), set(state)
+        miss, extra = sorted(own - theirs)[:5], sorted(theirs - own)[:5]
+        raise CheckpointError(f"{path}: {what} does not match this architecture: missing keys "
+                              f"{miss}, unexpected keys {extra}; "
+                              f"{str(exc).splitlines()[-1].strip()[:300]}") from exc
+
+
+def _unwrap(m):
+    return m.module if hasattr(m, "module") else m
+
+
+def _dist():
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    if world <= 1:
+        return 0, 1, False
+    import torch.distributed as dist
+
+    if not dist.is_initialized():
+        dist.init_process_group("nccl" if torch.cuda.is_available() else "gloo")
+    return dist.get_rank(), dist.get_world_size(), True
+
+
+def _device(rank: int):
+    if torch.cuda.is_available():
+        dev = torch.device("cuda", rank % torch.cuda.device_count())
+        torch.cuda.set_device(dev)
+        return dev
+    return torch.device("cpu")
+
+
+class Batches:
+    """Endless batches over epochs with a known position ``(epoch, index)``."""
+
+    def __init__(self, dataset, batch_size, workers, seed):
+        self.ds, self.bs, self.workers = dataset, batch_size, workers
+        self.epoch, self.index, self._it = 0, 0, None
+
+    def _start(self):
+        self.ds.set_epoch(self.epoch)
+        dl = torch.utils.data.DataLoader(self.ds, batch_size=self.bs, num_workers=self.workers,
+                                         collate_fn=collate, drop_last=True,
+                                         persistent_workers=False)
+        self._it = iter(dl)
+
+    def seek(self, epoch: int, index: int):
+        self.epoch, self.index = epoch, 0
+        self._start()
+        for _ in range(index):
+            next(self._it)
+            self.index += 1
+
+    def __next__(self):
+        if self._it is None:
+            self._start()
+        for _ in range(2):
+            try:
+                b = next(self._it)
+                self.index += 1
+                return b
+            except StopIteration:
+                self.epoch, self.index = self.epoch + 1, 0
+                self._start()
+        raise RuntimeError("the training split yields fewer samples than one batch")
+
+
+def _rng_state():
+    """RNG states as tensors and plain lists, so ``torch.load(weights_only=True)`` reads them."""
+    kind, keys, pos, has_gauss, gauss = np.random.get_state()
+    version, state, pgauss = random.getstate()
+    return {"torch": torch.get_rng_state(),
+            "numpy": [kind, torch.from_numpy(keys.astype(np.int64)), int(pos), int(has_gauss),
+                      float(gauss)],
+            "python": [version, list(state), pgauss],
+            "cuda": torch.cuda.get_rng_state_all() if torch.cuda.is_available() else []}
+
+
+def _set_rng_state(s):
+    torch.set_rng_state(s["torch"])
+    kind, keys, pos, has_gauss, gauss = s["numpy"]
+    np.random.set_state((kind, keys.numpy().astype(np.uint32), pos, has_gauss, gauss))
+    version, state, pgauss = s["python"]
+    random.setstate((version, tuple(state), pgauss))
+    if s["cuda"] and torch.cuda.is_available():
+        torch.cuda.set_rng_state_all(s["cuda"])
+
+
+def adversarial_losses(scheme, D, real, fake, mask, *, r1: float):
+    """The discriminator's loss on one batch; ``fake`` is the composite."""
+    # one discriminator call on [real; fake]: DDP expects one forward per backward
+    n = real.shape[0]
+    if scheme == "ns_r1":
+        real = real.detach().requires_grad_(r1 > 0)
+        logits, feats = D(torch.cat([real, fake.detach()]))
+        rl, fl = logits[:n], logits[n:]
+        m = down_mask(mask, fl.shape[-2:])
+        d_loss = F.softplus(-rl).mean() + (m * F.softplus(fl) + (1 - m) * F.softplus(-fl)).mean()
+        if r1 > 0:
+            d_loss = d_loss + r1 * r1_penalty(rl, real)
+        return d_loss
+    if scheme == "smgan":
+        logits, feats = D(torch.cat([real.detach(), fake.detach()]))
+        rl, fl = logits[:n], logits[n:]
+        target = down_mask(gaussian_blur(mask, 2.0), fl.shape[-2:])
+        d_loss = F.mse_loss(rl, torch.zeros_like(rl)) + F.mse_loss(fl, target)
+        return d_loss
+    raise ValueError(f"unknown adversarial scheme '{scheme}'")
+
+
+def generator_adversarial(scheme, D, real, fake, mask):
+    """``(adversarial, feature matching)`` terms of the generator loss."""
+    n = real.shape[0]
+    logits, feats = D(torch.cat([real.detach(), fake]))
+    logits = logits[n:]
+    real_feats = [f[:n].detach() for f in feats]
+    feats = [f[n:] for f in feats]
+    m = down_mask(mask, logits.shape[-2:])
+    if scheme == "ns_r1":
+        adv = (m * F.softplus(-logits)).sum() / m.sum().clamp_min(1.0)
+        fm = feature_matching(feats, real_feats)
+        return adv, fm
+    target = down_mask(gaussian_blur(mask, 2.0), logits.shape[-2:])
+    adv = (target * logits.pow(2)).sum() / target.sum().clamp_min(1e-6)
+    return adv, torch.zeros((), device=fake.device)
+
+
+def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_corrupt: bool = False,
+          stop_after: int | None = None) -> dict:
+    """Train ``arch`` on ``shards``; write ``out/model.pt`` and ``out/checkpoint.pt``.
+
+    Parameters
+    ----------
+    cfg : dict
+        The ``train`` params section (see ``params.yaml``): ``steps``, ``batch_size``, ``lr``,
+        ``betas``, loss weights, ``workers``, ``shuffle_buffer``, ``eval_every``,
+        ``eval_batches``, ``ckpt_every``, ``init_from``, ``resume``, ``amp``, the per-architecture
+        size overrides under ``cfg[arch]``.
+    stop_after : int, optional
+        Stop (after checkpointing) at this step without finishing: used by tests to simulate an
+        interruption.
+
+    Returns
+    -------
+    summary : dict with the final step, losses, validation L1 and throughput.
+    """
+    rank, world, distributed = _dist()
+    dev = _device(rank)
+    out = Path(out)
+    sizes = dict(cfg.get(arch) or {})
+    torch.manual_seed(seed)                  # the same initial weights on every rank
+    G, D, scheme, gkw = build(arch, sizes.get("generator"), sizes.get("discriminator"))
+    torch.manual_seed(seed + 1000 * rank)
+    np.random.seed((seed + 1000 * rank) % 2 ** 32)
+    random.seed(seed + 1000 * rank)
+    G.to(dev)
+    D.to(dev)
+    use_amp = bool(cfg["amp"]) and dev.type == "cuda"
+    optG = torch.optim.Adam(G.parameters(), lr=cfg["lr"], betas=tuple(cfg["betas"]))
+    optD = torch.optim.Adam(D.parameters(), lr=cfg["lr_d"], betas=tuple(cfg["betas"]))
+    scaler = torch.amp.GradScaler("cuda", enabled=use_amp)
+    perceptual = None
+    if cfg.get("perceptual_weights"):
+        perceptual = VGGPerceptual(cfg["perceptual_weights"]).to(dev)
+    elif rank == 0 and cfg["loss"]["perceptual"] > 0:
+        print(f"train {arch}: no train.perceptual_weights given, perceptual loss off",
+              file=sys.stderr)
+    fp = fingerprint(cfg | {"arch": arch, "seed": seed, "gkw": gkw})
+    ckpt_path = out / "checkpoint.pt"
+    step, epoch, index = 0, 0, 0
+    if cfg["resume"] and ckpt_path.is_file():
+        ck = torch.load(ckpt_path, map_location=dev, weights_only=True)
+        if ck.get("fingerprint") != fp:
+            if rank == 0:
+                print(f"train {arch}: {ckpt_path} was made with another config; starting over",
+                      file=sys.stderr)
+        else:
+            load_state(G, ck["G"], ckpt_path, "generator")
+            load_state(D, ck["D"], ckpt_path, "discriminator")
+            optG.load_state_dict(ck["optG"])
+            optD.load_state_dict(ck["optD"])
+            scaler.load_state_dict(ck["scaler"])
+            step, epoch, index = ck["step"], ck["epoch"], ck["index"]
+            _set_rng_state(ck["rng"])
+            if rank == 0:
+                print(f"train {arch}: resumed from {ckpt_path} at step {step}", file=sys.stderr)
+    elif cfg.get("init_from"):
+        src = Path(cfg["init_from"])
+        if not src.is_file():
+            raise CheckpointError(f"{src}: train.init_from names no file")
+        ck = torch.load(src, map_location=dev, weights_only=True)
+        if "G" in ck or "state_dict" in ck:
+            load_state(G, ck.get("G", ck.get("state_dict")), src, "generator")
+            if "D" in ck:
+                load_state(D, ck["D"], src, "discriminator")
+        else:
+            load_state(G, ck, src, "generator")
+        if rank == 0:
+            print(f"train {arch}: initialized from {src}", file=sys.stderr)
+    if distributed:
+        from torch.nn.parallel import DistributedDataParallel as DDP
+
+        ids = [dev.index] if dev.type == "cuda" else None
+        G = DDP(G, device_ids=ids)
+        D = DDP(D, device_ids=ids)
+
+    ds = ShardDataset(shards, "train", shuffle_buffer=cfg["shuffle_buffer"], seed=seed,
+                      skip_corrupt=skip_corrupt)
+    batches = Batches(ds, cfg["batch_size"], cfg["workers"], seed)
+    batches.seek(epoch, index)
+    live = None
+    if rank == 0 and log_dir is not None:
+        from dvclive import Live
+
+        live = Live(dir=str(log_dir), resume=step > 0, save_dvc_exp=False, dvcyaml=False)
+    w = cfg["loss"]
+    ac = (lambda: torch.autocast("cuda", dtype=torch.float16)) if use_amp else \
+        (lambda: torch.autocast("cpu", enabled=False))
+    G.train()
+    D.train()
+    t0, seen, summary = time.perf_counter(), 0, {}
+    while step < cfg["steps"]:
+        b = next(batches)
+        img, mask, valid = (b[k].to(dev, non_blocking=True) for k in ("image", "mask", "valid"))
+        with ac():
+            pred = G(net_input(img, mask))
+        pred = pred.float()
+        comp = pred * mask + img * (1 - mask)
+        # discriminator
+        with ac():
+            d_loss = adversarial_losses(scheme, D, img, comp, mask, r1=w["r1"])
+        optD.zero_grad(set_to_none=True)
+        scaler.scale(d_loss).backward()
+        scaler.step(optD)
+        # generator
+        with ac():
+            l1 = masked_l1(pred, img, mask, valid, hole=w["l1_hole"], known=w["l1_known"])
+            adv, fm = generator_adversarial(scheme, D, img, comp, mask)
+            g_loss = l1 + w["adv"] * adv + w["fm"] * fm
+            if perceptual is not None:
+                g_loss = g_loss + w["perceptual"] * perceptual(pred, img)
+        optG.zero_grad(set_to_none=True)
+        scaler.scale(g_loss).backward()
+        scaler.step(optG)
+        scaler.update()
+        step += 1
+        seen += img.shape[0] * world
+        summary = {"step": step, "g_loss": g_loss.item(), "d_loss": d_loss.item(), "l1": l1.item(),
+                   "adv": adv.item()}
+        if live is not None and (step % cfg["log_every"] == 0 or step == cfg["steps"]):
+            for k in ("g_loss", "d_loss", "l1", "adv"):
+                live.log_metric(f"train/{k}", summary[k])
+        if cfg["eval_every"] and (step % cfg["eval_every"] == 0 or step == cfg["steps"]):
+            val = evaluate_l1(_unwrap(G), shards, dev, batches=cfg["eval_batches"],
+                              batch_size=cfg["batch_size"], live=live, step=step)
+            summary["val_l1_hole"] = val
+            if live is not None:
+                live.log_metric("val/l1_hole", val)
+            G.train()
+        if live is not None and (step % cfg["log_every"] == 0 or step == cfg["steps"]):
+            live.next_step()
+        if rank == 0 and (step % cfg["ckpt_every"] == 0 or step == cfg["steps"] or step == stop_after):
+            _save(ckpt_path, {"G": _unwrap(G).state_dict(), "D": _unwrap(D).state_dict(),
+                              "optG": optG.state_dict(), "optD": optD.state_dict(),
+                              "scaler": scaler.state_dict(), "step": step, "epoch": batches.epoch,
+                              "index": batches.index, "rng": _rng_state(), "fingerprint": fp,
+                              "arch": arch})
+        if stop_after is not None and step >= stop_after:
+            break
+    elapsed = time.perf_counter() - t0
+    summary["images_per_s"] = seen / max(elapsed, 1e-9)
+    summary["device"] = str(dev)
+    summary["world"] = world
+    if rank == 0 and (stop_after is None or step >= cfg["steps"]):
+        _save(out / "model.pt", {"arch": arch, "generator": gkw, "state_dict": _unwrap(G).state_dict(),
+                                 "step": step})
+        write_json(out / "summary.json", {k: (round(v, 6) if isinstance(v, float) else v)
+                                          for k, v in summary.items()})
+    if live is not None:
+        live.end()
+    if distributed:
+        import torch.distributed as dist
+
+        dist.barrier()
+    return summary
+
+
+@torch.no_grad()
+def evaluate_l1(G, shards, dev, *, batches: int, batch_size: int, live=None, step: int = 0):
+    """Mean hole-region L1 of the composite on the first ``batches`` validation batches; logs a
+    few (input, prediction, truth) triptychs to dvclive."""
+    G.eval()
+    ds = ShardDataset(shards, "val")
+    dl = torch.utils.data.DataLoader(ds, batch_size=batch_size, collate_fn=collate)
+    tot, n = 0.0, 0.0
+    for i, b in enumerate(dl):
+        if i >= batches:
+            break
+        img, mask, valid = (b[k].to(dev) for k in ("image", "mask", "valid"))
+        pred = G(net_input(img, mask)).float()
+        hole = mask * valid
+        tot += float((hole * (pred - img).abs()).sum() / 3.0)
+        n += float(hole.sum())
+        if i == 0 and live is not None:
+            k = min(4, img.shape[0])
+            comp = pred * mask + img * (1 - mask)
+            rows = torch.cat([img * (1 - mask) + mask, comp, img], 3)[:k]    # (k,3,H,3W)
+            grid = torch.cat(list(rows), 1).permute(1, 2, 0).clamp(0, 1).cpu().numpy()
+            live.log_image(f"val/step{step:06d}.png", (grid * 255).astype(np.uint8))
+    return tot / max(n, 1.0)

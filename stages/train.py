@@ -1,0 +1,10 @@
+"""Pipeline stage train (see srcurvann.pipeline.STAGES)."""
+from srcurvann.pipeline import stage_main
+
+
+def main(argv=None):
+    return stage_main("train", argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,163 @@
+"""Inpainting architectures, the Inpainter interface, training, resumption, DDP and metrics."""
+import os
+import socket
+
+import numpy as np
+import pytest
+import torch
+
+from srcurvann.images.colormap import curvature_to_color
+from srcurvann.inpaint import available, get_inpainter
+from srcurvann.inpaint.evaluate import evaluate_methods, image_metrics, load_test_samples
+from srcurvann.inpaint.nets import ARCHS, build
+from srcurvann.inpaint.nets.common import net_input
+from srcurvann.inpaint.train import CheckpointError, train
+
+TINY_SIZES = {"lama": {"generator": {"ngf": 8, "n_down": 2, "n_blocks": 1},
+                       "discriminator": {"ndf": 8, "n_layers": 2}},
+              "aot": {"generator": {"dim": 16, "n_blocks": 1},
+                      "discriminator": {"ndf": 8, "n_layers": 2}}}
+
+
+def tiny_cfg(**kw):
+    cfg = dict(archs=list(ARCHS), steps=4, batch_size=4, lr=1e-3, lr_d=1e-4, betas=[0.5, 0.999],
+               loss=dict(l1_hole=1.0, l1_known=0.1, adv=0.01, fm=1.0, r1=0.001, perceptual=0.0),
+               perceptual_weights=None, workers=0, shuffle_buffer=20, log_every=1, eval_every=2,
+               eval_batches=1, ckpt_every=2, init_from=None, resume=True, amp=True, **TINY_SIZES)
+    cfg.update(kw)
+    return cfg
+
+
+@pytest.mark.parametrize("arch", sorted(ARCHS))
+def test_architectures_output_images_in_range(arch):
+    G, D, _, _ = build(arch, **TINY_SIZES[arch])
+    x = torch.rand(2, 3, 64, 64)
+    m = (torch.rand(2, 1, 64, 64) > 0.7).float()
+    y = G(net_input(x, m))
+    assert y.shape == (2, 3, 64, 64)
+    assert float(y.detach().min()) >= 0 and float(y.detach().max()) <= 1
+    logits, feats = D(y)
+    assert logits.shape[:2] == (2, 1) and len(feats) == 3
+    y.mean().backward()
+    assert all(p.grad is not None for p in G.parameters() if p.requires_grad)
+
+
+def smooth_case(n=48):
+    """A smooth curvature field (a bump) rendered as colors, a centered square hole."""
+    r, c = np.mgrid[0:n, 0:n] / (n - 1.0)
+    H = 30.0 * np.exp(-((r - 0.5) ** 2 + (c - 0.45) ** 2) / 0.08) - 10.0
+    img = curvature_to_color(H, transform="arctan", scale=8.0)
+    mask = np.zeros((n, n), bool)
+    mask[18:30, 18:30] = True
+    return img, mask, np.ones((n, n), bool)
+
+
+@pytest.mark.parametrize("name", ["biharmonic", "telea", "ns"])
+def test_classical_inpainters_reproduce_a_smooth_field_and_keep_known_pixels(name):
+    img, mask, valid = smooth_case()
+    out = get_inpainter(name)(img, mask, valid)
+    assert (out[~mask] == img[~mask]).all()
+    m = image_metrics(out, img, mask, valid, transform="arctan", scale=8.0)
+    assert m["l1_hole"] < {"biharmonic": 0.02, "telea": 0.1, "ns": 0.1}[name], m
+    blank = img.copy()
+    blank[mask] = 0
+    assert image_metrics(blank, img, mask, valid, transform="arctan", scale=8.0)["l1_hole"] > 0.2
+
+
+def test_learned_inpainter_composite_keeps_known_pixels_and_checks_its_file(tmp_path):
+    G, _, _, gkw = build("aot", **TINY_SIZES["aot"])
+    torch.save({"arch": "aot", "generator": gkw, "state_dict": G.state_dict(), "step": 0},
+               tmp_path / "model.pt")
+    inp = get_inpainter("aot", checkpoint=tmp_path / "model.pt")
+    img, mask, valid = smooth_case(32)
+    valid[:, :4] = False
+    mask[:, :6] = True                       # a hole reaching outside the patch
+    out = inp(np.stack([img, img]), np.stack([mask, mask]), np.stack([valid, valid]))
+    keep = ~(mask & valid)
+    assert (out[0][keep] == img[keep]).all() and (out[1] == out[0]).all()
+    with pytest.raises(CheckpointError, match="holds a 'aot' model"):
+        get_inpainter("lama", checkpoint=tmp_path / "model.pt")
+    (tmp_path / "junk.pt").write_bytes(b"nope")
+    with pytest.raises(CheckpointError, match="junk.pt"):
+        get_inpainter("aot", checkpoint=tmp_path / "junk.pt")
+    with pytest.raises(ValueError, match="unknown inpainter"):
+        get_inpainter("photoshop")
+    assert {"lama", "aot", "biharmonic", "telea", "ns"} <= set(available())
+
+
+def _state(path):
+    return torch.load(path, map_location="cpu", weights_only=True)["state_dict"]
+
+
+@pytest.mark.parametrize("arch", sorted(ARCHS))
+def test_resume_equals_an_uninterrupted_run(arch, shard_dir, tmp_path):
+    cfg = tiny_cfg(steps=6, ckpt_every=3)
+    train(arch, shard_dir, tmp_path / "a", cfg=cfg, seed=3)
+    train(arch, shard_dir, tmp_path / "b", cfg=cfg, seed=3, stop_after=3)
+    assert not (tmp_path / "b" / "model.pt").exists()
+    assert torch.load(tmp_path / "b" / "checkpoint.pt", weights_only=True)["step"] == 3
+    train(arch, shard_dir, tmp_path / "b", cfg=cfg, seed=3)
+    a, b = _state(tmp_path / "a" / "model.pt"), _state(tmp_path / "b" / "model.pt")
+    assert a.keys() == b.keys()
+    for k in a:
+        assert torch.equal(a[k], b[k]), k
+
+
+def test_init_from_round_trip_and_mismatch(shard_dir, tmp_path):
+    cfg = tiny_cfg(steps=2, eval_every=0)
+    train("lama", shard_dir, tmp_path / "src", cfg=cfg, seed=0)
+    # zero steps from init_from: the saved generator is exactly the loaded one
+    train("lama", shard_dir, tmp_path / "ft", cfg=tiny_cfg(steps=0, resume=False,
+                                                           init_from=str(tmp_path / "src" / "model.pt")),
+          seed=1)
+    a, b = _state(tmp_path / "src" / "model.pt"), _state(tmp_path / "ft" / "model.pt")
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    # the full checkpoint (G and D) works too, and fine-tuning then moves the weights
+    train("lama", shard_dir, tmp_path / "ft2", cfg=tiny_cfg(steps=2, resume=False, eval_every=0,
+          init_from=str(tmp_path / "src" / "checkpoint.pt")), seed=1)
+    c = _state(tmp_path / "ft2" / "model.pt")
+    assert any(not torch.equal(a[k], c[k]) for k in a if a[k].is_floating_point())
+    with pytest.raises(CheckpointError, match="missing keys"):
+        train("aot", shard_dir, tmp_path / "bad", cfg=tiny_cfg(resume=False,
+              init_from=str(tmp_path / "src" / "model.pt")), seed=0)
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _ddp_worker(rank, world, port, shards, out):
+    os.environ.update(WORLD_SIZE=str(world), RANK=str(rank), LOCAL_RANK=str(rank),
+                      MASTER_ADDR="127.0.0.1", MASTER_PORT=str(port))
+    import torch.distributed as dist
+
+    s = train("lama", shards, out, cfg=tiny_cfg(steps=2, eval_every=0), seed=0)
+    torch.save(s, os.path.join(out, f"summary{rank}.pt"))
+    dist.destroy_process_group()
+
+
+def test_ddp_with_two_cpu_processes_completes_steps(shard_dir, tmp_path):
+    import torch.multiprocessing as mp
+
+    mp.spawn(_ddp_worker, args=(2, _free_port(), str(shard_dir), str(tmp_path)), nprocs=2, join=True)
+    s0 = torch.load(tmp_path / "summary0.pt", weights_only=True)
+    s1 = torch.load(tmp_path / "summary1.pt", weights_only=True)
+    assert s0["world"] == s1["world"] == 2 and s0["step"] == s1["step"] == 2
+    assert (tmp_path / "model.pt").is_file()
+
+
+def test_image_evaluation_ranks_the_truth_first(shard_dir, tmp_path):
+    samples = load_test_samples(shard_dir)
+    assert samples and all(s["mask"].any() for s in samples)
+
+    class Oracle:
+        def __call__(self, images, masks, valid):
+            return np.stack([s["curv"] for s in samples[: len(images)]])
+
+    res = evaluate_methods(samples[:4], {"truth": Oracle(), "biharmonic": get_inpainter("biharmonic")})
+    assert res["truth"]["l1_hole"] == 0 and res["truth"]["curv_mae_hole"] == 0
+    assert res["truth"]["ssim"] == pytest.approx(1.0)
+    assert res["biharmonic"]["l1_hole"] > 0
+    assert res["biharmonic"]["fid"].startswith("not computed")
