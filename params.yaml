@@ -100,6 +100,21 @@ train:                          # one model per architecture (dvc.yaml foreach),
 evaluate_images:                # image metrics on the test shards, learned models and these
   classical: [biharmonic, telea, ns]
 
+repair:                         # coarse Liepa fill + curvature-image inpainting + deformation
+  methods: [liepa, oracle, biharmonic, lama, aot, meshfix, spsr, pymeshlab_close_holes]
+  deform: fairing               # fairing (curvature-targeted least squares) or paper (control points)
+  context: 1.0                  # context ring area around a hole, times the hole's area
+  max_rings: 8
+  color_threshold: 30           # paper: control vertex where a channel differs by more than this
+  max_iters: 20                 # paper scheme iterations
+  step: 1.0                     # paper scheme step, times the curvature-to-offset estimate
+  fair_iters: 4                 # fairing: re-linearizations
+  damping: 0.01                 # fairing: Levenberg damping, times the mean normal-matrix diagonal
+  normal_only: true             # fairing: new vertices move along their normals only
+  band_smooth_iters: 0          # Laplacian smoothing of the new vertices next to the original ones
+  max_hole_fraction: 0.25       # holes with more boundary vertices than this share keep the coarse fill
+  time_limit_s: 540             # per mesh and method (the paper allowed 9 minutes)
+
 run:                            # machine settings: no stage lists these, so changing them re-runs nothing
   workers: 2
   scheduler:                    # null: local processes; "local": a Dask LocalCluster; or tcp://host:8786

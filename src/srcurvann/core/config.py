@@ -154,6 +154,23 @@ class EvaluateImagesConfig:
 
 
 @dataclass
+class RepairConfig:
+    methods: List[str] = MISSING
+    deform: str = MISSING
+    context: float = MISSING
+    max_rings: int = MISSING
+    color_threshold: float = MISSING
+    max_iters: int = MISSING
+    step: float = MISSING
+    fair_iters: int = MISSING
+    damping: float = MISSING
+    normal_only: bool = MISSING
+    band_smooth_iters: int = MISSING
+    max_hole_fraction: float = MISSING
+    time_limit_s: float = MISSING
+
+
+@dataclass
 class RunConfig:
     workers: int = MISSING
     scheduler: Optional[str] = MISSING
@@ -172,6 +189,7 @@ class Params:
     augment: AugmentConfig = field(default_factory=AugmentConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
     evaluate_images: EvaluateImagesConfig = field(default_factory=EvaluateImagesConfig)
+    repair: RepairConfig = field(default_factory=RepairConfig)
     run: RunConfig = field(default_factory=RunConfig)
 
 

@@ -36,7 +36,8 @@ def _signed_areas(uv, F):
     return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
 
 
-def parametrize(V, F, *, method: str = "harmonic", size: int = 128, margin: int = 4) -> Parametrization:
+def parametrize(V, F, *, method: str = "harmonic", size: int = 128, margin: int = 4,
+                boundary_start: int | None = None) -> Parametrization:
     """Map a topological disk to image pixel coordinates.
 
     Parameters
@@ -49,6 +50,9 @@ def parametrize(V, F, *, method: str = "harmonic", size: int = 128, margin: int 
         Image side in pixels.
     margin : int
         Pixels left free on each side.
+    boundary_start : int, optional
+        The boundary vertex placed first on the circle (harmonic); two patches sharing their
+        boundary and this vertex then get the same boundary map.
 
     Returns
     -------
@@ -67,6 +71,11 @@ def parametrize(V, F, *, method: str = "harmonic", size: int = 128, margin: int 
     if len(loops) != 1:
         raise ValueError(f"parametrize: a disk has one boundary loop, this patch has {len(loops)}")
     bnd = loops[0]
+    if boundary_start is not None:
+        at = np.flatnonzero(bnd == boundary_start)
+        if len(at) == 0:
+            raise ValueError(f"parametrize: vertex {boundary_start} is not on the boundary")
+        bnd = np.roll(bnd, -int(at[0]))
     if method == "harmonic":
         seg = np.linalg.norm(V[np.roll(bnd, -1)] - V[bnd], axis=1)
         ang = 2 * np.pi * np.r_[0.0, np.cumsum(seg)[:-1]] / seg.sum()

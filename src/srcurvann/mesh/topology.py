@@ -270,3 +270,11 @@ def face_adjacency(F):
     pairs, edges = pairs[keep], edges[keep]
     o = np.lexsort((pairs[:, 1], pairs[:, 0]))
     return pairs[o], edges[o]
+
+
+def rows_in(A, B):
+    """Whether each row of the int array ``A`` occurs among the rows of ``B`` (vectorized)."""
+    A = np.ascontiguousarray(A, dtype=np.int64)
+    B = np.ascontiguousarray(B, dtype=np.int64)
+    view = np.dtype((np.void, A.dtype.itemsize * A.shape[1]))
+    return np.isin(A.view(view).ravel(), B.view(view).ravel())

@@ -1,0 +1,1 @@
+"""Geometric evaluation of repairs against the ground truth."""

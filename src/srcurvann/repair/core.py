@@ -1,0 +1,301 @@
+"""SR-CurvANN repair of one mesh: coarse fill, curvature image per hole, inpainting, deformation.
+
+Per mesh (paper, "Mesh repair"):
+
+1. normalize (bounding-box center and diagonal, as the training meshes were), find the boundary
+   loops and coarse-fill every hole (:func:`fill.liepa_fill`);
+2. per hole, the region of interest: the new faces plus rings of original faces, grown until the
+   original part's area is ``context`` times the hole's (at most ``max_rings`` rings, at least
+   one), shrunk again if the union is not a topological disk;
+3. the ROI is parametrized and rendered exactly as the patches stage does (mean curvature of the
+   current filled mesh, same colormap and image size); the hole mask is every face touching a new
+   vertex or the hole's boundary loop (the loop's curvature is biased by the coarse fill, so it is
+   inpainted too);
+4. the inpainter completes the image; the target curvature at each new and loop vertex is
+   decoded from the completed image at the vertex's image position (colors decoded per pixel to
+   the colormap parameter, then bilinearly interpolated);
+5. deformation (:mod:`deform`, ``deform = paper | fairing``) moves the new vertices only; then
+   the band of new vertices next to the original surface is smoothed;
+6. coordinates go back to the input frame, and the original vertices are copied from the input
+   exactly, so they never move.
+
+A hole that cannot be handled (the ROI is no disk even with one ring, the loop is not simple, or
+it has more than ``max_hole_fraction`` of the mesh's vertices on its boundary) keeps its coarse
+fill and is reported in ``warnings``.
+
+An *image source* gives the completed image of a ROI: :class:`ImageInpainting` wraps any
+:class:`srcurvann.inpaint.Inpainter`; :class:`Oracle` renders the ground truth instead (for the
+benchmark's ceiling).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from srcurvann.dataset.clean import normalize
+from srcurvann.images.colormap import color_to_t, unsquash
+from srcurvann.images.curvature import mean_curvature
+from srcurvann.images.parametrize import parametrize
+from srcurvann.images.render import render_curvature
+from srcurvann.images.segment import why_not_disk
+from srcurvann.mesh import topology as topo
+from srcurvann.repair import deform as dfm
+from srcurvann.repair.fill import liepa_fill
+
+
+@dataclass
+class ROI:
+    faces: np.ndarray          # ROI faces (ids in the filled mesh)
+    vid: np.ndarray            # ROI vertices (global ids), local i is global vid[i]
+    V: np.ndarray
+    F: np.ndarray              # local faces
+    free: np.ndarray           # local ids of this hole's new vertices
+    ring: np.ndarray           # local ids of the hole's boundary loop vertices
+    start: int                 # local id of the boundary vertex placed first on the circle
+    rings: int
+    m_original: int = 0        # faces below this id are original surface
+    hole_index: int = -1
+    loops: list = field(default_factory=list)   # the hole's boundary loops (global ids)
+
+
+@dataclass
+class RoiImage:
+    rgb: np.ndarray
+    mask: np.ndarray           # bool, True = to inpaint
+    valid: np.ndarray
+    uv: np.ndarray             # (n_local, 2) pixel coordinates
+    roi: ROI
+
+
+class ImageInpainting:
+    """Image source: an :class:`~srcurvann.inpaint.Inpainter` on the ROI's image."""
+
+    def __init__(self, inpainter):
+        self.inpainter = inpainter
+        self.name = getattr(inpainter, "name", "?")
+
+    def __call__(self, img: RoiImage):
+        return self.inpainter(img.rgb, img.mask, img.valid)
+
+
+def hole_roi(F, n_original: int, hole: dict, *, V, context: float, max_rings: int,
+             m_original: int):
+    """The region of interest of one filled hole (see module notes), or ``(None, reason)``."""
+    nf = len(F)
+    hole_faces = np.asarray(hole["faces"], dtype=np.int64)
+    area = topo.face_areas(V, F)
+    hole_area = float(area[hole_faces].sum())
+    A = _face_vertex_incidence(F, len(V))
+    sel = np.zeros(nf, dtype=bool)
+    sel[hole_faces] = True
+    levels = [sel.copy()]
+    for _ in range(max_rings):
+        verts = (A @ sel.astype(np.float64)) > 0
+        sel = (A.T @ verts.astype(np.float64)) > 0
+        levels.append(sel.copy())
+        if float(area[sel].sum()) - hole_area >= context * hole_area:
+            break
+    why = "no ring"
+    for rings in range(len(levels) - 1, 0, -1):
+        faces = np.flatnonzero(levels[rings])
+        Vs, Fs, vid = topo.remove_unreferenced(V, F[faces])
+        why = why_not_disk(Fs)
+        if why is None:
+            g2l = np.full(len(V), -1, dtype=np.int64)
+            g2l[vid] = np.arange(len(vid))
+            free = g2l[np.asarray(hole["vertices"], dtype=np.int64)]
+            loop_v = np.unique(np.concatenate([np.asarray(lp) for lp in hole["loops"]])) \
+                if hole["loops"] else np.zeros(0, np.int64)
+            ring = g2l[loop_v]
+            outer = topo.boundary_loops(Fs)[0]
+            start = int(outer[np.argmin(vid[outer])])
+            return ROI(faces, vid, Vs, Fs, free[free >= 0], ring[ring >= 0], start, rings,
+                       m_original=m_original, loops=hole["loops"]), None
+    return None, f"region of interest is not a disk ({why})"
+
+
+def _face_vertex_incidence(F, n):
+    import scipy.sparse as sp
+
+    m = len(F)
+    return sp.csr_matrix((np.ones(3 * m), (F.reshape(-1), np.repeat(np.arange(m), 3))), shape=(n, m))
+
+
+def render_roi(roi: ROI, H_local, *, image_size: int, margin: int, param: str, transform: str,
+               scale: float) -> RoiImage:
+    p = parametrize(roi.V, roi.F, method=param, size=image_size, margin=margin,
+                    boundary_start=roi.start)
+    r = render_curvature(p.uv, roi.F, H_local, image_size, transform=transform, scale=scale)
+    unknown = np.zeros(len(roi.V), dtype=bool)
+    unknown[roi.free] = True
+    unknown[roi.ring] = True
+    hole_faces = np.flatnonzero(unknown[roi.F].any(1))
+    gone = np.zeros(len(roi.F) + 1, dtype=bool)
+    gone[hole_faces] = True
+    return RoiImage(rgb=r.rgb, mask=gone[r.face], valid=r.valid > 0, uv=p.uv, roi=roi)
+
+
+def sample_curvature(rgb, uv, *, transform: str, scale: float):
+    """Decode a completed image to curvature at image positions ``uv`` (column, row)."""
+    from scipy.ndimage import map_coordinates
+
+    t = color_to_t(rgb)
+    coords = np.stack([uv[:, 1] - 0.5, uv[:, 0] - 0.5])
+    ts = map_coordinates(t, coords, order=1, mode="nearest")
+    return -unsquash(ts, transform=transform, scale=scale)
+
+
+@dataclass
+class RepairResult:
+    V: np.ndarray
+    F: np.ndarray
+    n_original: int
+    holes: list
+    warnings: list
+    seconds: dict
+
+
+def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int = 128,
+                margin: int = 4, param: str = "harmonic", transform: str = "arctan",
+                scale: float = 8.0, context: float = 1.0, max_rings: int = 8,
+                color_threshold: float = 30.0, max_iters: int = 20, step: float = 1.0,
+                fair_iters: int = 4, damping: float = 0.1, normal_only: bool = True,
+                band_smooth_iters: int = 1, max_hole_fraction: float = 0.25) -> RepairResult:
+    """Repair every hole of ``(V, F)`` (see module notes).
+
+    Parameters
+    ----------
+    source : image source or None
+        ``None`` gives the coarse (Liepa) fill only.
+    deform : {"fairing", "paper"}
+
+    Returns
+    -------
+    RepairResult, in the input's frame; ``V[:n_original]`` equals the input exactly.
+    """
+    if deform not in ("fairing", "paper"):
+        raise ValueError(f"unknown deformation '{deform}' (expected paper or fairing)")
+    V0 = np.asarray(V, dtype=np.float64)
+    F0 = np.asarray(F, dtype=np.int64)
+    t0 = time.perf_counter()
+    Vn, center, s = normalize(V0)
+    if hasattr(source, "set_frame"):
+        source.set_frame(center, s)
+    fill = liepa_fill(Vn, F0)
+    t_fill = time.perf_counter() - t0
+    Vc = fill.V.copy()
+    warnings = list(fill.warnings)
+    report = []
+    n = len(V0)
+    if source is not None:
+        for hi, hole in enumerate(fill.holes):
+            rec = {"hole": hi, "new_vertices": int(len(hole["vertices"])),
+                   "new_faces": int(len(hole["faces"])), "deformed": False}
+            n_b = sum(len(lp) for lp in hole["loops"])
+            if len(hole["loops"]) != 1:
+                rec["reason"] = f"{len(hole['loops'])} boundary loops"
+            elif n_b > max_hole_fraction * n:
+                rec["reason"] = (f"{n_b} boundary vertices, more than repair.max_hole_fraction="
+                                 f"{max_hole_fraction} of {n}")
+            elif len(hole["vertices"]) == 0:
+                rec["reason"] = "no new vertex to move"
+            if "reason" in rec:
+                warnings.append(f"hole {hi}: coarse fill only: {rec['reason']}")
+                report.append(rec)
+                continue
+            roi, why = hole_roi(fill.F, n, hole, V=Vc, context=context, max_rings=max_rings,
+                                m_original=fill.m_original)
+            if roi is None:
+                rec["reason"] = why
+                warnings.append(f"hole {hi}: coarse fill only: {why}")
+                report.append(rec)
+                continue
+            roi.hole_index = hi
+            roi.V = Vc[roi.vid]
+            H = mean_curvature(Vc, fill.F)[roi.vid]
+            img = render_roi(roi, H, image_size=image_size, margin=margin, param=param,
+                             transform=transform, scale=scale)
+            done = source(img)
+            rows = np.concatenate([roi.free, roi.ring])
+            Hs = sample_curvature(done, img.uv, transform=transform, scale=scale)
+            if deform == "fairing":
+                Vr = dfm.fair_to_curvature(roi.V, roi.F, roi.free, rows, Hs[rows], iters=fair_iters,
+                                           damping=damping, normal_only=normal_only)
+                rec["iterations"] = fair_iters
+            else:
+                Vr, its, counts = dfm.paper_deform(roi.V, roi.F, roi.free, Hs[roi.free],
+                                                   transform=transform, scale=scale,
+                                                   color_threshold=color_threshold,
+                                                   max_iters=max_iters, step=step)
+                rec["iterations"], rec["controls"] = its, counts
+            is_free = np.zeros(len(roi.V), dtype=bool)
+            is_free[roi.free] = True
+            A = topo.vertex_adjacency(roi.F, len(roi.V))
+            near = (A @ (~is_free).astype(np.float64)) > 0
+            Vr = dfm.smooth_band(Vr, roi.F, np.flatnonzero(is_free & near), iters=band_smooth_iters)
+            Vc[roi.vid[roi.free]] = Vr[roi.free]
+            rec.update(deformed=True, rings=roi.rings, roi_faces=int(len(roi.F)),
+                       max_move=float(np.linalg.norm(Vr[roi.free] - roi.V[roi.free], axis=1).max()))
+            report.append(rec)
+    out = Vc / s + center
+    out[:n] = V0                                  # the original vertices, exactly
+    return RepairResult(out, fill.F, n, report, warnings,
+                        {"fill": t_fill, "total": time.perf_counter() - t0})
+
+
+class Oracle:
+    """Image source that renders the ground truth's curvature over a repaired ROI.
+
+    The ground-truth ROI is the same original faces plus the ground truth's own faces in the
+    hole; it shares the repaired ROI's outer boundary, so parametrizing it with the same boundary
+    map (same start vertex) puts the true surface where the network's prediction would go.
+
+    Parameters
+    ----------
+    Vg, Fg : the ground truth, in the perforated mesh's frame
+    kept : (n,) int array, ground-truth id of every perforated vertex
+    removed_faces : ground-truth ids of the faces the perforation removed
+    """
+
+    name = "oracle"
+
+    def __init__(self, Vg, Fg, kept, removed_faces, *, image_size, margin, param, transform, scale):
+        self.Vg_in, self.Fg = np.asarray(Vg, np.float64), np.asarray(Fg, np.int64)
+        self.set_frame(np.zeros(3), 1.0)
+        self.kept = np.asarray(kept, np.int64)
+        self.removed = np.asarray(removed_faces, np.int64)
+        self.kw = dict(image_size=image_size, margin=margin, param=param)
+        self.transform, self.scale = transform, scale
+        self.n = len(self.kept)
+
+    def set_frame(self, center, s):
+        """Use the repair's normalized frame (``(V - center) * s``) and its curvature units."""
+        self.Vg = (self.Vg_in - center) * s
+        self.Hg = mean_curvature(self.Vg, self.Fg)
+
+    def __call__(self, img: RoiImage):
+        roi = img.roi
+        F_roi_global = roi.vid[roi.F]
+        orig = roi.faces < roi.m_original        # new faces may join three original vertices
+        gt_faces_orig = self.kept[F_roi_global[orig]]                 # GT ids
+        # the ground truth's faces of this hole: removed faces touching this hole's loop
+        loop_gt = self.kept[np.unique(np.concatenate([np.asarray(lp) for lp in roi.loops]))]
+        on_loop = np.zeros(len(self.Vg), dtype=bool)
+        on_loop[loop_gt] = True
+        rem = self.Fg[self.removed]
+        _, comp = topo.face_components(rem)
+        touching = np.unique(comp[on_loop[rem].any(1)])
+        gt_hole = rem[np.isin(comp, touching)]
+        Fg_roi = np.concatenate([gt_faces_orig, gt_hole])
+        Vs, Fs, vid = topo.remove_unreferenced(self.Vg, Fg_roi)
+        start_gt = self.kept[roi.vid[roi.start]]
+        loc = np.flatnonzero(vid == start_gt)
+        if why_not_disk(Fs) is not None or len(loc) == 0:
+            return img.rgb                                           # nothing better to offer
+        p = parametrize(Vs, Fs, method=self.kw["param"], size=self.kw["image_size"],
+                        margin=self.kw["margin"], boundary_start=int(loc[0]))
+        r = render_curvature(p.uv, Fs, self.Hg[vid], self.kw["image_size"],
+                             transform=self.transform, scale=self.scale)
+        return np.where(img.mask[..., None] & (r.valid[..., None] > 0), r.rgb, img.rgb)

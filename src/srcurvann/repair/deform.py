@@ -1,0 +1,145 @@
+"""Curvature-guided deformation of a filled hole (paper, "Coarse-to-Fine Surface Deformation").
+
+Both schemes work on one hole's region of interest ``(V, F)`` (the new surface plus a ring of
+original surface), move only the ``free`` vertices (the new ones) and read their target mean
+curvature ``H*`` from the inpainted image.
+
+``paper``: the reproduction. Each iteration recomputes the ROI's mean curvature, encodes it with
+the same colormap as the image and compares it with the inpainted color at every free vertex;
+vertices where any channel differs by more than ``color_threshold`` are control vertices. Each
+control vertex moves along its normal by ``step * (H* - H) * l^2 / 4`` (``l`` the mean edge
+length: moving a vertex by ``d`` changes its discrete mean curvature by about ``4 d / l^2``),
+capped at half an edge, and the displacement is propagated over the ROI by a biharmonic
+deformation (libigl ``harmonic``, k = 2) with every non-control vertex of the original surface
+fixed. It stops when no control vertex is left, when their number stops shrinking, or after
+``max_iters``.
+
+``fairing``: curvature-targeted fairing. A damped least-squares fit, over the free vertices and
+the ``rows`` (free vertices plus the original vertices around them), of the cotangent Laplacian
+of the positions to the target mean-curvature normals, ``L x = -2 H* A n`` (``A`` Voronoi areas,
+``n`` normals, H > 0 convex), the original vertices fixed. ``normal_only`` gives each free vertex
+one unknown, its offset along its normal, which keeps curvature values from sliding tangentially.
+The operators and normals are re-linearized ``iters`` times. With ``H* = 0`` this is Liepa-style
+fairing again, so the target can only add information.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import spsolve
+
+from srcurvann.images.colormap import curvature_to_color
+from srcurvann.images.curvature import mean_curvature
+from srcurvann.mesh import topology as topo
+
+
+def _operators(V, F):
+    import igl
+
+    L = igl.cotmatrix(V, F)
+    A = igl.massmatrix(V, F, igl.MASSMATRIX_TYPE_VORONOI).diagonal()
+    N = np.nan_to_num(igl.per_vertex_normals(V, F, igl.PER_VERTEX_NORMALS_WEIGHTING_TYPE_AREA))
+    return sp.csr_matrix(L), A, N
+
+
+def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 4, damping: float = 0.1,
+                      normal_only: bool = True):
+    """Least-squares curvature fairing (see module notes).
+
+    Parameters
+    ----------
+    V : (n,3) float array, F : (m,3) int array
+        The region of interest.
+    free : (k,) int array
+        Vertices that may move.
+    rows : (r,) int array
+        Vertices whose Laplacian is fitted (``free`` and the original vertices around them).
+    H_target : (r,) float array
+        Target mean curvature at ``rows``.
+
+    Returns
+    -------
+    V : (n,3) float64 array, only ``free`` rows changed.
+    """
+    V = np.array(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    free = np.asarray(free, dtype=np.int64)
+    rows = np.asarray(rows, dtype=np.int64)
+    if len(free) == 0:
+        return V
+    for _ in range(iters):
+        L, A, N = _operators(V, F)
+        LR = L[rows]
+        b = -2.0 * H_target[:, None] * A[rows, None] * N[rows]
+        r = LR @ V - b                                             # (r, 3)
+        LRf = LR[:, free]
+        if normal_only:
+            Nf = N[free]
+            J = sp.vstack([LRf @ sp.diags(Nf[:, c]) for c in range(3)]).tocsr()
+        else:
+            J = sp.block_diag([LRf] * 3).tocsr()
+        rr = r.T.reshape(-1)
+        JtJ = (J.T @ J).tocsc()
+        mu = damping * float(JtJ.diagonal().mean() or 1.0)
+        delta = spsolve(JtJ + mu * sp.identity(JtJ.shape[0], format="csc"), -(J.T @ rr))
+        if normal_only:
+            V[free] += delta[:, None] * N[free]
+        else:
+            V[free] += delta.reshape(3, -1).T
+    return V
+
+
+def paper_deform(V, F, free, H_target, *, transform: str, scale: float, color_threshold: float,
+                 max_iters: int, step: float = 1.0):
+    """The paper's control-vertex iteration (see module notes).
+
+    Parameters
+    ----------
+    H_target : (k,) float array, target mean curvature at ``free``.
+
+    Returns
+    -------
+    V : (n,3) float64 array; iterations : int; controls : list of control counts per iteration.
+    """
+    import igl
+
+    V = np.array(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    free = np.asarray(free, dtype=np.int64)
+    fixed = np.setdiff1d(np.arange(len(V)), free)
+    E, _, _ = topo.unique_edges(F)
+    lbar = float(np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1).mean())
+    target_rgb = curvature_to_color(H_target, transform=transform, scale=scale).astype(int)
+    counts, prev = [], None
+    it = 0
+    for it in range(1, max_iters + 1):
+        H = mean_curvature(V, F)[free]
+        now = curvature_to_color(H, transform=transform, scale=scale).astype(int)
+        ctrl = np.flatnonzero((np.abs(now - target_rgb) > color_threshold).any(1))
+        counts.append(int(len(ctrl)))
+        if len(ctrl) == 0 or (prev is not None and len(ctrl) >= prev):
+            break
+        prev = len(ctrl)
+        N = np.nan_to_num(igl.per_vertex_normals(V, F, igl.PER_VERTEX_NORMALS_WEIGHTING_TYPE_AREA))
+        d = np.clip(step * (H_target[ctrl] - H[ctrl]) * lbar ** 2 / 4.0, -0.5 * lbar, 0.5 * lbar)
+        c = free[ctrl]
+        b = np.concatenate([fixed, c])
+        bc = np.concatenate([np.zeros((len(fixed), 3)), d[:, None] * N[c]])
+        D = igl.harmonic(V, F, b.astype(np.int64), bc, 2)
+        D[fixed] = 0.0
+        V = V + D
+    return V, it, counts
+
+
+def smooth_band(V, F, band, *, iters: int = 2, lam: float = 0.5):
+    """Uniform Laplacian smoothing of the ``band`` vertices only (where the new surface meets
+    the original one); every other vertex stays put."""
+    V = np.array(V, dtype=np.float64)
+    if len(band) == 0 or iters <= 0:
+        return V
+    A = topo.vertex_adjacency(F, len(V))
+    deg = np.asarray(A.sum(1)).ravel()
+    for _ in range(iters):
+        avg = (A @ V) / np.maximum(deg, 1)[:, None]
+        V[band] += lam * (avg[band] - V[band])
+    return V
