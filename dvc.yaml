@@ -148,6 +148,29 @@ stages:
       - reports/inpainting.md:
           cache: false
 
+  repair:
+    cmd: python -m stages.repair --src data/perforated --gt data/selected --models models --out data/repaired
+    deps:
+      - stages/repair.py
+      - src/srcurvann/pipeline.py
+      - src/srcurvann/core
+      - src/srcurvann/mesh
+      - src/srcurvann/images
+      - src/srcurvann/inpaint
+      - src/srcurvann/repair
+      - src/srcurvann/dataset/clean.py
+      - data/perforated
+      - data/selected
+      - models
+    params:
+      - repair
+      - patches.image_size
+      - patches.margin
+      - patches.param
+      - curvature
+    outs:
+      - data/repaired
+
 plots:
   - metrics/train:
       x: step

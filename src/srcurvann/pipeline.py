@@ -114,6 +114,14 @@ def _evaluate_images(p, cfg):
     return 0
 
 
+def _repair(p, cfg):
+    from srcurvann.repair.stage import repair_dataset
+
+    rows = repair_dataset(p["src"], p["gt"], p["out"], cfg=cfg, models=p["models"],
+                          workers=cfg.run.workers, scheduler=cfg.run.scheduler)
+    return 0 if any(r["ok"] is True for r in rows) else 1
+
+
 STAGES = {
     "generate": Stage("write the procedural default data set (data.synthetic)",
                       {"out": "data/synthetic"}, _generate),
@@ -133,6 +141,9 @@ STAGES = {
                              {"shards": "data/shards", "models": "models",
                               "out": "metrics/inpainting.json", "report": "reports/inpainting.md"},
                              _evaluate_images),
+    "repair": Stage("repair every perforated test mesh with every method in repair.methods",
+                    {"src": "data/perforated", "gt": "data/selected", "models": "models",
+                     "out": "data/repaired"}, _repair),
 }
 
 

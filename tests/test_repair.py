@@ -1,0 +1,149 @@
+"""Mesh repair: coarse fill, guarantees, the curvature-guided deformation, the CLI on real inputs."""
+import numpy as np
+import pytest
+
+from srcurvann.cli import main as cli_main
+from srcurvann.core.seeding import rng_for
+from srcurvann.dataset.perforate import perforate
+from srcurvann.evaluate.metrics import hole_distance
+from srcurvann.inpaint import get_inpainter
+from srcurvann.mesh import topology as topo
+from srcurvann.mesh.io import load_mesh, save_mesh
+from srcurvann.repair.core import ImageInpainting, Oracle, repair_mesh
+from srcurvann.repair.fill import liepa_fill
+from srcurvann.repair.run import BASELINES, run_baseline
+from conftest import SHARED, icosphere
+
+KW = dict(image_size=64, margin=3, param="harmonic", transform="arctan", scale=8.0, context=1.0,
+          max_rings=6, fair_iters=4, damping=0.01, normal_only=True, band_smooth_iters=0)
+
+
+def bumpy_sphere(subdiv=4, bumps=6, seed=0):
+    """A unit sphere with Gaussian bumps along the normal: curved, with detail to recover."""
+    V, F = icosphere(subdiv)
+    rng = np.random.default_rng(seed)
+    centers = rng.normal(size=(bumps, 3))
+    centers /= np.linalg.norm(centers, axis=1, keepdims=True)
+    h = sum(0.12 * np.exp(-np.sum((V - c) ** 2, 1) / 0.04) for c in centers)
+    return V * (1 + h)[:, None], F
+
+
+def perforated(V, F, seed=1, n_holes=3):
+    p = perforate(V, F, rng=rng_for(seed, "test"), n_holes=n_holes, min_fraction=0.03,
+                  max_fraction=0.06, max_retries=10)
+    return p
+
+
+def test_liepa_fill_keeps_every_original_vertex_and_closes_the_mesh():
+    V, F = bumpy_sphere()
+    p = perforated(V, F)
+    fill = liepa_fill(p.V, p.F)
+    assert (fill.V[: len(p.V)] == p.V).all()
+    assert (fill.F[: len(p.F)] == p.F).all()
+    rep = topo.topology_report(fill.F, len(fill.V))
+    assert rep.boundary_edges == 0 and rep.nonmanifold_edges == 0 and rep.components == 1
+    assert rep.genus == 0
+    assert len(fill.holes) == len(topo.boundary_loops(p.F))
+    assert all(len(h["vertices"]) > 0 for h in fill.holes)
+
+
+@pytest.mark.parametrize("deform", ["fairing", "paper"])
+def test_repair_never_moves_an_original_vertex_and_is_watertight(deform):
+    V, F = bumpy_sphere()
+    p = perforated(V, F)
+    r = repair_mesh(p.V * 3.0 + 1.0, p.F, ImageInpainting(get_inpainter("biharmonic")),
+                    deform=deform, **KW)
+    assert np.array_equal(r.V[: len(p.V)], p.V * 3.0 + 1.0)        # exactly, in the input frame
+    rep = topo.topology_report(r.F, len(r.V))
+    assert rep.boundary_edges == 0 and rep.nonmanifold_edges == 0 and rep.components == 1
+    assert topo.signed_volume(r.V, r.F) > 0                        # still outward
+    assert any(h["deformed"] for h in r.holes)
+
+
+def test_oracle_fairing_moves_the_fill_toward_the_truth_over_a_bump():
+    V, F = bumpy_sphere(subdiv=5, bumps=4, seed=3)
+    p = perforated(V, F, seed=2, n_holes=3)
+    liepa = repair_mesh(p.V, p.F, None)
+    oracle = Oracle(V, F, p.kept, p.removed_faces, image_size=96, margin=3, param="harmonic",
+                    transform="arctan", scale=8.0)
+    r = repair_mesh(p.V, p.F, oracle, deform="fairing", **(KW | {"image_size": 96}))
+    e0 = hole_distance(V, F, p.removed_faces, liepa.V, liepa.F)["mean"]
+    e1 = hole_distance(V, F, p.removed_faces, r.V, r.F)["mean"]
+    assert e1 < 0.8 * e0, (e0, e1)
+    # a zero-curvature target is plain fairing: it cannot recover the bump
+    flat = repair_mesh(p.V, p.F, lambda img: np.full_like(img.rgb, (0, 255, 0)), **KW)
+    assert hole_distance(V, F, p.removed_faces, flat.V, flat.F)["mean"] > e1
+
+
+def test_hole_too_large_or_without_interior_keeps_the_coarse_fill_with_a_warning():
+    V, F = bumpy_sphere(subdiv=3)
+    p = perforated(V, F)
+    r = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("biharmonic")),
+                    **(KW | {"max_hole_fraction": 0.001}))
+    assert r.warnings and all("coarse fill only" in w for w in r.warnings)
+    assert not any(h["deformed"] for h in r.holes)
+    assert topo.topology_report(r.F, len(r.V)).boundary_edges == 0
+
+
+def test_closed_mesh_passes_through_unchanged():
+    V, F = icosphere(2)
+    r = repair_mesh(V, F, ImageInpainting(get_inpainter("biharmonic")), **KW)
+    assert np.array_equal(r.V, V) and np.array_equal(r.F, F) and not r.holes
+
+
+@pytest.mark.parametrize("name", BASELINES)
+def test_baselines_close_the_holes(name):
+    V, F = bumpy_sphere(subdiv=3)
+    p = perforated(V, F)
+    V2, F2, _ = run_baseline(name, p.V, p.F)
+    assert len(topo.boundary_halfedges(F2)) == 0, name
+
+
+def test_cli_repair_round_trip_and_clear_errors(tmp_path, capsys):
+    V, F = bumpy_sphere(subdiv=3)
+    p = perforated(V, F)
+    save_mesh(tmp_path / "in.obj", p.V, p.F)
+    rc = cli_main(["repair", str(tmp_path / "in.obj"), "-o", str(tmp_path / "out.off"),
+                   "--inpainter", "telea", "--models", str(tmp_path / "none")])
+    assert rc == 0
+    V2, F2 = load_mesh(tmp_path / "out.off")
+    assert topo.topology_report(F2, len(V2)).boundary_edges == 0
+    assert np.allclose(V2[: len(p.V)], p.V, atol=1e-12)
+    (tmp_path / "bad.obj").write_text("v 0 0 0\nv 1 0 0\nf 1 2 7\n")
+    assert cli_main(["repair", str(tmp_path / "bad.obj"), "-o", str(tmp_path / "x.ply")]) == 2
+    assert "bad.obj" in capsys.readouterr().err
+    assert not (tmp_path / "x.ply").exists()
+
+
+@pytest.mark.shared
+@pytest.mark.slow
+def test_every_bad_shared_mesh_gets_a_clear_error_or_a_valid_repair(tmp_path, capsys):
+    bad = SHARED / "bad"
+    if not bad.is_dir():
+        pytest.skip("../shared/meshes/bad is absent")
+    for path in sorted(bad.iterdir()):
+        out = tmp_path / f"{path.stem}.ply"
+        rc = cli_main(["repair", str(path), "-o", str(out), "--inpainter", "telea",
+                       "--models", str(tmp_path / "none")])
+        err = capsys.readouterr().err
+        if rc == 0:
+            V, F = load_mesh(out)
+            assert topo.topology_report(F, len(V)).boundary_edges == 0, path.name
+        else:
+            assert path.name in err and not out.exists(), (path.name, err)
+
+
+@pytest.mark.shared
+@pytest.mark.slow
+def test_real_holes_are_repaired(tmp_path):
+    src = SHARED / "real-holes"
+    if not src.is_dir():
+        pytest.skip("../shared/meshes/real-holes is absent")
+    for path in sorted(src.iterdir()):
+        Vin, Fin = load_mesh(path)
+        out = tmp_path / f"{path.stem}.ply"
+        assert cli_main(["repair", str(path), "-o", str(out), "--inpainter", "biharmonic",
+                         "--models", str(tmp_path / "none")]) == 0
+        V, F = load_mesh(out)
+        assert topo.topology_report(F, len(V)).boundary_edges == 0
+        assert np.abs(V[: len(Vin)] - Vin).max() < 1e-12
