@@ -171,6 +171,33 @@ stages:
     outs:
       - data/repaired
 
+  evaluate:
+    cmd: python -m stages.evaluate --src data/perforated --gt data/selected --repaired data/repaired --out metrics/hausdorff.json --reports reports
+    deps:
+      - stages/evaluate.py
+      - src/srcurvann/pipeline.py
+      - src/srcurvann/core
+      - src/srcurvann/evaluate
+      - src/srcurvann/viz.py
+      - data/perforated
+      - data/selected
+      - data/repaired
+    params:
+      - seed
+      - evaluate
+    metrics:
+      - metrics/hausdorff.json:
+          cache: false
+    outs:
+      - reports/hausdorff.csv:
+          cache: false
+      - reports/hausdorff.md:
+          cache: false
+      - reports/hausdorff_box.png:
+          cache: false
+      - reports/figures:
+          cache: false
+
 plots:
   - metrics/train:
       x: step

@@ -115,6 +115,12 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   max_hole_fraction: 0.25       # holes with more boundary vertices than this share keep the coarse fill
   time_limit_s: 540             # per mesh and method (the paper allowed 9 minutes)
 
+evaluate:                       # Hausdorff metrics of the repairs (units: ground-truth bbox diagonal)
+  samples: 20000                # points per mesh for the whole-surface symmetric distance
+  hole_samples: 5000            # points on the ground truth's removed faces
+  table_models: 8               # models in the "selected models" table
+  figures: 2                    # models rendered with every repair, colored by signed distance
+
 run:                            # machine settings: no stage lists these, so changing them re-runs nothing
   workers: 2
   scheduler:                    # null: local processes; "local": a Dask LocalCluster; or tcp://host:8786

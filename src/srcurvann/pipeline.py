@@ -122,6 +122,15 @@ def _repair(p, cfg):
     return 0 if any(r["ok"] is True for r in rows) else 1
 
 
+def _evaluate(p, cfg):
+    from srcurvann.evaluate.stage import evaluate_dataset
+
+    summary = evaluate_dataset(p["src"], p["gt"], p["repaired"], p["out"], p["reports"],
+                               evaluate=to_kwargs(cfg.evaluate), seed=cfg.seed,
+                               workers=cfg.run.workers, scheduler=cfg.run.scheduler)
+    return 0 if any(s["models"] for s in summary.values()) else 1
+
+
 STAGES = {
     "generate": Stage("write the procedural default data set (data.synthetic)",
                       {"out": "data/synthetic"}, _generate),
@@ -144,6 +153,9 @@ STAGES = {
     "repair": Stage("repair every perforated test mesh with every method in repair.methods",
                     {"src": "data/perforated", "gt": "data/selected", "models": "models",
                      "out": "data/repaired"}, _repair),
+    "evaluate": Stage("Hausdorff metrics, tables and figures of every repair",
+                      {"src": "data/perforated", "gt": "data/selected", "repaired": "data/repaired",
+                       "out": "metrics/hausdorff.json", "reports": "reports"}, _evaluate),
 }
 
 

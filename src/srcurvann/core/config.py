@@ -171,6 +171,14 @@ class RepairConfig:
 
 
 @dataclass
+class EvaluateConfig:
+    samples: int = MISSING
+    hole_samples: int = MISSING
+    table_models: int = MISSING
+    figures: int = MISSING
+
+
+@dataclass
 class RunConfig:
     workers: int = MISSING
     scheduler: Optional[str] = MISSING
@@ -190,6 +198,7 @@ class Params:
     train: TrainConfig = field(default_factory=TrainConfig)
     evaluate_images: EvaluateImagesConfig = field(default_factory=EvaluateImagesConfig)
     repair: RepairConfig = field(default_factory=RepairConfig)
+    evaluate: EvaluateConfig = field(default_factory=EvaluateConfig)
     run: RunConfig = field(default_factory=RunConfig)
 
 

@@ -18,8 +18,8 @@ def surface_distance(points, V, F):
     return d
 
 
-def sample_faces(V, F, faces, n: int, seed: int = 0):
-    """``n`` area-weighted random points on the given faces."""
+def sample_faces(V, F, faces, n: int, seed: int = 0, *, return_faces: bool = False):
+    """``n`` area-weighted random points on the given faces (and, optionally, their face ids)."""
     V = np.asarray(V, np.float64)
     T = V[np.asarray(F, np.int64)[np.asarray(faces, np.int64)]]
     area = 0.5 * np.linalg.norm(np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0]), axis=1)
@@ -29,7 +29,8 @@ def sample_faces(V, F, faces, n: int, seed: int = 0):
     flip = u + v > 1
     u, v = np.where(flip, 1 - u, u), np.where(flip, 1 - v, v)
     t = T[f]
-    return t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + v[:, None] * (t[:, 2] - t[:, 0])
+    pts = t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + v[:, None] * (t[:, 2] - t[:, 0])
+    return (pts, np.asarray(faces, np.int64)[f]) if return_faces else pts
 
 
 def hole_distance(Vg, Fg, removed_faces, V, F, *, n: int = 3000, seed: int = 0) -> dict:

@@ -230,6 +230,14 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                                                    color_threshold=color_threshold,
                                                    max_iters=max_iters, step=step)
                 rec["iterations"], rec["controls"] = its, counts
+            hole_size = float(np.ptp(roi.V, 0).max())
+            moved = np.linalg.norm(Vr[roi.free] - roi.V[roi.free], axis=1)
+            if not np.isfinite(Vr).all() or moved.max() > hole_size:
+                rec["reason"] = (f"deformation diverged (moved {moved.max():.3g}, region size "
+                                 f"{hole_size:.3g}); kept the coarse fill")
+                warnings.append(f"hole {hi}: {rec['reason']}")
+                report.append(rec)
+                continue
             is_free = np.zeros(len(roi.V), dtype=bool)
             is_free[roi.free] = True
             A = topo.vertex_adjacency(roi.F, len(roi.V))

@@ -19,7 +19,8 @@ the ``rows`` (free vertices plus the original vertices around them), of the cota
 of the positions to the target mean-curvature normals, ``L x = -2 H* A n`` (``A`` Voronoi areas,
 ``n`` normals, H > 0 convex), the original vertices fixed. ``normal_only`` gives each free vertex
 one unknown, its offset along its normal, which keeps curvature values from sliding tangentially.
-The operators and normals are re-linearized ``iters`` times. With ``H* = 0`` this is Liepa-style
+The operators and normals are re-linearized ``iters`` times, each step scaled down to move no
+vertex more than half the mean edge length (a trust region). With ``H* = 0`` this is Liepa-style
 fairing again, so the target can only add information.
 """
 from __future__ import annotations
@@ -67,6 +68,8 @@ def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 4, damping: fl
     rows = np.asarray(rows, dtype=np.int64)
     if len(free) == 0:
         return V
+    E, _, _ = topo.unique_edges(F)
+    cap = 0.5 * float(np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1).mean())
     for _ in range(iters):
         L, A, N = _operators(V, F)
         LR = L[rows]
@@ -82,6 +85,10 @@ def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 4, damping: fl
         JtJ = (J.T @ J).tocsc()
         mu = damping * float(JtJ.diagonal().mean() or 1.0)
         delta = spsolve(JtJ + mu * sp.identity(JtJ.shape[0], format="csc"), -(J.T @ rr))
+        delta = np.nan_to_num(delta)
+        step = np.abs(delta).max() if len(delta) else 0.0
+        if step > cap:                                   # trust region: half an edge per step
+            delta *= cap / step
         if normal_only:
             V[free] += delta[:, None] * N[free]
         else:

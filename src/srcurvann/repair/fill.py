@@ -6,7 +6,8 @@ The mesh crosses into CGAL as an OFF file, which is much faster than building th
 element by element. CGAL keeps the input vertex order and appends the new vertices; it writes
 coordinates with 6 significant digits, so the original vertices are restored from the input
 exactly (after checking the order really was kept), which is what guarantees that repair never
-moves an original vertex.
+moves an original vertex, and the new vertices are read at full precision from CGAL's vertex
+handles (matched to the file's by position).
 
 A hole CGAL cannot fill (its call fails or leaves the loop open) is closed by a fan around the
 loop's centroid instead and reported in ``Fill.warnings``.
@@ -112,17 +113,27 @@ def liepa_fill(V, F) -> Fill:
         if P.size_of_vertices() != len(V) or P.size_of_facets() != len(F):
             raise ValueError("CGAL could not read the mesh as a polyhedral surface "
                              "(non-manifold or inconsistently oriented input)")
+        made = []
         for _ in range(len(loops)):
             border = [h for h in P.halfedges() if h.is_border()]
             if not border:
                 break
-            pmp.triangulate_refine_and_fair_hole(P, border[0], [], [])
+            vout = []
+            pmp.triangulate_refine_and_fair_hole(P, border[0], [], vout)
+            made += vout
         P.write_to_file(dst)
         V2, F2 = _read_off(dst)
+        exact = np.array([[v.point().x(), v.point().y(), v.point().z()] for v in made]).reshape(-1, 3)
     n, m = len(V), len(F)
     if len(V2) < n or np.abs(V2[:n] - V).max() > 1e-4 * float(np.ptp(V, 0).max() + 1e-300):
         raise ValueError("CGAL did not keep the input vertex order")
     V2[:n] = V                                    # exact originals (CGAL writes 6 digits)
+    if len(exact) and len(V2) > n:                # new vertices at full precision, from CGAL
+        from scipy.spatial import cKDTree
+
+        d, j = cKDTree(exact).query(V2[n:])
+        if len(np.unique(j)) == len(j) and d.max() < 1e-4:
+            V2[n:] = exact[j]
     is_new = ~topo.rows_in(np.sort(F2, 1), np.sort(F, 1))
     F_new = np.concatenate([F, F2[is_new]])
     if len(F_new) != len(F2):

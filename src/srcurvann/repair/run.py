@@ -65,7 +65,8 @@ def run_baseline(name: str, V, F):
         ms.meshing_close_holes(maxholesize=len(F), newfaceselected=False)
     elif name == "spsr":
         ms.compute_normal_per_vertex()
-        ms.generate_surface_reconstruction_screened_poisson(depth=8, preclean=True)
+        # one thread: its OpenMP team spins badly when other processes share the cores
+        ms.generate_surface_reconstruction_screened_poisson(depth=8, preclean=True, threads=1)
     else:
         raise ValueError(f"unknown repair method '{name}'")
     m = ms.current_mesh()

@@ -1,0 +1,93 @@
+"""Hausdorff evaluation: known distances, hole metrics, tables listing every method."""
+import csv
+import json
+
+import numpy as np
+import pytest
+import trimesh
+
+from srcurvann.core.atomic import write_json
+from srcurvann.evaluate.hausdorff import evaluate_repair
+from srcurvann.evaluate.stage import evaluate_dataset
+from srcurvann.mesh import topology as topo
+from srcurvann.mesh.io import save_ply
+from srcurvann.repair.core import repair_mesh
+from conftest import icosphere
+
+EV = dict(samples=4000, hole_samples=2000)
+
+
+def box(n=12):
+    m = trimesh.creation.box(extents=(1, 1, 1))
+    for _ in range(3):
+        m = m.subdivide()
+    return np.asarray(m.vertices, float), np.asarray(m.faces, np.int64)
+
+
+def punch(V, F, center, radius):
+    """Remove the faces near ``center``: ``(V', F', removed_faces)`` with ground-truth vertex ids
+    kept in order, as the perforate stage does."""
+    C = V[F].mean(1)
+    removed = np.flatnonzero(np.linalg.norm(C - center, axis=1) < radius)
+    keep = np.setdiff1d(np.arange(len(F)), removed)
+    V2, F2, _ = topo.remove_unreferenced(V, F[keep])
+    return V2, F2, removed
+
+
+def test_distance_to_itself_is_zero_and_to_a_translated_copy_is_the_translation():
+    V, F = icosphere(4)
+    m = evaluate_repair(V, F, np.arange(10), V, V, F, **EV)
+    assert m["hausdorff_max"] < 1e-9 and m["hausdorff_mean"] < 1e-9 and m["hole_gt_mean"] < 1e-9
+    t = np.array([0.05, 0.0, 0.0])
+    m = evaluate_repair(V, F, np.arange(10), V, V + t, F, **EV)
+    diag = np.linalg.norm(np.ptp(V, 0))
+    assert m["hausdorff_max"] * diag == pytest.approx(0.05, rel=0.03)
+
+
+def test_coarse_fill_hole_error_is_positive_on_a_sphere_and_zero_on_a_plane():
+    V, F = icosphere(4)
+    Vp, Fp, removed = punch(V, F, np.array([0, 0, 1.0]), 0.35)
+    r = repair_mesh(Vp, Fp, None)
+    m = evaluate_repair(V, F, removed, Vp, r.V, r.F, **EV)
+    assert m["hole_gt_mean"] > 1e-5 and m["hole_new_mean"] > 1e-5       # fairing is not a sphere
+    V, F = box()
+    Vp, Fp, removed = punch(V, F, np.array([0, 0, 0.5]), 0.3)
+    r = repair_mesh(Vp, Fp, None)
+    m = evaluate_repair(V, F, removed, Vp, r.V, r.F, **EV)
+    assert m["hole_gt_mean"] < 1e-6 and m["hole_new_mean"] < 1e-6
+    assert m["hole_normal_deg"] < 1e-3
+
+
+def test_every_method_appears_in_the_tables_and_failures_are_counted(tmp_path):
+    V, F = icosphere(3)
+    Vp, Fp, removed = punch(V, F, np.array([0, 0, 1.0]), 0.3)
+    kept = np.setdiff1d(np.arange(len(V)), np.unique(F[removed]))
+    for name in ("a", "b"):
+        save_ply(tmp_path / "sel" / "meshes" / f"{name}.ply", V, F)
+        save_ply(tmp_path / "perf" / "meshes" / f"{name}.ply", Vp, Fp)
+        write_json(tmp_path / "perf" / "holes" / f"{name}.json",
+                   {"removed_faces": removed.tolist(),
+                    "removed_vertices": np.setdiff1d(np.arange(len(V)), kept).tolist()})
+    r = repair_mesh(Vp, Fp, None)
+    rows = []
+    for m in ("liepa", "broken"):
+        for name in ("a", "b"):
+            ok = m == "liepa" or name == "a"
+            if ok:
+                save_ply(tmp_path / "rep" / m / f"{name}.ply", r.V, r.F)
+            rows.append({"method": m, "name": name, "ok": ok, "seconds": 0.1,
+                         "reason": "" if ok else "boom"})
+    with open(tmp_path / "rep" / "runs.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=["method", "name", "ok", "seconds", "reason"])
+        w.writeheader()
+        w.writerows(rows)
+    s = evaluate_dataset(tmp_path / "perf", tmp_path / "sel", tmp_path / "rep",
+                         tmp_path / "m.json", tmp_path / "rp", seed=0,
+                         evaluate=dict(EV, table_models=1, figures=1))
+    assert s["liepa"]["models"] == 2 and s["liepa"]["failures"] == 0
+    assert s["broken"]["models"] == 1 and s["broken"]["failures"] == 1
+    md = (tmp_path / "rp" / "hausdorff.md").read_text()
+    assert "| liepa |" in md and "| broken |" in md and "fail" in md
+    assert json.loads((tmp_path / "m.json").read_text())["liepa"]["hole_gt_mean_mean"] > 0
+    assert (tmp_path / "rp" / "figures" / "a.png").stat().st_size > 1000
+    assert (tmp_path / "rp" / "hausdorff_box.png").is_file()
