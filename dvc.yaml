@@ -147,6 +147,8 @@ stages:
     outs:
       - reports/inpainting.md:
           cache: false
+      - reports/inpainting_grid.png:
+          cache: false
 
   repair:
     cmd: python -m stages.repair --src data/perforated --gt data/selected --models models --out data/repaired

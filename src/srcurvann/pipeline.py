@@ -96,7 +96,8 @@ def _train(p, cfg):
 def _evaluate_images(p, cfg):
     from srcurvann.core.atomic import write_json, write_text
     from srcurvann.inpaint import get_inpainter
-    from srcurvann.inpaint.evaluate import evaluate_methods, load_test_samples, markdown_table
+    from srcurvann.inpaint.evaluate import (evaluate_methods, inpainting_grid, load_test_samples,
+                                            markdown_table)
 
     samples = load_test_samples(p["shards"])
     if not samples:
@@ -107,9 +108,11 @@ def _evaluate_images(p, cfg):
         methods[arch] = get_inpainter(arch, checkpoint=Path(p["models"]) / arch / "model.pt")
     for name in cfg.evaluate_images.classical:
         methods[name] = get_inpainter(name)
-    res = evaluate_methods(samples, methods)
+    res, preds = evaluate_methods(samples, methods, keep=6)
     write_json(p["out"], {"test_samples": len(samples), "methods": res})
-    write_text(p["report"], markdown_table(res))
+    write_text(p["report"], markdown_table(res) + "\nColumns of `inpainting_grid.png`: input "
+               "(hole white), mask, " + ", ".join(methods) + ", ground truth.\n")
+    inpainting_grid(samples, preds, Path(p["report"]).with_name("inpainting_grid.png"))
     print(markdown_table(res), file=sys.stderr)
     return 0
 

@@ -49,10 +49,11 @@ def image_metrics(pred, truth, hole, valid, *, transform: str, scale: float) -> 
     return out
 
 
-def evaluate_methods(samples, inpainters: dict, *, batch: int = 32) -> dict:
+def evaluate_methods(samples, inpainters: dict, *, batch: int = 32, keep: int = 0):
     """Evaluate each ``name -> Inpainter`` on ``samples`` (dicts with uint8 ``curv``, bool
-    ``mask``, bool ``valid`` and ``meta``). Returns ``{name: {metric: mean, ..., n, seconds}}``."""
-    results = {}
+    ``mask``, bool ``valid`` and ``meta``). Returns ``{name: {metric: mean, ..., n, seconds}}``,
+    and with ``keep > 0`` also ``{name: the first keep predictions}``."""
+    results, kept = {}, {}
     imgs = np.stack([s["curv"] for s in samples])
     masks = np.stack([s["mask"] for s in samples])
     valid = np.stack([s["valid"] for s in samples])
@@ -67,7 +68,25 @@ def evaluate_methods(samples, inpainters: dict, *, batch: int = 32) -> dict:
         res |= {"n": len(rows), "seconds_per_image": dt / len(rows), "fid": NOT_COMPUTED,
                 "lpips": NOT_COMPUTED}
         results[name] = res
-    return results
+        kept[name] = preds[:keep]
+    return (results, kept) if keep else results
+
+
+def inpainting_grid(samples, preds: dict, path) -> None:
+    """One row per sample: input with the hole in white, mask, each method's output, truth."""
+    from srcurvann.images.render import save_image
+
+    rows = []
+    k = min(len(v) for v in preds.values()) if preds else 0
+    for i in range(k):
+        s = samples[i]
+        hole = s["mask"][..., None]
+        tiles = [np.where(hole, 255, s["curv"]), np.repeat(hole * 255, 3, axis=2).astype(np.uint8)]
+        tiles += [preds[m][i] for m in preds] + [s["curv"]]
+        pad = np.full((s["curv"].shape[0], 3, 3), 128, np.uint8)
+        rows.append(np.concatenate([x for t in tiles for x in (t.astype(np.uint8), pad)], 1))
+    if rows:
+        save_image(path, np.concatenate(rows, 0))
 
 
 def markdown_table(results: dict) -> str:

@@ -190,6 +190,37 @@ def generator_adversarial(scheme, D, real, fake, mask):
     return adv, torch.zeros((), device=fake.device)
 
 
+def train_step(G, D, scheme, img, mask, valid, *, optG, optD, scaler, weights, amp=False,
+               perceptual=None) -> dict:
+    """One discriminator update, then one generator update, on one batch; returns the losses."""
+    w = weights
+
+    def ac():
+        return torch.autocast("cuda", dtype=torch.float16) if amp else \
+            torch.autocast("cpu", enabled=False)
+
+    with ac():
+        pred = G(net_input(img, mask))
+    pred = pred.float()
+    comp = pred * mask + img * (1 - mask)
+    with ac():
+        d_loss = adversarial_losses(scheme, D, img, comp, mask, r1=w["r1"])
+    optD.zero_grad(set_to_none=True)
+    scaler.scale(d_loss).backward()
+    scaler.step(optD)
+    with ac():
+        l1 = masked_l1(pred, img, mask, valid, hole=w["l1_hole"], known=w["l1_known"])
+        adv, fm = generator_adversarial(scheme, D, img, comp, mask)
+        g_loss = l1 + w["adv"] * adv + w["fm"] * fm
+        if perceptual is not None:
+            g_loss = g_loss + w["perceptual"] * perceptual(pred, img)
+    optG.zero_grad(set_to_none=True)
+    scaler.scale(g_loss).backward()
+    scaler.step(optG)
+    scaler.update()
+    return {"g_loss": g_loss.item(), "d_loss": d_loss.item(), "l1": l1.item(), "adv": adv.item()}
+
+
 def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_corrupt: bool = False,
           stop_after: int | None = None) -> dict:
     """Train ``arch`` on ``shards``; write ``out/model.pt`` and ``out/checkpoint.pt``.
@@ -279,39 +310,17 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
 
         live = Live(dir=str(log_dir), resume=step > 0, save_dvc_exp=False, dvcyaml=False)
     w = cfg["loss"]
-    ac = (lambda: torch.autocast("cuda", dtype=torch.float16)) if use_amp else \
-        (lambda: torch.autocast("cpu", enabled=False))
     G.train()
     D.train()
     t0, seen, summary = time.perf_counter(), 0, {}
     while step < cfg["steps"]:
         b = next(batches)
         img, mask, valid = (b[k].to(dev, non_blocking=True) for k in ("image", "mask", "valid"))
-        with ac():
-            pred = G(net_input(img, mask))
-        pred = pred.float()
-        comp = pred * mask + img * (1 - mask)
-        # discriminator
-        with ac():
-            d_loss = adversarial_losses(scheme, D, img, comp, mask, r1=w["r1"])
-        optD.zero_grad(set_to_none=True)
-        scaler.scale(d_loss).backward()
-        scaler.step(optD)
-        # generator
-        with ac():
-            l1 = masked_l1(pred, img, mask, valid, hole=w["l1_hole"], known=w["l1_known"])
-            adv, fm = generator_adversarial(scheme, D, img, comp, mask)
-            g_loss = l1 + w["adv"] * adv + w["fm"] * fm
-            if perceptual is not None:
-                g_loss = g_loss + w["perceptual"] * perceptual(pred, img)
-        optG.zero_grad(set_to_none=True)
-        scaler.scale(g_loss).backward()
-        scaler.step(optG)
-        scaler.update()
+        losses = train_step(G, D, scheme, img, mask, valid, optG=optG, optD=optD, scaler=scaler,
+                            weights=w, amp=use_amp, perceptual=perceptual)
         step += 1
         seen += img.shape[0] * world
-        summary = {"step": step, "g_loss": g_loss.item(), "d_loss": d_loss.item(), "l1": l1.item(),
-                   "adv": adv.item()}
+        summary = {"step": step, **losses}
         if live is not None and (step % cfg["log_every"] == 0 or step == cfg["steps"]):
             for k in ("g_loss", "d_loss", "l1", "adv"):
                 live.log_metric(f"train/{k}", summary[k])
