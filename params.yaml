@@ -112,6 +112,7 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   damping: 0.01                 # fairing: Levenberg damping, times the mean normal-matrix diagonal
   normal_only: true             # fairing: new vertices move along their normals only
   band_smooth_iters: 0          # Laplacian smoothing of the new vertices next to the original ones
+  coarse_density: 0.8           # coarse to fine: first fill with this CGAL density (< 1.41); null: fine only
   max_hole_fraction: 0.25       # holes with more boundary vertices than this share keep the coarse fill
   time_limit_s: 540             # per mesh and method (the paper allowed 9 minutes)
 

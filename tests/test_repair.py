@@ -70,6 +70,11 @@ def test_oracle_fairing_moves_the_fill_toward_the_truth_over_a_bump():
     e0 = hole_distance(V, F, p.removed_faces, liepa.V, liepa.F)["mean"]
     e1 = hole_distance(V, F, p.removed_faces, r.V, r.F)["mean"]
     assert e1 < 0.8 * e0, (e0, e1)
+    # coarse to fine: deform a coarser fill first, carry it to the fine fill, deform again
+    c2f = repair_mesh(p.V, p.F, oracle, deform="fairing",
+                      **(KW | {"image_size": 96, "coarse_density": 0.8}))
+    assert np.array_equal(c2f.V[: len(p.V)], p.V) and np.array_equal(c2f.F, r.F)
+    assert hole_distance(V, F, p.removed_faces, c2f.V, c2f.F)["mean"] < 0.8 * e0
     # a zero-curvature target is plain fairing: it cannot recover the bump
     flat = repair_mesh(p.V, p.F, lambda img: np.full_like(img.rgb, (0, 255, 0)), **KW)
     assert hole_distance(V, F, p.removed_faces, flat.V, flat.F)["mean"] > e1

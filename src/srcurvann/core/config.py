@@ -166,6 +166,7 @@ class RepairConfig:
     damping: float = MISSING
     normal_only: bool = MISSING
     band_smooth_iters: int = MISSING
+    coarse_density: Optional[float] = MISSING
     max_hole_fraction: float = MISSING
     time_limit_s: float = MISSING
 

@@ -162,7 +162,8 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                 scale: float = 8.0, context: float = 1.0, max_rings: int = 8,
                 color_threshold: float = 30.0, max_iters: int = 20, step: float = 1.0,
                 fair_iters: int = 4, damping: float = 0.1, normal_only: bool = True,
-                band_smooth_iters: int = 1, max_hole_fraction: float = 0.25) -> RepairResult:
+                band_smooth_iters: int = 1, max_hole_fraction: float = 0.25,
+                coarse_density: float | None = None) -> RepairResult:
     """Repair every hole of ``(V, F)`` (see module notes).
 
     Parameters
@@ -170,6 +171,10 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
     source : image source or None
         ``None`` gives the coarse (Liepa) fill only.
     deform : {"fairing", "paper"}
+    coarse_density : float, optional
+        Coarse to fine: fill with this CGAL density first (coarser than the default sqrt(2)),
+        render, inpaint and deform that coarse fill, carry its shape over to the fine fill
+        (:func:`transfer`), then render, inpaint and deform the fine fill. ``None``: fine only.
 
     Returns
     -------
@@ -185,72 +190,110 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
         source.set_frame(center, s)
     fill = liepa_fill(Vn, F0)
     t_fill = time.perf_counter() - t0
-    Vc = fill.V.copy()
     warnings = list(fill.warnings)
     report = []
     n = len(V0)
+    dkw = dict(deform=deform, image_size=image_size, margin=margin, param=param,
+               transform=transform, scale=scale, context=context, max_rings=max_rings,
+               color_threshold=color_threshold, max_iters=max_iters, step=step,
+               fair_iters=fair_iters, damping=damping, normal_only=normal_only,
+               band_smooth_iters=band_smooth_iters, max_hole_fraction=max_hole_fraction)
+    Vc = fill.V.copy()
+    if source is not None and coarse_density is not None and len(fill.holes):
+        coarse = liepa_fill(Vn, F0, density=coarse_density)
+        Vk, _, _ = _deform_holes(coarse, coarse.V.copy(), source, n, **dkw)
+        Vc = transfer(coarse, Vk, fill)
     if source is not None:
-        for hi, hole in enumerate(fill.holes):
-            rec = {"hole": hi, "new_vertices": int(len(hole["vertices"])),
-                   "new_faces": int(len(hole["faces"])), "deformed": False}
-            n_b = sum(len(lp) for lp in hole["loops"])
-            if len(hole["loops"]) != 1:
-                rec["reason"] = f"{len(hole['loops'])} boundary loops"
-            elif n_b > max_hole_fraction * n:
-                rec["reason"] = (f"{n_b} boundary vertices, more than repair.max_hole_fraction="
-                                 f"{max_hole_fraction} of {n}")
-            elif len(hole["vertices"]) == 0:
-                rec["reason"] = "no new vertex to move"
-            if "reason" in rec:
-                warnings.append(f"hole {hi}: coarse fill only: {rec['reason']}")
-                report.append(rec)
-                continue
-            roi, why = hole_roi(fill.F, n, hole, V=Vc, context=context, max_rings=max_rings,
-                                m_original=fill.m_original)
-            if roi is None:
-                rec["reason"] = why
-                warnings.append(f"hole {hi}: coarse fill only: {why}")
-                report.append(rec)
-                continue
-            roi.hole_index = hi
-            roi.V = Vc[roi.vid]
-            H = mean_curvature(Vc, fill.F)[roi.vid]
-            img = render_roi(roi, H, image_size=image_size, margin=margin, param=param,
-                             transform=transform, scale=scale)
-            done = source(img)
-            rows = np.concatenate([roi.free, roi.ring])
-            Hs = sample_curvature(done, img.uv, transform=transform, scale=scale)
-            if deform == "fairing":
-                Vr = dfm.fair_to_curvature(roi.V, roi.F, roi.free, rows, Hs[rows], iters=fair_iters,
-                                           damping=damping, normal_only=normal_only)
-                rec["iterations"] = fair_iters
-            else:
-                Vr, its, counts = dfm.paper_deform(roi.V, roi.F, roi.free, Hs[roi.free],
-                                                   transform=transform, scale=scale,
-                                                   color_threshold=color_threshold,
-                                                   max_iters=max_iters, step=step)
-                rec["iterations"], rec["controls"] = its, counts
-            hole_size = float(np.ptp(roi.V, 0).max())
-            moved = np.linalg.norm(Vr[roi.free] - roi.V[roi.free], axis=1)
-            if not np.isfinite(Vr).all() or moved.max() > hole_size:
-                rec["reason"] = (f"deformation diverged (moved {moved.max():.3g}, region size "
-                                 f"{hole_size:.3g}); kept the coarse fill")
-                warnings.append(f"hole {hi}: {rec['reason']}")
-                report.append(rec)
-                continue
-            is_free = np.zeros(len(roi.V), dtype=bool)
-            is_free[roi.free] = True
-            A = topo.vertex_adjacency(roi.F, len(roi.V))
-            near = (A @ (~is_free).astype(np.float64)) > 0
-            Vr = dfm.smooth_band(Vr, roi.F, np.flatnonzero(is_free & near), iters=band_smooth_iters)
-            Vc[roi.vid[roi.free]] = Vr[roi.free]
-            rec.update(deformed=True, rings=roi.rings, roi_faces=int(len(roi.F)),
-                       max_move=float(np.linalg.norm(Vr[roi.free] - roi.V[roi.free], axis=1).max()))
-            report.append(rec)
+        Vc, report, more = _deform_holes(fill, Vc, source, n, **dkw)
+        warnings += more
     out = Vc / s + center
     out[:n] = V0                                  # the original vertices, exactly
     return RepairResult(out, fill.F, n, report, warnings,
                         {"fill": t_fill, "total": time.perf_counter() - t0})
+
+
+def _deform_holes(fill, Vc, source, n, *, deform, image_size, margin, param, transform, scale,
+                  context, max_rings, color_threshold, max_iters, step, fair_iters, damping,
+                  normal_only, band_smooth_iters, max_hole_fraction):
+    """Render, inpaint and deform every hole of ``fill`` starting from positions ``Vc``;
+    returns ``(Vc, per-hole records, warnings)``."""
+    Vc = Vc.copy()
+    report, warnings = [], []
+    for hi, hole in enumerate(fill.holes):
+        rec = {"hole": hi, "new_vertices": int(len(hole["vertices"])),
+               "new_faces": int(len(hole["faces"])), "deformed": False}
+        n_b = sum(len(lp) for lp in hole["loops"])
+        if len(hole["loops"]) != 1:
+            rec["reason"] = f"{len(hole['loops'])} boundary loops"
+        elif n_b > max_hole_fraction * n:
+            rec["reason"] = (f"{n_b} boundary vertices, more than repair.max_hole_fraction="
+                             f"{max_hole_fraction} of {n}")
+        elif len(hole["vertices"]) == 0:
+            rec["reason"] = "no new vertex to move"
+        if "reason" in rec:
+            warnings.append(f"hole {hi}: coarse fill only: {rec['reason']}")
+            report.append(rec)
+            continue
+        roi, why = hole_roi(fill.F, n, hole, V=Vc, context=context, max_rings=max_rings,
+                            m_original=fill.m_original)
+        if roi is None:
+            rec["reason"] = why
+            warnings.append(f"hole {hi}: coarse fill only: {why}")
+            report.append(rec)
+            continue
+        roi.hole_index = hi
+        roi.V = Vc[roi.vid]
+        H = mean_curvature(Vc, fill.F)[roi.vid]
+        img = render_roi(roi, H, image_size=image_size, margin=margin, param=param,
+                         transform=transform, scale=scale)
+        done = source(img)
+        rows = np.concatenate([roi.free, roi.ring])
+        Hs = sample_curvature(done, img.uv, transform=transform, scale=scale)
+        if deform == "fairing":
+            Vr = dfm.fair_to_curvature(roi.V, roi.F, roi.free, rows, Hs[rows], iters=fair_iters,
+                                       damping=damping, normal_only=normal_only)
+            rec["iterations"] = fair_iters
+        else:
+            Vr, its, counts = dfm.paper_deform(roi.V, roi.F, roi.free, Hs[roi.free],
+                                               transform=transform, scale=scale,
+                                               color_threshold=color_threshold,
+                                               max_iters=max_iters, step=step)
+            rec["iterations"], rec["controls"] = its, counts
+        hole_size = float(np.ptp(roi.V, 0).max())
+        moved = np.linalg.norm(Vr[roi.free] - roi.V[roi.free], axis=1)
+        if not np.isfinite(Vr).all() or moved.max() > hole_size:
+            rec["reason"] = (f"deformation diverged (moved {moved.max():.3g}, region size "
+                             f"{hole_size:.3g}); kept the coarse fill")
+            warnings.append(f"hole {hi}: {rec['reason']}")
+            report.append(rec)
+            continue
+        is_free = np.zeros(len(roi.V), dtype=bool)
+        is_free[roi.free] = True
+        A = topo.vertex_adjacency(roi.F, len(roi.V))
+        near = (A @ (~is_free).astype(np.float64)) > 0
+        Vr = dfm.smooth_band(Vr, roi.F, np.flatnonzero(is_free & near), iters=band_smooth_iters)
+        Vc[roi.vid[roi.free]] = Vr[roi.free]
+        rec.update(deformed=True, rings=roi.rings, roi_faces=int(len(roi.F)),
+                   max_move=float(np.linalg.norm(Vr[roi.free] - roi.V[roi.free], axis=1).max()))
+        report.append(rec)
+    return Vc, report, warnings
+
+
+def transfer(coarse, Vk, fine):
+    """Initial positions for the fine fill's new vertices from the deformed coarse fill: each
+    fine new vertex keeps its barycentric coordinates on the closest undeformed coarse new face,
+    evaluated on the deformed one."""
+    import trimesh
+
+    V = fine.V.copy()
+    if len(coarse.new_faces) == 0 or len(fine.new_vertices) == 0:
+        return V
+    Fc = coarse.F[coarse.new_faces]
+    m = trimesh.Trimesh(coarse.V, Fc, process=False)
+    q, _, tri = trimesh.proximity.closest_point(m, V[fine.new_vertices])
+    bary = trimesh.triangles.points_to_barycentric(coarse.V[Fc[tri]], q)
+    V[fine.new_vertices] = np.einsum("kj,kjc->kc", bary, Vk[Fc[tri]])
+    return V
 
 
 class Oracle:

@@ -89,8 +89,11 @@ def _group_holes(F, new_faces, loops):
     return holes
 
 
-def liepa_fill(V, F) -> Fill:
+def liepa_fill(V, F, *, density: float = 2 ** 0.5) -> Fill:
     """Fill every hole of ``(V, F)`` (see module notes).
+
+    ``density`` is CGAL's ``density_control_factor`` (its default, sqrt(2)); smaller values give
+    coarser fills (the coarse level of the coarse-to-fine repair).
 
     Returns
     -------
@@ -119,7 +122,7 @@ def liepa_fill(V, F) -> Fill:
             if not border:
                 break
             vout = []
-            pmp.triangulate_refine_and_fair_hole(P, border[0], [], vout)
+            pmp.triangulate_refine_and_fair_hole(P, border[0], [], vout, float(density))
             made += vout
         P.write_to_file(dst)
         V2, F2 = _read_off(dst)
