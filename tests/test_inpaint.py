@@ -101,6 +101,11 @@ def test_resume_equals_an_uninterrupted_run(arch, shard_dir, tmp_path):
     assert a.keys() == b.keys()
     for k in a:
         assert torch.equal(a[k], b[k]), k
+    # resuming a finished run trains nothing, keeps its record and its weights
+    before = (tmp_path / "a" / "summary.json").read_text()
+    s = train(arch, shard_dir, tmp_path / "a", cfg=cfg, seed=3)
+    assert s["step"] == 6 and (tmp_path / "a" / "summary.json").read_text() == before
+    assert all(torch.equal(a[k], v) for k, v in _state(tmp_path / "a" / "model.pt").items())
 
 
 def test_init_from_round_trip_and_mismatch(shard_dir, tmp_path):

@@ -342,14 +342,18 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         if stop_after is not None and step >= stop_after:
             break
     elapsed = time.perf_counter() - t0
-    summary["images_per_s"] = seen / max(elapsed, 1e-9)
-    summary["device"] = str(dev)
-    summary["world"] = world
+    finished_before = seen == 0 and (out / "summary.json").is_file()
+    if finished_before:           # resumed a finished run: keep that run's own record
+        summary = json.loads((out / "summary.json").read_text())
+    else:
+        summary |= {"step": step, "images_per_s": seen / max(elapsed, 1e-9), "device": str(dev),
+                    "world": world}
     if rank == 0 and (stop_after is None or step >= cfg["steps"]):
         _save(out / "model.pt", {"arch": arch, "generator": gkw, "state_dict": _unwrap(G).state_dict(),
                                  "step": step})
-        write_json(out / "summary.json", {k: (round(v, 6) if isinstance(v, float) else v)
-                                          for k, v in summary.items()})
+        if not finished_before:
+            write_json(out / "summary.json", {k: (round(v, 6) if isinstance(v, float) else v)
+                                              for k, v in summary.items()})
     if live is not None:
         live.end()
     if distributed:
