@@ -342,7 +342,8 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         if stop_after is not None and step >= stop_after:
             break
     elapsed = time.perf_counter() - t0
-    finished_before = seen == 0 and (out / "summary.json").is_file()
+    finished_before = seen == 0 and (out / "summary.json").is_file() and \
+        "step" in json.loads((out / "summary.json").read_text())
     if finished_before:           # resumed a finished run: keep that run's own record
         summary = json.loads((out / "summary.json").read_text())
     else:
