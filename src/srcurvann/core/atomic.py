@@ -47,6 +47,24 @@ def write_text(path, text: str) -> None:
     write_bytes(path, text.encode("utf-8"))
 
 
+def csv_text(rows, columns) -> str:
+    """CSV text of dict rows in ``columns`` order (missing keys empty, extra keys ignored)."""
+    import csv
+    import io
+
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(columns), lineterminator="\n", restval="",
+                       extrasaction="ignore")
+    w.writeheader()
+    w.writerows(rows)
+    return buf.getvalue()
+
+
+def write_csv(path, rows, columns) -> None:
+    """Write dict rows as CSV atomically (see :func:`csv_text`)."""
+    write_text(path, csv_text(rows, columns))
+
+
 def write_json(path, obj) -> None:
     """Write ``obj`` as JSON with sorted keys, so equal content gives equal bytes."""
     write_text(path, json.dumps(obj, indent=1, sort_keys=True) + "\n")

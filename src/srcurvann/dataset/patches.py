@@ -21,14 +21,13 @@ split: training reads train and val only; test-model images exist for the image 
 """
 from __future__ import annotations
 
-import csv
 import io
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from srcurvann.core.atomic import staged_dir, write_bytes, write_text
+from srcurvann.core.atomic import staged_dir, write_bytes, write_csv
 from srcurvann.core.executor import map_items
 from srcurvann.core.seeding import rng_for
 from srcurvann.dataset.select import read_manifest
@@ -120,14 +119,6 @@ def patches_file(item, *, out_dir, **kw):
     return rows, dropped
 
 
-def _csv(rows, columns) -> str:
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=columns, lineterminator="\n")
-    w.writeheader()
-    w.writerows(rows)
-    return buf.getvalue()
-
-
 def index_bytes(rows) -> bytes:
     """``index.parquet`` content: columns ``INDEX_COLUMNS``, rows in the given order."""
     import pyarrow as pa
@@ -200,7 +191,7 @@ def patches_dataset(src, out, reports, *, seed: int, patches: dict, curvature: d
                 dropped.append({"model": r.name, "method": "", "k": "", "faces": "",
                                 "reason": f"model failed: {r.error}"})
         write_bytes(stage / "index.parquet", index_bytes(index))
-        write_text(stage / "dropped.csv", _csv(dropped, DROPPED_COLUMNS))
+        write_csv(stage / "dropped.csv", dropped, DROPPED_COLUMNS)
         contact_sheet(stage, index, Path(reports) / "contact.png", n=n_sheet, seed=seed)
     n_models = sum(1 for r in res if r.ok)
     print(f"patches: {len(index)} images from {n_models} of {len(items)} models "

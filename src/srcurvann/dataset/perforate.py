@@ -14,15 +14,13 @@ complement of ``removed_vertices``.
 """
 from __future__ import annotations
 
-import csv
-import io
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from srcurvann.core.atomic import staged_dir, write_json, write_text
+from srcurvann.core.atomic import staged_dir, write_csv, write_json
 from srcurvann.core.executor import map_items
 from srcurvann.core.seeding import rng_for
 from srcurvann.dataset.select import read_manifest
@@ -230,11 +228,7 @@ def perforate_dataset(src, out, *, seed: int, perforate: dict, workers: int = 1,
         table = [r.value if r.ok else dict.fromkeys(HOLES_COLUMNS, "") | {"name": r.name, "ok": False,
                                                                          "reason": r.error}
                  for r in res]
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=HOLES_COLUMNS, lineterminator="\n")
-        w.writeheader()
-        w.writerows(table)
-        write_text(stage / "holes.csv", buf.getvalue())
+        write_csv(stage / "holes.csv", table, HOLES_COLUMNS)
     ok = sum(1 for t in table if t["ok"])
     print(f"perforate: {ok} of {len(table)} meshes perforated (splits: {sorted(splits)})",
           file=sys.stderr)

@@ -9,14 +9,13 @@ with the reason and the normalization (``V_original = V / scale + center``).
 from __future__ import annotations
 
 import csv
-import io
 import re
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from srcurvann.core.atomic import staged_dir, write_text
+from srcurvann.core.atomic import csv_text, staged_dir, write_text
 from srcurvann.core.executor import map_items
 from srcurvann.dataset.clean import Rejected, clean_mesh, normalize
 from srcurvann.dataset.split import assign_splits
@@ -103,12 +102,7 @@ def _source(path: Path, root: Path) -> str:
 
 def manifest_text(rows) -> str:
     """CSV text of manifest rows, columns in :data:`MANIFEST_COLUMNS` order."""
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=MANIFEST_COLUMNS, lineterminator="\n")
-    w.writeheader()
-    for r in rows:
-        w.writerow({k: r.get(k, "") for k in MANIFEST_COLUMNS})
-    return buf.getvalue()
+    return csv_text(rows, MANIFEST_COLUMNS)
 
 
 def read_manifest(path) -> list:

@@ -11,14 +11,13 @@ ground truth, perforated input and every repair colored by signed distance to th
 from __future__ import annotations
 
 import csv
-import io
 import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from srcurvann.core.atomic import write_json, write_text
+from srcurvann.core.atomic import write_csv, write_json, write_text
 from srcurvann.core.executor import map_items
 from srcurvann.evaluate.hausdorff import METRICS, evaluate_repair, signed_distance
 from srcurvann.mesh.io import load_mesh
@@ -143,11 +142,7 @@ def evaluate_dataset(perforated, selected, repaired, metrics_path, reports, *, e
              for r in runs if r["ok"] != "True"]
     rows.sort(key=lambda r: (r["model"], methods.index(r["method"])))
     summary = summarize(rows, methods)
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
-    w.writeheader()
-    w.writerows(rows)
-    write_text(reports / "hausdorff.csv", buf.getvalue())
+    write_csv(reports / "hausdorff.csv", rows, COLUMNS)
     write_json(metrics_path, summary)
     write_text(reports / "hausdorff.md", markdown(rows, summary, methods,
                                                   table_models=evaluate["table_models"]))

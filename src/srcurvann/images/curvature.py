@@ -18,7 +18,6 @@ get the mean of their interior neighbors' values (0 if they have none).
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 
 from srcurvann.mesh import topology as topo
 

@@ -9,15 +9,13 @@ not enforced on Dask's threaded workers).
 """
 from __future__ import annotations
 
-import csv
-import io
 import json
 import signal
 import sys
 from contextlib import contextmanager
 from pathlib import Path
 
-from srcurvann.core.atomic import staged_dir, write_json, write_text
+from srcurvann.core.atomic import staged_dir, write_csv, write_json
 from srcurvann.core.executor import map_items
 from srcurvann.mesh.io import load_mesh, save_ply
 
@@ -80,11 +78,7 @@ def repair_dataset(perforated, selected, out, *, cfg, models="models", workers=1
         for (m, n), r in zip(items, res):
             rows.append(r.value if r.ok else dict.fromkeys(RUN_COLUMNS, "") |
                         {"method": m, "name": n, "ok": False, "reason": r.error})
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=RUN_COLUMNS, lineterminator="\n")
-        w.writeheader()
-        w.writerows(rows)
-        write_text(stage / "runs.csv", buf.getvalue())
+        write_csv(stage / "runs.csv", rows, RUN_COLUMNS)
     for m in methods:
         ok = [r for r in rows if r["method"] == m and r["ok"] is True]
         print(f"repair: {m}: {len(ok)} of {len(names)} meshes", file=sys.stderr)
