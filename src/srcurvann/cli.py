@@ -67,6 +67,7 @@ def _repair(args) -> int:
     import time
 
     from srcurvann.core.config import ConfigError, load_params
+    from srcurvann.dataset.clean import defects
     from srcurvann.mesh import topology as topo
     from srcurvann.mesh.io import MeshError, load_mesh, save_mesh
     from srcurvann.repair.core import repair_mesh
@@ -82,14 +83,9 @@ def _repair(args) -> int:
     except MeshError as exc:
         print(f"repair: {exc}", file=sys.stderr)
         return 2
-    rep = topo.topology_report(F, len(V))
-    why = []
-    if rep.nonmanifold_edges:
-        why.append(f"{rep.nonmanifold_edges} non-manifold edges")
-    if rep.nonmanifold_vertices:
-        why.append(f"{rep.nonmanifold_vertices} non-manifold vertices")
-    if rep.inconsistent_edges:
-        why.append(f"{rep.inconsistent_edges} edges with inconsistent winding")
+    # holes and several components are what repair handles; anything else is refused
+    why = [d for d in defects(topo.topology_report(F, len(V)), F)
+           if not d.startswith(("open:", "several components"))]
     if why:
         print(f"repair: {args.input}: {', '.join(why)}; only holes in a manifold, consistently "
               f"oriented mesh can be repaired (see `srcurvann check`)", file=sys.stderr)

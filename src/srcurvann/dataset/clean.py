@@ -64,7 +64,9 @@ def weld_vertices(V, F, tolerance: float):
     return V[first[order]], rank[inv.reshape(-1)][F]
 
 
-def _defects(rep: topo.TopologyReport, F) -> list:
+def defects(rep: topo.TopologyReport, F) -> list:
+    """Every topological defect of a mesh as a short phrase (open, non-manifold, winding,
+    several components); ``[]`` for a closed manifold one-component mesh."""
     out = []
     if rep.boundary_edges:
         try:
@@ -161,7 +163,7 @@ def clean_mesh(V, F, *, min_faces: int, max_faces: int, keep_largest_component: 
         V, F, _ = topo.remove_unreferenced(V, F[label == big])
         rep = topo.topology_report(F, len(V))
 
-    reasons = _defects(rep, F)
+    reasons = defects(rep, F)
     if not min_faces <= len(F) <= max_faces:
         reasons.append(f"face count {len(F)} outside [{min_faces}, {max_faces}]")
     if reasons:

@@ -31,6 +31,8 @@ def rasterize(uv, F, values, size: int, *, background=0.0):
     """
     uv = np.asarray(uv, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)
+    if not np.isfinite(uv).all():
+        raise ValueError("rasterize: non-finite image coordinates (degenerate parametrization)")
     vals = np.asarray(values, dtype=np.float64)
     flat = vals.ndim == 1
     vals = vals[:, None] if flat else vals
@@ -58,7 +60,7 @@ def rasterize(uv, F, values, size: int, *, background=0.0):
     lam = np.stack([l0[inside], l1[inside], l2[inside]], 1)      # (k', 3)
     pix = row * size + col
     order = np.lexsort((tri, pix))                               # per pixel, lowest face first
-    first = np.r_[True, pix[order][1:] != pix[order][:-1]]
+    first = np.r_[True, pix[order][1:] != pix[order][:-1]][: len(order)]
     sel = order[first]
     image = np.full((size * size, vals.shape[1]), float(background))
     image[pix[sel]] = np.einsum("kj,kjc->kc", lam[sel], vals[F[tri[sel]]])

@@ -212,6 +212,26 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                         {"fill": t_fill, "total": time.perf_counter() - t0})
 
 
+def _deform_roi(roi, Vc, F, source, rec, *, deform, image_size, margin, param, transform, scale,
+                color_threshold, max_iters, step, fair_iters, damping, normal_only):
+    """Render, inpaint and deform one region of interest; returns its new local positions."""
+    H = mean_curvature(Vc, F)[roi.vid]
+    img = render_roi(roi, H, image_size=image_size, margin=margin, param=param,
+                     transform=transform, scale=scale)
+    done = source(img)
+    rows = np.concatenate([roi.free, roi.ring])
+    Hs = sample_curvature(done, img.uv, transform=transform, scale=scale)
+    if deform == "fairing":
+        rec["iterations"] = fair_iters
+        return dfm.fair_to_curvature(roi.V, roi.F, roi.free, rows, Hs[rows], iters=fair_iters,
+                                     damping=damping, normal_only=normal_only)
+    Vr, its, counts = dfm.paper_deform(roi.V, roi.F, roi.free, Hs[roi.free], transform=transform,
+                                       scale=scale, color_threshold=color_threshold,
+                                       max_iters=max_iters, step=step)
+    rec["iterations"], rec["controls"] = its, counts
+    return Vr
+
+
 def _deform_holes(fill, Vc, source, n, *, deform, image_size, margin, param, transform, scale,
                   context, max_rings, color_threshold, max_iters, step, fair_iters, damping,
                   normal_only, band_smooth_iters, max_hole_fraction):
@@ -243,22 +263,16 @@ def _deform_holes(fill, Vc, source, n, *, deform, image_size, margin, param, tra
             continue
         roi.hole_index = hi
         roi.V = Vc[roi.vid]
-        H = mean_curvature(Vc, fill.F)[roi.vid]
-        img = render_roi(roi, H, image_size=image_size, margin=margin, param=param,
-                         transform=transform, scale=scale)
-        done = source(img)
-        rows = np.concatenate([roi.free, roi.ring])
-        Hs = sample_curvature(done, img.uv, transform=transform, scale=scale)
-        if deform == "fairing":
-            Vr = dfm.fair_to_curvature(roi.V, roi.F, roi.free, rows, Hs[rows], iters=fair_iters,
-                                       damping=damping, normal_only=normal_only)
-            rec["iterations"] = fair_iters
-        else:
-            Vr, its, counts = dfm.paper_deform(roi.V, roi.F, roi.free, Hs[roi.free],
-                                               transform=transform, scale=scale,
-                                               color_threshold=color_threshold,
-                                               max_iters=max_iters, step=step)
-            rec["iterations"], rec["controls"] = its, counts
+        try:
+            Vr = _deform_roi(roi, Vc, fill.F, source, rec, deform=deform, image_size=image_size,
+                             margin=margin, param=param, transform=transform, scale=scale,
+                             color_threshold=color_threshold, max_iters=max_iters, step=step,
+                             fair_iters=fair_iters, damping=damping, normal_only=normal_only)
+        except (ValueError, np.linalg.LinAlgError, RuntimeError) as exc:
+            rec["reason"] = f"{type(exc).__name__}: {exc}; kept the coarse fill"
+            warnings.append(f"hole {hi}: {rec['reason']}")
+            report.append(rec)
+            continue
         hole_size = float(np.ptp(roi.V, 0).max())
         moved = np.linalg.norm(Vr[roi.free] - roi.V[roi.free], axis=1)
         if not np.isfinite(Vr).all() or moved.max() > hole_size:
