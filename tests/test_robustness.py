@@ -152,3 +152,41 @@ def test_per_mesh_stages_on_a_dask_local_cluster_match_the_local_executor(tmp_pa
     run(tmp_path / "dask", "run.scheduler=local", "run.workers=2")
     for sub in ("syn", "sel", "perf", "pat"):
         assert tree_digest(tmp_path / "local" / sub) == tree_digest(tmp_path / "dask" / sub), sub
+
+
+TRAIN_SCRIPT = """
+import json, sys
+from srcurvann.inpaint.train import train
+cfg = json.loads(sys.argv[3])
+train("aot", sys.argv[1], sys.argv[2], cfg=cfg, seed=5)
+"""
+
+
+@pytest.mark.slow
+def test_training_killed_after_a_checkpoint_resumes_to_the_uninterrupted_result(shard_dir, tmp_path):
+    import json
+
+    import torch
+
+    from test_inpaint import tiny_cfg
+
+    cfg = tiny_cfg(steps=40, ckpt_every=4, eval_every=0)
+    env = dict(os.environ, PYTHONPATH=f"{REPO}{os.pathsep}{REPO / 'tests'}")
+    cmd = [sys.executable, "-c", TRAIN_SCRIPT, str(shard_dir), str(tmp_path / "b"), json.dumps(cfg)]
+    proc = subprocess.Popen(cmd, cwd=REPO, env=env, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ck = tmp_path / "b" / "checkpoint.pt"
+    t0 = time.time()
+    while not ck.exists() and time.time() - t0 < 120:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    step = torch.load(ck, weights_only=True)["step"]          # a whole checkpoint, never torn
+    assert 0 < step < 40 and not (tmp_path / "b" / "model.pt").exists()
+    subprocess.run(cmd, cwd=REPO, env=env, check=True, stdout=subprocess.DEVNULL,
+                   stderr=subprocess.DEVNULL)
+    subprocess.run([*cmd[:4], str(tmp_path / "a"), cmd[5]], cwd=REPO, env=env, check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    a = torch.load(tmp_path / "a" / "model.pt", weights_only=True)["state_dict"]
+    b = torch.load(tmp_path / "b" / "model.pt", weights_only=True)["state_dict"]
+    assert all(torch.equal(a[k], b[k]) for k in a)
