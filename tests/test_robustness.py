@@ -5,6 +5,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -63,9 +64,13 @@ def broken_mesh(defects, seed):
     return ext, data
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=150, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(defects=st.sets(st.sampled_from(DEFECTS), max_size=3), seed=st.integers(0, 2 ** 16))
 def test_fuzzed_meshes_through_select_get_a_reason_or_a_valid_mesh(tmp_path, defects, seed):
+    import tempfile
+
+    tmp_path = Path(tempfile.mkdtemp(dir=tmp_path))       # one folder per example
     ext, data = broken_mesh(defects, seed)
     path = tmp_path / f"m{seed}.{ext}"
     path.write_bytes(data)
@@ -83,10 +88,14 @@ def test_fuzzed_meshes_through_select_get_a_reason_or_a_valid_mesh(tmp_path, def
     assert not [p for p in tmp_path.rglob("*") if ".tmp" in p.name or p.name.startswith(".")]
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=60, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(defects=st.sets(st.sampled_from(DEFECTS), max_size=2), seed=st.integers(0, 2 ** 16))
 def test_fuzzed_meshes_through_repair_get_a_named_error_or_a_watertight_mesh(tmp_path, capsys,
                                                                             defects, seed):
+    import tempfile
+
+    tmp_path = Path(tempfile.mkdtemp(dir=tmp_path))       # one folder per example
     ext, data = broken_mesh(defects | {"hole"}, seed)
     path = tmp_path / f"r{seed}.{ext}"
     path.write_bytes(data)
