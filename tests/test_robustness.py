@@ -146,20 +146,11 @@ def test_a_stage_killed_mid_run_leaves_no_partial_output_and_reruns_identically(
 
 @pytest.mark.slow
 def test_per_mesh_stages_on_a_dask_local_cluster_match_the_local_executor(tmp_path, tiny_params):
-    from stages import generate, patches, perforate, select
+    from test_stages import run_pipeline
 
-    def run(root, *extra):
-        p = ["--params", str(tiny_params), *extra]
-        assert generate.main(["--out", str(root / "syn"), *p]) == 0
-        assert select.main(["--src", str(root / "syn"), "--out", str(root / "sel"),
-                            "--reports", str(root / "rs"), *p]) == 0
-        assert perforate.main(["--src", str(root / "sel"), "--out", str(root / "perf"), *p]) == 0
-        assert patches.main(["--src", str(root / "sel"), "--out", str(root / "pat"),
-                             "--reports", str(root / "rp"), *p]) == 0
-
-    run(tmp_path / "local")
-    run(tmp_path / "dask", "run.scheduler=local", "run.workers=2")
-    for sub in ("syn", "sel", "perf", "pat"):
+    run_pipeline(tmp_path / "local", tiny_params)
+    run_pipeline(tmp_path / "dask", tiny_params, "run.scheduler=local", "run.workers=2")
+    for sub in ("synthetic", "selected", "perforated", "patches", "shards"):
         assert tree_digest(tmp_path / "local" / sub) == tree_digest(tmp_path / "dask" / sub), sub
 
 

@@ -11,8 +11,8 @@ from conftest import tree_digest
 from srcurvann.dataset.patches import read_index
 
 
-def run_pipeline(root, params):
-    p = ["--params", str(params)]
+def run_pipeline(root, params, *overrides):
+    p = ["--params", str(params), *overrides]
     assert generate.main(["--out", str(root / "synthetic"), *p]) == 0
     assert select.main(["--src", str(root / "synthetic"), "--out", str(root / "selected"),
                         "--reports", str(root / "reports"), *p]) == 0

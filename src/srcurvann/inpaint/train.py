@@ -98,7 +98,7 @@ def _device(rank: int):
 class Batches:
     """Endless batches over epochs with a known position ``(epoch, index)``."""
 
-    def __init__(self, dataset, batch_size, workers, seed):
+    def __init__(self, dataset, batch_size, workers):
         self.ds, self.bs, self.workers = dataset, batch_size, workers
         self.epoch, self.index, self._it = 0, 0, None
 
@@ -302,7 +302,7 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
 
     ds = ShardDataset(shards, "train", shuffle_buffer=cfg["shuffle_buffer"], seed=seed,
                       skip_corrupt=skip_corrupt)
-    batches = Batches(ds, cfg["batch_size"], cfg["workers"], seed)
+    batches = Batches(ds, cfg["batch_size"], cfg["workers"])
     batches.seek(epoch, index)
     live = None
     if rank == 0 and log_dir is not None:

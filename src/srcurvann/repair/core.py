@@ -56,7 +56,6 @@ class ROI:
     start: int                 # local id of the boundary vertex placed first on the circle
     rings: int
     m_original: int = 0        # faces below this id are original surface
-    hole_index: int = -1
     loops: list = field(default_factory=list)   # the hole's boundary loops (global ids)
 
 
@@ -261,7 +260,6 @@ def _deform_holes(fill, Vc, source, n, *, deform, image_size, margin, param, tra
             warnings.append(f"hole {hi}: coarse fill only: {why}")
             report.append(rec)
             continue
-        roi.hole_index = hi
         roi.V = Vc[roi.vid]
         try:
             Vr = _deform_roi(roi, Vc, fill.F, source, rec, deform=deform, image_size=image_size,

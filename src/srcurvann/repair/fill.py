@@ -77,15 +77,13 @@ def _group_holes(F, new_faces, loops):
     if len(new_faces) == 0:
         return holes
     n_c, comp = topo.face_components(F[new_faces])
-    vert_loop = {}
+    vert_loop = np.full(int(F.max()) + 1, -1, dtype=np.int64)     # loop of each loop vertex
     for i, lp in enumerate(loops):
-        for v in lp:
-            vert_loop[int(v)] = i
+        vert_loop[np.asarray(lp, dtype=np.int64)] = i
     for c in range(n_c):
         faces = new_faces[comp == c]
-        verts = np.unique(F[faces])
-        li = {vert_loop[int(v)] for v in verts if int(v) in vert_loop}
-        holes.append({"faces": faces, "loops": sorted(li)})
+        li = np.unique(vert_loop[np.unique(F[faces])])
+        holes.append({"faces": faces, "loops": [int(i) for i in li if i >= 0]})
     return holes
 
 
