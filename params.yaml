@@ -67,7 +67,7 @@ augment:                        # patch images -> WebDataset shards (data/shards
   shard_size: 1000              # samples per tar
 
 train:                          # one model per architecture (dvc.yaml foreach), from scratch here
-  archs: [lama, aot]            # what `dvc repro` trains; models/ARCH/model.pt
+  archs: [lama, aot, comodgan, crfill, tfill]  # what `dvc repro` trains; models/ARCH/model.pt
   steps: 600                    # optimizer steps (one D and one G update each): ~10 min on 2 cores
   batch_size: 8
   lr: 1.0e-3                    # generator Adam
@@ -80,6 +80,7 @@ train:                          # one model per architecture (dvc.yaml foreach),
     fm: 1.0                     # feature matching (LaMa)
     r1: 0.001                   # R1 penalty on real images (LaMa)
     perceptual: 0.1             # VGG-19 perceptual term, only with perceptual_weights
+    aux: 1.0                    # L1 on extra images of two-stage nets (CR-Fill, TFill coarse; CR branch)
   perceptual_weights:           # a torchvision vgg19 state dict (.pth) to enable the perceptual loss
   workers: 1                    # DataLoader workers per process
   shuffle_buffer: 1000
@@ -96,12 +97,22 @@ train:                          # one model per architecture (dvc.yaml foreach),
   aot:                          # the paper's AOT-GAN is dim 256, n_blocks 8
     generator: {dim: 64, n_blocks: 4}
     discriminator: {ndf: 32, n_layers: 3}
+  comodgan:                     # the reference (512 px) is latent 512, n_mapping 8, max_ch 512
+    generator: {ngf: 16, max_ch: 128, n_down: 5, latent: 128, n_mapping: 2}
+    discriminator: {ndf: 16, max_ch: 128, n_down: 4}
+  crfill:                       # the reference is DeepFill v2's layout at cnum 48
+    generator: {cnum: 16}
+    discriminator: {ndf: 32, n_layers: 3}
+  tfill:                        # the reference: 512-wide tokens, about a dozen transformer layers
+    generator: {dim: 128, n_layers: 4, heads: 4, patch: 8, ngf: 16, n_res: 2}
+    discriminator: {ndf: 32, n_layers: 3}
 
 evaluate_images:                # image metrics on the test shards, learned models and these
   classical: [biharmonic, telea, ns]
 
 repair:                         # coarse Liepa fill + curvature-image inpainting + deformation
-  methods: [liepa, oracle, biharmonic, lama, aot, meshfix, spsr, pymeshlab_close_holes]
+  methods: [liepa, oracle, biharmonic, lama, aot, comodgan, crfill, tfill, meshfix, spsr,
+            pymeshlab_close_holes, point2mesh, sal]
   deform: fairing               # fairing (curvature-targeted least squares) or paper (control points)
   context: 1.0                  # context ring area around a hole, times the hole's area
   max_rings: 8
@@ -115,6 +126,25 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   coarse_density: 0.8           # coarse to fine: first fill with this CGAL density (< 1.41); null: fine only
   max_hole_fraction: 0.25       # holes with more boundary vertices than this share keep the coarse fill
   time_limit_s: 540             # per mesh and method (the paper allowed 9 minutes)
+  completion_budget: 0.8        # point2mesh, sal: stop optimizing at this share of time_limit_s
+  sal:                          # implicit MLP on the perforated mesh's points, then marching cubes
+    iters: 1500                 # Adam steps (the paper's SAL trains far longer, on a GPU)
+    width: 128                  # the original: 8 layers of 512
+    depth: 6
+    batch: 4096                 # space samples per step
+    points: 20000               # surface samples of the input
+    knn: 50                     # sample sigma: distance to this neighbour
+    lr: 1.0e-3
+    resolution: 96              # marching-cubes grid per axis
+  point2mesh:                   # MeshCNN self-prior deforming the convex hull
+    levels: 2                   # coarse-to-fine: one midpoint subdivision per further level
+    subdivisions: 3             # initial hull mesh: icosphere level (642 vertices)
+    iters: 400                  # Adam steps per level
+    width: 64
+    blocks: 3
+    samples: 3000               # Chamfer samples per step (mesh and input)
+    points: 20000
+    lr: 1.0e-3
 
 evaluate:                       # Hausdorff metrics of the repairs (units: ground-truth bbox diagonal)
   samples: 20000                # points per mesh for the whole-surface symmetric distance

@@ -1,6 +1,6 @@
 """Training throughput (images/s) of each architecture at several image sizes on this machine.
 
-    python benchmarks/train_throughput.py [--archs lama aot] [--sizes 128 256] [--steps 10]
+    python benchmarks/train_throughput.py [--archs lama aot ...] [--sizes 128 256] [--steps 16]
 
 Times ``srcurvann.inpaint.train.train_step`` (one discriminator and one generator update, the
 same function the train stage runs) on random batches with the sizes in ``params.yaml``, after
@@ -16,7 +16,7 @@ from pathlib import Path
 import torch
 
 from srcurvann.core.config import load_params, to_kwargs
-from srcurvann.inpaint.nets import build
+from srcurvann.inpaint.nets import ARCHS, build
 from srcurvann.inpaint.train import train_step
 
 
@@ -24,7 +24,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--archs", nargs="+", default=None)
     ap.add_argument("--sizes", type=int, nargs="+", default=[128, 256])
-    ap.add_argument("--steps", type=int, default=10)
+    ap.add_argument("--steps", type=int, default=16)
     ap.add_argument("--batch", type=int, default=None)
     ap.add_argument("--params", type=Path, default=Path("params.yaml"))
     args = ap.parse_args()
@@ -33,7 +33,7 @@ def main():
     amp = dev.type == "cuda" and cfg["amp"]
     bs = args.batch or cfg["batch_size"]
     print(f"device {dev}, threads {torch.get_num_threads()}, batch {bs}, amp {amp}")
-    print(f"{'arch':>6} {'size':>5} {'G params':>9} {'images/s':>9} {'s/step':>7}")
+    print(f"{'arch':>8} {'size':>5} {'G params':>9} {'images/s':>9} {'s/step':>7}")
     for arch in args.archs or cfg["archs"]:
         for size in args.sizes:
             torch.manual_seed(0)
@@ -53,13 +53,14 @@ def main():
             if dev.type == "cuda":
                 torch.cuda.synchronize()
             t0 = time.perf_counter()
-            for _ in range(args.steps):
-                train_step(G, D, scheme, img, mask, valid, **kw)
+            for i in range(args.steps):        # lazy R1 (Co-Mod-GAN) falls on step 0 of each 16
+                train_step(G, D, scheme, img, mask, valid, step=i, r1_every=ARCHS[arch].r1_every,
+                           **kw)
             if dev.type == "cuda":
                 torch.cuda.synchronize()
             dt = (time.perf_counter() - t0) / args.steps
             n = sum(p.numel() for p in G.parameters())
-            print(f"{arch:>6} {size:>5} {n / 1e6:>8.2f}M {bs / dt:>9.2f} {dt:>7.3f}")
+            print(f"{arch:>8} {size:>5} {n / 1e6:>8.2f}M {bs / dt:>9.2f} {dt:>7.3f}")
 
 
 if __name__ == "__main__":

@@ -8,20 +8,33 @@ import torch
 
 from srcurvann.images.colormap import curvature_to_color
 from srcurvann.inpaint import available, get_inpainter
-from srcurvann.inpaint.evaluate import evaluate_methods, image_metrics, load_test_samples
-from srcurvann.inpaint.nets import ARCHS, build
+from srcurvann.inpaint.evaluate import (
+    evaluate_methods,
+    image_metrics,
+    load_test_samples,
+)
+from srcurvann.inpaint.nets import ARCHS, build, split_output
 from srcurvann.inpaint.nets.common import net_input
-from srcurvann.inpaint.train import CheckpointError, train
+from srcurvann.inpaint.nets.crfill import contextual_reconstruction
+from srcurvann.inpaint.train import CheckpointError, _d_in, train
 
 TINY_SIZES = {"lama": {"generator": {"ngf": 8, "n_down": 2, "n_blocks": 1},
                        "discriminator": {"ndf": 8, "n_layers": 2}},
               "aot": {"generator": {"dim": 16, "n_blocks": 1},
-                      "discriminator": {"ndf": 8, "n_layers": 2}}}
+                      "discriminator": {"ndf": 8, "n_layers": 2}},
+              "comodgan": {"generator": {"ngf": 8, "max_ch": 16, "n_down": 3, "latent": 16,
+                                         "n_mapping": 1},
+                           "discriminator": {"ndf": 8, "max_ch": 16, "n_down": 3}},
+              "crfill": {"generator": {"cnum": 8}, "discriminator": {"ndf": 8, "n_layers": 2}},
+              "tfill": {"generator": {"dim": 16, "n_layers": 1, "heads": 2, "patch": 4, "ngf": 8,
+                                      "n_res": 1},
+                        "discriminator": {"ndf": 8, "n_layers": 2}}}
 
 
 def tiny_cfg(**kw):
     cfg = dict(archs=list(ARCHS), steps=4, batch_size=4, lr=1e-3, lr_d=1e-4, betas=[0.5, 0.999],
-               loss=dict(l1_hole=1.0, l1_known=0.1, adv=0.01, fm=1.0, r1=0.001, perceptual=0.0),
+               loss=dict(l1_hole=1.0, l1_known=0.1, adv=0.01, fm=1.0, r1=0.001, perceptual=0.0,
+                         aux=1.0),
                perceptual_weights=None, workers=0, shuffle_buffer=20, log_every=1, eval_every=2,
                eval_batches=1, ckpt_every=2, init_from=None, resume=True, amp=True, **TINY_SIZES)
     cfg.update(kw)
@@ -29,17 +42,54 @@ def tiny_cfg(**kw):
 
 
 @pytest.mark.parametrize("arch", sorted(ARCHS))
-def test_architectures_output_images_in_range(arch):
-    G, D, _, _ = build(arch, **TINY_SIZES[arch])
-    x = torch.rand(2, 3, 64, 64)
-    m = (torch.rand(2, 1, 64, 64) > 0.7).float()
-    y = G(net_input(x, m))
-    assert y.shape == (2, 3, 64, 64)
-    assert float(y.detach().min()) >= 0 and float(y.detach().max()) <= 1
-    logits, feats = D(y)
-    assert logits.shape[:2] == (2, 1) and len(feats) == 3
-    y.mean().backward()
+@pytest.mark.parametrize("size", [64, 60])
+def test_architectures_output_images_in_range(arch, size):
+    torch.manual_seed(0)
+    G, D, scheme, _ = build(arch, **TINY_SIZES[arch])
+    x = torch.rand(2, 3, size, size)
+    m = (torch.rand(2, 1, size, size) > 0.7).float()
+    y, extras = split_output(G(net_input(x, m)))
+    for img in [y, *extras]:
+        assert img.shape == (2, 3, size, size)
+        assert float(img.detach().min()) >= 0 and float(img.detach().max()) <= 1
+    assert len(extras) == {"crfill": 2, "tfill": 1}.get(arch, 0)
+    logits, feats = D(_d_in(scheme, torch.cat([y, x]), m))
+    assert logits.shape[:2] == (4, 1) and len(feats) >= 2
+    (y.mean() + sum(e.mean() for e in extras)).backward()
     assert all(p.grad is not None for p in G.parameters() if p.requires_grad)
+    G.eval()                     # inference: the image alone, deterministic (Co-Mod-GAN: w_avg)
+    with torch.no_grad():
+        a, b = G(net_input(x, m)), G(net_input(x, m))
+    assert isinstance(a, torch.Tensor) and torch.equal(a, b)
+
+
+def test_contextual_reconstruction_copies_the_matching_known_patch():
+    """CR-Fill's auxiliary branch: where a hole location's feature patch equals that of a known
+    location, the reconstruction there is that location's 4x4 pixel patch."""
+    torch.manual_seed(0)
+    h = w = 6
+    feat = torch.randn(1, 8, h, w)
+    feat[..., 2:5, 2:5] = feat[..., 0:3, 0:3]          # 3x3 context around (3,3) == around (1,1)
+    image = torch.rand(1, 3, 4 * h, 4 * w)
+    mask = torch.zeros(1, 1, 4 * h, 4 * w)
+    mask[..., 12:16, 12:16] = 1                         # location (3, 3) is the hole
+    out = contextual_reconstruction(feat, image, mask, scale=200.0)
+    assert torch.allclose(out[..., 12:16, 12:16], image[..., 4:8, 4:8], atol=1e-3)
+    # every output patch is a convex mix of known pixels only: never the hole's own content
+    image2 = image.clone()
+    image2[..., 12:16, 12:16] = 7.0
+    assert float(contextual_reconstruction(feat, image2, mask).max()) <= 1.0
+    # no known location at all: the input comes back
+    assert torch.equal(contextual_reconstruction(feat, image, torch.ones_like(mask)), image)
+
+
+def test_comodgan_samples_latents_in_training_and_tracks_their_mean():
+    torch.manual_seed(0)
+    G, _, _, _ = build("comodgan", **TINY_SIZES["comodgan"])
+    x = torch.rand(2, 4, 32, 32)
+    a, b = G(x), G(x)
+    assert not torch.equal(a, b)                        # stochastic while training
+    assert float(G.w_avg.abs().sum()) > 0               # the running mean moved off zero
 
 
 def smooth_case(n=48):

@@ -117,6 +117,7 @@ class LossConfig:
     fm: float = MISSING
     r1: float = MISSING
     perceptual: float = MISSING
+    aux: float = MISSING
 
 
 @dataclass
@@ -146,11 +147,38 @@ class TrainConfig:
     amp: bool = MISSING
     lama: ArchSizeConfig = field(default_factory=ArchSizeConfig)
     aot: ArchSizeConfig = field(default_factory=ArchSizeConfig)
+    comodgan: ArchSizeConfig = field(default_factory=ArchSizeConfig)
+    crfill: ArchSizeConfig = field(default_factory=ArchSizeConfig)
+    tfill: ArchSizeConfig = field(default_factory=ArchSizeConfig)
 
 
 @dataclass
 class EvaluateImagesConfig:
     classical: List[str] = MISSING
+
+
+@dataclass
+class SALConfig:
+    iters: int = MISSING
+    width: int = MISSING
+    depth: int = MISSING
+    batch: int = MISSING
+    points: int = MISSING
+    knn: int = MISSING
+    lr: float = MISSING
+    resolution: int = MISSING
+
+
+@dataclass
+class Point2MeshConfig:
+    levels: int = MISSING
+    subdivisions: int = MISSING
+    iters: int = MISSING
+    width: int = MISSING
+    blocks: int = MISSING
+    samples: int = MISSING
+    points: int = MISSING
+    lr: float = MISSING
 
 
 @dataclass
@@ -169,6 +197,9 @@ class RepairConfig:
     coarse_density: Optional[float] = MISSING
     max_hole_fraction: float = MISSING
     time_limit_s: float = MISSING
+    completion_budget: float = MISSING
+    sal: SALConfig = field(default_factory=SALConfig)
+    point2mesh: Point2MeshConfig = field(default_factory=Point2MeshConfig)
 
 
 @dataclass

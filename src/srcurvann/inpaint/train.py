@@ -5,7 +5,9 @@ on a batch of (curvature image, hole mask, validity) from :class:`srcurvann.data
 
 Generator loss: ``l1_hole * L1(hole) + l1_known * L1(known)`` (inside the patch; outside pixels
 are background and are never inpainted), plus ``adv`` times the adversarial term, plus for
-``ns_r1`` ``fm`` times feature matching, plus ``perceptual`` times a VGG-19 perceptual loss when
+``ns_r1`` ``fm`` times feature matching, plus ``aux`` times the same L1 on each extra image a
+two-stage generator returns in training (coarse results, CR-Fill's auxiliary reconstruction),
+plus ``perceptual`` times a VGG-19 perceptual loss when
 ``perceptual_weights`` names a weights file (nothing is downloaded; without it the term is off and
 the log says so). Discriminators see full images; the generated image is the composite.
 
@@ -38,10 +40,16 @@ import torch.nn.functional as F
 
 from srcurvann.core.atomic import write_bytes, write_json
 from srcurvann.data import ShardDataset, collate
-from srcurvann.inpaint.nets import build
+from srcurvann.inpaint.nets import ARCHS, MASK_CONDITIONED, build, split_output
 from srcurvann.inpaint.nets.aot import gaussian_blur
-from srcurvann.inpaint.nets.common import (VGGPerceptual, down_mask, feature_matching, masked_l1,
-                                           net_input, r1_penalty)
+from srcurvann.inpaint.nets.common import (
+    VGGPerceptual,
+    down_mask,
+    feature_matching,
+    masked_l1,
+    net_input,
+    r1_penalty,
+)
 
 
 class CheckpointError(ValueError):
@@ -104,9 +112,13 @@ class Batches:
 
     def _start(self):
         self.ds.set_epoch(self.epoch)
+        # its own generator: starting an iterator draws a seed, which must not come from the
+        # global RNG that sampling layers (Co-Mod-GAN's latents and noise) use, or a resumed run,
+        # which starts one more iterator, would draw different latents
         dl = torch.utils.data.DataLoader(self.ds, batch_size=self.bs, num_workers=self.workers,
                                          collate_fn=collate, drop_last=True,
-                                         persistent_workers=False)
+                                         persistent_workers=False,
+                                         generator=torch.Generator().manual_seed(self.epoch))
         self._it = iter(dl)
 
     def seek(self, epoch: int, index: int):
@@ -151,16 +163,29 @@ def _set_rng_state(s):
         torch.cuda.set_rng_state_all(s["cuda"])
 
 
+def _d_in(scheme, x, mask):
+    """The discriminator's input: the images, with the mask stacked on for mask-conditioned
+    schemes (``x`` may hold ``[real; fake]``, twice the mask's batch)."""
+    if scheme not in MASK_CONDITIONED:
+        return x
+    return torch.cat([x, mask.repeat(x.shape[0] // mask.shape[0], 1, 1, 1)], 1)
+
+
 def adversarial_losses(scheme, D, real, fake, mask, *, r1: float):
-    """The discriminator's loss on one batch; ``fake`` is the composite."""
+    """The discriminator's loss on one batch; ``fake`` is the composite; ``r1`` the weight of the
+    R1 penalty in this step (0: none)."""
     # one discriminator call on [real; fake]: DDP expects one forward per backward
     n = real.shape[0]
-    if scheme == "ns_r1":
+    if scheme in ("ns_r1", "ns_r1_global"):
         real = real.detach().requires_grad_(r1 > 0)
-        logits, feats = D(torch.cat([real, fake.detach()]))
+        logits, feats = D(_d_in(scheme, torch.cat([real, fake.detach()]), mask))
         rl, fl = logits[:n], logits[n:]
-        m = down_mask(mask, fl.shape[-2:])
-        d_loss = F.softplus(-rl).mean() + (m * F.softplus(fl) + (1 - m) * F.softplus(-fl)).mean()
+        if scheme == "ns_r1":
+            m = down_mask(mask, fl.shape[-2:])
+            fake_term = (m * F.softplus(fl) + (1 - m) * F.softplus(-fl)).mean()
+        else:
+            fake_term = F.softplus(fl).mean()
+        d_loss = F.softplus(-rl).mean() + fake_term
         if r1 > 0:
             d_loss = d_loss + r1 * r1_penalty(rl, real)
         return d_loss
@@ -170,41 +195,53 @@ def adversarial_losses(scheme, D, real, fake, mask, *, r1: float):
         target = down_mask(gaussian_blur(mask, 2.0), fl.shape[-2:])
         d_loss = F.mse_loss(rl, torch.zeros_like(rl)) + F.mse_loss(fl, target)
         return d_loss
+    if scheme == "hinge":
+        logits, _ = D(_d_in(scheme, torch.cat([real.detach(), fake.detach()]), mask))
+        return F.relu(1 - logits[:n]).mean() + F.relu(1 + logits[n:]).mean()
     raise ValueError(f"unknown adversarial scheme '{scheme}'")
 
 
 def generator_adversarial(scheme, D, real, fake, mask):
     """``(adversarial, feature matching)`` terms of the generator loss."""
     n = real.shape[0]
-    logits, feats = D(torch.cat([real.detach(), fake]))
+    logits, feats = D(_d_in(scheme, torch.cat([real.detach(), fake]), mask))
     logits = logits[n:]
     real_feats = [f[:n].detach() for f in feats]
     feats = [f[n:] for f in feats]
-    m = down_mask(mask, logits.shape[-2:])
+    zero = torch.zeros((), device=fake.device)
     if scheme == "ns_r1":
+        m = down_mask(mask, logits.shape[-2:])
         adv = (m * F.softplus(-logits)).sum() / m.sum().clamp_min(1.0)
         fm = feature_matching(feats, real_feats)
         return adv, fm
+    if scheme == "ns_r1_global":
+        return F.softplus(-logits).mean(), zero
+    if scheme == "hinge":
+        return -logits.mean(), zero
     target = down_mask(gaussian_blur(mask, 2.0), logits.shape[-2:])
     adv = (target * logits.pow(2)).sum() / target.sum().clamp_min(1e-6)
-    return adv, torch.zeros((), device=fake.device)
+    return adv, zero
 
 
 def train_step(G, D, scheme, img, mask, valid, *, optG, optD, scaler, weights, amp=False,
-               perceptual=None) -> dict:
-    """One discriminator update, then one generator update, on one batch; returns the losses."""
+               perceptual=None, step: int = 0, r1_every: int = 1) -> dict:
+    """One discriminator update, then one generator update, on one batch; returns the losses.
+
+    ``r1_every`` > 1 is StyleGAN2's lazy regularization: the R1 penalty only every that many
+    steps (counting from ``step`` 0), weighted up by the same factor."""
     w = weights
+    r1 = w["r1"] * r1_every if step % r1_every == 0 else 0.0
 
     def ac():
         return torch.autocast("cuda", dtype=torch.float16) if amp else \
             torch.autocast("cpu", enabled=False)
 
     with ac():
-        pred = G(net_input(img, mask))
+        pred, extras = split_output(G(net_input(img, mask)))
     pred = pred.float()
     comp = pred * mask + img * (1 - mask)
     with ac():
-        d_loss = adversarial_losses(scheme, D, img, comp, mask, r1=w["r1"])
+        d_loss = adversarial_losses(scheme, D, img, comp, mask, r1=r1)
     optD.zero_grad(set_to_none=True)
     scaler.scale(d_loss).backward()
     scaler.step(optD)
@@ -212,6 +249,9 @@ def train_step(G, D, scheme, img, mask, valid, *, optG, optD, scaler, weights, a
         l1 = masked_l1(pred, img, mask, valid, hole=w["l1_hole"], known=w["l1_known"])
         adv, fm = generator_adversarial(scheme, D, img, comp, mask)
         g_loss = l1 + w["adv"] * adv + w["fm"] * fm
+        for extra in extras:                     # coarse stages, CR-Fill's auxiliary image
+            g_loss = g_loss + w["aux"] * masked_l1(extra.float(), img, mask, valid,
+                                                   hole=w["l1_hole"], known=w["l1_known"])
         if perceptual is not None:
             g_loss = g_loss + w["perceptual"] * perceptual(pred, img)
     optG.zero_grad(set_to_none=True)
@@ -246,6 +286,7 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     sizes = dict(cfg.get(arch) or {})
     torch.manual_seed(seed)                  # the same initial weights on every rank
     G, D, scheme, gkw = build(arch, sizes.get("generator"), sizes.get("discriminator"))
+    r1_every = ARCHS[arch].r1_every
     torch.manual_seed(seed + 1000 * rank)
     np.random.seed((seed + 1000 * rank) % 2 ** 32)
     random.seed(seed + 1000 * rank)
@@ -317,7 +358,8 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         b = next(batches)
         img, mask, valid = (b[k].to(dev, non_blocking=True) for k in ("image", "mask", "valid"))
         losses = train_step(G, D, scheme, img, mask, valid, optG=optG, optD=optD, scaler=scaler,
-                            weights=w, amp=use_amp, perceptual=perceptual)
+                            weights=w, amp=use_amp, perceptual=perceptual, step=step,
+                            r1_every=r1_every)
         step += 1
         seen += img.shape[0] * world
         summary = {"step": step, **losses}

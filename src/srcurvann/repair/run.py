@@ -9,6 +9,7 @@ import numpy as np
 from srcurvann.repair.core import ImageInpainting, Oracle, repair_mesh
 
 BASELINES = ("liepa", "meshfix", "spsr", "pymeshlab_close_holes")
+COMPLETION = ("point2mesh", "sal")          # learned per-mesh shape completion (completion.py)
 
 
 def repair_kwargs(cfg) -> dict:
@@ -43,6 +44,19 @@ def make_source(name: str, cfg, *, gt=None, checkpoint=None, models="models"):
     if ck is None and name not in ("biharmonic", "telea", "ns"):
         ck = Path(models) / name / "model.pt"
     return ImageInpainting(get_inpainter(name, checkpoint=ck))
+
+
+def run_completion(name: str, V, F, cfg):
+    """SAL or Point2Mesh with their params, seeded by ``seed``, stopping at ``completion_budget``
+    times ``repair.time_limit_s`` (the hard limit stays the stage's alarm): ``(V, F, info)``."""
+    from srcurvann.core.config import to_kwargs
+    from srcurvann.repair import completion
+
+    r = cfg.repair
+    kw = to_kwargs(getattr(r, name))
+    return getattr(completion, name)(np.asarray(V, np.float64), np.asarray(F, np.int64),
+                                     seed=int(cfg.seed), seconds=r.completion_budget * r.time_limit_s,
+                                     **kw)
 
 
 def run_baseline(name: str, V, F):
@@ -81,6 +95,9 @@ def run_method(method: str, V, F, cfg, *, gt=None, checkpoint=None, models="mode
     if method in BASELINES:
         V2, F2, notes = run_baseline(method, V, F)
         info = {"warnings": list(notes), "holes": []}
+    elif method in COMPLETION:
+        V2, F2, info = run_completion(method, V, F, cfg)
+        info["holes"] = []
     else:
         src = make_source(method, cfg, gt=gt, checkpoint=checkpoint, models=models)
         r = repair_mesh(V, F, src, **repair_kwargs(cfg))

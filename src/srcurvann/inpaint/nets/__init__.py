@@ -1,11 +1,19 @@
 """The learned architectures: name -> (generator builder, discriminator builder, adversarial loss).
 
 Each entry's defaults are small enough to train on 2 CPU cores; ``train.ARCH`` params override
-them (the full sizes are in each module's notes). The adversarial schemes:
+them (the full sizes are in each module's notes). The adversarial schemes
+(:func:`srcurvann.inpaint.train.adversarial_losses`):
 
-- ``ns_r1`` (LaMa): non-saturating logistic loss, R1 penalty on real images, feature matching;
-  the discriminator treats hole patches of generated images as fake and the rest as real.
+- ``ns_r1`` (LaMa, TFill): non-saturating logistic loss, R1 penalty on real images, feature
+  matching; the PatchGAN treats hole patches of generated images as fake and the rest as real.
 - ``smgan`` (AOT-GAN): least squares toward the blurred mask (see :mod:`.aot`).
+- ``ns_r1_global`` (Co-Mod-GAN): non-saturating logistic loss with R1 on one global logit of a
+  discriminator that sees ``[image, mask]``.
+- ``hinge`` (CR-Fill): SN-PatchGAN on ``[image, mask]`` with the hinge loss.
+
+Generators map ``[masked image, mask]`` (B,4,H,W) to an image in [0, 1]. Two-stage ones (CR-Fill,
+TFill) return ``(image, [extra images])`` in training mode, each extra trained with the
+``train.loss.aux``-weighted L1; every generator returns the image alone in eval mode.
 """
 from __future__ import annotations
 
@@ -14,7 +22,12 @@ from typing import Callable
 
 from srcurvann.inpaint.nets.aot import AOTGenerator
 from srcurvann.inpaint.nets.common import PatchDiscriminator
+from srcurvann.inpaint.nets.comodgan import CoModGenerator, ResidualDiscriminator
+from srcurvann.inpaint.nets.crfill import CRFillGenerator
 from srcurvann.inpaint.nets.lama import LaMaGenerator
+from srcurvann.inpaint.nets.tfill import TFillGenerator
+
+MASK_CONDITIONED = ("ns_r1_global", "hinge")     # schemes whose discriminator sees the mask too
 
 
 @dataclass(frozen=True)
@@ -23,6 +36,7 @@ class Arch:
     discriminator: Callable
     adversarial: str
     defaults: dict
+    r1_every: int = 1            # lazy R1 (StyleGAN2 regularizes every 16 discriminator steps)
 
 
 ARCHS = {
@@ -32,6 +46,18 @@ ARCHS = {
     "aot": Arch(AOTGenerator, lambda **kw: PatchDiscriminator(spectral=True, **kw), "smgan",
                 {"generator": {"dim": 128, "n_blocks": 4},
                  "discriminator": {"ndf": 32, "n_layers": 3}}),
+    "comodgan": Arch(CoModGenerator, lambda **kw: ResidualDiscriminator(in_ch=4, **kw),
+                     "ns_r1_global",
+                     {"generator": {"ngf": 16, "max_ch": 128, "n_down": 5, "latent": 128,
+                                    "n_mapping": 2},
+                      "discriminator": {"ndf": 16, "max_ch": 128, "n_down": 4}}, r1_every=16),
+    "crfill": Arch(CRFillGenerator, lambda **kw: PatchDiscriminator(in_ch=4, spectral=True, **kw),
+                   "hinge", {"generator": {"cnum": 16},
+                             "discriminator": {"ndf": 32, "n_layers": 3}}),
+    "tfill": Arch(TFillGenerator, lambda **kw: PatchDiscriminator(**kw), "ns_r1",
+                  {"generator": {"dim": 128, "n_layers": 4, "heads": 4, "patch": 8, "ngf": 16,
+                                 "n_res": 2},
+                   "discriminator": {"ndf": 32, "n_layers": 3}}),
 }
 
 
@@ -43,3 +69,8 @@ def build(name: str, generator: dict | None = None, discriminator: dict | None =
     gkw = a.defaults["generator"] | dict(generator or {})
     dkw = a.defaults["discriminator"] | dict(discriminator or {})
     return a.generator(**gkw), a.discriminator(**dkw), a.adversarial, gkw
+
+
+def split_output(out):
+    """``(image, [extra images])`` from a generator's output in either mode."""
+    return (out[0], list(out[1])) if isinstance(out, tuple) else (out, [])
