@@ -139,12 +139,14 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   point2mesh:                   # MeshCNN self-prior deforming the convex hull
     levels: 2                   # coarse-to-fine: one midpoint subdivision per further level
     subdivisions: 3             # initial hull mesh: icosphere level (642 vertices)
-    iters: 400                  # Adam steps per level
-    width: 64
-    blocks: 3
+    iters: 400                  # Adam steps per level (the original: thousands, on a GPU)
+    width: 64                   # MeshConv channels; the original U-Net is wider, with edge pooling
+    blocks: 2
     samples: 3000               # Chamfer samples per step (mesh and input)
     points: 20000
-    lr: 1.0e-3
+    lr: 3.0e-3
+    smooth: 0.03                # mean uniform-Laplacian norm (not in the original; see completion.py)
+    edge: 0.1                   # mean squared edge length (likewise)
 
 evaluate:                       # Hausdorff metrics of the repairs (units: ground-truth bbox diagonal)
   samples: 20000                # points per mesh for the whole-surface symmetric distance

@@ -42,3 +42,20 @@ def test_dask_local_cluster_matches_local():
     dask = map_items(square_or_fail, items, workers=2, scheduler="local")
     assert [(r.ok, r.value) for r in local] == [(r.ok, r.value) for r in dask]
     assert "three" in dask[3].error
+
+
+def torch_threads(_):
+    import torch
+
+    return os.environ.get("OMP_NUM_THREADS"), torch.get_num_threads()
+
+
+def test_local_workers_share_the_cores_instead_of_oversubscribing(monkeypatch):
+    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        monkeypatch.delenv(var, raising=False)
+    monkeypatch.setattr(os, "cpu_count", lambda: 4)        # the parent decides the share
+    res = map_items(torch_threads, [0, 1], workers=2)
+    assert all(r.ok and r.value == ("2", 2) for r in res), res
+    monkeypatch.setenv("OMP_NUM_THREADS", "1")             # the user's setting wins
+    res = map_items(torch_threads, [0, 1], workers=2)
+    assert all(r.ok and r.value == ("1", 1) for r in res), res

@@ -179,6 +179,8 @@ class Point2MeshConfig:
     samples: int = MISSING
     points: int = MISSING
     lr: float = MISSING
+    smooth: float = MISSING
+    edge: float = MISSING
 
 
 @dataclass

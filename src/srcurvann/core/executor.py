@@ -5,11 +5,15 @@ so moving to another machine re-runs nothing. Results come back in input order w
 completion order, so outputs do not depend on the executor. A failing item is recorded with its
 name and reason and never stops the others; a worker process that dies (a segfault inside a
 native library) costs only the items it held, which are retried one at a time in a fresh pool.
+Each local worker gets ``cpu_count // workers`` OpenMP/BLAS threads (unless the environment sets
+them): several processes whose libraries each start a thread per core oversubscribe the machine,
+and spinning OpenMP teams then run many times slower than one thread each.
 """
 from __future__ import annotations
 
 import logging
 import multiprocessing as mp
+import os
 import sys
 import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -53,11 +57,31 @@ def _run_inline(fn, items, kwargs, bar):
     return out
 
 
+_THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
+
+
+def _init_worker(threads: int):
+    """Runs first in each spawned worker, normally before torch or numpy are imported there
+    (they read the variables at import); a torch already imported is told directly."""
+    user = next((os.environ[v] for v in _THREAD_VARS if os.environ.get(v, "").isdigit()), None)
+    threads = int(user) if user else threads          # a count the user set applies to all
+    for var in _THREAD_VARS:
+        os.environ.setdefault(var, str(threads))
+    if "torch" in sys.modules:
+        sys.modules["torch"].set_num_threads(threads)
+
+
+def _pool(workers, ctx):
+    threads = max(1, (os.cpu_count() or 1) // workers)
+    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
+                               initargs=(threads,))
+
+
 def _run_pool(fn, items, kwargs, workers, bar):
     out: list = [None] * len(items)
     ctx = mp.get_context("spawn")
     died = []
-    with ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=ctx) as pool:
+    with _pool(min(workers, len(items)), ctx) as pool:
         futures = {pool.submit(_call, fn, item, kwargs): i for i, item in enumerate(items)}
         for fut in as_completed(futures):
             try:
@@ -72,7 +96,7 @@ def _run_pool(fn, items, kwargs, workers, bar):
 
 
 def _isolated(fn, item, kwargs, ctx):
-    with ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
+    with _pool(1, ctx) as pool:
         try:
             return pool.submit(_call, fn, item, kwargs).result()
         except BrokenProcessPool:

@@ -136,8 +136,14 @@ def sal(V, F, *, iters: int = 1500, width: int = 128, depth: int = 6, batch: int
     if not (vals.min() < 0 < vals.max()):
         raise RuntimeError(f"SAL: the fitted function has no zero level set after {done} "
                            f"iterations (range {vals.min():.3g}..{vals.max():.3g})")
-    verts, faces, _, _ = marching_cubes(vals, 0.0, spacing=tuple((hi - lo) / (resolution - 1)))
-    Vo, Fo = _largest_component(verts + lo, faces)
+    # one layer of "outside" around the grid (the sign most of the grid's boundary has), so a
+    # level set that reaches the box is closed there rather than left open
+    shell = np.concatenate([vals[[0, -1]].ravel(), vals[:, [0, -1]].ravel(), vals[..., [0, -1]].ravel()])
+    outside = np.sign(np.median(shell)) or 1.0
+    vals = np.pad(vals, 1, constant_values=outside * np.abs(vals).max())
+    step = (hi - lo) / (resolution - 1)
+    verts, faces, _, _ = marching_cubes(vals, 0.0, spacing=tuple(step))
+    Vo, Fo = _largest_component(verts + lo - step, faces)
     info = {"iterations": done, "loss": loss, "warnings": []}
     if done < iters:
         info["warnings"].append(f"sal: stopped by the time budget ({seconds:g} s) after {done} "
@@ -190,30 +196,32 @@ def edge_topology(F):
 
 class MeshConv(nn.Module):
     """MeshCNN's edge convolution: ``W [e, a + c, b + d, |a - c|, |b - d|]``, invariant to which
-    adjacent face comes first."""
+    adjacent face comes first. ``nbr`` is the flattened (4E,) neighbour index (one gather, whose
+    backward is a fast ``index_add``)."""
 
     def __init__(self, cin: int, cout: int):
         super().__init__()
         self.lin = nn.Linear(5 * cin, cout)
 
     def forward(self, x, nbr):
-        a, b, c, d = (x[nbr[:, i]] for i in range(4))
+        a, b, c, d = torch.index_select(x, 0, nbr).view(len(x), 4, -1).unbind(1)
         return self.lin(torch.cat([x, a + c, b + d, (a - c).abs(), (b - d).abs()], -1))
 
 
 class Point2MeshNet(nn.Module):
-    """The self-prior: MeshConv residual blocks from a fixed random per-edge input to a
-    displacement of each edge's two end vertices (averaged per vertex). The original is a MeshCNN
+    """The self-prior: MeshConv residual blocks from per-edge inputs to a displacement of each edge's two end vertices (averaged per vertex). The original is a MeshCNN
     U-Net with edge pooling; the pooling is left out here (the coarse-to-fine levels supply the
     multi-scale part)."""
 
-    def __init__(self, width: int = 64, blocks: int = 3, cin: int = 6):
+    def __init__(self, width: int = 64, blocks: int = 2, cin: int = 6):
         super().__init__()
         self.inp = MeshConv(cin, width)
         self.blocks = nn.ModuleList(nn.ModuleList([MeshConv(width, width), MeshConv(width, width)])
                                     for _ in range(blocks))
         self.norms = nn.ModuleList(nn.GroupNorm(min(16, width), width) for _ in range(2 * blocks))
         self.head = MeshConv(width, 6)
+        nn.init.zeros_(self.head.lin.weight)      # start at the initial mesh, not at noise
+        nn.init.zeros_(self.head.lin.bias)
 
     def forward(self, x, nbr):
         h = F.leaky_relu(self.inp(x, nbr), 0.2)
@@ -247,24 +255,61 @@ def _sample_mesh(V, F, n, gen):
 
 
 def chamfer(a, b):
-    d = torch.cdist(a, b)
-    return d.min(1).values.pow(2).mean() + d.min(0).values.pow(2).mean()
+    """Symmetric squared Chamfer distance. The nearest neighbours are found without gradient
+    and the distances recomputed on the matched pairs: the same value and (sub)gradient as
+    differentiating through the full distance matrix, at a fraction of the cost."""
+    with torch.no_grad():
+        d = torch.cdist(a, b)
+        ab, ba = d.argmin(1), d.argmin(0)
+    return (a - b[ab]).pow(2).sum(1).mean() + (b - a[ba]).pow(2).sum(1).mean()
+
+
+def edge_features(V, F, edges):
+    """(E, 6) network input: each edge's midpoint and mean vertex normal on the level's starting
+    mesh. The original feeds a fixed random vector per edge; with a few hundred CPU iterations
+    instead of its thousands of GPU ones that converged far slower here (the same network, on
+    two overlapping spheres: Chamfer 0.024 against 0.014 after 750 steps), so the input carries
+    the geometry, as MeshCNN's own inputs do."""
+    import trimesh
+
+    vn = np.asarray(trimesh.Trimesh(V, F, process=False).vertex_normals)
+    mid = (V[edges[:, 0]] + V[edges[:, 1]]) / 2
+    en = vn[edges[:, 0]] + vn[edges[:, 1]]
+    en /= np.maximum(np.linalg.norm(en, axis=1, keepdims=True), 1e-12)
+    return np.concatenate([mid, en], 1)
+
+
+def _laplacian(edges, n):
+    """Sparse uniform graph Laplacian ``L x = x - mean of neighbours``."""
+    e = np.concatenate([edges, edges[:, ::-1]])
+    deg = np.bincount(e[:, 0], minlength=n).astype(np.float32)
+    idx = torch.from_numpy(np.concatenate([np.stack([np.arange(n)] * 2, 1), e]).T.copy())
+    val = torch.from_numpy(np.concatenate([np.ones(n, np.float32), -1.0 / deg[e[:, 0]]]))
+    return torch.sparse_coo_tensor(idx, val, (n, n), check_invariants=False).coalesce()
 
 
 def point2mesh(V, F, *, levels: int = 2, subdivisions: int = 3, iters: int = 400,
-               width: int = 64, blocks: int = 3, samples: int = 3000, points: int = 20000,
-               lr: float = 1e-3, seed: int = 0, seconds: float | None = None):
+               width: int = 64, blocks: int = 2, samples: int = 3000, points: int = 20000,
+               lr: float = 3e-3, smooth: float = 0.03, edge: float = 0.1, seed: int = 0,
+               seconds: float | None = None):
     """Point2Mesh (Hanocka et al. 2020, "Point2Mesh: a self-prior for deformable meshes").
 
     Starts from the convex hull (:func:`hull_sphere`, ``subdivisions`` of an icosphere); at each
-    of ``levels`` a freshly initialized :class:`Point2MeshNet` maps a fixed random edge input to
-    vertex displacements and is optimized (``iters`` Adam steps) for the Chamfer distance between
-    ``samples`` points drawn on the deformed mesh and as many of the input points; between levels
-    the result is subdivided once (midpoint), as the original's coarse-to-fine schedule grows the
-    mesh. The beam-gap term of the original is left out. The hull is genus 0, so is the result (a
-    limit of the original too, without a user-made initial mesh). Stops at ``seconds`` keeping the
-    best deformation so far. Returns ``(V, F, info)``: per-level Chamfer, iterations,
-    warnings.
+    of ``levels`` a freshly initialized :class:`Point2MeshNet` (zero output at the start, so each
+    level begins at the previous result) maps per-edge inputs (:func:`edge_features`) to vertex
+    displacements and is optimized (``iters`` Adam steps) for the Chamfer distance between
+    ``samples`` points drawn on the deformed mesh and as many input points; between levels the
+    result is subdivided once (midpoint), as the original's coarse-to-fine schedule grows the mesh.
+
+    Regularization, where this departs from the original (which relies on the self-prior alone
+    and a beam-gap term, over thousands of GPU iterations): ``smooth`` times the mean uniform
+    Laplacian norm of the vertices and ``edge`` times the mean squared edge length, the terms of
+    PyTorch3D's mesh-fitting recipe. With a CPU budget of a few hundred steps the waist between
+    two overlapping unit spheres was not pulled in without them; the defaults (0.03, 0.1) fit
+    that waist within 0.02 and a sphere within 0.8 % of its radius on average, where (0.1, 1.0)
+    left 0.07 and 1.2 % (the edge term shrinks the mesh). The hull is genus 0, so is the result (a limit of
+    the original too without a user-made initial mesh). Stops at ``seconds`` keeping the best
+    deformation so far. Returns ``(V, F, info)``: per-level Chamfer, iterations, warnings.
     """
     import trimesh
 
@@ -283,27 +328,32 @@ def point2mesh(V, F, *, levels: int = 2, subdivisions: int = 3, iters: int = 400
                 Vc, Fc = trimesh.remesh.subdivide(Vc, Fc)
                 Fc = np.asarray(Fc, np.int64)
             edges, nbr, _ = edge_topology(Fc)
-            nbr_t = torch.from_numpy(nbr)
+            nbr_t = torch.from_numpy(np.ascontiguousarray(nbr.reshape(-1)))
             net = Point2MeshNet(width, blocks)
-            x = torch.randn(len(edges), 6, generator=gen)
+            x = torch.from_numpy(edge_features(Vc, Fc, edges)).float()
             base = torch.from_numpy(np.asarray(Vc, np.float64)).float()
+            E = torch.from_numpy(edges)
             Ft = torch.from_numpy(Fc)
             opt = torch.optim.Adam(net.parameters(), lr=lr)
+            L = _laplacian(edges, len(base))
             best, best_V = float("inf"), base
             for it in range(iters):
                 if budget.over():
                     info["warnings"].append(f"point2mesh: stopped by the time budget "
                                             f"({seconds:g} s) at level {level}, iteration {it}")
                     break
-                Vd = base + _vertex_displacement(net(x, nbr_t), edges, len(base))
+                disp = _vertex_displacement(net(x, nbr_t), edges, len(base))
+                Vd = base + disp
                 tgt = Pt[torch.randint(len(Pt), (samples,), generator=gen)]
-                loss = chamfer(_sample_mesh(Vd, Ft, samples, gen), tgt)
+                fit = chamfer(_sample_mesh(Vd, Ft, samples, gen), tgt)
+                loss = (fit + smooth * torch.sparse.mm(L, Vd).norm(dim=1).mean()
+                        + edge * (Vd[E[:, 0]] - Vd[E[:, 1]]).pow(2).sum(1).mean())
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
                 opt.step()
                 done += 1
-                if float(loss) < best:
-                    best, best_V = float(loss), Vd.detach()
+                if fit.item() < best:
+                    best, best_V = fit.item(), Vd.detach()
             Vc = best_V.double().numpy()
             info["levels"].append({"vertices": len(Vc), "chamfer": best})
             if budget.over():
