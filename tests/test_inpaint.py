@@ -114,25 +114,27 @@ def test_classical_inpainters_reproduce_a_smooth_field_and_keep_known_pixels(nam
     assert image_metrics(blank, img, mask, valid, transform="arctan", scale=8.0)["l1_hole"] > 0.2
 
 
-def test_learned_inpainter_composite_keeps_known_pixels_and_checks_its_file(tmp_path):
-    G, _, _, gkw = build("aot", **TINY_SIZES["aot"])
-    torch.save({"arch": "aot", "generator": gkw, "state_dict": G.state_dict(), "step": 0},
+@pytest.mark.parametrize("arch", sorted(ARCHS))
+def test_learned_inpainter_composite_keeps_known_pixels_and_checks_its_file(arch, tmp_path):
+    G, _, _, gkw = build(arch, **TINY_SIZES[arch])
+    torch.save({"arch": arch, "generator": gkw, "state_dict": G.state_dict(), "step": 0},
                tmp_path / "model.pt")
-    inp = get_inpainter("aot", checkpoint=tmp_path / "model.pt")
+    inp = get_inpainter(arch, checkpoint=tmp_path / "model.pt")
     img, mask, valid = smooth_case(32)
     valid[:, :4] = False
     mask[:, :6] = True                       # a hole reaching outside the patch
     out = inp(np.stack([img, img]), np.stack([mask, mask]), np.stack([valid, valid]))
     keep = ~(mask & valid)
     assert (out[0][keep] == img[keep]).all() and (out[1] == out[0]).all()
-    with pytest.raises(CheckpointError, match="holds a 'aot' model"):
-        get_inpainter("lama", checkpoint=tmp_path / "model.pt")
+    other = "lama" if arch != "lama" else "aot"
+    with pytest.raises(CheckpointError, match=f"holds a '{arch}' model"):
+        get_inpainter(other, checkpoint=tmp_path / "model.pt")
     (tmp_path / "junk.pt").write_bytes(b"nope")
     with pytest.raises(CheckpointError, match="junk.pt"):
-        get_inpainter("aot", checkpoint=tmp_path / "junk.pt")
+        get_inpainter(arch, checkpoint=tmp_path / "junk.pt")
     with pytest.raises(ValueError, match="unknown inpainter"):
         get_inpainter("photoshop")
-    assert {"lama", "aot", "biharmonic", "telea", "ns"} <= set(available())
+    assert {*ARCHS, "biharmonic", "telea", "ns"} <= set(available())
 
 
 def _state(path):
@@ -158,22 +160,24 @@ def test_resume_equals_an_uninterrupted_run(arch, shard_dir, tmp_path):
     assert all(torch.equal(a[k], v) for k, v in _state(tmp_path / "a" / "model.pt").items())
 
 
-def test_init_from_round_trip_and_mismatch(shard_dir, tmp_path):
+@pytest.mark.parametrize("arch", sorted(ARCHS))
+def test_init_from_round_trip_and_mismatch(arch, shard_dir, tmp_path):
     cfg = tiny_cfg(steps=2, eval_every=0)
-    train("lama", shard_dir, tmp_path / "src", cfg=cfg, seed=0)
+    train(arch, shard_dir, tmp_path / "src", cfg=cfg, seed=0)
     # zero steps from init_from: the saved generator is exactly the loaded one
-    train("lama", shard_dir, tmp_path / "ft", cfg=tiny_cfg(steps=0, resume=False,
-                                                           init_from=str(tmp_path / "src" / "model.pt")),
+    train(arch, shard_dir, tmp_path / "ft", cfg=tiny_cfg(steps=0, resume=False,
+                                                         init_from=str(tmp_path / "src" / "model.pt")),
           seed=1)
     a, b = _state(tmp_path / "src" / "model.pt"), _state(tmp_path / "ft" / "model.pt")
     assert all(torch.equal(a[k], b[k]) for k in a)
     # the full checkpoint (G and D) works too, and fine-tuning then moves the weights
-    train("lama", shard_dir, tmp_path / "ft2", cfg=tiny_cfg(steps=2, resume=False, eval_every=0,
+    train(arch, shard_dir, tmp_path / "ft2", cfg=tiny_cfg(steps=2, resume=False, eval_every=0,
           init_from=str(tmp_path / "src" / "checkpoint.pt")), seed=1)
     c = _state(tmp_path / "ft2" / "model.pt")
     assert any(not torch.equal(a[k], c[k]) for k in a if a[k].is_floating_point())
+    other = "lama" if arch != "lama" else "aot"
     with pytest.raises(CheckpointError, match="missing keys"):
-        train("aot", shard_dir, tmp_path / "bad", cfg=tiny_cfg(resume=False,
+        train(other, shard_dir, tmp_path / "bad", cfg=tiny_cfg(resume=False,
               init_from=str(tmp_path / "src" / "model.pt")), seed=0)
 
 

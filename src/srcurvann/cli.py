@@ -130,8 +130,8 @@ def main(argv=None) -> int:
     rp.add_argument("input", type=Path)
     rp.add_argument("-o", "--output", type=Path, required=True)
     rp.add_argument("--inpainter", default=None,
-                    help="lama, aot, biharmonic, telea, ns (default: the best trained model, "
-                         "else biharmonic)")
+                    help="lama, aot, comodgan, crfill, tfill, biharmonic, telea, ns (default: "
+                         "the best trained model, else biharmonic)")
     rp.add_argument("--checkpoint", type=Path, default=None, help="a model.pt for the inpainter")
     rp.add_argument("--deform", choices=["fairing", "paper"], default=None)
     rp.add_argument("--models", type=Path, default=Path("models"))
