@@ -122,3 +122,13 @@ def test_completion_methods_run_through_run_method(tmp_path):
         V2, F2, info = run_method(method, V, F, cfg)
         assert info["method"] == method and info["seconds"] < 30 and info["holes"] == []
         assert trimesh.Trimesh(V2, F2).is_watertight
+
+
+def test_the_same_seed_gives_the_same_surface():
+    V, F = open_sphere()
+    for fit, kw in ((sal, dict(iters=10, width=16, depth=2, batch=256, points=1000, resolution=20)),
+                    (point2mesh, dict(levels=1, subdivisions=1, iters=5, width=8, blocks=1,
+                                      samples=200, points=1000))):
+        a, b, c = (fit(V, F, seed=s, **kw) for s in (3, 3, 4))
+        assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+        assert a[0].shape != c[0].shape or not np.array_equal(a[0], c[0])

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import time
+from contextlib import contextmanager
 
 import numpy as np
 import torch
@@ -30,6 +31,17 @@ class Budget:
 
     def over(self) -> bool:
         return self.end is not None and time.perf_counter() > self.end
+
+
+@contextmanager
+def _seeded(seed: int):
+    """Seed torch's global generator (network initialization) for a block, then restore it."""
+    state = torch.get_rng_state()
+    torch.manual_seed(int(seed))
+    try:
+        yield
+    finally:
+        torch.set_rng_state(state)
 
 
 def _frame(P):
@@ -108,7 +120,8 @@ def sal(V, F, *, iters: int = 1500, width: int = 128, depth: int = 6, batch: int
     tree = cKDTree(Pn)
     sigma = tree.query(Pn, k=min(knn + 1, len(Pn)))[0][:, -1]
     Pt, St = torch.from_numpy(Pn).float(), torch.from_numpy(sigma).float()
-    net = SALNet(width, depth)
+    with _seeded(seed):
+        net = SALNet(width, depth)
     opt = torch.optim.Adam(net.parameters(), lr=lr)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, max(iters, 1), eta_min=lr * 0.05)
     n_glob = batch // 8
@@ -126,7 +139,7 @@ def sal(V, F, *, iters: int = 1500, width: int = 128, depth: int = 6, batch: int
         ls.backward()
         opt.step()
         sched.step()
-        done, loss = it + 1, float(ls)
+        done, loss = it + 1, ls.item()
     lo, hi = Pn.min(0) - 0.1, Pn.max(0) + 0.1
     axes = [np.linspace(lo[k], hi[k], resolution) for k in range(3)]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
@@ -315,14 +328,12 @@ def point2mesh(V, F, *, levels: int = 2, subdivisions: int = 3, iters: int = 400
 
     budget = Budget(seconds)
     gen = torch.Generator().manual_seed(int(seed))
-    torch_state = torch.get_rng_state()
-    torch.manual_seed(int(seed))                     # network initialization
     P = sample_faces(V, F, np.arange(len(F)), points, seed)
     c, s = _frame(P)
     Pt = torch.from_numpy((P - c) / s).float()
     Vc, Fc = hull_sphere(Pt.numpy().astype(np.float64), subdivisions)
     info, done = {"levels": [], "warnings": []}, 0
-    try:
+    with _seeded(seed):                              # network initialization
         for level in range(levels):
             if level:
                 Vc, Fc = trimesh.remesh.subdivide(Vc, Fc)
@@ -358,7 +369,5 @@ def point2mesh(V, F, *, levels: int = 2, subdivisions: int = 3, iters: int = 400
             info["levels"].append({"vertices": len(Vc), "chamfer": best})
             if budget.over():
                 break
-    finally:
-        torch.set_rng_state(torch_state)
     info["iterations"] = done
     return Vc * s + c, np.asarray(Fc, np.int64), info
