@@ -111,7 +111,7 @@ evaluate_images:                # image metrics on the test shards, learned mode
   classical: [biharmonic, telea, ns]
 
 repair:                         # coarse Liepa fill + curvature-image inpainting + deformation
-  methods: [liepa, oracle, biharmonic, lama, aot, comodgan, crfill, tfill, meshfix, spsr,
+  methods: [liepa, identity, oracle, biharmonic, lama, aot, comodgan, crfill, tfill, meshfix, spsr,
             pymeshlab_close_holes, point2mesh, sal]
   deform: fairing               # fairing (curvature-targeted least squares) or paper (control points)
   context: 1.0                  # context ring area around a hole, times the hole's area
@@ -124,6 +124,7 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   normal_only: true             # fairing: new vertices move along their normals only
   band_smooth_iters: 0          # Laplacian smoothing of the new vertices next to the original ones
   coarse_density: 0.8           # coarse to fine: first fill with this CGAL density (< 1.41); null: fine only
+  target: absolute              # absolute: the decoded curvature; residual: current + the source's change (exactly neutral)
   max_hole_fraction: 0.25       # holes with more boundary vertices than this share keep the coarse fill
   time_limit_s: 540             # per mesh and method (the paper allowed 9 minutes)
   completion_budget: 0.8        # point2mesh, sal: stop optimizing at this share of time_limit_s

@@ -220,3 +220,36 @@ def test_image_evaluation_ranks_the_truth_first(shard_dir, tmp_path):
     assert res["truth"]["ssim"] == pytest.approx(1.0)
     assert res["biharmonic"]["l1_hole"] > 0
     assert res["biharmonic"]["fid"].startswith("not computed")
+
+
+@pytest.mark.parametrize("name", ["biharmonic", "telea", "ns"])
+def test_classical_inpainters_work_on_t_and_stay_on_the_colormap(name):
+    """Inpainting the decoded scalar never leaves the rainbow curve (blending red and blue in RGB
+    gives purple, which decodes to curvature that was never there) and recovers a linear ramp."""
+    from srcurvann.images.colormap import RAINBOW, color_to_t
+    from srcurvann.inpaint.classical import t_to_rgb
+
+    n = 48
+    t = np.tile(np.linspace(0.05, 0.95, n), (n, 1))            # blue to red across the image
+    hole = np.zeros((n, n), bool)
+    hole[16:32, 12:36] = True
+    valid = np.ones((n, n), bool)
+    inp = get_inpainter(name)
+    out_t = inp.complete_t(t, hole, valid)
+    assert np.array_equal(out_t[~hole], t[~hole])
+    tol = {"biharmonic": 0.01, "telea": 0.12, "ns": 0.1}[name]     # OpenCV's are first order
+    assert np.abs(out_t - t)[hole].max() < tol
+    rgb = inp(t_to_rgb(t).astype(np.uint8), hole, valid)
+    on_curve = (rgb.reshape(-1, 1, 3) == RAINBOW[None]).all(-1).any(-1)
+    assert on_curve.all()
+    assert np.abs(color_to_t(rgb) - t)[hole].max() < tol + 2 / 255
+
+
+def test_identity_inpainter_returns_its_input():
+    rng = np.random.default_rng(0)
+    img = rng.integers(0, 256, (2, 16, 16, 3), dtype=np.uint8)
+    hole = rng.random((2, 16, 16)) < 0.3
+    inp = get_inpainter("identity")
+    assert np.array_equal(inp(img, hole, np.ones_like(hole)), img)
+    t = rng.random((16, 16))
+    assert np.array_equal(inp.complete_t(t, hole[0], np.ones_like(hole[0])), t)

@@ -152,3 +152,54 @@ def test_real_holes_are_repaired(tmp_path):
         V, F = load_mesh(out)
         assert topo.topology_report(F, len(V)).boundary_edges == 0
         assert np.abs(V[: len(Vin)] - Vin).max() < 1e-12
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_identity_source_is_neutral_in_both_modes(seed):
+    """The identity is the method's neutral element: with the residual target the repair is
+    Liepa's fill exactly in both modes; with the absolute target it stays near the fill, no worse
+    than Liepa, and coarse to fine (displacement transfer) adds little to the fine-only move."""
+    V, F = bumpy_sphere(seed=seed)
+    p = perforated(V, F, seed=seed)
+    liepa = repair_mesh(p.V, p.F, None)
+    src = ImageInpainting(get_inpainter("identity"))
+    e0 = hole_distance(V, F, p.removed_faces, liepa.V, liepa.F)["mean"]
+    moved = {}
+    for target in ("residual", "absolute"):
+        for density in (None, 0.8):
+            r = repair_mesh(p.V, p.F, src, target=target, coarse_density=density, **KW)
+            assert np.array_equal(r.F, liepa.F) and np.array_equal(r.V[: len(p.V)], p.V)
+            assert any(h["deformed"] for h in r.holes)
+            moved[target, density] = float(np.abs(r.V - liepa.V).max())
+            e = hole_distance(V, F, p.removed_faces, r.V, r.F)["mean"]
+            assert e <= e0 * (1 + 1e-6), (target, density, e, e0)    # float32 distances
+    scale = float(np.ptp(V, 0).max())
+    assert moved["residual", None] < 1e-12 * scale and moved["residual", 0.8] < 1e-12 * scale
+    # the identity moves the c2f result no farther than twice the fine-only one (placing the fine
+    # fill on the coarse surface, the former transfer, moved it 3 to 7 times farther)
+    assert 0 < moved["absolute", 0.8] < 2.0 * moved["absolute", None], moved
+
+
+def test_transfer_adds_the_coarse_displacement_to_the_fine_fill():
+    from srcurvann.repair.core import transfer
+
+    V, F = bumpy_sphere()
+    p = perforated(V, F)
+    coarse, fine = liepa_fill(p.V, p.F, density=0.8), liepa_fill(p.V, p.F)
+    assert np.array_equal(transfer(coarse, coarse.V.copy(), fine), fine.V)     # nothing moved
+    Vk = coarse.V.copy()
+    Vk[coarse.new_vertices] += [0.0, 0.0, 0.01]            # every new coarse vertex up by 0.01
+    out = transfer(coarse, Vk, fine)
+    assert np.array_equal(out[: len(p.V)], p.V)
+    dz = out[fine.new_vertices, 2] - fine.V[fine.new_vertices, 2]
+    assert np.allclose(out[fine.new_vertices, :2], fine.V[fine.new_vertices, :2])
+    assert (dz >= -1e-12).all() and (dz <= 0.01 + 1e-12).all() and dz.max() > 0.009
+
+
+def test_identity_is_a_repair_method_and_needs_no_model(tmp_path):
+    from srcurvann.repair.run import make_source
+
+    from srcurvann.core.config import load_params
+    cfg = load_params("params.yaml")
+    src = make_source("identity", cfg, models=tmp_path)    # no models/identity/model.pt needed
+    assert src.name == "identity"

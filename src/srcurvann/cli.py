@@ -47,14 +47,20 @@ def _params_path(path: Path) -> Path:
     return repo if repo.is_file() else path
 
 
+# Without a trained model: the identity source, the best one that measured no worse than Liepa on
+# the dev set (benchmarks/repair_oracle.py: identity 0.960x fine-only, 0.944x coarse to fine,
+# never worse on any of 21 meshes; biharmonic 1.04x / 1.22x, Telea 1.22x / 1.48x).
+DEFAULT_SOURCE = "identity"
+
+
 def best_inpainter(models: Path, metrics: Path):
     """``(name, checkpoint)`` of the trained model with the lowest hole L1 in
-    ``metrics/inpainting.json`` (or any trained model), else ``("biharmonic", None)``."""
+    ``metrics/inpainting.json`` (or any trained model), else ``(DEFAULT_SOURCE, None)``."""
     import json
 
     trained = sorted(p.parent.name for p in models.glob("*/model.pt"))
     if not trained:
-        return "biharmonic", None
+        return DEFAULT_SOURCE, None
     if metrics.is_file():
         res = json.loads(metrics.read_text()).get("methods", {})
         scored = sorted((res[m]["l1_hole"], m) for m in trained if m in res)
@@ -93,9 +99,8 @@ def _repair(args) -> int:
     name, ck = args.inpainter, args.checkpoint
     if name is None:
         name, ck = best_inpainter(args.models, args.metrics)
-        if ck is None and args.checkpoint is None:
-            print("repair: no trained model in models/, using the biharmonic inpainter",
-                  file=sys.stderr)
+        print(f"repair: image source {name}" + (f" ({ck})" if ck else
+              f" (no trained model in {args.models}/)"), file=sys.stderr)
     try:
         source = make_source(name, cfg, checkpoint=ck, models=args.models)
     except Exception as exc:
@@ -130,8 +135,8 @@ def main(argv=None) -> int:
     rp.add_argument("input", type=Path)
     rp.add_argument("-o", "--output", type=Path, required=True)
     rp.add_argument("--inpainter", default=None,
-                    help="lama, aot, comodgan, crfill, tfill, biharmonic, telea, ns (default: "
-                         "the best trained model, else biharmonic)")
+                    help="lama, aot, comodgan, crfill, tfill, biharmonic, telea, ns, identity "
+                         "(default: the best trained model, else identity)")
     rp.add_argument("--checkpoint", type=Path, default=None, help="a model.pt for the inpainter")
     rp.add_argument("--deform", choices=["fairing", "paper"], default=None)
     rp.add_argument("--models", type=Path, default=Path("models"))

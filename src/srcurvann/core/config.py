@@ -197,6 +197,7 @@ class RepairConfig:
     normal_only: bool = MISSING
     band_smooth_iters: int = MISSING
     coarse_density: Optional[float] = MISSING
+    target: str = MISSING
     max_hole_fraction: float = MISSING
     time_limit_s: float = MISSING
     completion_budget: float = MISSING

@@ -24,6 +24,8 @@ class Rendered:
     rgb: np.ndarray       # (size, size, 3) uint8
     valid: np.ndarray     # (size, size) uint8, 255 inside the patch
     face: np.ndarray      # (size, size) int64, covering face or -1
+    t: np.ndarray | None = None   # (size, size) float32 colormap parameter before quantization
+                                  # (0.5 outside the patch): the scalar encoding's image
 
 
 def render_curvature(uv, F, H, size: int, *, transform: str, scale: float) -> Rendered:
@@ -34,7 +36,7 @@ def render_curvature(uv, F, H, size: int, *, transform: str, scale: float) -> Re
     rgb = np.where(inside[..., None], RAINBOW[np.rint(np.clip(img, 0, 1) * 255).astype(np.int64)],
                    BACKGROUND)
     return Rendered(rgb=rgb.astype(np.uint8), valid=np.where(inside, 255, 0).astype(np.uint8),
-                    face=face)
+                    face=face, t=np.where(inside, np.clip(img, 0, 1), 0.5).astype(np.float32))
 
 
 def png_bytes(array) -> bytes:

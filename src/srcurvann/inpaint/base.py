@@ -8,8 +8,14 @@ An inpainter maps a batch of curvature images with hole masks to completed image
 = inside the patch). The result is (B,H,W,3) uint8 and always a composite: pixels outside
 ``masks & valid`` are returned unchanged, so known surface is never altered.
 
+Inpainters that work on the scalar colormap parameter (``scalar = True``: the classical ones and
+the scalar networks) also complete ``t`` images directly, without the 8-bit colormap round trip:
+
+    t_out = inpainter.complete_t(t, masks, valid)      # (B,H,W) float in [0, 1]
+
 Names: ``lama``, ``aot`` (and any other architecture in :mod:`srcurvann.inpaint.nets`) load a
-generator checkpoint; ``biharmonic``, ``telea``, ``ns`` are classical and need none.
+generator checkpoint; ``biharmonic``, ``telea``, ``ns`` are classical and need none;
+``identity`` returns its input (the neutral source of a repair).
 """
 from __future__ import annotations
 
@@ -17,21 +23,41 @@ from pathlib import Path
 
 import numpy as np
 
-CLASSICAL = ("biharmonic", "telea", "ns")
+CLASSICAL = ("biharmonic", "telea", "ns", "identity")
 
 
 class Inpainter:
     """Base class: subclasses implement :meth:`_fill` on one batch."""
 
     name = "?"
+    scalar = False            # True: also completes t images (:meth:`complete_t`)
+
+    @staticmethod
+    def _batch(x, masks, valid, ndim):
+        x, masks, valid = np.asarray(x), np.asarray(masks, dtype=bool), np.asarray(valid, dtype=bool)
+        single = x.ndim == ndim - 1
+        if single:
+            x, masks, valid = x[None], masks[None], valid[None]
+        return x, masks, valid, single
+
+    def complete_t(self, t, masks, valid):
+        """Complete ``(B,H,W)`` (or one ``(H,W)``) float ``t`` images; a composite like
+        :meth:`__call__` (``t`` outside ``masks & valid`` is returned unchanged)."""
+        if not self.scalar:
+            raise TypeError(f"{self.name}: works on RGB images only")
+        t, masks, valid, single = self._batch(np.asarray(t, np.float64), masks, valid, 3)
+        if t.shape != masks.shape or masks.shape != valid.shape:
+            raise ValueError(f"{self.name}: expected (B,H,W) t images and masks, got {t.shape}, "
+                             f"{masks.shape}, {valid.shape}")
+        hole = masks & valid
+        out = np.where(hole, np.asarray(self._fill_t(t, hole, valid), np.float64), t)
+        return out[0] if single else out
+
+    def _fill_t(self, t, hole, valid):  # pragma: no cover - interface
+        raise NotImplementedError
 
     def __call__(self, images, masks, valid):
-        images = np.asarray(images, dtype=np.uint8)
-        masks = np.asarray(masks, dtype=bool)
-        valid = np.asarray(valid, dtype=bool)
-        single = images.ndim == 3
-        if single:
-            images, masks, valid = images[None], masks[None], valid[None]
+        images, masks, valid, single = self._batch(np.asarray(images, np.uint8), masks, valid, 4)
         if images.shape[:3] != masks.shape or masks.shape != valid.shape or images.shape[-1] != 3:
             raise ValueError(f"{self.name}: expected (B,H,W,3) images and (B,H,W) masks, got "
                              f"{images.shape}, {masks.shape}, {valid.shape}")

@@ -1,15 +1,25 @@
-"""Classical inpainters: biharmonic (scikit-image), Telea and Navier-Stokes (OpenCV).
+"""Classical inpainters: biharmonic (scikit-image), Telea and Navier-Stokes (OpenCV), and the
+identity.
 
-They work on the RGB image, as the paper's general-purpose comparisons do. Pixels outside the
-patch (black background) are first replaced by their nearest known patch pixel, so no method
-blends the background into the hole at the patch border; then the hole is filled. OpenCV's
-methods take ``radius`` = 5 pixels of context (``cv2.inpaint``'s ``inpaintRadius``).
+They work on the decoded colormap parameter ``t`` (a scalar), not on the rainbow RGB: blending
+two rainbow colors leaves the colormap curve (red and blue blend to purple), and decoding such a
+color gives curvature that was never there. So an RGB image is decoded (:func:`color_to_t`), the
+scalar is inpainted, and the result colored again; a repair that has the rendered ``t`` image
+(:meth:`Inpainter.complete_t`) skips the 8-bit round trip altogether. Pixels outside the patch
+are first replaced by their nearest known patch pixel, so no method blends the background into
+the hole at the patch border; then the hole is filled. OpenCV's methods take ``radius`` = 5
+pixels of context (``cv2.inpaint``'s ``inpaintRadius``, on a 16-bit single-channel image).
+
+``identity`` returns its input unchanged: in a repair it is the neutral image source (the target
+is the fill's own curvature, so the deformation must leave the fill where it is). It has no row
+in the image table, where it would copy the test image's hidden pixels.
 """
 from __future__ import annotations
 
 import numpy as np
 from scipy.ndimage import distance_transform_edt
 
+from srcurvann.images.colormap import RAINBOW, color_to_t
 from srcurvann.inpaint.base import CLASSICAL, Inpainter
 
 
@@ -21,26 +31,42 @@ def fill_outside(image, known):
     return image[ri, ci]
 
 
+def t_to_rgb(t):
+    """Color a ``t`` image (values in [0, 1]) through the rainbow LUT."""
+    return RAINBOW[np.rint(np.clip(t, 0.0, 1.0) * 255).astype(np.int64)]
+
+
 class ClassicalInpainter(Inpainter):
+    scalar = True
+
     def __init__(self, name: str, radius: int = 5):
         if name not in CLASSICAL:
             raise ValueError(f"unknown classical inpainter '{name}' (expected one of {CLASSICAL})")
         self.name, self.radius = name, radius
 
-    def _one(self, img, hole, valid):
-        if not hole.any():
-            return img
+    def _one_t(self, t, hole, valid):
+        """Inpaint one float ``t`` image (H, W) inside ``hole``."""
+        if not hole.any() or self.name == "identity":
+            return t
         known = valid & ~hole
-        base = fill_outside(img, known)     # background and hole take the nearest known pixel
+        base = fill_outside(np.asarray(t, np.float64), known)
         if self.name == "biharmonic":
             from skimage.restoration import inpaint_biharmonic
 
-            out = inpaint_biharmonic(base.astype(np.float64) / 255.0, hole, channel_axis=-1)
-            return np.clip(np.rint(out * 255.0), 0, 255).astype(np.uint8)
+            return inpaint_biharmonic(base, hole)
         import cv2
 
         flag = cv2.INPAINT_TELEA if self.name == "telea" else cv2.INPAINT_NS
-        return cv2.inpaint(np.ascontiguousarray(base), hole.astype(np.uint8), self.radius, flag)
+        # 16-bit: OpenCV's Telea returns garbage on float32 images (seen with 4.x)
+        u16 = np.rint(np.clip(base, 0.0, 1.0) * 65535).astype(np.uint16)
+        out = cv2.inpaint(u16, hole.astype(np.uint8), self.radius, flag)
+        return out.astype(np.float64) / 65535.0
+
+    def _fill_t(self, t, hole, valid):
+        return np.stack([np.clip(self._one_t(i, h, v), 0.0, 1.0)
+                         for i, h, v in zip(t, hole, valid)])
 
     def _fill(self, images, hole, valid):
-        return np.stack([self._one(i, h, v) for i, h, v in zip(images, hole, valid)])
+        if self.name == "identity":
+            return images
+        return t_to_rgb(self._fill_t(color_to_t(images), hole, valid)).astype(np.uint8)

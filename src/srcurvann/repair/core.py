@@ -11,21 +11,32 @@ Per mesh (paper, "Mesh repair"):
    current filled mesh, same colormap and image size); the hole mask is every face touching a new
    vertex or the hole's boundary loop (the loop's curvature is biased by the coarse fill, so it is
    inpainted too);
-4. the inpainter completes the image; the target curvature at each new and loop vertex is
-   decoded from the completed image at the vertex's image position (colors decoded per pixel to
-   the colormap parameter, then bilinearly interpolated);
+4. the image source completes the image (an RGB rainbow image, or for scalar sources the
+   float colormap parameter ``t`` itself, which skips the 8-bit round trip); the curvature at
+   each new and loop vertex is decoded from it at the vertex's image position (colors decoded
+   per pixel to ``t``, then bilinearly interpolated). ``target`` says how that becomes the
+   deformation's target: ``residual`` (default) adds to the current curvature the *change* the
+   source made, decoded image minus decoded rendering at the same position, so the rendering's
+   own errors (pixel sampling, quantization) cancel and a source that changes nothing (the
+   ``identity``) moves nothing; ``absolute`` takes the decoded value itself (the paper's reading);
 5. deformation (:mod:`deform`, ``deform = paper | fairing``) moves the new vertices only; then
    the band of new vertices next to the original surface is smoothed;
 6. coordinates go back to the input frame, and the original vertices are copied from the input
    exactly, so they never move.
+
+Coarse to fine (``coarse_density``) carries the coarse pass over as a *displacement*: the deformed
+minus the undeformed coarse fill, interpolated at the fine fill's new vertices (closest point on
+the coarse fill, barycentric) and added to Liepa's fine fill (:func:`transfer`), so a coarse pass
+that changes nothing leaves the fine pass starting from Liepa's fine fill.
 
 A hole that cannot be handled (the ROI is no disk even with one ring, the loop is not simple, or
 it has more than ``max_hole_fraction`` of the mesh's vertices on its boundary) keeps its coarse
 fill and is reported in ``warnings``.
 
 An *image source* gives the completed image of a ROI: :class:`ImageInpainting` wraps any
-:class:`srcurvann.inpaint.Inpainter`; :class:`Oracle` renders the ground truth instead (for the
-benchmark's ceiling).
+:class:`srcurvann.inpaint.Inpainter` (``identity`` among them, the neutral element: its target is
+the fill's own curvature); :class:`Oracle` renders the ground truth instead (for the benchmark's
+ceiling).
 """
 from __future__ import annotations
 
@@ -66,16 +77,20 @@ class RoiImage:
     valid: np.ndarray
     uv: np.ndarray             # (n_local, 2) pixel coordinates
     roi: ROI
+    t: np.ndarray | None = None    # (H, W) float colormap parameter of the rendering
 
 
 class ImageInpainting:
-    """Image source: an :class:`~srcurvann.inpaint.Inpainter` on the ROI's image."""
+    """Image source: an :class:`~srcurvann.inpaint.Inpainter` on the ROI's image; scalar
+    inpainters get the rendered ``t`` image and return ``t``, the others RGB."""
 
     def __init__(self, inpainter):
         self.inpainter = inpainter
         self.name = getattr(inpainter, "name", "?")
 
     def __call__(self, img: RoiImage):
+        if getattr(self.inpainter, "scalar", False) and img.t is not None:
+            return self.inpainter.complete_t(img.t, img.mask, img.valid)
         return self.inpainter(img.rgb, img.mask, img.valid)
 
 
@@ -133,14 +148,16 @@ def render_roi(roi: ROI, H_local, *, image_size: int, margin: int, param: str, t
     hole_faces = np.flatnonzero(unknown[roi.F].any(1))
     gone = np.zeros(len(roi.F) + 1, dtype=bool)
     gone[hole_faces] = True
-    return RoiImage(rgb=r.rgb, mask=gone[r.face], valid=r.valid > 0, uv=p.uv, roi=roi)
+    return RoiImage(rgb=r.rgb, mask=gone[r.face], valid=r.valid > 0, uv=p.uv, roi=roi, t=r.t)
 
 
-def sample_curvature(rgb, uv, *, transform: str, scale: float):
-    """Decode a completed image to curvature at image positions ``uv`` (column, row)."""
+def sample_curvature(image, uv, *, transform: str, scale: float):
+    """Decode a completed image to curvature at image positions ``uv`` (column, row): an RGB
+    rainbow image ``(H, W, 3)`` or a float ``t`` image ``(H, W)``."""
     from scipy.ndimage import map_coordinates
 
-    t = color_to_t(rgb)
+    image = np.asarray(image)
+    t = color_to_t(image) if image.ndim == 3 else image.astype(np.float64)
     coords = np.stack([uv[:, 1] - 0.5, uv[:, 0] - 0.5])
     ts = map_coordinates(t, coords, order=1, mode="nearest")
     return -unsquash(ts, transform=transform, scale=scale)
@@ -162,7 +179,7 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                 color_threshold: float = 30.0, max_iters: int = 20, step: float = 1.0,
                 fair_iters: int = 4, damping: float = 0.1, normal_only: bool = True,
                 band_smooth_iters: int = 1, max_hole_fraction: float = 0.25,
-                coarse_density: float | None = None) -> RepairResult:
+                coarse_density: float | None = None, target: str = "absolute") -> RepairResult:
     """Repair every hole of ``(V, F)`` (see module notes).
 
     Parameters
@@ -172,8 +189,10 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
     deform : {"fairing", "paper"}
     coarse_density : float, optional
         Coarse to fine: fill with this CGAL density first (coarser than the default sqrt(2)),
-        render, inpaint and deform that coarse fill, carry its shape over to the fine fill
+        render, inpaint and deform that coarse fill, carry its displacement over to the fine fill
         (:func:`transfer`), then render, inpaint and deform the fine fill. ``None``: fine only.
+    target : {"residual", "absolute"}
+        How the decoded image becomes the target curvature (module notes, step 4).
 
     Returns
     -------
@@ -181,6 +200,8 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
     """
     if deform not in ("fairing", "paper"):
         raise ValueError(f"unknown deformation '{deform}' (expected paper or fairing)")
+    if target not in TARGETS:
+        raise ValueError(f"unknown curvature target '{target}' (expected one of {TARGETS})")
     V0 = np.asarray(V, dtype=np.float64)
     F0 = np.asarray(F, dtype=np.int64)
     t0 = time.perf_counter()
@@ -196,7 +217,8 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                transform=transform, scale=scale, context=context, max_rings=max_rings,
                color_threshold=color_threshold, max_iters=max_iters, step=step,
                fair_iters=fair_iters, damping=damping, normal_only=normal_only,
-               band_smooth_iters=band_smooth_iters, max_hole_fraction=max_hole_fraction)
+               band_smooth_iters=band_smooth_iters, max_hole_fraction=max_hole_fraction,
+               target=target)
     Vc = fill.V.copy()
     if source is not None and coarse_density is not None and len(fill.holes):
         coarse = liepa_fill(Vn, F0, density=coarse_density)
@@ -211,19 +233,34 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                         {"fill": t_fill, "total": time.perf_counter() - t0})
 
 
+TARGETS = ("residual", "absolute")
+
+
+def target_curvature(done, img: RoiImage, H_roi, *, target: str, transform: str, scale: float):
+    """Per-vertex target mean curvature of a ROI from a completed image ``done`` (RGB or ``t``;
+    module notes, step 4). ``H_roi`` is the current curvature of the ROI's vertices."""
+    Hs = sample_curvature(done, img.uv, transform=transform, scale=scale)
+    if target == "absolute":
+        return Hs
+    ref = img.rgb if np.asarray(done).ndim == 3 else img.t
+    return H_roi + (Hs - sample_curvature(ref, img.uv, transform=transform, scale=scale))
+
+
 def _deform_roi(roi, Vc, F, source, rec, *, deform, image_size, margin, param, transform, scale,
-                color_threshold, max_iters, step, fair_iters, damping, normal_only):
+                color_threshold, max_iters, step, fair_iters, damping, normal_only, target):
     """Render, inpaint and deform one region of interest; returns its new local positions."""
     H = mean_curvature(Vc, F)[roi.vid]
     img = render_roi(roi, H, image_size=image_size, margin=margin, param=param,
                      transform=transform, scale=scale)
     done = source(img)
     rows = np.concatenate([roi.free, roi.ring])
-    Hs = sample_curvature(done, img.uv, transform=transform, scale=scale)
+    Hs = target_curvature(done, img, mean_curvature(roi.V, roi.F), target=target,
+                          transform=transform, scale=scale)
     if deform == "fairing":
         rec["iterations"] = fair_iters
         return dfm.fair_to_curvature(roi.V, roi.F, roi.free, rows, Hs[rows], iters=fair_iters,
-                                     damping=damping, normal_only=normal_only)
+                                     damping=damping, normal_only=normal_only,
+                                     residual=target == "residual")
     Vr, its, counts = dfm.paper_deform(roi.V, roi.F, roi.free, Hs[roi.free], transform=transform,
                                        scale=scale, color_threshold=color_threshold,
                                        max_iters=max_iters, step=step)
@@ -233,7 +270,7 @@ def _deform_roi(roi, Vc, F, source, rec, *, deform, image_size, margin, param, t
 
 def _deform_holes(fill, Vc, source, n, *, deform, image_size, margin, param, transform, scale,
                   context, max_rings, color_threshold, max_iters, step, fair_iters, damping,
-                  normal_only, band_smooth_iters, max_hole_fraction):
+                  normal_only, band_smooth_iters, max_hole_fraction, target):
     """Render, inpaint and deform every hole of ``fill`` starting from positions ``Vc``;
     returns ``(Vc, per-hole records, warnings)``."""
     Vc = Vc.copy()
@@ -265,7 +302,8 @@ def _deform_holes(fill, Vc, source, n, *, deform, image_size, margin, param, tra
             Vr = _deform_roi(roi, Vc, fill.F, source, rec, deform=deform, image_size=image_size,
                              margin=margin, param=param, transform=transform, scale=scale,
                              color_threshold=color_threshold, max_iters=max_iters, step=step,
-                             fair_iters=fair_iters, damping=damping, normal_only=normal_only)
+                             fair_iters=fair_iters, damping=damping, normal_only=normal_only,
+                             target=target)
         except (ValueError, np.linalg.LinAlgError, RuntimeError) as exc:
             rec["reason"] = f"{type(exc).__name__}: {exc}; kept the coarse fill"
             warnings.append(f"hole {hi}: {rec['reason']}")
@@ -292,19 +330,26 @@ def _deform_holes(fill, Vc, source, n, *, deform, image_size, margin, param, tra
 
 
 def transfer(coarse, Vk, fine):
-    """Initial positions for the fine fill's new vertices from the deformed coarse fill: each
-    fine new vertex keeps its barycentric coordinates on the closest undeformed coarse new face,
-    evaluated on the deformed one."""
+    """Initial positions for the fine fill's new vertices: Liepa's fine fill plus the coarse
+    pass's displacement ``Vk - coarse.V``, interpolated at each fine new vertex by its
+    barycentric coordinates on the closest undeformed coarse new face (the displacement is zero
+    on the original vertices, so it fades to zero at the hole's boundary). A coarse pass that
+    moved nothing returns the fine fill unchanged."""
     import trimesh
 
     V = fine.V.copy()
     if len(coarse.new_faces) == 0 or len(fine.new_vertices) == 0:
         return V
+    D = np.asarray(Vk, np.float64) - coarse.V
+    D[:coarse.n_original] = 0.0
+    if not D.any():
+        return V
     Fc = coarse.F[coarse.new_faces]
     m = trimesh.Trimesh(coarse.V, Fc, process=False)
     q, _, tri = trimesh.proximity.closest_point(m, V[fine.new_vertices])
-    bary = trimesh.triangles.points_to_barycentric(coarse.V[Fc[tri]], q)
-    V[fine.new_vertices] = np.einsum("kj,kjc->kc", bary, Vk[Fc[tri]])
+    bary = np.clip(trimesh.triangles.points_to_barycentric(coarse.V[Fc[tri]], q), 0.0, 1.0)
+    bary /= bary.sum(1, keepdims=True)
+    V[fine.new_vertices] += np.einsum("kj,kjc->kc", bary, D[Fc[tri]])
     return V
 
 

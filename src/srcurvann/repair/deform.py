@@ -22,6 +22,12 @@ one unknown, its offset along its normal, which keeps curvature values from slid
 The operators and normals are re-linearized ``iters`` times, each step scaled down to move no
 vertex more than half the mean edge length (a trust region). With ``H* = 0`` this is Liepa-style
 fairing again, so the target can only add information.
+
+``residual``: the fitted right-hand side is the ROI's current Laplacian ``L0 x0`` plus the
+*change* of the mean-curvature normal, ``-2 (H* - H0) A0 n0`` (``H0`` the current curvature), fixed
+at the start. The current surface then solves the fit exactly when the target equals the current
+curvature, so a neutral target moves nothing (the tangential part of ``L x``, which the absolute
+form asks to vanish, is kept as it is).
 """
 from __future__ import annotations
 
@@ -44,7 +50,7 @@ def _operators(V, F):
 
 
 def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 4, damping: float = 0.1,
-                      normal_only: bool = True):
+                      normal_only: bool = True, residual: bool = False):
     """Least-squares curvature fairing (see module notes).
 
     Parameters
@@ -57,6 +63,8 @@ def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 4, damping: fl
         Vertices whose Laplacian is fitted (``free`` and the original vertices around them).
     H_target : (r,) float array
         Target mean curvature at ``rows``.
+    residual : bool
+        Fit the change from the current curvature (module notes).
 
     Returns
     -------
@@ -70,10 +78,17 @@ def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 4, damping: fl
         return V
     E, _, _ = topo.unique_edges(F)
     cap = 0.5 * float(np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1).mean())
+    b_fixed = None
+    if residual:
+        L0, A0, N0 = _operators(V, F)
+        dH = np.asarray(H_target, np.float64) - mean_curvature(V, F)[rows]
+        if not dH.any():
+            return V
+        b_fixed = (L0 @ V)[rows] - 2.0 * dH[:, None] * A0[rows, None] * N0[rows]
     for _ in range(iters):
         L, A, N = _operators(V, F)
         LR = L[rows]
-        b = -2.0 * H_target[:, None] * A[rows, None] * N[rows]
+        b = b_fixed if residual else -2.0 * H_target[:, None] * A[rows, None] * N[rows]
         r = LR @ V - b                                             # (r, 3)
         LRf = LR[:, free]
         if normal_only:

@@ -22,15 +22,16 @@ def repair_kwargs(cfg) -> dict:
                 color_threshold=r.color_threshold, max_iters=r.max_iters, step=r.step,
                 fair_iters=r.fair_iters, damping=r.damping, normal_only=r.normal_only,
                 band_smooth_iters=r.band_smooth_iters, max_hole_fraction=r.max_hole_fraction,
-                coarse_density=r.coarse_density)
+                coarse_density=r.coarse_density, target=r.target)
 
 
 def make_source(name: str, cfg, *, gt=None, checkpoint=None, models="models"):
     """The image source called ``name``: ``oracle`` (needs ``gt = (Vg, Fg, holes record)``) or an
-    inpainter (learned ones from ``models/NAME/model.pt`` unless ``checkpoint`` is given)."""
+    inpainter (``identity`` and the classical ones need no file; learned ones from ``models/NAME/model.pt`` unless ``checkpoint`` is given)."""
     from pathlib import Path
 
     from srcurvann.inpaint import get_inpainter
+    from srcurvann.inpaint.base import CLASSICAL
 
     if name == "oracle":
         if gt is None:
@@ -41,7 +42,7 @@ def make_source(name: str, cfg, *, gt=None, checkpoint=None, models="models"):
                       margin=cfg.patches.margin, param=cfg.patches.param,
                       transform=cfg.curvature.transform, scale=float(cfg.curvature.scale))
     ck = checkpoint
-    if ck is None and name not in ("biharmonic", "telea", "ns"):
+    if ck is None and name not in CLASSICAL:
         ck = Path(models) / name / "model.pt"
     return ImageInpainting(get_inpainter(name, checkpoint=ck))
 
