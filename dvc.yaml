@@ -94,6 +94,63 @@ stages:
     outs:
       - data/shards
 
+  roi_pairs:
+    cmd: python -m stages.roi_pairs --src data/selected --out data/roi_pairs
+    deps:
+      - stages/roi_pairs.py
+      - src/srcurvann/pipeline.py
+      - src/srcurvann/core
+      - src/srcurvann/mesh
+      - src/srcurvann/images
+      - src/srcurvann/repair
+      - src/srcurvann/dataset/roi_pairs.py
+      - src/srcurvann/dataset/perforate.py
+      - src/srcurvann/dataset/select.py
+      - src/srcurvann/dataset/clean.py
+      - data/selected
+    params:
+      - seed
+      - roi_pairs
+      - perforate
+      - repair
+      - patches.image_size
+      - patches.margin
+      - patches.param
+      - curvature
+    outs:
+      - data/roi_pairs
+
+  train_prior:
+    cmd: python -m stages.train --arch curvunet --shards data/roi_pairs --out models/curvunet --logs metrics/train/curvunet
+    deps:
+      - stages/train.py
+      - src/srcurvann/pipeline.py
+      - src/srcurvann/data.py
+      - src/srcurvann/inpaint/train.py
+      - src/srcurvann/inpaint/nets
+      - src/srcurvann/models
+      - data/roi_pairs
+    params:
+      - seed
+      - data.skip_corrupt
+      - train.steps
+      - train.batch_size
+      - train.lr
+      - train.betas
+      - train.loss
+      - train.shuffle_buffer
+      - train.eval_every
+      - train.eval_batches
+      - train.init_from
+      - train.amp
+      - train.curvunet
+    outs:
+      - models/curvunet:
+          persist: true
+      - metrics/train/curvunet:
+          cache: false
+          persist: true
+
   train:
     foreach: ${train.archs}
     do:

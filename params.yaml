@@ -66,6 +66,11 @@ augment:                        # patch images -> WebDataset shards (data/shards
   augment_splits: [train, val]  # other splits (test) keep the identity and their own mask
   shard_size: 1000              # samples per tar
 
+roi_pairs:                      # repair-time pairs (data/roi_pairs): the repair's ROI image -> the oracle's
+  splits: [train, val]          # models perforated for pairs (test models never)
+  perforations: 2               # seeded perforations per model (perforate params: holes, sizes)
+  densities: [0.8, null]        # Liepa fills rendered: the coarse pass (CGAL density 0.8) and the fine one
+
 train:                          # one model per architecture (dvc.yaml foreach), from scratch here
   archs: [lama, aot, comodgan, crfill, tfill]  # what `dvc repro` trains; models/ARCH/model.pt
   steps: 600                    # optimizer steps (one D and one G update each): ~10 min on 2 cores
@@ -106,6 +111,9 @@ train:                          # one model per architecture (dvc.yaml foreach),
   tfill:                        # the reference: 512-wide tokens, about a dozen transformer layers
     generator: {dim: 128, n_layers: 4, heads: 4, patch: 8, ngf: 16, n_res: 2}
     discriminator: {ndf: 32, n_layers: 3}
+  curvunet:                     # scalar residual U-Net on the roi_pairs (train_prior stage), no discriminator
+    generator: {ch: 16, max_ch: 64, levels: 4}
+    discriminator: {}
 
 evaluate_images:                # image metrics on the test shards, learned models and these
   classical: [biharmonic, telea, ns]

@@ -28,7 +28,9 @@ TINY_SIZES = {"lama": {"generator": {"ngf": 8, "n_down": 2, "n_blocks": 1},
               "crfill": {"generator": {"cnum": 8}, "discriminator": {"ndf": 8, "n_layers": 2}},
               "tfill": {"generator": {"dim": 16, "n_layers": 1, "heads": 2, "patch": 4, "ngf": 8,
                                       "n_res": 1},
-                        "discriminator": {"ndf": 8, "n_layers": 2}}}
+                        "discriminator": {"ndf": 8, "n_layers": 2}},
+              "curvunet": {"generator": {"ch": 8, "max_ch": 16, "levels": 3}, "discriminator": {}}}
+RAINBOW_ARCHS = sorted(a for a in ARCHS if ARCHS[a].encoding == "rainbow")
 
 
 def tiny_cfg(**kw):
@@ -41,7 +43,7 @@ def tiny_cfg(**kw):
     return cfg
 
 
-@pytest.mark.parametrize("arch", sorted(ARCHS))
+@pytest.mark.parametrize("arch", RAINBOW_ARCHS)
 @pytest.mark.parametrize("size", [64, 60])
 def test_architectures_output_images_in_range(arch, size):
     torch.manual_seed(0)
@@ -253,3 +255,44 @@ def test_identity_inpainter_returns_its_input():
     assert np.array_equal(inp(img, hole, np.ones_like(hole)), img)
     t = rng.random((16, 16))
     assert np.array_equal(inp.complete_t(t, hole[0], np.ones_like(hole[0])), t)
+
+
+@pytest.mark.parametrize("size", [64, 60])
+def test_curvunet_starts_as_the_identity_and_learns_a_residual(size):
+    """The scalar prior reads [t, mask, valid] and returns t + residual; its head starts at zero,
+    so the untrained network is the identity source; a few steps fit a constant correction."""
+    from srcurvann.inpaint.nets import generator_input
+
+    torch.manual_seed(0)
+    G, D, scheme, _ = build("curvunet", **TINY_SIZES["curvunet"])
+    assert D is None and scheme is None and ARCHS["curvunet"].encoding == "scalar"
+    t = torch.rand(2, 1, size, size)
+    m = (torch.rand(2, 1, size, size) > 0.7).float()
+    v = torch.ones_like(m)
+    x = generator_input("scalar", t, m, v)
+    assert x.shape == (2, 3, size, size)
+    assert torch.equal(G(x), t)
+    opt = torch.optim.Adam(G.parameters(), lr=3e-3)
+    for _ in range(40):
+        loss = (m * (G(x) - (t + 0.1))).abs().sum() / m.sum()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    assert float(loss) < 0.05
+
+
+def test_scalar_inpainter_completes_t_and_rgb(tmp_path):
+    G, _, _, gkw = build("curvunet", **TINY_SIZES["curvunet"])
+    torch.save({"arch": "curvunet", "generator": gkw, "state_dict": G.state_dict(), "step": 0},
+               tmp_path / "model.pt")
+    inp = get_inpainter("curvunet", checkpoint=tmp_path / "model.pt")
+    assert inp.scalar
+    rng = np.random.default_rng(0)
+    t = rng.random((2, 32, 32))
+    hole = rng.random((2, 32, 32)) < 0.3
+    valid = np.ones_like(hole)
+    out = inp.complete_t(t, hole, valid)                 # untrained: the identity, to float32
+    assert out.shape == t.shape and np.abs(out - t).max() < 1e-6
+    img, mask, valid = smooth_case(32)
+    rgb = inp(img, mask, valid)
+    assert (rgb[~mask] == img[~mask]).all() and np.abs(rgb.astype(int) - img).max() <= 2

@@ -4,7 +4,12 @@
 does (same params, same library call; the ``repair`` stage is ``srcurvann repair-benchmark``);
 ``srcurvann repair IN -o OUT [--inpainter NAME] [--checkpoint PATH]`` repairs the holes of one
 mesh; ``srcurvann check FILE ...`` says for each mesh file whether ``select`` would accept it, and
-why not.
+why not, and whether ``repair`` would take it.
+
+Every failure is one line on stderr naming the file and the reason, never a traceback; exit
+codes (:data:`EXIT_CODES`): 0 done, 1 a mesh was rejected (``check``) or its repair failed, 2 bad
+input or arguments (unreadable or unrepairable mesh, bad output path, bad params), 3 an internal
+error (a bug: please report the line), 130 interrupted.
 """
 from __future__ import annotations
 
@@ -14,17 +19,36 @@ from pathlib import Path
 
 from srcurvann.pipeline import STAGES, add_stage_arguments, run_stage
 
+EXIT_CODES = {0: "done", 1: "rejected mesh or failed repair", 2: "bad input, output path or params",
+              3: "internal error", 130: "interrupted"}
+# formats a repair can be written in with every original coordinate exact (float64 text or
+# binary); STL and GLB hold float32 triangle soups, so a repair refuses them
+REPAIR_OUTPUTS = (".ply", ".obj", ".off")
+
+
+class UsageError(Exception):
+    """A one-line error for the user (exit code 2)."""
+
+
+def _cleaning(cfg) -> dict:
+    s = cfg.select
+    return dict(repair_winding=s.repair_winding, merge_tolerance=s.merge_tolerance,
+                min_face_area=s.min_face_area)
+
 
 def _check(args) -> int:
     from srcurvann.core.config import ConfigError, load_params, to_kwargs
     from srcurvann.dataset.clean import Rejected, clean_mesh
     from srcurvann.mesh.io import MeshError, load_mesh
 
+    from srcurvann.dataset.clean import clean_for_repair
+
     try:
-        sel = to_kwargs(load_params(args.params, args.overrides).select)
+        cfg = load_params(_params_path(args.params), args.overrides)
     except ConfigError as exc:
         print(f"check: {exc}", file=sys.stderr)
         return 2
+    sel = to_kwargs(cfg.select)
     sel.pop("extensions")
     bad = 0
     for path in args.files:
@@ -33,18 +57,56 @@ def _check(args) -> int:
             res = clean_mesh(V, F, **sel)
             extra = f" ({'; '.join(res.notes)})" if res.notes else ""
             print(f"{path}: ok, {len(res.V)} vertices, {len(res.F)} faces, genus {res.genus}{extra}")
-        except (MeshError, Rejected) as exc:
+        except MeshError as exc:
             bad += 1
-            print(f"{path}: rejected: {exc.reason if isinstance(exc, MeshError) else exc}")
+            print(f"{path}: rejected: {exc.reason}")
+        except Rejected as exc:
+            bad += 1
+            try:
+                clean_for_repair(V, F, **_cleaning(cfg))
+                can = "srcurvann repair takes it"
+            except Rejected as why:
+                can = f"srcurvann repair refuses it: {'; '.join(why.reasons)}"
+            print(f"{path}: rejected: {exc}; {can}")
     return 1 if bad else 0
 
 
 def _params_path(path: Path) -> Path:
-    """``path`` if it exists, else the repository's ``params.yaml`` (running outside the repo)."""
+    """``path`` if it exists, else the package's ``params.yaml`` (the repository's, when running
+    outside it): ``check`` and ``repair`` follow the same rule."""
     if path.is_file():
         return path
     repo = Path(__file__).resolve().parents[2] / "params.yaml"
     return repo if repo.is_file() else path
+
+
+def check_output(output: Path, input_path: Path) -> None:
+    """Refuse, before any work, an output path the repair could not be written to."""
+    import os
+    import tempfile
+
+    if output.suffix.lower() not in REPAIR_OUTPUTS:
+        what = f"'{output.suffix}'" if output.suffix else "no extension"
+        hint = " (STL and GLB store float32 triangle soups, which would move the original " \
+               "vertices)" if output.suffix.lower() in (".stl", ".glb", ".gltf") else ""
+        raise UsageError(f"{output}: unsupported output format {what}{hint}; use one of "
+                         f"{', '.join(REPAIR_OUTPUTS)}")
+    if output.is_dir():
+        raise UsageError(f"{output}: is a directory; give a file name")
+    parent = output.parent if str(output.parent) else Path(".")
+    if parent.exists() and not parent.is_dir():
+        raise UsageError(f"{output}: its folder {parent} is a file")
+    if not parent.exists():
+        raise UsageError(f"{output}: folder {parent} does not exist")
+    if input_path.exists() and output.exists() and os.path.samefile(output, input_path) or \
+            output.resolve() == input_path.resolve():
+        raise UsageError(f"{output}: is the input file; write the repair to another path")
+    try:                                                   # a real probe: permissions, read-only FS
+        fd, probe = tempfile.mkstemp(prefix=f".{output.name}.", suffix=".probe", dir=parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise UsageError(f"{output}: cannot write in {parent}: {exc.strerror or exc}") from exc
 
 
 # Without a trained model: the identity source, the best one that measured no worse than Liepa on
@@ -73,8 +135,7 @@ def _repair(args) -> int:
     import time
 
     from srcurvann.core.config import ConfigError, load_params
-    from srcurvann.dataset.clean import defects
-    from srcurvann.mesh import topology as topo
+    from srcurvann.dataset.clean import Rejected, clean_for_repair
     from srcurvann.mesh.io import MeshError, load_mesh, save_mesh
     from srcurvann.repair.core import repair_mesh
     from srcurvann.repair.run import make_source, repair_kwargs
@@ -85,17 +146,25 @@ def _repair(args) -> int:
         print(f"repair: {exc}", file=sys.stderr)
         return 2
     try:
+        check_output(args.output, args.input)
         V, F = load_mesh(args.input)
+    except UsageError as exc:
+        print(f"repair: {exc}", file=sys.stderr)
+        return 2
     except MeshError as exc:
         print(f"repair: {exc}", file=sys.stderr)
         return 2
-    # holes and several components are what repair handles; anything else is refused
-    why = [d for d in defects(topo.topology_report(F, len(V)), F)
-           if not d.startswith(("open:", "several components"))]
-    if why:
-        print(f"repair: {args.input}: {', '.join(why)}; only holes in a manifold, consistently "
-              f"oriented mesh can be repaired (see `srcurvann check`)", file=sys.stderr)
+    # the cleaning `check` applies (weld, re-orient, split pinches); holes and several components
+    # are what repair handles; anything else is refused with check's reason
+    try:
+        c = clean_for_repair(V, F, **_cleaning(cfg))
+    except Rejected as exc:
+        print(f"repair: {args.input}: {exc}; only holes in a manifold, consistently oriented "
+              f"mesh can be repaired (see `srcurvann check`)", file=sys.stderr)
         return 2
+    V, F = c.V, c.F
+    for note in c.notes:
+        print(f"repair: {args.input}: {note}", file=sys.stderr)
     name, ck = args.inpainter, args.checkpoint
     if name is None:
         name, ck = best_inpainter(args.models, args.metrics)
@@ -115,7 +184,11 @@ def _repair(args) -> int:
     except (ValueError, RuntimeError) as exc:
         print(f"repair: {args.input}: {exc}", file=sys.stderr)
         return 1
-    save_mesh(args.output, r.V, r.F)
+    try:
+        save_mesh(args.output, r.V, r.F)
+    except OSError as exc:
+        print(f"repair: {args.output}: cannot write: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     deformed = sum(1 for h in r.holes if h.get("deformed"))
     print(f"repair: {args.input} -> {args.output}: {len(r.holes)} holes, {deformed} deformed with "
           f"{name} + {kw['deform']}, {len(r.V) - r.n_original} new vertices, "
@@ -126,7 +199,9 @@ def _repair(args) -> int:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="srcurvann", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="srcurvann", description=__doc__.splitlines()[0],
+        epilog="exit codes: " + ", ".join(f"{k} {v}" for k, v in EXIT_CODES.items()))
     sub = parser.add_subparsers(dest="command", required=True)
     for name, stage in STAGES.items():
         cmd = "repair-benchmark" if name == "repair" else name
@@ -148,11 +223,21 @@ def main(argv=None) -> int:
     chk.add_argument("--params", type=Path, default=Path("params.yaml"))
     chk.add_argument("--set", dest="overrides", action="append", default=[], metavar="key=value")
     args = parser.parse_args(argv)
-    if args.command == "check":
-        return _check(args)
-    if args.command == "repair":
-        return _repair(args)
-    return run_stage("repair" if args.command == "repair-benchmark" else args.command, args)
+    try:
+        if args.command == "check":
+            return _check(args)
+        if args.command == "repair":
+            return _repair(args)
+        return run_stage("repair" if args.command == "repair-benchmark" else args.command, args)
+    except KeyboardInterrupt:
+        print("srcurvann: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:           # never a traceback: one line, naming the input
+        where = getattr(args, "input", None) or ""
+        print(f"srcurvann {args.command}: {where}{': ' if where else ''}internal error: "
+              f"{type(exc).__name__}: {str(exc).strip().splitlines()[0] if str(exc).strip() else ''}"
+              f" (please report this line)", file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":

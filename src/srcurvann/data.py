@@ -1,8 +1,16 @@
 """Streaming the shard set: :class:`ShardDataset`, a webdataset pipeline behind a torch
 ``IterableDataset``, used by training and evaluation.
 
-Each item is a dict of tensors: ``image`` (3,H,W) float in [0, 1], ``mask`` (1,H,W) float, 1 =
-hole, ``valid`` (1,H,W) float, 1 = inside the patch, plus ``key`` and the sample's ``meta`` dict.
+Each item is a dict of tensors: ``image`` (C,H,W) float in [0, 1] (the target), ``input``
+(C,H,W) (what the network is shown), ``mask`` (1,H,W) float, 1 = hole, ``valid`` (1,H,W) float,
+1 = inside the patch, plus ``key`` and the sample's ``meta`` dict.
+
+Two shard formats (``stats.json``'s ``format``): ``patches`` (the augment stage: one rainbow
+``curv.png`` that is both input and target) and ``pairs`` (the roi_pairs stage: 16-bit ``t``
+images ``input.png`` and ``target.png``). ``encoding`` says what the network reads: ``rainbow``
+gives (3,H,W) RGB, ``scalar`` (1,H,W) ``t``; each format is converted to either (``t`` colored
+through the rainbow LUT, or RGB decoded to ``t``). Pairs are stored once per hole, so the loader
+applies one of the 8 dihedral transforms per sample, drawn from the shuffle's seeded stream.
 
 - **Splitting**: shards are dealt to the DDP ranks (``torch.distributed`` when initialized) times
   DataLoader workers, ``shards[i::n]``, so every sample is read once per epoch (with fewer shards
@@ -25,7 +33,10 @@ from pathlib import Path
 
 import numpy as np
 
-MEMBERS = ("curv.png", "mask.png", "valid.png", "json")
+FORMATS = {"patches": ("curv.png", "mask.png", "valid.png", "json"),
+           "pairs": ("input.png", "target.png", "mask.png", "valid.png", "json")}
+MEMBERS = FORMATS["patches"]
+ENCODINGS = ("rainbow", "scalar")
 
 
 class CorruptShardError(RuntimeError):
@@ -51,7 +62,7 @@ def _decode_png(data: bytes) -> np.ndarray:
         return np.asarray(im)
 
 
-def iter_shard(path, expected: int | None = None):
+def iter_shard(path, expected: int | None = None, members=MEMBERS):
     """Yield ``(key, {suffix: bytes})`` samples of one tar, checking completeness."""
     from webdataset import tariterators
 
@@ -60,7 +71,7 @@ def iter_shard(path, expected: int | None = None):
         with open(path, "rb") as fh:
             files = ({**f, "__url__": str(path)} for f in tariterators.tar_file_iterator(fh))
             for sample in tariterators.group_by_keys(files):
-                missing = [m for m in MEMBERS if m not in sample]
+                missing = [m for m in members if m not in sample]
                 if missing:
                     raise CorruptShardError(path, f"sample {sample.get('__key__')} lacks {missing}")
                 n += 1
@@ -73,17 +84,46 @@ def iter_shard(path, expected: int | None = None):
         raise CorruptShardError(path, f"{n} samples read, stats.json records {expected} (truncated?)")
 
 
-def to_tensors(key: str, sample: dict) -> dict:
-    """Decode one raw sample into the tensors described in the module notes."""
+def _encoded(arr, encoding: str) -> np.ndarray:
+    """A decoded PNG (RGB uint8 rainbow, or 16-bit ``t``) as (C,H,W) float32 in ``encoding``."""
+    from srcurvann.images.colormap import RAINBOW, color_to_t
+
+    if arr.dtype == np.uint16 or arr.ndim == 2:
+        t = arr.astype(np.float64) / 65535.0
+        if encoding == "scalar":
+            return t[None].astype(np.float32)
+        rgb = RAINBOW[np.rint(t * 255).astype(np.int64)]
+    else:
+        if encoding == "scalar":
+            return color_to_t(arr)[None].astype(np.float32)
+        rgb = arr
+    return np.ascontiguousarray(rgb.transpose(2, 0, 1)).astype(np.float32) / 255.0
+
+
+def dihedral(a, k: int):
+    """The ``k``-th (0..7) of the 8 rotations and flips, on the last two axes of ``a``."""
+    a = np.rot90(a, k % 4, axes=(-2, -1))
+    return np.ascontiguousarray(a[..., ::-1] if k >= 4 else a)
+
+
+def to_tensors(key: str, sample: dict, encoding: str = "rainbow", flip: int = 0) -> dict:
+    """Decode one raw sample into the tensors described in the module notes (``flip``: the
+    dihedral transform applied to every member)."""
     import torch
 
-    curv = _decode_png(sample["curv.png"])
-    mask = _decode_png(sample["mask.png"])
-    valid = _decode_png(sample["valid.png"])
+    if encoding not in ENCODINGS:
+        raise ValueError(f"unknown encoding '{encoding}' (expected one of {ENCODINGS})")
+    pairs = "target.png" in sample
+    target = _encoded(_decode_png(sample["target.png" if pairs else "curv.png"]), encoding)
+    inp = _encoded(_decode_png(sample["input.png"]), encoding) if pairs else target
+    mask = (_decode_png(sample["mask.png"]) > 127)[None].astype(np.float32)
+    valid = (_decode_png(sample["valid.png"]) > 127)[None].astype(np.float32)
+    target, inp, mask, valid = (dihedral(a, flip) for a in (target, inp, mask, valid))
     return {
-        "image": torch.from_numpy(np.ascontiguousarray(curv.transpose(2, 0, 1))).float() / 255.0,
-        "mask": torch.from_numpy((mask > 127)[None].astype(np.float32)),
-        "valid": torch.from_numpy((valid > 127)[None].astype(np.float32)),
+        "image": torch.from_numpy(target),
+        "input": torch.from_numpy(inp),
+        "mask": torch.from_numpy(mask),
+        "valid": torch.from_numpy(valid),
         "key": key,
         "meta": json.loads(sample["json"]),
     }
@@ -116,12 +156,20 @@ class ShardDataset(_Base):
     seed : int
     skip_corrupt : bool
         Skip (with a warning) instead of raising on a corrupt shard.
+    encoding : {"rainbow", "scalar"}
+        What the network reads (module notes).
     """
 
     def __init__(self, root, split: str, *, shuffle_buffer: int = 0, seed: int = 0,
-                 skip_corrupt: bool = False):
+                 skip_corrupt: bool = False, encoding: str = "rainbow"):
         self.root = Path(root)
         stats = read_stats(self.root)
+        self.format = stats.get("format", "patches")
+        if self.format not in FORMATS:
+            raise ValueError(f"{self.root}: unknown shard format '{self.format}'")
+        if encoding not in ENCODINGS:
+            raise ValueError(f"unknown encoding '{encoding}' (expected one of {ENCODINGS})")
+        self.encoding = encoding
         if split not in stats["splits"]:
             raise KeyError(f"{self.root}: no split '{split}' (has {sorted(stats['splits'])})")
         self.shards = dict(sorted(stats["splits"][split]["shards"].items()))
@@ -159,7 +207,7 @@ class ShardDataset(_Base):
         i = 0
         for name in names:
             try:
-                for item in iter_shard(self.root / name, self.shards[name]):
+                for item in iter_shard(self.root / name, self.shards[name], FORMATS[self.format]):
                     if i % stride == offset:
                         yield item
                     i += 1
@@ -173,8 +221,10 @@ class ShardDataset(_Base):
         raw = self._raw(names, stride, offset)
         if self.shuffle_buffer > 1:
             raw = _shuffle(raw, self.shuffle_buffer, random.Random(f"{self.seed}:{self.epoch}:{who}"))
+        flips = random.Random(f"{self.seed}:{self.epoch}:{who}:dihedral")
         for key, sample in raw:
-            yield to_tensors(key, sample)
+            flip = flips.randrange(8) if self.format == "pairs" and self.shuffle_buffer > 1 else 0
+            yield to_tensors(key, sample, self.encoding, flip)
 
 
 def _shuffle(it, size: int, rng: random.Random):
@@ -196,6 +246,7 @@ def collate(batch):
     import torch
 
     return {"image": torch.stack([b["image"] for b in batch]),
+            "input": torch.stack([b["input"] for b in batch]),
             "mask": torch.stack([b["mask"] for b in batch]),
             "valid": torch.stack([b["valid"] for b in batch]),
             "key": [b["key"] for b in batch], "meta": [b["meta"] for b in batch]}

@@ -71,6 +71,14 @@ def _augment(p, cfg):
     return 0 if stats["splits"] else 1
 
 
+def _roi_pairs(p, cfg):
+    from srcurvann.dataset.roi_pairs import roi_pairs_dataset
+
+    stats = roi_pairs_dataset(p["src"], p["out"], seed=cfg.seed, cfg=cfg, workers=cfg.run.workers,
+                              scheduler=cfg.run.scheduler)
+    return 0 if any(s["samples"] for s in stats["splits"].values()) else 1
+
+
 def _train(p, cfg):
     from srcurvann.inpaint.nets import ARCHS
     from srcurvann.inpaint.train import CheckpointError, train
@@ -146,6 +154,8 @@ STAGES = {
                      _patches),
     "augment": Stage("augment patch images into WebDataset shards split by model",
                      {"src": "data/patches", "out": "data/shards"}, _augment),
+    "roi_pairs": Stage("repair-time training pairs: perforated, Liepa-filled ROIs and the oracle's image",
+                       {"src": "data/selected", "out": "data/roi_pairs"}, _roi_pairs),
     "train": Stage("train (or fine-tune) one inpainting architecture on the shards",
                    {"shards": "data/shards", "out": None, "logs": None}, _train,
                    {"arch": "lama"}),

@@ -124,6 +124,7 @@ class LossConfig:
 class ArchSizeConfig:
     generator: Dict[str, Any] = MISSING
     discriminator: Dict[str, Any] = MISSING
+    init_from: Optional[str] = None     # this architecture's checkpoint to fine-tune from
 
 
 @dataclass
@@ -150,6 +151,14 @@ class TrainConfig:
     comodgan: ArchSizeConfig = field(default_factory=ArchSizeConfig)
     crfill: ArchSizeConfig = field(default_factory=ArchSizeConfig)
     tfill: ArchSizeConfig = field(default_factory=ArchSizeConfig)
+    curvunet: ArchSizeConfig = field(default_factory=ArchSizeConfig)
+
+
+@dataclass
+class RoiPairsConfig:
+    splits: List[str] = MISSING
+    perforations: int = MISSING
+    densities: List[Optional[float]] = MISSING
 
 
 @dataclass
@@ -230,6 +239,7 @@ class Params:
     patches: PatchesConfig = field(default_factory=PatchesConfig)
     masks: MasksConfig = field(default_factory=MasksConfig)
     augment: AugmentConfig = field(default_factory=AugmentConfig)
+    roi_pairs: RoiPairsConfig = field(default_factory=RoiPairsConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
     evaluate_images: EvaluateImagesConfig = field(default_factory=EvaluateImagesConfig)
     repair: RepairConfig = field(default_factory=RepairConfig)

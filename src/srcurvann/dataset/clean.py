@@ -86,6 +86,83 @@ def defects(rep: topo.TopologyReport, F) -> list:
     return out
 
 
+def repair_unambiguous(V, F, *, repair_winding: bool, merge_tolerance: float,
+                       min_face_area: float):
+    """The repairs that lose no geometry (module notes: weld, drop collapsed and unreferenced,
+    split pinches, re-orient), shared by ``select``, ``srcurvann check`` and ``srcurvann repair``.
+
+    Returns
+    -------
+    V, F, notes (each repair made), rep (the topology report of the result)
+
+    Raises
+    ------
+    Rejected
+        For non-finite coordinates, a degenerate bounding box, no faces, zero-area faces.
+    """
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    notes = []
+    if not np.isfinite(V).all():
+        raise Rejected([f"NaN or infinite coordinates: {int((~np.isfinite(V)).any(1).sum())} vertices"])
+    used = V[np.unique(F)]
+    diag = float(np.linalg.norm(used.max(0) - used.min(0)))
+    if not np.isfinite(diag) or diag <= 0:
+        raise Rejected(["degenerate geometry: zero or non-finite bounding box"])
+    n0 = len(V)
+    V, F, _ = topo.remove_unreferenced(V, F)
+    if len(V) < n0:
+        notes.append(f"dropped {n0 - len(V)} unreferenced vertices")
+    n1 = len(V)
+    V, F = weld_vertices(V, F, merge_tolerance * diag)
+    if len(V) < n1:
+        notes.append(f"welded {n1 - len(V)} duplicate vertices")
+    collapsed = (F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 0] == F[:, 2])
+    if collapsed.any():
+        F = F[~collapsed]
+        notes.append(f"dropped {int(collapsed.sum())} collapsed faces")
+    if len(F) == 0:
+        raise Rejected(["degenerate geometry: no faces left after welding"])
+    V, F, _ = topo.remove_unreferenced(V, F)
+    tiny = topo.face_areas(V, F) < min_face_area * diag**2
+    if tiny.any():
+        raise Rejected([f"degenerate geometry: {int(tiny.sum())} zero-area faces"])
+    rep = topo.topology_report(F, len(V))
+    if rep.nonmanifold_vertices and not rep.nonmanifold_edges:
+        k = rep.nonmanifold_vertices
+        V, F, _ = topo.split_nonmanifold_vertices(V, F)
+        notes.append(f"split {k} non-manifold (pinched) vertices")
+        rep = topo.topology_report(F, len(V))
+    if rep.inconsistent_edges and repair_winding and not rep.nonmanifold_edges:
+        import igl
+
+        F2, _ = igl.bfs_orient(F)
+        rep2 = topo.topology_report(F2, len(V))
+        if rep2.inconsistent_edges == 0:
+            notes.append(f"re-oriented faces ({rep.inconsistent_edges} inconsistent edges)")
+            F, rep = np.asarray(F2, dtype=np.int64), rep2
+            if topo.signed_volume(V, F) < 0:       # BFS keeps an arbitrary seed's orientation
+                F = F[:, ::-1].copy()
+    return V, F, notes, rep
+
+
+REPAIRABLE = ("open:", "several components")      # the defects srcurvann repair handles
+
+
+def clean_for_repair(V, F, *, repair_winding: bool, merge_tolerance: float,
+                     min_face_area: float) -> Cleaned:
+    """The same cleaning as :func:`clean_mesh` for a mesh to repair: holes and several
+    components are accepted, every other defect is a :class:`Rejected` with ``check``'s words."""
+    V, F, notes, rep = repair_unambiguous(V, F, repair_winding=repair_winding,
+                                          merge_tolerance=merge_tolerance,
+                                          min_face_area=min_face_area)
+    why = [d for d in defects(rep, F) if not d.startswith(REPAIRABLE)]
+    if why:
+        raise Rejected(why, notes)
+    genus = -1 if rep.genus is None else int(rep.genus)      # undefined for an open mesh
+    return Cleaned(V=V, F=np.ascontiguousarray(F), genus=genus, notes=notes)
+
+
 def clean_mesh(V, F, *, min_faces: int, max_faces: int, keep_largest_component: bool,
                repair_winding: bool, merge_tolerance: float, min_face_area: float) -> Cleaned:
     """Repair the unambiguous defects of ``(V, F)`` and check the selection criteria.
@@ -116,46 +193,11 @@ def clean_mesh(V, F, *, min_faces: int, max_faces: int, keep_largest_component: 
     Rejected
         With every defect that remains.
     """
-    V = np.asarray(V, dtype=np.float64)
-    F = np.asarray(F, dtype=np.int64)
-    notes = []
-    if not np.isfinite(V).all():
-        raise Rejected([f"NaN or infinite coordinates: {int((~np.isfinite(V)).any(1).sum())} vertices"])
-    if len(F) > max_faces:
+    if len(np.asarray(F)) > max_faces:
         raise Rejected([f"too many faces: {len(F)} > max_faces {max_faces}"])
-    used = V[np.unique(F)]
-    diag = float(np.linalg.norm(used.max(0) - used.min(0)))
-    if not np.isfinite(diag) or diag <= 0:
-        raise Rejected(["degenerate geometry: zero or non-finite bounding box"])
-    n0 = len(V)
-    V, F = weld_vertices(V, F, merge_tolerance * diag)
-    if len(V) < n0:
-        notes.append(f"welded {n0 - len(V)} duplicate vertices")
-    collapsed = (F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 0] == F[:, 2])
-    if collapsed.any():
-        F = F[~collapsed]
-        notes.append(f"dropped {int(collapsed.sum())} collapsed faces")
-    if len(F) == 0:
-        raise Rejected(["degenerate geometry: no faces left after welding"])
-    V, F, _ = topo.remove_unreferenced(V, F)
-    tiny = topo.face_areas(V, F) < min_face_area * diag**2
-    if tiny.any():
-        raise Rejected([f"degenerate geometry: {int(tiny.sum())} zero-area faces"])
-
-    rep = topo.topology_report(F, len(V))
-    if rep.nonmanifold_vertices and not rep.nonmanifold_edges:
-        k = rep.nonmanifold_vertices
-        V, F, _ = topo.split_nonmanifold_vertices(V, F)
-        notes.append(f"split {k} non-manifold (pinched) vertices")
-        rep = topo.topology_report(F, len(V))
-    if rep.inconsistent_edges and repair_winding and not rep.nonmanifold_edges:
-        import igl
-
-        F2, _ = igl.bfs_orient(F)
-        rep2 = topo.topology_report(F2, len(V))
-        if rep2.inconsistent_edges == 0:
-            notes.append(f"re-oriented faces ({rep.inconsistent_edges} inconsistent edges)")
-            F, rep = np.asarray(F2, dtype=np.int64), rep2
+    V, F, notes, rep = repair_unambiguous(V, F, repair_winding=repair_winding,
+                                          merge_tolerance=merge_tolerance,
+                                          min_face_area=min_face_area)
     if rep.components > 1 and keep_largest_component:
         _, label = topo.face_components(F, len(V))
         big = np.argmax(np.bincount(label))

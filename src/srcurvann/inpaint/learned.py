@@ -1,4 +1,7 @@
-"""A trained generator behind the :class:`~srcurvann.inpaint.base.Inpainter` interface."""
+"""A trained generator behind the :class:`~srcurvann.inpaint.base.Inpainter` interface.
+
+Rainbow networks complete RGB images; scalar ones (``scalar = True``) complete ``t`` images
+(:meth:`Inpainter.complete_t`), and RGB images by decoding them to ``t`` first."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -11,7 +14,11 @@ from srcurvann.inpaint.base import Inpainter
 
 class LearnedInpainter(Inpainter):
     def __init__(self, arch: str, G, device, batch: int = 16):
+        from srcurvann.inpaint.nets import ARCHS
+
         self.name, self.G, self.device, self.batch = arch, G.eval(), device, batch
+        self.encoding = ARCHS[arch].encoding
+        self.scalar = self.encoding == "scalar"
 
     @classmethod
     def load(cls, path, *, expect_arch: str | None = None, device=None):
@@ -38,13 +45,27 @@ class LearnedInpainter(Inpainter):
         return cls(ck["arch"], G.to(dev), dev)
 
     @torch.no_grad()
-    def _fill(self, images, hole, valid):
-        from srcurvann.inpaint.nets.common import net_input
+    def _run(self, x, hole, valid):
+        """The generator on (B,C,H,W) float inputs in its encoding, in batches."""
+        from srcurvann.inpaint.nets import generator_input
 
         out = []
-        for i in range(0, len(images), self.batch):
-            x = torch.from_numpy(images[i:i + self.batch].transpose(0, 3, 1, 2).copy()).float() / 255
-            m = torch.from_numpy(hole[i:i + self.batch, None].astype(np.float32))
-            y = self.G(net_input(x.to(self.device), m.to(self.device))).float().clamp(0, 1)
-            out.append(np.rint(y.cpu().numpy().transpose(0, 2, 3, 1) * 255).astype(np.uint8))
+        for i in range(0, len(x), self.batch):
+            xi = torch.from_numpy(np.ascontiguousarray(x[i:i + self.batch])).float().to(self.device)
+            m = torch.from_numpy(hole[i:i + self.batch, None].astype(np.float32)).to(self.device)
+            v = torch.from_numpy(valid[i:i + self.batch, None].astype(np.float32)).to(self.device)
+            y = self.G(generator_input(self.encoding, xi, m, v)).float().clamp(0, 1)
+            out.append(y.cpu().numpy())
         return np.concatenate(out)
+
+    def _fill_t(self, t, hole, valid):
+        return self._run(np.asarray(t, np.float32)[:, None], hole, valid)[:, 0]
+
+    def _fill(self, images, hole, valid):
+        if self.scalar:
+            from srcurvann.images.colormap import color_to_t
+            from srcurvann.inpaint.classical import t_to_rgb
+
+            return t_to_rgb(self._fill_t(color_to_t(images), hole, valid)).astype(np.uint8)
+        y = self._run(images.transpose(0, 3, 1, 2).astype(np.float32) / 255, hole, valid)
+        return np.rint(y.transpose(0, 2, 3, 1) * 255).astype(np.uint8)

@@ -1,7 +1,10 @@
 """Training (or fine-tuning) one inpainting architecture on the shard set.
 
 One loop for every architecture: per step, one discriminator update then one generator update
-on a batch of (curvature image, hole mask, validity) from :class:`srcurvann.data.ShardDataset`.
+on a batch of (curvature image, hole mask, validity) from :class:`srcurvann.data.ShardDataset`
+(the augment stage's patch shards, or the roi_pairs stage's repair-time pairs, whose input is the
+repair's rendering and whose target is the oracle's; each read in the architecture's encoding).
+Architectures without a discriminator (the scalar CurvUNet) take the generator update alone.
 
 Generator loss: ``l1_hole * L1(hole) + l1_known * L1(known)`` (inside the patch; outside pixels
 are background and are never inpainted), plus ``adv`` times the adversarial term, plus for
@@ -40,14 +43,13 @@ import torch.nn.functional as F
 
 from srcurvann.core.atomic import write_bytes, write_json
 from srcurvann.data import ShardDataset, collate
-from srcurvann.inpaint.nets import ARCHS, MASK_CONDITIONED, build, split_output
+from srcurvann.inpaint.nets import ARCHS, MASK_CONDITIONED, build, generator_input, split_output
 from srcurvann.inpaint.nets.aot import gaussian_blur
 from srcurvann.inpaint.nets.common import (
     VGGPerceptual,
     down_mask,
     feature_matching,
     masked_l1,
-    net_input,
     r1_penalty,
 )
 
@@ -224,30 +226,38 @@ def generator_adversarial(scheme, D, real, fake, mask):
 
 
 def train_step(G, D, scheme, img, mask, valid, *, optG, optD, scaler, weights, amp=False,
-               perceptual=None, step: int = 0, r1_every: int = 1) -> dict:
+               perceptual=None, step: int = 0, r1_every: int = 1, inp=None,
+               encoding: str = "rainbow") -> dict:
     """One discriminator update, then one generator update, on one batch; returns the losses.
 
+    ``img`` is the target; ``inp`` what the generator is shown (default ``img``: patch shards,
+    whose hole the rainbow input hides). ``scheme`` None: no discriminator, the L1 terms alone.
     ``r1_every`` > 1 is StyleGAN2's lazy regularization: the R1 penalty only every that many
     steps (counting from ``step`` 0), weighted up by the same factor."""
     w = weights
     r1 = w["r1"] * r1_every if step % r1_every == 0 else 0.0
+    inp = img if inp is None else inp
 
     def ac():
         return torch.autocast("cuda", dtype=torch.float16) if amp else \
             torch.autocast("cpu", enabled=False)
 
     with ac():
-        pred, extras = split_output(G(net_input(img, mask)))
+        pred, extras = split_output(G(generator_input(encoding, inp, mask, valid)))
     pred = pred.float()
     comp = pred * mask + img * (1 - mask)
-    with ac():
-        d_loss = adversarial_losses(scheme, D, img, comp, mask, r1=r1)
-    optD.zero_grad(set_to_none=True)
-    scaler.scale(d_loss).backward()
-    scaler.step(optD)
+    zero = torch.zeros((), device=img.device)
+    d_loss = zero
+    if scheme is not None:
+        with ac():
+            d_loss = adversarial_losses(scheme, D, img, comp, mask, r1=r1)
+        optD.zero_grad(set_to_none=True)
+        scaler.scale(d_loss).backward()
+        scaler.step(optD)
     with ac():
         l1 = masked_l1(pred, img, mask, valid, hole=w["l1_hole"], known=w["l1_known"])
-        adv, fm = generator_adversarial(scheme, D, img, comp, mask)
+        adv, fm = (generator_adversarial(scheme, D, img, comp, mask) if scheme is not None
+                   else (zero, zero))
         g_loss = l1 + w["adv"] * adv + w["fm"] * fm
         for extra in extras:                     # coarse stages, CR-Fill's auxiliary image
             g_loss = g_loss + w["aux"] * masked_l1(extra.float(), img, mask, valid,
@@ -283,18 +293,21 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     rank, world, distributed = _dist()
     dev = _device(rank)
     out = Path(out)
-    sizes = dict(cfg.get(arch) or {})
+    sizes = dict(cfg.get(arch) or {})          # generator/discriminator sizes, init_from
     torch.manual_seed(seed)                  # the same initial weights on every rank
     G, D, scheme, gkw = build(arch, sizes.get("generator"), sizes.get("discriminator"))
-    r1_every = ARCHS[arch].r1_every
+    r1_every, encoding = ARCHS[arch].r1_every, ARCHS[arch].encoding
     torch.manual_seed(seed + 1000 * rank)
     np.random.seed((seed + 1000 * rank) % 2 ** 32)
     random.seed(seed + 1000 * rank)
     G.to(dev)
+    if D is None:                  # no adversarial term: an empty stand-in keeps one code path
+        D = torch.nn.Module()
     D.to(dev)
     use_amp = bool(cfg["amp"]) and dev.type == "cuda"
     optG = torch.optim.Adam(G.parameters(), lr=cfg["lr"], betas=tuple(cfg["betas"]))
-    optD = torch.optim.Adam(D.parameters(), lr=cfg["lr_d"], betas=tuple(cfg["betas"]))
+    optD = torch.optim.Adam(list(D.parameters()) or [torch.zeros(1, requires_grad=True)],
+                            lr=cfg["lr_d"], betas=tuple(cfg["betas"]))
     scaler = torch.amp.GradScaler("cuda", enabled=use_amp)
     perceptual = None
     if cfg.get("perceptual_weights"):
@@ -321,10 +334,11 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
             _set_rng_state(ck["rng"])
             if rank == 0:
                 print(f"train {arch}: resumed from {ckpt_path} at step {step}", file=sys.stderr)
-    elif cfg.get("init_from"):
-        src = Path(cfg["init_from"])
+    elif sizes.get("init_from") or cfg.get("init_from"):
+        src = Path(sizes.get("init_from") or cfg["init_from"])
         if not src.is_file():
-            raise CheckpointError(f"{src}: train.init_from names no file")
+            raise CheckpointError(f"{src}: train.init_from (or train.{arch}.init_from) names no "
+                                  f"file")
         ck = torch.load(src, map_location=dev, weights_only=True)
         if "G" in ck or "state_dict" in ck:
             load_state(G, ck.get("G", ck.get("state_dict")), src, "generator")
@@ -339,10 +353,11 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
 
         ids = [dev.index] if dev.type == "cuda" else None
         G = DDP(G, device_ids=ids)
-        D = DDP(D, device_ids=ids)
+        if scheme is not None:
+            D = DDP(D, device_ids=ids)
 
     ds = ShardDataset(shards, "train", shuffle_buffer=cfg["shuffle_buffer"], seed=seed,
-                      skip_corrupt=skip_corrupt)
+                      skip_corrupt=skip_corrupt, encoding=encoding)
     batches = Batches(ds, cfg["batch_size"], cfg["workers"])
     batches.seek(epoch, index)
     live = None
@@ -356,10 +371,11 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     t0, seen, summary = time.perf_counter(), 0, {}
     while step < cfg["steps"]:
         b = next(batches)
-        img, mask, valid = (b[k].to(dev, non_blocking=True) for k in ("image", "mask", "valid"))
+        img, inp, mask, valid = (b[k].to(dev, non_blocking=True)
+                                 for k in ("image", "input", "mask", "valid"))
         losses = train_step(G, D, scheme, img, mask, valid, optG=optG, optD=optD, scaler=scaler,
                             weights=w, amp=use_amp, perceptual=perceptual, step=step,
-                            r1_every=r1_every)
+                            r1_every=r1_every, inp=inp, encoding=encoding)
         step += 1
         seen += img.shape[0] * world
         summary = {"step": step, **losses}
@@ -368,7 +384,8 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
                 live.log_metric(f"train/{k}", summary[k])
         if cfg["eval_every"] and (step % cfg["eval_every"] == 0 or step == cfg["steps"]):
             val = evaluate_l1(_unwrap(G), shards, dev, batches=cfg["eval_batches"],
-                              batch_size=cfg["batch_size"], live=live, step=step)
+                              batch_size=cfg["batch_size"], live=live, step=step,
+                              encoding=encoding)
             summary["val_l1_hole"] = val
             if live is not None:
                 live.log_metric("val/l1_hole", val)
@@ -407,25 +424,27 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
 
 
 @torch.no_grad()
-def evaluate_l1(G, shards, dev, *, batches: int, batch_size: int, live=None, step: int = 0):
-    """Mean hole-region L1 of the composite on the first ``batches`` validation batches; logs a
-    few (input, prediction, truth) triptychs to dvclive."""
+def evaluate_l1(G, shards, dev, *, batches: int, batch_size: int, live=None, step: int = 0,
+                encoding: str = "rainbow"):
+    """Mean hole-region L1 of the composite on the first ``batches`` validation batches (in the
+    encoding's units: RGB / 255 or ``t``); logs a few (input, prediction, truth) triptychs."""
     G.eval()
-    ds = ShardDataset(shards, "val")
+    ds = ShardDataset(shards, "val", encoding=encoding)
     dl = torch.utils.data.DataLoader(ds, batch_size=batch_size, collate_fn=collate)
     tot, n = 0.0, 0.0
     for i, b in enumerate(dl):
         if i >= batches:
             break
-        img, mask, valid = (b[k].to(dev) for k in ("image", "mask", "valid"))
-        pred = G(net_input(img, mask)).float()
+        img, inp, mask, valid = (b[k].to(dev) for k in ("image", "input", "mask", "valid"))
+        pred = G(generator_input(encoding, inp, mask, valid)).float()
         hole = mask * valid
-        tot += float((hole * (pred - img).abs()).sum() / 3.0)
+        tot += float((hole * (pred - img).abs()).sum() / img.shape[1])
         n += float(hole.sum())
         if i == 0 and live is not None:
             k = min(4, img.shape[0])
             comp = pred * mask + img * (1 - mask)
-            rows = torch.cat([img * (1 - mask) + mask, comp, img], 3)[:k]    # (k,3,H,3W)
+            rows = torch.cat([img * (1 - mask) + mask, comp, img], 3)[:k]    # (k,C,H,3W)
+            rows = rows.expand(-1, 3, -1, -1)                                 # gray for t
             grid = torch.cat(list(rows), 1).permute(1, 2, 0).clamp(0, 1).cpu().numpy()
             live.log_image(f"val/step{step:06d}.png", (grid * 255).astype(np.uint8))
     return tot / max(n, 1.0)

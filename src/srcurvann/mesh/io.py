@@ -3,7 +3,10 @@
 Readers: OBJ, PLY, STL and GLB/GLTF through trimesh (polygons fan-triangulated, materials and
 textures skipped, vertex order kept), OFF through our own reader, which also takes the binary OFF
 variant that trimesh does not. The writer emits binary little-endian PLY with float64 coordinates,
-so a normalized mesh round-trips bit for bit and equal arrays give equal bytes.
+so a normalized mesh round-trips bit for bit and equal arrays give equal bytes; OBJ and OFF are
+written as text with 17 significant digits (``%.17g``), which also round-trips every float64
+exactly. STL and GLB store float32 coordinates: :func:`save_mesh` writes them, but the repair
+refuses them (they would move the original vertices).
 """
 from __future__ import annotations
 
@@ -94,8 +97,11 @@ def _read_trimesh(path: Path):
 
     try:
         mesh = trimesh.load(str(path), force="mesh", process=False, skip_materials=True)
+    except IndexError as exc:   # trimesh indexes vertices with the file's face indices
+        raise MeshError(path, "face indices outside the vertex list") from exc
     except Exception as exc:  # trimesh raises many types on bad files
-        raise MeshError(path, f"unreadable: {type(exc).__name__}: {exc}") from exc
+        msg = str(exc).strip().splitlines()[0][:200] if str(exc).strip() else ""
+        raise MeshError(path, f"unreadable: {type(exc).__name__}: {msg}") from exc
     if not isinstance(mesh, trimesh.Trimesh):
         raise MeshError(path, "no triangle geometry in file (point cloud or empty scene)")
     return np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)
@@ -122,6 +128,8 @@ def load_mesh(path):
         outside the vertex list.
     """
     path = Path(path)
+    if path.is_dir():
+        raise MeshError(path, "is a directory, not a mesh file")
     if not path.is_file():
         raise MeshError(path, "no such file")
     if path.stat().st_size == 0:
@@ -129,7 +137,10 @@ def load_mesh(path):
     ext = path.suffix.lower().lstrip(".")
     if ext not in MESH_EXTENSIONS:
         raise MeshError(path, f"unsupported extension '.{ext}'")
-    V, F = _read_off(path) if ext == "off" else _read_trimesh(path)
+    try:
+        V, F = _read_off(path) if ext == "off" else _read_trimesh(path)
+    except OSError as exc:
+        raise MeshError(path, f"cannot read: {exc.strerror or exc}") from exc
     V = np.ascontiguousarray(V, dtype=np.float64).reshape(-1, 3)
     F = np.ascontiguousarray(F, dtype=np.int64).reshape(-1, 3)
     if len(F) == 0 or len(V) == 0:
@@ -159,14 +170,36 @@ def save_ply(path, V, F) -> None:
     write_bytes(path, ply_bytes(V, F))
 
 
+def text_bytes(V, F, fmt: str) -> bytes:
+    """OBJ or OFF text with round-trip (17 significant digit) coordinates."""
+    import io
+
+    V = np.asarray(V, dtype=np.float64).reshape(-1, 3)
+    F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
+    buf = io.StringIO()
+    if fmt == "obj":
+        buf.write("# srcurvann\n")
+        np.savetxt(buf, V, fmt="v %.17g %.17g %.17g")
+        np.savetxt(buf, F + 1, fmt="f %d %d %d")
+    else:
+        buf.write(f"OFF\n{len(V)} {len(F)} 0\n")
+        np.savetxt(buf, V, fmt="%.17g %.17g %.17g")
+        np.savetxt(buf, np.c_[np.full(len(F), 3), F], fmt="%d %d %d %d")
+    return buf.getvalue().encode("ascii")
+
+
 def save_mesh(path, V, F) -> None:
     """Write ``(V, F)`` in the format of ``path``'s extension, atomically.
 
-    PLY uses :func:`ply_bytes`; other formats go through trimesh (OBJ, OFF, STL, GLB).
+    PLY uses :func:`ply_bytes`, OBJ and OFF :func:`text_bytes` (all exact); other formats go
+    through trimesh (STL, GLB: float32).
     """
     path = Path(path)
     if path.suffix.lower() == ".ply":
         save_ply(path, V, F)
+        return
+    if path.suffix.lower() in (".obj", ".off"):
+        write_bytes(path, text_bytes(V, F, path.suffix.lower()[1:]))
         return
     import trimesh
 

@@ -246,12 +246,19 @@ def target_curvature(done, img: RoiImage, H_roi, *, target: str, transform: str,
     return H_roi + (Hs - sample_curvature(ref, img.uv, transform=transform, scale=scale))
 
 
+def roi_image(roi, Vc, F, *, image_size, margin, param, transform, scale) -> RoiImage:
+    """The curvature image of one region of interest of the current fill ``(Vc, F)``: exactly
+    what a repair shows its image source (the roi_pairs stage renders its inputs with it)."""
+    H = mean_curvature(Vc, F)[roi.vid]
+    return render_roi(roi, H, image_size=image_size, margin=margin, param=param,
+                      transform=transform, scale=scale)
+
+
 def _deform_roi(roi, Vc, F, source, rec, *, deform, image_size, margin, param, transform, scale,
                 color_threshold, max_iters, step, fair_iters, damping, normal_only, target):
     """Render, inpaint and deform one region of interest; returns its new local positions."""
-    H = mean_curvature(Vc, F)[roi.vid]
-    img = render_roi(roi, H, image_size=image_size, margin=margin, param=param,
-                     transform=transform, scale=scale)
+    img = roi_image(roi, Vc, F, image_size=image_size, margin=margin, param=param,
+                    transform=transform, scale=scale)
     done = source(img)
     rows = np.concatenate([roi.free, roi.ring])
     Hs = target_curvature(done, img, mean_curvature(roi.V, roi.F), target=target,
@@ -268,13 +275,10 @@ def _deform_roi(roi, Vc, F, source, rec, *, deform, image_size, margin, param, t
     return Vr
 
 
-def _deform_holes(fill, Vc, source, n, *, deform, image_size, margin, param, transform, scale,
-                  context, max_rings, color_threshold, max_iters, step, fair_iters, damping,
-                  normal_only, band_smooth_iters, max_hole_fraction, target):
-    """Render, inpaint and deform every hole of ``fill`` starting from positions ``Vc``;
-    returns ``(Vc, per-hole records, warnings)``."""
-    Vc = Vc.copy()
-    report, warnings = [], []
+def hole_rois(fill, Vc, n, *, context, max_rings, max_hole_fraction):
+    """Every hole of ``fill`` with its region of interest on the positions ``Vc``: yields
+    ``(record, roi)`` with ``roi`` None and ``record["reason"]`` set for a hole that keeps its
+    coarse fill (several loops, too large, nothing to move, no disk)."""
     for hi, hole in enumerate(fill.holes):
         rec = {"hole": hi, "new_vertices": int(len(hole["vertices"])),
                "new_faces": int(len(hole["faces"])), "deformed": False}
@@ -287,17 +291,32 @@ def _deform_holes(fill, Vc, source, n, *, deform, image_size, margin, param, tra
         elif len(hole["vertices"]) == 0:
             rec["reason"] = "no new vertex to move"
         if "reason" in rec:
-            warnings.append(f"hole {hi}: coarse fill only: {rec['reason']}")
-            report.append(rec)
+            yield rec, None
             continue
         roi, why = hole_roi(fill.F, n, hole, V=Vc, context=context, max_rings=max_rings,
                             m_original=fill.m_original)
         if roi is None:
             rec["reason"] = why
-            warnings.append(f"hole {hi}: coarse fill only: {why}")
-            report.append(rec)
+            yield rec, None
             continue
         roi.V = Vc[roi.vid]
+        yield rec, roi
+
+
+def _deform_holes(fill, Vc, source, n, *, deform, image_size, margin, param, transform, scale,
+                  context, max_rings, color_threshold, max_iters, step, fair_iters, damping,
+                  normal_only, band_smooth_iters, max_hole_fraction, target):
+    """Render, inpaint and deform every hole of ``fill`` starting from positions ``Vc``;
+    returns ``(Vc, per-hole records, warnings)``."""
+    Vc = Vc.copy()
+    report, warnings = [], []
+    for rec, roi in hole_rois(fill, Vc, n, context=context, max_rings=max_rings,
+                              max_hole_fraction=max_hole_fraction):
+        hi = rec["hole"]
+        if roi is None:
+            warnings.append(f"hole {hi}: coarse fill only: {rec['reason']}")
+            report.append(rec)
+            continue
         try:
             Vr = _deform_roi(roi, Vc, fill.F, source, rec, deform=deform, image_size=image_size,
                              margin=margin, param=param, transform=transform, scale=scale,
@@ -354,7 +373,8 @@ def transfer(coarse, Vk, fine):
 
 
 class Oracle:
-    """Image source that renders the ground truth's curvature over a repaired ROI.
+    """Image source that renders the ground truth's curvature over a repaired ROI, as a scalar
+    ``t`` image (no 8-bit quantization: the ceiling of any source).
 
     The ground-truth ROI is the same original faces plus the ground truth's own faces in the
     hole; it shares the repaired ROI's outer boundary, so parametrizing it with the same boundary
@@ -401,9 +421,9 @@ class Oracle:
         start_gt = self.kept[roi.vid[roi.start]]
         loc = np.flatnonzero(vid == start_gt)
         if why_not_disk(Fs) is not None or len(loc) == 0:
-            return img.rgb                                           # nothing better to offer
+            return img.t                                             # nothing better to offer
         p = parametrize(Vs, Fs, method=self.kw["param"], size=self.kw["image_size"],
                         margin=self.kw["margin"], boundary_start=int(loc[0]))
         r = render_curvature(p.uv, Fs, self.Hg[vid], self.kw["image_size"],
                              transform=self.transform, scale=self.scale)
-        return np.where(img.mask[..., None] & (r.valid[..., None] > 0), r.rgb, img.rgb)
+        return np.where(img.mask & (r.valid > 0), r.t, img.t)

@@ -138,7 +138,9 @@ def liepa_fill(V, F, *, density: float = 2 ** 0.5) -> Fill:
     is_new = ~topo.rows_in(np.sort(F2, 1), np.sort(F, 1))
     F_new = np.concatenate([F, F2[is_new]])
     if len(F_new) != len(F2):
-        raise ValueError("CGAL changed the input faces")
+        raise ValueError("a filled hole would repeat an input face: a hole bounded by three "
+                         "edges of one triangle (a lone triangle, or a strip of one face) leaves "
+                         "nothing to fill")
     # holes CGAL left open: fan fill
     V_out = V2
     for lp in topo.boundary_loops(F_new) if len(topo.boundary_halfedges(F_new)) else []:

@@ -11,7 +11,10 @@ them (the full sizes are in each module's notes). The adversarial schemes
   discriminator that sees ``[image, mask]``.
 - ``hinge`` (CR-Fill): SN-PatchGAN on ``[image, mask]`` with the hinge loss.
 
-Generators map ``[masked image, mask]`` (B,4,H,W) to an image in [0, 1]. Two-stage ones (CR-Fill,
+Generators map ``[masked image, mask]`` (B,4,H,W) to an image in [0, 1] (the paper's five, on
+rainbow RGB); scalar ones (``encoding = "scalar"``: CurvUNet) map ``[t, mask, valid]`` (B,3,H,W)
+to ``t``, with no discriminator (``adversarial = None``: L1 only). :func:`generator_input` builds
+either input. Two-stage ones (CR-Fill,
 TFill) return ``(image, [extra images])`` in training mode, each extra trained with the
 ``train.loss.aux``-weighted L1; every generator returns the image alone in eval mode.
 """
@@ -24,6 +27,7 @@ from srcurvann.inpaint.nets.aot import AOTGenerator
 from srcurvann.inpaint.nets.common import PatchDiscriminator
 from srcurvann.inpaint.nets.comodgan import CoModGenerator, ResidualDiscriminator
 from srcurvann.inpaint.nets.crfill import CRFillGenerator
+from srcurvann.inpaint.nets.curvunet import CurvUNet
 from srcurvann.inpaint.nets.lama import LaMaGenerator
 from srcurvann.inpaint.nets.tfill import TFillGenerator
 
@@ -33,10 +37,11 @@ MASK_CONDITIONED = ("ns_r1_global", "hinge")     # schemes whose discriminator s
 @dataclass(frozen=True)
 class Arch:
     generator: Callable
-    discriminator: Callable
-    adversarial: str
+    discriminator: Callable | None
+    adversarial: str | None
     defaults: dict
     r1_every: int = 1            # lazy R1 (StyleGAN2 regularizes every 16 discriminator steps)
+    encoding: str = "rainbow"    # rainbow: RGB images; scalar: the colormap parameter t
 
 
 ARCHS = {
@@ -58,6 +63,9 @@ ARCHS = {
                   {"generator": {"dim": 128, "n_layers": 4, "heads": 4, "patch": 8, "ngf": 16,
                                  "n_res": 2},
                    "discriminator": {"ndf": 32, "n_layers": 3}}),
+    "curvunet": Arch(CurvUNet, None, None,
+                     {"generator": {"ch": 16, "max_ch": 64, "levels": 4}, "discriminator": {}},
+                     encoding="scalar"),
 }
 
 
@@ -68,7 +76,20 @@ def build(name: str, generator: dict | None = None, discriminator: dict | None =
     a = ARCHS[name]
     gkw = a.defaults["generator"] | dict(generator or {})
     dkw = a.defaults["discriminator"] | dict(discriminator or {})
-    return a.generator(**gkw), a.discriminator(**dkw), a.adversarial, gkw
+    D = a.discriminator(**dkw) if a.discriminator is not None else None
+    return a.generator(**gkw), D, a.adversarial, gkw
+
+
+def generator_input(encoding: str, inp, mask, valid):
+    """The generator's input tensor: ``[inp * (1 - mask), mask]`` for rainbow networks (the hole
+    is hidden), ``[inp, mask, valid]`` for scalar ones (they see the fill's own curvature)."""
+    import torch
+
+    from srcurvann.inpaint.nets.common import net_input
+
+    if encoding == "scalar":
+        return torch.cat([inp, mask, valid], 1)
+    return net_input(inp, mask)
 
 
 def split_output(out):

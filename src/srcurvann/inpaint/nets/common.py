@@ -7,6 +7,16 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 
+def pad_to_multiple(x, m: int):
+    """``x`` padded (replicate, bottom and right) to a multiple of ``m`` on both sides, and a
+    function cropping a result of the padded size back to ``x``'s."""
+    size = x.shape[-2:]
+    pad = [(-s) % m for s in size]
+    if any(pad):
+        x = F.pad(x, (0, pad[1], 0, pad[0]), mode="replicate")
+    return x, lambda y: y[..., : size[0], : size[1]]
+
+
 def net_input(image, mask):
     """``[image * (1 - mask), mask]``: the masked curvature image and its hole mask (B,4,H,W)."""
     return torch.cat([image * (1.0 - mask), mask], dim=1)

@@ -1,0 +1,196 @@
+"""The ``roi_pairs`` stage: repair-time training pairs, (what the repair shows the image source,
+what the oracle would answer), from intact training meshes.
+
+The paper trains its networks on random masks over patches of intact meshes, but at repair time
+the network sees something else: a region of interest around a Liepa fill, parametrized with the
+fill inside, the loop ring masked too. This stage makes exactly that input and its ideal answer:
+
+1. every selected model of ``roi_pairs.splits`` (by model, from ``select``'s manifest, so the
+   split is the pipeline's) is perforated ``roi_pairs.perforations`` times, each draw with its own
+   stream ``rng_for(seed, "roi_pairs", model, k)`` and the ``perforate`` params;
+2. each perforation is Liepa-filled at every density of ``roi_pairs.densities`` (the coarse and
+   the fine pass of the coarse-to-fine repair; ``null`` is CGAL's default, the fine pass);
+3. every hole whose region of interest the repair would deform is rendered by the repair's own
+   code (:func:`srcurvann.repair.core.hole_rois` and :func:`~srcurvann.repair.core.roi_image`,
+   with the ``repair``, ``patches`` and ``curvature`` params), and the ground truth's curvature is
+   rendered over it by the :class:`~srcurvann.repair.core.Oracle`. A hole whose oracle has nothing
+   to offer (its ground-truth region is no disk) gives no pair.
+
+Shards (one per model, ``SPLIT-NAME.tar``, byte-reproducible like ``augment``'s): sample ``KEY``
+(``MODEL_pK_PASS_hI``) has ``KEY.input.png`` and ``KEY.target.png`` (the colormap parameter ``t``
+of the rendering and of the oracle, 16-bit gray, ``t = value / 65535``), ``KEY.mask.png`` (255 =
+to inpaint), ``KEY.valid.png`` (255 = inside the patch) and ``KEY.json`` (``model``, ``split``,
+``perforation``, ``pass``, ``density``, ``hole``, ``mask_fraction``, ``transform``,
+``curv_scale``). ``stats.json`` has ``format: pairs`` and per split the models, samples and
+shards with their counts, the form :class:`srcurvann.data.ShardDataset` reads.
+"""
+from __future__ import annotations
+
+import io
+import json
+import sys
+import tarfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from srcurvann.core.atomic import staged_dir, write_bytes, write_json
+from srcurvann.core.executor import map_items
+from srcurvann.core.seeding import rng_for
+
+T_SCALE = 65535.0
+
+
+def t_png(t) -> bytes:
+    """A ``t`` image (floats in [0, 1]) as a 16-bit gray PNG; equal arrays give equal bytes."""
+    from PIL import Image
+
+    u16 = np.rint(np.clip(np.asarray(t, np.float64), 0.0, 1.0) * T_SCALE).astype(np.uint16)
+    buf = io.BytesIO()
+    Image.fromarray(u16).save(buf, format="PNG", compress_level=6)
+    return buf.getvalue()
+
+
+def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, repair: dict):
+    """The pairs of one intact mesh ``(V, F)`` (module notes, steps 1 to 3).
+
+    Parameters
+    ----------
+    perforate : keywords of :func:`srcurvann.dataset.perforate.perforate` (not ``rng``)
+    repair : :func:`srcurvann.repair.run.repair_kwargs`, the settings the repair renders with
+
+    Returns
+    -------
+    list of ``(perforation, density, hole, input_t, target_t, mask, valid)``, plus the number of
+    perforations that failed.
+    """
+    from srcurvann.dataset.clean import normalize
+    from srcurvann.dataset.perforate import PerforationError, perforate as perf
+    from srcurvann.repair.core import Oracle, hole_rois, roi_image
+    from srcurvann.repair.fill import liepa_fill
+
+    img_kw = {k: repair[k] for k in ("image_size", "margin", "param", "transform", "scale")}
+    out, failed = [], 0
+    for k in range(perforations):
+        try:
+            p = perf(V, F, rng=rng_for(*rng, k), **perforate)
+        except PerforationError:
+            failed += 1
+            continue
+        Vn, center, s = normalize(p.V)
+        oracle = Oracle(V, F, p.kept, p.removed_faces, image_size=img_kw["image_size"],
+                        margin=img_kw["margin"], param=img_kw["param"],
+                        transform=img_kw["transform"], scale=img_kw["scale"])
+        oracle.set_frame(center, s)
+        for density in densities:
+            try:
+                fill = liepa_fill(Vn, p.F, **({} if density is None else {"density": density}))
+            except (ValueError, RuntimeError):
+                continue
+            for rec, roi in hole_rois(fill, fill.V, len(p.V), context=repair["context"],
+                                      max_rings=repair["max_rings"],
+                                      max_hole_fraction=repair["max_hole_fraction"]):
+                if roi is None:
+                    continue
+                try:
+                    img = roi_image(roi, fill.V, fill.F, **img_kw)
+                    target = oracle(img)
+                except (ValueError, np.linalg.LinAlgError, RuntimeError):
+                    continue
+                if target is img.t or not img.mask.any():
+                    continue
+                out.append((k, density, rec["hole"], img.t, target, img.mask, img.valid))
+    return out, failed
+
+
+def _member(tar, name: str, data: bytes):
+    info = tarfile.TarInfo(name)
+    info.size = len(data)
+    info.mtime = 0
+    info.mode = 0o644
+    info.uid = info.gid = 0
+    info.uname = info.gname = ""
+    tar.addfile(info, io.BytesIO(data))
+
+
+def pairs_shard(samples) -> bytes:
+    """A WebDataset tar of ``(key, input_t, target_t, mask, valid, meta)``, byte-reproducible."""
+    from srcurvann.images.render import png_bytes
+
+    buf = io.BytesIO()
+    with tarfile.open(fileobj=buf, mode="w", format=tarfile.USTAR_FORMAT) as tar:
+        for key, t_in, t_out, mask, valid, meta in samples:
+            _member(tar, f"{key}.input.png", t_png(t_in))
+            _member(tar, f"{key}.target.png", t_png(t_out))
+            _member(tar, f"{key}.mask.png", png_bytes(np.where(mask, 255, 0)))
+            _member(tar, f"{key}.valid.png", png_bytes(np.where(valid, 255, 0)))
+            _member(tar, f"{key}.json", json.dumps(meta, sort_keys=True).encode())
+    return buf.getvalue()
+
+
+def pairs_item(item, *, selected, out_dir, seed, perforations, densities, perforate, repair):
+    """One model's shard; returns ``(shard name, samples, failed perforations, seconds)``."""
+    from srcurvann.mesh.io import load_mesh
+
+    name, split = item
+    t0 = time.perf_counter()
+    V, F = load_mesh(Path(selected) / "meshes" / f"{name}.ply")
+    pairs, failed = mesh_pairs(V, F, rng=(seed, "roi_pairs", name), perforations=perforations,
+                               densities=densities, perforate=perforate, repair=repair)
+    samples = []
+    for k, density, hole, t_in, t_out, mask, valid in pairs:
+        pas = "fine" if density is None else "coarse"
+        meta = {"model": name, "split": split, "perforation": k, "pass": pas, "density": density,
+                "hole": hole, "mask_fraction": round(float(mask.sum()) / max(int(valid.sum()), 1), 6),
+                "transform": repair["transform"], "curv_scale": float(repair["scale"])}
+        samples.append((f"{name}_p{k}_{pas}_h{hole}", t_in, t_out, mask, valid, meta))
+    shard = f"{split}-{name}.tar"
+    if samples:
+        write_bytes(Path(out_dir) / shard, pairs_shard(samples))
+    return shard, len(samples), failed, time.perf_counter() - t0
+
+
+def roi_pairs_dataset(selected, out, *, seed: int, cfg, workers: int = 1, scheduler=None) -> dict:
+    """Write the pairs of every selected model of ``cfg.roi_pairs.splits`` into ``out``."""
+    from srcurvann.core.config import to_kwargs
+    from srcurvann.dataset.select import read_manifest
+    from srcurvann.repair.run import repair_kwargs
+
+    selected = Path(selected)
+    rp = cfg.roi_pairs
+    perf = to_kwargs(cfg.perforate)
+    perf.pop("splits")
+    rows = [r for r in read_manifest(selected / "manifest.csv")
+            if r["accepted"] and r["split"] in set(rp.splits)]
+    items = [(r["name"], r["split"]) for r in rows]
+    densities = [None if d is None else float(d) for d in rp.densities]
+    stats = {"format": "pairs", "seed": seed, "perforations": rp.perforations,
+             "densities": densities, "splits": {}}
+    t0 = time.perf_counter()
+    with staged_dir(out) as stage:
+        res = map_items(pairs_item, items, names=[n for n, _ in items], workers=workers,
+                        scheduler=scheduler, desc="roi_pairs", selected=str(selected),
+                        out_dir=str(stage), seed=seed, perforations=rp.perforations,
+                        densities=densities, perforate=perf, repair=repair_kwargs(cfg))
+        for (name, split), r in zip(items, res):
+            s = stats["splits"].setdefault(split, {"models": 0, "model_names": [], "samples": 0,
+                                                   "failed_perforations": 0, "shards": {}})
+            if not r.ok:
+                print(f"roi_pairs: {name}: {r.error}", file=sys.stderr)
+                continue
+            shard, n, failed, _ = r.value
+            s["failed_perforations"] += failed
+            if n:
+                s["models"] += 1
+                s["model_names"].append(name)
+                s["samples"] += n
+                s["shards"][shard] = n
+        write_json(stage / "stats.json", stats)
+    wall = time.perf_counter() - t0
+    total = sum(s["samples"] for s in stats["splits"].values())
+    for split, s in stats["splits"].items():
+        print(f"roi_pairs: {split}: {s['models']} models -> {s['samples']} pairs", file=sys.stderr)
+    print(f"roi_pairs: {total} pairs in {wall:.1f} s ({total / max(wall, 1e-9):.2f} pairs/s, "
+          f"{workers} workers)", file=sys.stderr)
+    return stats

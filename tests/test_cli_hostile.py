@@ -1,0 +1,165 @@
+"""`srcurvann` against hostile input: one line naming the file and the reason, a documented exit
+code, no traceback, nothing written (or left half-written) when it refuses; `check` and `repair`
+agree; every repair output format keeps the original coordinates exactly."""
+import os
+
+import numpy as np
+import pytest
+
+from srcurvann.cli import main as cli_main
+from srcurvann.mesh.io import load_mesh, save_mesh
+from conftest import SHARED, icosphere
+
+
+def open_sphere(path, subdiv=3):
+    """A sphere with one hole (the faces within 0.3 of a pole), coordinates needing 17 digits."""
+    V, F = icosphere(subdiv)
+    V = V * np.pi
+    pole = V[np.argmax(V[:, 2])]
+    keep = np.linalg.norm(V[F].mean(1) - pole, axis=1) > 0.3 * np.pi
+    save_mesh(path, V, F[keep])
+    return V
+
+
+def run(capsys, *argv):
+    rc = cli_main([str(a) for a in argv])
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    return rc, err
+
+
+@pytest.fixture
+def mesh(tmp_path):
+    p = tmp_path / "in.obj"
+    open_sphere(p)
+    return p
+
+
+@pytest.mark.parametrize("out, why", [
+    ("out.stl", "unsupported output format '.stl' (STL and GLB store float32"),
+    ("out", "unsupported output format no extension"),
+    ("out.xyz", "unsupported output format '.xyz'"),
+])
+def test_bad_output_extension_is_refused_before_the_repair(capsys, mesh, tmp_path, out, why):
+    rc, err = run(capsys, "repair", mesh, "-o", tmp_path / out)
+    assert rc == 2 and why in err and str(tmp_path / out) in err
+    assert "image source" not in err                  # refused before any work started
+    assert not (tmp_path / out).exists()
+
+
+def test_output_paths_that_cannot_be_written(capsys, mesh, tmp_path):
+    (tmp_path / "adir.ply").mkdir()
+    (tmp_path / "afile").write_text("x")
+    for out, why in [(tmp_path / "adir.ply", "is a directory"),
+                     (tmp_path / "afile" / "x.ply", "is a file"),
+                     (tmp_path / "nodir" / "x.ply", "does not exist"),
+                     (mesh, "is the input file")]:
+        before = mesh.read_bytes()
+        rc, err = run(capsys, "repair", mesh, "-o", out)
+        assert rc == 2 and why in err, err
+        assert mesh.read_bytes() == before            # the input is never overwritten
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["adir.ply", "afile", "in.obj"]
+
+
+def test_unwritable_folder_is_refused_before_the_repair(capsys, mesh, tmp_path):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    os.chmod(ro, 0o500)
+    try:
+        probe = ro / "p"
+        try:
+            probe.write_text("x")                     # root writes anyway: nothing to test
+            pytest.skip("running with permission to write anywhere")
+        except PermissionError:
+            pass
+        rc, err = run(capsys, "repair", mesh, "-o", ro / "x.ply")
+        assert rc == 2 and "cannot write in" in err
+    finally:
+        os.chmod(ro, 0o700)
+
+
+@pytest.mark.parametrize("case, why", [
+    ("nan", "NaN or infinite coordinates: 1 vertices"),
+    ("inf", "NaN or infinite coordinates: 1 vertices"),
+    ("oob", "face indices outside the vertex list"),
+    ("dir", "is a directory, not a mesh file"),
+    ("missing", "no such file"),
+    ("binary", "unreadable"),
+])
+def test_hostile_inputs_get_one_line(capsys, tmp_path, case, why):
+    V, F = icosphere(2)
+    path = tmp_path / f"{case}.obj"
+    if case in ("nan", "inf"):
+        V[3] = np.nan if case == "nan" else np.inf
+        path.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in V) +
+                        "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in F[3:]))
+    elif case == "oob":
+        save_mesh(path, V, F[3:])
+        path.write_text(path.read_text() + "f 1 2 99999\n")
+    elif case == "dir":
+        path.mkdir()
+    elif case == "binary":
+        path = tmp_path / "b.ply"
+        path.write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 9\n" + bytes(range(256)))
+    rc, err = run(capsys, "repair", path, "-o", tmp_path / "out.ply")
+    assert rc == 2 and why in err and str(path) in err, err
+    assert len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "out.ply").exists()
+
+
+def test_single_triangle_says_what_is_wrong(capsys, tmp_path):
+    p = tmp_path / "tri.obj"
+    p.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    rc, err = run(capsys, "repair", p, "-o", tmp_path / "out.ply")
+    assert rc == 1 and "nothing to fill" in err and "CGAL changed" not in err
+    assert not (tmp_path / "out.ply").exists()
+
+
+def test_unreferenced_ply_vertex_is_dropped_like_obj(capsys, tmp_path):
+    V, F = icosphere(2)
+    p = tmp_path / "u.ply"
+    save_mesh(p, np.vstack([V, [[5.0, 5.0, 5.0]]]), F[1:])
+    rc, err = run(capsys, "repair", p, "-o", tmp_path / "out.ply")
+    assert rc == 0 and "dropped 1 unreferenced vertices" in err
+    V2, _ = load_mesh(tmp_path / "out.ply")
+    assert np.array_equal(V2[: len(V)], V)
+
+
+@pytest.mark.parametrize("ext", [".ply", ".obj", ".off"])
+def test_every_output_format_keeps_the_originals_bit_for_bit(capsys, tmp_path, ext):
+    src = tmp_path / "in.ply"
+    V = open_sphere(src)
+    rc, _ = run(capsys, "repair", src, "-o", tmp_path / f"out{ext}", "--inpainter", "identity")
+    assert rc == 0
+    from srcurvann.mesh.topology import remove_unreferenced
+
+    Vu = remove_unreferenced(*load_mesh(src))[0]           # the pole's vertices lost their faces
+    V2, F2 = load_mesh(tmp_path / f"out{ext}")
+    assert np.array_equal(V2[: len(Vu)], Vu) and len(V2) > len(Vu)
+    assert np.isin(Vu.view("V24"), V.view("V24")).all()      # the input's float64 values exactly
+
+
+def test_check_works_outside_the_repository(capsys, tmp_path, monkeypatch):
+    p = tmp_path / "in.obj"
+    open_sphere(p)
+    monkeypatch.chdir(tmp_path)
+    rc = cli_main(["check", str(p)])
+    out = capsys.readouterr().out
+    assert rc == 1 and "open: " in out and "srcurvann repair takes it" in out
+
+
+@pytest.mark.shared
+@pytest.mark.parametrize("name", ["lionstatue-winding.obj", "teapot-components.obj"])
+def test_check_and_repair_agree_on_the_shared_bad_meshes(capsys, tmp_path, name):
+    if not SHARED.is_dir():
+        pytest.skip("../shared/meshes is absent")
+    path = SHARED / "bad" / name
+    cli_main(["check", str(path)])
+    out = capsys.readouterr().out
+    assert "srcurvann repair takes it" in out
+    rc, err = run(capsys, "repair", path, "-o", tmp_path / "out.ply", "--inpainter", "identity")
+    assert rc == 0, err
+    from srcurvann.mesh import topology as topo
+    V, F = load_mesh(tmp_path / "out.ply")
+    rep = topo.topology_report(F, len(V))
+    assert rep.boundary_edges == 0 and rep.nonmanifold_edges == 0 and rep.inconsistent_edges == 0

@@ -1,0 +1,96 @@
+"""The roi_pairs stage: repair-time pairs are what the repair renders, the oracle's answer differs
+only in the hole, shards are split by model, byte-reproducible, and read by the loader."""
+import numpy as np
+import pytest
+
+from srcurvann.core.config import load_params
+from srcurvann.data import ShardDataset, read_stats
+from srcurvann.dataset.roi_pairs import mesh_pairs, roi_pairs_dataset
+from srcurvann.dataset.select import manifest_text
+from srcurvann.mesh.io import save_ply
+from srcurvann.repair.run import repair_kwargs
+from conftest import REPO, tree_digest
+from test_repair import bumpy_sphere
+
+PERF = dict(n_holes=3, min_fraction=0.03, max_fraction=0.06, max_retries=10)
+
+
+def _cfg(image_size=48, perforations=2):
+    return load_params(REPO / "params.yaml", [f"patches.image_size={image_size}",
+                                              f"roi_pairs.perforations={perforations}",
+                                              "perforate.n_holes=3", "perforate.min_fraction=0.03",
+                                              "perforate.max_fraction=0.06"])
+
+
+def test_pairs_are_what_the_repair_renders_and_the_target_differs_only_in_the_hole():
+    from srcurvann.repair.core import repair_mesh
+    from srcurvann.dataset.perforate import perforate
+    from srcurvann.core.seeding import rng_for
+
+    V, F = bumpy_sphere(subdiv=4, seed=5)
+    cfg = _cfg()
+    kw = repair_kwargs(cfg)
+    pairs, failed = mesh_pairs(V, F, rng=(0, "roi_pairs", "m"), perforations=1,
+                               densities=[0.8, None], perforate=PERF, repair=kw)
+    assert failed == 0 and pairs
+    assert {d for _, d, *_ in pairs} == {0.8, None}
+    for k, density, hole, t_in, t_out, mask, valid in pairs:
+        assert t_in.shape == t_out.shape == mask.shape == valid.shape == (48, 48)
+        assert np.array_equal(t_in[~mask], t_out[~mask])           # known surface untouched
+        assert np.abs(t_in - t_out)[mask & valid].max() > 1e-3      # the truth is not the fill
+        assert (mask <= valid).all()
+    # the fine-pass inputs are exactly the images a fine-only repair shows its source
+    seen = []
+
+    def record(img):
+        seen.append(img.t.copy())
+        return img.t
+
+    p = perforate(V, F, rng=rng_for(0, "roi_pairs", "m", 0), **PERF)
+    repair_mesh(p.V, p.F, record, **(kw | {"coarse_density": None, "target": "residual"}))
+    fine = [t_in for _, d, _, t_in, *_ in pairs if d is None]
+    assert len(fine) == len(seen)
+    for a, b in zip(fine, seen):
+        assert np.array_equal(a, b)
+
+
+@pytest.fixture(scope="module")
+def selected_dir(tmp_path_factory):
+    root = tmp_path_factory.mktemp("selected")
+    (root / "meshes").mkdir()
+    rows = []
+    for i, split in enumerate(["train", "train", "val", "test"]):
+        V, F = bumpy_sphere(subdiv=3, seed=10 + i)
+        V = V / np.ptp(V, 0).max()
+        save_ply(root / "meshes" / f"b{i}.ply", V, F)
+        rows.append({"name": f"b{i}", "source": f"b{i}.ply", "V": len(V), "F": len(F), "genus": 0,
+                     "scale": 1.0, "center_x": 0, "center_y": 0, "center_z": 0, "accepted": True,
+                     "split": split, "reason": "", "notes": ""})
+    (root / "manifest.csv").write_text(manifest_text(rows))
+    return root
+
+
+def test_stage_splits_by_model_is_reproducible_and_feeds_the_loader(selected_dir, tmp_path):
+    cfg = _cfg(image_size=32, perforations=1)
+    stats = roi_pairs_dataset(selected_dir, tmp_path / "a", seed=0, cfg=cfg, workers=1)
+    assert stats["format"] == "pairs" and set(stats["splits"]) == {"train", "val"}   # no test
+    names = {s: set(v["model_names"]) for s, v in stats["splits"].items()}
+    assert names["train"] == {"b0", "b1"} and names["val"] == {"b2"}
+    roi_pairs_dataset(selected_dir, tmp_path / "b", seed=0, cfg=cfg, workers=2)
+    assert tree_digest(tmp_path / "a") == tree_digest(tmp_path / "b")
+    assert read_stats(tmp_path / "a") == stats
+    for split in ("train", "val"):
+        for enc, ch in (("scalar", 1), ("rainbow", 3)):
+            items = list(ShardDataset(tmp_path / "a", split, encoding=enc))
+            assert len(items) == stats["splits"][split]["samples"]
+            assert {it["meta"]["model"] for it in items} == names[split]
+            for it in items:
+                assert it["image"].shape == it["input"].shape == (ch, 32, 32)
+                keep = (it["mask"] == 0).expand_as(it["image"])
+                assert np.array_equal(it["image"][keep].numpy(), it["input"][keep].numpy())
+    # the training stream flips the pairs (dihedral draws) but keeps input and target aligned
+    items = list(ShardDataset(tmp_path / "a", "train", shuffle_buffer=4, seed=1, encoding="scalar"))
+    assert len(items) == stats["splits"]["train"]["samples"]
+    for it in items:
+        keep = it["mask"] == 0
+        assert np.array_equal(it["image"][keep].numpy(), it["input"][keep].numpy())
