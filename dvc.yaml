@@ -6,6 +6,8 @@ stages:
     deps:
       - stages/generate.py
       - src/srcurvann/pipeline.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/dataset/__init__.py
       - src/srcurvann/core
       - src/srcurvann/mesh
       - src/srcurvann/dataset/synthetic.py
@@ -19,6 +21,9 @@ stages:
     deps:
       - stages/select.py
       - src/srcurvann/pipeline.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/dataset/__init__.py
+      - src/srcurvann/viz.py
       - src/srcurvann/core
       - src/srcurvann/mesh
       - src/srcurvann/dataset/clean.py
@@ -46,6 +51,11 @@ stages:
     deps:
       - stages/perforate.py
       - src/srcurvann/pipeline.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/dataset/__init__.py
+      - src/srcurvann/dataset/clean.py
+      - src/srcurvann/dataset/split.py
+      - src/srcurvann/viz.py
       - src/srcurvann/core
       - src/srcurvann/mesh
       - src/srcurvann/dataset/perforate.py
@@ -62,6 +72,11 @@ stages:
     deps:
       - stages/patches.py
       - src/srcurvann/pipeline.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/dataset/__init__.py
+      - src/srcurvann/dataset/clean.py
+      - src/srcurvann/dataset/split.py
+      - src/srcurvann/viz.py
       - src/srcurvann/core
       - src/srcurvann/mesh
       - src/srcurvann/images
@@ -83,6 +98,14 @@ stages:
     deps:
       - stages/augment.py
       - src/srcurvann/pipeline.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/dataset/__init__.py
+      - src/srcurvann/dataset/clean.py
+      - src/srcurvann/dataset/select.py
+      - src/srcurvann/dataset/split.py
+      - src/srcurvann/images
+      - src/srcurvann/mesh
+      - src/srcurvann/viz.py
       - src/srcurvann/core
       - src/srcurvann/images/render.py
       - src/srcurvann/dataset/augment.py
@@ -99,6 +122,19 @@ stages:
     deps:
       - stages/roi_pairs.py
       - src/srcurvann/pipeline.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/data.py
+      - src/srcurvann/dataset/__init__.py
+      - src/srcurvann/dataset/split.py
+      - src/srcurvann/evaluate/__init__.py
+      - src/srcurvann/evaluate/metrics.py
+      - src/srcurvann/inpaint/__init__.py
+      - src/srcurvann/inpaint/base.py
+      - src/srcurvann/inpaint/classical.py
+      - src/srcurvann/inpaint/learned.py
+      - src/srcurvann/inpaint/nets
+      - src/srcurvann/inpaint/train.py
+      - src/srcurvann/viz.py
       - src/srcurvann/core
       - src/srcurvann/mesh
       - src/srcurvann/images
@@ -125,6 +161,17 @@ stages:
     deps:
       - stages/train.py
       - src/srcurvann/pipeline.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/core/__init__.py
+      - src/srcurvann/core/atomic.py
+      - src/srcurvann/core/config.py
+      - src/srcurvann/core/timings.py
+      - src/srcurvann/images/__init__.py
+      - src/srcurvann/images/colormap.py
+      - src/srcurvann/inpaint/__init__.py
+      - src/srcurvann/inpaint/base.py
+      - src/srcurvann/inpaint/classical.py
+      - src/srcurvann/inpaint/learned.py
       - src/srcurvann/data.py
       - src/srcurvann/inpaint/train.py
       - src/srcurvann/inpaint/nets
@@ -158,6 +205,17 @@ stages:
       deps:
         - stages/train.py
         - src/srcurvann/pipeline.py
+        - src/srcurvann/__init__.py
+        - src/srcurvann/core/__init__.py
+        - src/srcurvann/core/atomic.py
+        - src/srcurvann/core/config.py
+        - src/srcurvann/core/timings.py
+        - src/srcurvann/images/__init__.py
+        - src/srcurvann/images/colormap.py
+        - src/srcurvann/inpaint/__init__.py
+        - src/srcurvann/inpaint/base.py
+        - src/srcurvann/inpaint/classical.py
+        - src/srcurvann/inpaint/learned.py
         - src/srcurvann/data.py
         - src/srcurvann/inpaint/train.py
         - src/srcurvann/inpaint/nets
@@ -190,6 +248,14 @@ stages:
     deps:
       - stages/evaluate_images.py
       - src/srcurvann/pipeline.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/core/__init__.py
+      - src/srcurvann/core/atomic.py
+      - src/srcurvann/core/config.py
+      - src/srcurvann/core/timings.py
+      - src/srcurvann/images/__init__.py
+      - src/srcurvann/images/raster.py
+      - src/srcurvann/images/render.py
       - src/srcurvann/data.py
       - src/srcurvann/inpaint
       - src/srcurvann/images/colormap.py
@@ -212,6 +278,11 @@ stages:
     deps:
       - stages/repair.py
       - src/srcurvann/pipeline.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/data.py
+      - src/srcurvann/dataset/__init__.py
+      - src/srcurvann/evaluate/__init__.py
+      - src/srcurvann/evaluate/metrics.py
       - src/srcurvann/core
       - src/srcurvann/mesh
       - src/srcurvann/images
@@ -235,6 +306,9 @@ stages:
     deps:
       - stages/evaluate.py
       - src/srcurvann/pipeline.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/mesh/__init__.py
+      - src/srcurvann/mesh/io.py
       - src/srcurvann/core
       - src/srcurvann/evaluate
       - src/srcurvann/viz.py

@@ -9,7 +9,8 @@ Two shard formats (``stats.json``'s ``format``): ``patches`` (the augment stage:
 ``curv.png`` that is both input and target) and ``pairs`` (the roi_pairs stage: 16-bit ``t``
 images ``input.png`` and ``target.png``). ``encoding`` says what the network reads: ``rainbow``
 gives (3,H,W) RGB, ``scalar`` (1,H,W) ``t``; each format is converted to either (``t`` colored
-through the rainbow LUT, or RGB decoded to ``t``). Pairs are stored once per hole, so the loader
+through the rainbow LUT, or RGB decoded to ``t``). A scalar network sees the fill's curvature
+in the hole; patch shards have no fill, so their scalar input reads flat there (``t = 0.5``). Pairs are stored once per hole, so the loader
 applies one of the 8 dihedral transforms per sample, drawn from the shuffle's seeded stream.
 
 - **Splitting**: shards are dealt to the DDP ranks (``torch.distributed`` when initialized) times
@@ -115,8 +116,13 @@ def to_tensors(key: str, sample: dict, encoding: str = "rainbow", flip: int = 0)
         raise ValueError(f"unknown encoding '{encoding}' (expected one of {ENCODINGS})")
     pairs = "target.png" in sample
     target = _encoded(_decode_png(sample["target.png" if pairs else "curv.png"]), encoding)
-    inp = _encoded(_decode_png(sample["input.png"]), encoding) if pairs else target
     mask = (_decode_png(sample["mask.png"]) > 127)[None].astype(np.float32)
+    if pairs:
+        inp = _encoded(_decode_png(sample["input.png"]), encoding)
+    elif encoding == "scalar":           # no fill here: the hole reads flat (t = 0.5, H = 0)
+        inp = np.where(mask > 0, np.float32(0.5), target)
+    else:                                # rainbow networks hide the hole themselves
+        inp = target
     valid = (_decode_png(sample["valid.png"]) > 127)[None].astype(np.float32)
     target, inp, mask, valid = (dihedral(a, flip) for a in (target, inp, mask, valid))
     return {

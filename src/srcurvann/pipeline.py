@@ -7,6 +7,7 @@ take the same ``key=value`` overrides and call the same library function.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -96,8 +97,10 @@ def _train(p, cfg):
     except CheckpointError as exc:
         print(f"train: {exc}", file=sys.stderr)
         return 2
-    print(f"train {arch}: {s['step']} steps, {s['images_per_s']:.1f} images/s on {s['device']}, "
-          f"val L1 (hole) {s.get('val_l1_hole', float('nan')):.4f}", file=sys.stderr)
+    if int(os.environ.get("RANK", "0")) == 0:           # one line per run, not per DDP rank
+        speed = f", {s['images_per_s']:.1f} images/s on {s['device']}" if "images_per_s" in s else ""
+        print(f"train {arch}: {s['step']} steps{speed}, val L1 (hole) "
+              f"{s.get('val_l1_hole', float('nan')):.4f}", file=sys.stderr)
     return 0
 
 

@@ -19,21 +19,22 @@ import numpy as np
 
 from srcurvann.core.atomic import write_csv, write_json, write_text
 from srcurvann.core.executor import map_items
+from srcurvann.core.timings import read_timings, write_timings
 from srcurvann.evaluate.hausdorff import METRICS, evaluate_repair, signed_distance
 from srcurvann.mesh.io import load_mesh
 
-COLUMNS = ("model", "method", "ok", "seconds", *METRICS, "reason")
+COLUMNS = ("model", "method", "ok", *METRICS, "reason")
 
 
 def evaluate_item(item, *, perforated, selected, repaired, samples, hole_samples, seed):
-    method, name, seconds = item
+    method, name = item
     Vg, Fg = load_mesh(Path(selected) / "meshes" / f"{name}.ply")
     Vp, _ = load_mesh(Path(perforated) / "meshes" / f"{name}.ply")
     rec = json.loads((Path(perforated) / "holes" / f"{name}.json").read_text())
     V, F = load_mesh(Path(repaired) / method / f"{name}.ply")
     m = evaluate_repair(Vg, Fg, rec["removed_faces"], Vp, V, F, samples=samples,
                         hole_samples=hole_samples, seed=seed)
-    return {"model": name, "method": method, "ok": True, "seconds": seconds,
+    return {"model": name, "method": method, "ok": True,
             **{k: round(v, 8) for k, v in m.items()}, "reason": ""}
 
 
@@ -42,7 +43,7 @@ def summarize(rows, methods):
     for m in methods:
         ok = [r for r in rows if r["method"] == m and r["ok"] is True]
         s = {"models": len(ok), "failures": sum(1 for r in rows if r["method"] == m and r["ok"] is not True)}
-        for k in (*METRICS, "seconds"):
+        for k in METRICS:
             vals = np.array([float(r[k]) for r in ok]) if ok else np.array([np.nan])
             s[f"{k}_mean"] = None if np.isnan(vals).all() else round(float(np.mean(vals)), 8)
             s[f"{k}_median"] = None if np.isnan(vals).all() else round(float(np.median(vals)), 8)
@@ -74,13 +75,13 @@ def markdown(rows, summary, methods, *, table_models: int) -> str:
     lines += [""] + per_model(models, f"Whole set ({len(models)} models)")
     lines += ["", "### Summary (mean over models; hole = ground truth's removed surface)", "",
               "| Method | models | failures | Hausdorff max | Hausdorff mean | hole mean | hole max | "
-              "new-vertex mean | hole normal (deg) | s/mesh |", "|---|" + "---:|" * 9]
+              "new-vertex mean | hole normal (deg) |", "|---|" + "---:|" * 8]
     for m in methods:
         s = summary[m]
         lines.append(f"| {m} | {s['models']} | {s['failures']} | {_fmt(s['hausdorff_max_mean'])} | "
                      f"{_fmt(s['hausdorff_mean_mean'], 5)} | {_fmt(s['hole_gt_mean_mean'], 5)} | "
                      f"{_fmt(s['hole_gt_max_mean'])} | {_fmt(s['hole_new_mean_mean'], 5)} | "
-                     f"{_fmt(s['hole_normal_deg_mean'], 2)} | {_fmt(s['seconds_mean'], 2)} |")
+                     f"{_fmt(s['hole_normal_deg_mean'], 2)} |")
     return "\n".join(lines) + "\n"
 
 
@@ -129,14 +130,14 @@ def evaluate_dataset(perforated, selected, repaired, metrics_path, reports, *, e
     repaired, reports = Path(repaired), Path(reports)
     runs = list(csv.DictReader(open(repaired / "runs.csv")))
     methods = list(dict.fromkeys(r["method"] for r in runs))
-    todo = [(r["method"], r["name"], float(r["seconds"])) for r in runs if r["ok"] == "True"]
-    res = map_items(evaluate_item, todo, names=[f"{m}/{n}" for m, n, _ in todo], workers=workers,
+    todo = [(r["method"], r["name"]) for r in runs if r["ok"] == "True"]
+    res = map_items(evaluate_item, todo, names=[f"{m}/{n}" for m, n in todo], workers=workers,
                     scheduler=scheduler, desc="evaluate", perforated=str(perforated),
                     selected=str(selected), repaired=str(repaired), samples=evaluate["samples"],
                     hole_samples=evaluate["hole_samples"], seed=seed)
     rows = [r.value if r.ok else dict.fromkeys(COLUMNS, "") | {"model": n, "method": m, "ok": False,
                                                                "reason": r.error}
-            for (m, n, _), r in zip(todo, res)]
+            for (m, n), r in zip(todo, res)]
     rows += [dict.fromkeys(COLUMNS, "") | {"model": r["name"], "method": r["method"], "ok": False,
                                            "reason": f"repair failed: {r['reason']}"}
              for r in runs if r["ok"] != "True"]
@@ -150,6 +151,10 @@ def evaluate_dataset(perforated, selected, repaired, metrics_path, reports, *, e
     for name in sorted({r["model"] for r in rows})[: evaluate["figures"]]:
         figure(name, methods, perforated=perforated, selected=selected, repaired=repaired,
                path=reports / "figures" / f"{name}.png")
+    secs = read_timings("repair") or {}
+    write_timings("evaluate", {m: {"seconds_per_mesh_mean": round(float(np.mean(list(v.values()))), 4),
+                                   "seconds_per_mesh_median": round(float(np.median(list(v.values()))), 4),
+                                   "meshes": len(v)} for m, v in secs.items() if v})
     for m in methods:
         s = summary[m]
         print(f"evaluate: {m}: {s['models']} models, {s['failures']} failures, hole mean "

@@ -51,8 +51,12 @@ def image_metrics(pred, truth, hole, valid, *, transform: str, scale: float) -> 
 
 def evaluate_methods(samples, inpainters: dict, *, batch: int = 32, keep: int = 0):
     """Evaluate each ``name -> Inpainter`` on ``samples`` (dicts with uint8 ``curv``, bool
-    ``mask``, bool ``valid`` and ``meta``). Returns ``{name: {metric: mean, ..., n, seconds}}``,
-    and with ``keep > 0`` also ``{name: the first keep predictions}``."""
+    ``mask``, bool ``valid`` and ``meta``). Returns ``{name: {metric: mean, ..., n}}`` (seconds
+    per image go to ``timings/evaluate_images.json``, out of the tracked metrics), and with
+    ``keep > 0`` also ``{name: the first keep predictions}``."""
+    from srcurvann.core.timings import write_timings
+
+    speed = {}
     results, kept = {}, {}
     imgs = np.stack([s["curv"] for s in samples])
     masks = np.stack([s["mask"] for s in samples])
@@ -65,10 +69,11 @@ def evaluate_methods(samples, inpainters: dict, *, batch: int = 32, keep: int = 
         rows = [image_metrics(p, s["curv"], s["mask"], s["valid"], transform=s["meta"]["transform"],
                               scale=s["meta"]["curv_scale"]) for p, s in zip(preds, samples)]
         res = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
-        res |= {"n": len(rows), "seconds_per_image": dt / len(rows), "fid": NOT_COMPUTED,
-                "lpips": NOT_COMPUTED}
+        res |= {"n": len(rows), "fid": NOT_COMPUTED, "lpips": NOT_COMPUTED}
+        speed[name] = {"seconds_per_image": dt / len(rows), "images": len(rows)}
         results[name] = res
         kept[name] = preds[:keep]
+    write_timings("evaluate_images", speed)
     return (results, kept) if keep else results
 
 
@@ -91,11 +96,11 @@ def inpainting_grid(samples, preds: dict, path) -> None:
 
 def markdown_table(results: dict) -> str:
     """The paper's layout: one row per method."""
-    lines = ["| Method | L1 hole | L1 image | PSNR (dB) | SSIM | curvature MAE (hole) | s/image |",
-             "|---|---:|---:|---:|---:|---:|---:|"]
+    lines = ["| Method | L1 hole | L1 image | PSNR (dB) | SSIM | curvature MAE (hole) |",
+             "|---|---:|---:|---:|---:|---:|"]
     for name, r in results.items():
         lines.append(f"| {name} | {r['l1_hole']:.4f} | {r['l1_image']:.4f} | {r['psnr']:.2f} | "
-                     f"{r['ssim']:.4f} | {r['curv_mae_hole']:.3f} | {r['seconds_per_image']:.4f} |")
+                     f"{r['ssim']:.4f} | {r['curv_mae_hole']:.3f} |")
     lines.append("")
     lines.append(f"FID, LPIPS: {NOT_COMPUTED}.")
     return "\n".join(lines) + "\n"

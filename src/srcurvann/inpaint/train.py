@@ -42,6 +42,7 @@ import torch
 import torch.nn.functional as F
 
 from srcurvann.core.atomic import write_bytes, write_json
+from srcurvann.core.timings import write_timings
 from srcurvann.data import ShardDataset, collate
 from srcurvann.inpaint.nets import ARCHS, MASK_CONDITIONED, build, generator_input, split_output
 from srcurvann.inpaint.nets.aot import gaussian_blur
@@ -272,7 +273,7 @@ def train_step(G, D, scheme, img, mask, valid, *, optG, optD, scaler, weights, a
 
 
 def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_corrupt: bool = False,
-          stop_after: int | None = None) -> dict:
+          stop_after: int | None = None, keep: dict | None = None) -> dict:
     """Train ``arch`` on ``shards``; write ``out/model.pt`` and ``out/checkpoint.pt``.
 
     Parameters
@@ -285,6 +286,8 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     stop_after : int, optional
         Stop (after checkpointing) at this step without finishing: used by tests to simulate an
         interruption.
+    keep : dict, optional
+        Filled with this process's final generator state (``keep["G"]``, on every rank).
 
     Returns
     -------
@@ -401,19 +404,34 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         if stop_after is not None and step >= stop_after:
             break
     elapsed = time.perf_counter() - t0
+    if distributed:
+        # DDP keeps parameters equal but only broadcasts buffers (BatchNorm running statistics)
+        # at the start of a forward, so after the last step each rank holds its own; give every
+        # rank rank 0's, the model that is saved
+        import torch.distributed as dist
+
+        for m in (_unwrap(G), _unwrap(D)):
+            for buf in m.buffers():
+                dist.broadcast(buf.data, 0)
     finished_before = seen == 0 and (out / "summary.json").is_file() and \
         "step" in json.loads((out / "summary.json").read_text())
     if finished_before:           # resumed a finished run: keep that run's own record
         summary = json.loads((out / "summary.json").read_text())
     else:
-        summary |= {"step": step, "images_per_s": seen / max(elapsed, 1e-9), "device": str(dev),
-                    "world": world}
+        summary |= {"step": step, "world": world}
+        speed = {"images_per_s": seen / max(elapsed, 1e-9), "seconds": elapsed, "device": str(dev),
+                 "world": world, "images": seen}
     if rank == 0 and (stop_after is None or step >= cfg["steps"]):
         _save(out / "model.pt", {"arch": arch, "generator": gkw, "state_dict": _unwrap(G).state_dict(),
                                  "step": step})
         if not finished_before:
             write_json(out / "summary.json", {k: (round(v, 6) if isinstance(v, float) else v)
                                               for k, v in summary.items()})
+            write_timings(f"train-{arch}", speed)
+    if not finished_before:
+        summary |= speed
+    if keep is not None:
+        keep["G"] = {k: v.detach().cpu().clone() for k, v in _unwrap(G).state_dict().items()}
     if live is not None:
         live.end()
     if distributed:
@@ -447,4 +465,16 @@ def evaluate_l1(G, shards, dev, *, batches: int, batch_size: int, live=None, ste
             rows = rows.expand(-1, 3, -1, -1)                                 # gray for t
             grid = torch.cat(list(rows), 1).permute(1, 2, 0).clamp(0, 1).cpu().numpy()
             live.log_image(f"val/step{step:06d}.png", (grid * 255).astype(np.uint8))
+    if _dist_ready():                  # each rank read its own share: one figure for the run
+        import torch.distributed as dist
+
+        both = torch.tensor([tot, n], dtype=torch.float64, device=dev)
+        dist.all_reduce(both)
+        tot, n = float(both[0]), float(both[1])
     return tot / max(n, 1.0)
+
+
+def _dist_ready() -> bool:
+    import torch.distributed as dist
+
+    return dist.is_available() and dist.is_initialized()

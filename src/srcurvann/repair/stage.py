@@ -2,8 +2,9 @@
 ``repair.methods``, through the shared executor (one item per mesh and method).
 
 Outputs (one folder, swapped in whole): ``METHOD/NAME.ply`` (the repair, in the perforated mesh's
-frame), ``METHOD/NAME.json`` (seconds, per-hole records, warnings) and ``runs.csv`` (one row per
-mesh and method, failures included with their reason). A learned method without a trained model
+frame), ``METHOD/NAME.json`` (per-hole records, warnings) and ``runs.csv`` (one row per mesh and
+method, failures included with their reason). Seconds per mesh and method go to
+``timings/repair.json`` (:mod:`srcurvann.core.timings`), not into the tracked outputs. A learned method without a trained model
 fails with that reason; ``repair.time_limit_s`` bounds one item (SIGALRM in the worker process;
 not enforced on Dask's threaded workers).
 """
@@ -17,9 +18,10 @@ from pathlib import Path
 
 from srcurvann.core.atomic import staged_dir, write_csv, write_json
 from srcurvann.core.executor import map_items
+from srcurvann.core.timings import write_timings
 from srcurvann.mesh.io import load_mesh, save_ply
 
-RUN_COLUMNS = ("method", "name", "ok", "seconds", "vertices", "faces", "holes_deformed",
+RUN_COLUMNS = ("method", "name", "ok", "vertices", "faces", "holes_deformed",
                "warnings", "reason")
 
 
@@ -54,9 +56,10 @@ def repair_item(item, *, perforated, selected, out_dir, cfg, models):
     with time_limit(cfg.repair.time_limit_s, f"{method} on {name}"):
         V, F, info = run_method(method, Vp, Fp, cfg, gt=gt, models=models)
     save_ply(Path(out_dir) / method / f"{name}.ply", V, F)
+    seconds = info.pop("seconds")
     info |= {"name": name, "vertices": len(V), "faces": len(F), "input_vertices": len(Vp)}
     write_json(Path(out_dir) / method / f"{name}.json", info)
-    return {"method": method, "name": name, "ok": True, "seconds": round(info["seconds"], 4),
+    return {"method": method, "name": name, "ok": True, "seconds": round(seconds, 4),
             "vertices": len(V), "faces": len(F),
             "holes_deformed": sum(1 for h in info["holes"] if h.get("deformed")),
             "warnings": "; ".join(info["warnings"]), "reason": ""}
@@ -79,6 +82,11 @@ def repair_dataset(perforated, selected, out, *, cfg, models="models", workers=1
             rows.append(r.value if r.ok else dict.fromkeys(RUN_COLUMNS, "") |
                         {"method": m, "name": n, "ok": False, "reason": r.error})
         write_csv(stage / "runs.csv", rows, RUN_COLUMNS)
+    secs = {}
+    for r in rows:
+        if r["ok"] is True:
+            secs.setdefault(r["method"], {})[r["name"]] = r["seconds"]
+    write_timings("repair", secs)
     for m in methods:
         ok = [r for r in rows if r["method"] == m and r["ok"] is True]
         print(f"repair: {m}: {len(ok)} of {len(names)} meshes", file=sys.stderr)

@@ -1,0 +1,93 @@
+"""dvc.yaml deps cannot drift: every library module a stage can import, walked transitively from
+its entry in pipeline.py, is covered by that stage's deps (a file or a folder above it), or an
+edit there would leave outputs stale while `dvc status` says all is current."""
+import ast
+from pathlib import Path
+
+import pytest
+import yaml
+
+from conftest import REPO
+
+SRC = REPO / "src"
+PKG = "srcurvann"
+
+
+def module_file(name: str) -> Path | None:
+    base = SRC.joinpath(*name.split("."))
+    for p in (base.with_suffix(".py"), base / "__init__.py"):
+        if p.is_file():
+            return p
+    return None
+
+
+def imports_of(tree, module: str) -> set:
+    """Every srcurvann module named by an import anywhere in ``tree`` (function bodies too),
+    with each parent package (importing a.b.c runs a/__init__ and a/b/__init__)."""
+    out = set()
+    for node in ast.walk(tree):
+        names = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:                           # relative import
+                parts = module.split(".")[: -node.level]
+                base = ".".join(parts + ([base] if base else []))
+            names = [base] + [f"{base}.{a.name}" for a in node.names]
+        for n in names:
+            if n == PKG or n.startswith(PKG + "."):
+                parts = n.split(".")
+                for i in range(1, len(parts) + 1):
+                    if module_file(".".join(parts[:i])):
+                        out.add(".".join(parts[:i]))
+    return out
+
+
+def closure(start: set) -> set:
+    seen, todo = set(), list(start)
+    while todo:
+        m = todo.pop()
+        if m in seen:
+            continue
+        seen.add(m)
+        f = module_file(m)
+        todo += imports_of(ast.parse(f.read_text()), m) - seen
+    return seen
+
+
+def stage_entry_imports(stage: str) -> set:
+    """The modules the stage's function ``_STAGE`` in pipeline.py imports, plus pipeline's own."""
+    tree = ast.parse((SRC / PKG / "pipeline.py").read_text())
+    fn = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == f"_{stage}")
+    top = ast.Module(body=[n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))],
+                     type_ignores=[])
+    return imports_of(fn, f"{PKG}.pipeline") | imports_of(top, f"{PKG}.pipeline")
+
+
+def dvc_stages():
+    stages = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
+    for name, st in stages.items():
+        body = st.get("do", st)
+        entry = body["cmd"].split("stages.")[1].split()[0]           # python -m stages.NAME
+        yield name, entry, [d if isinstance(d, str) else next(iter(d)) for d in body["deps"]]
+
+
+def uncovered(stage: str, deps) -> list:
+    need = closure(stage_entry_imports(stage)) | {f"{PKG}.pipeline"}
+    files = sorted(module_file(m).relative_to(REPO).as_posix() for m in need)
+    return [f for f in files if not any(f == d or f.startswith(d.rstrip("/") + "/") for d in deps)]
+
+
+@pytest.mark.parametrize("name, entry, deps", list(dvc_stages()), ids=lambda x: str(x)[:20])
+def test_stage_deps_cover_every_library_module_it_imports(name, entry, deps):
+    missing = uncovered(entry, deps)
+    assert not missing, f"dvc.yaml stage '{name}' misses deps {missing}"
+
+
+def test_the_walk_finds_what_a_stage_imports():
+    """The check has teeth: the repair stage reaches the fill, the inpainters and the nets."""
+    need = closure(stage_entry_imports("repair"))
+    assert {"srcurvann.repair.fill", "srcurvann.inpaint.learned", "srcurvann.inpaint.nets.lama",
+            "srcurvann.mesh.io"} <= need
+    assert uncovered("repair", ["src/srcurvann/repair"])           # a short list is caught
