@@ -139,6 +139,8 @@ stages:
       - src/srcurvann/mesh
       - src/srcurvann/images
       - src/srcurvann/repair
+      - src/srcurvann/dataset/augment.py
+      - src/srcurvann/dataset/patches.py
       - src/srcurvann/dataset/roi_pairs.py
       - src/srcurvann/dataset/perforate.py
       - src/srcurvann/dataset/select.py

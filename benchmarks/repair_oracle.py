@@ -5,9 +5,10 @@
 
 ``--data`` holds ``selected/`` and ``perforated/`` (the outputs of those stages, e.g. of
 ``../shared/meshes/dev`` with ``split.test_fraction=1``). A method is ``liepa`` or
-``SOURCE[:DEFORM]`` with SOURCE ``oracle``, ``identity`` or any inpainter name (``biharmonic``,
-``lama``, ...; learned ones from ``--models``) and DEFORM ``fairing`` or ``paper`` (default: the
-params'). Every method but ``liepa`` runs in each of ``--modes``: ``fine`` (fine only,
+``SOURCE[@CHECKPOINT][:DEFORM]`` with SOURCE ``oracle``, ``identity`` or any inpainter name
+(``biharmonic``, ``curvunet``, ``lama``, ...; learned ones from ``--models``, or from CHECKPOINT,
+so several snapshots of one training run give its learning curve in one call) and DEFORM
+``fairing`` or ``paper`` (default: the params'). Every method but ``liepa`` runs in each of ``--modes``: ``fine`` (fine only,
 ``repair.coarse_density: null``) and ``c2f`` (coarse to fine at the params' density, or 0.8 when
 the params say null). The error is the mean distance from points sampled on the ground truth's
 hole faces to the repaired surface (units of the bounding-box diagonal); the table gives, per
@@ -50,11 +51,13 @@ def one_mesh(name, *, data, rows, params, overrides, models, c2f_density):
     rec = json.loads((Path(data) / "perforated" / "holes" / f"{name}.json").read_text())
     err, secs = {}, {}
     for row in rows:
-        m, _, mode = row.partition("/")
+        m, mode = (row, "") if row == "liepa" else row.rsplit("/", 1)
         src, _, deform = m.partition(":")
+        src, _, ck = src.partition("@")
         kw = repair_kwargs(cfg) | ({"deform": deform} if deform else {})
         kw["coarse_density"] = None if mode in ("", "fine") else c2f_density
-        source = None if src == "liepa" else make_source(src, cfg, gt=(Vg, Fg, rec), models=models)
+        source = None if src == "liepa" else make_source(src, cfg, gt=(Vg, Fg, rec), models=models,
+                                                         checkpoint=ck or None)
         t0 = time.perf_counter()
         r = repair_mesh(Vp, Fp, source, **kw)
         secs[row] = time.perf_counter() - t0

@@ -6,7 +6,7 @@ import numpy as np
 from srcurvann.cli import main as cli_main
 from srcurvann.mesh import topology as topo
 from srcurvann.mesh.io import load_mesh
-from stages import augment, generate, patches, perforate, select
+from stages import augment, generate, patches, perforate, roi_pairs, select
 from conftest import tree_digest
 from srcurvann.dataset.patches import read_index
 
@@ -20,6 +20,8 @@ def run_pipeline(root, params, *overrides):
     assert patches.main(["--src", str(root / "selected"), "--out", str(root / "patches"),
                          "--reports", str(root / "reports"), *p]) == 0
     assert augment.main(["--src", str(root / "patches"), "--out", str(root / "shards"), *p]) == 0
+    assert roi_pairs.main(["--src", str(root / "selected"), "--out", str(root / "roi_pairs"), *p,
+                           "roi_pairs.perforations=1"]) == 0
 
 
 def test_tiny_pipeline_outputs_and_byte_identical_rerun(tmp_path, tiny_params):
@@ -53,7 +55,10 @@ def test_tiny_pipeline_outputs_and_byte_identical_rerun(tmp_path, tiny_params):
     assert (a / "reports" / "contact.png").stat().st_size > 1000
     stats = json.loads((a / "shards" / "stats.json").read_text())
     assert sum(s["patches"] for s in stats["splits"].values()) == len(idx)
-    for sub in ("synthetic", "selected", "perforated", "patches", "shards", "reports"):
+    pairs = json.loads((a / "roi_pairs" / "stats.json").read_text())
+    train_models = {r["name"] for r in rows if r["split"] in ("train", "val")}
+    assert {m for s in pairs["splits"].values() for m in s["model_names"]} <= train_models
+    for sub in ("synthetic", "selected", "perforated", "patches", "shards", "roi_pairs", "reports"):
         assert tree_digest(a / sub) == tree_digest(tmp_path / "b" / sub), sub
 
 

@@ -43,3 +43,14 @@ def test_curvature_variety_and_handles():
     assert max(genus) >= 1, "some shapes must have handles"
     # both convex and concave regions, not a near-sphere of constant curvature
     assert all(lo < 0 < hi and hi - lo > 3 for lo, hi in spread)
+
+
+def test_stored_coordinates_are_quantized_so_ulp_noise_cannot_change_them():
+    from srcurvann.dataset.synthetic import QUANTUM, quantize
+
+    rng = np.random.default_rng(0)
+    V = rng.uniform(-1.4, 1.4, size=(1000, 3))
+    q = quantize(V)
+    assert np.array_equal(q / QUANTUM, np.round(q / QUANTUM)) and np.abs(q - V).max() <= QUANTUM / 2
+    noisy = V * (1 + rng.choice([-1, 1], size=V.shape) * 2.0 ** -52)   # one ULP of noise
+    assert (quantize(noisy) != q).mean() < 1e-3

@@ -109,20 +109,28 @@ def check_output(output: Path, input_path: Path) -> None:
         raise UsageError(f"{output}: cannot write in {parent}: {exc.strerror or exc}") from exc
 
 
-# Without a trained model: the identity source, the best one that measured no worse than Liepa on
-# the dev set (benchmarks/repair_oracle.py: identity 0.960x fine-only, 0.944x coarse to fine,
-# never worse on any of 21 meshes; biharmonic 1.04x / 1.22x, Telea 1.22x / 1.48x).
+# Without a model of the user's: the shipped learned prior (CurvUNet, srcurvann/models/; its model
+# card has the dev-set table: it beats the identity source there), else the identity source, the
+# best classical one that measured no worse than Liepa on the dev set (benchmarks/repair_oracle.py:
+# identity 0.960x fine-only, 0.944x coarse to fine, never worse on any of 21 meshes; biharmonic
+# 1.04x / 1.22x, Telea 1.22x / 1.48x).
 DEFAULT_SOURCE = "identity"
 
 
 def best_inpainter(models: Path, metrics: Path):
-    """``(name, checkpoint)`` of the trained model with the lowest hole L1 in
-    ``metrics/inpainting.json`` (or any trained model), else ``(DEFAULT_SOURCE, None)``."""
+    """``(name, checkpoint)``: the user's trained CurvUNet prior in ``models/`` if any, else the
+    trained RGB model with the lowest hole L1 in ``metrics/inpainting.json`` (or any trained
+    model), else the shipped prior, else ``(DEFAULT_SOURCE, None)``."""
     import json
 
+    from srcurvann.inpaint.base import shipped_model
+
+    if (models / "curvunet" / "model.pt").is_file():
+        return "curvunet", models / "curvunet" / "model.pt"
     trained = sorted(p.parent.name for p in models.glob("*/model.pt"))
     if not trained:
-        return DEFAULT_SOURCE, None
+        ship = shipped_model("curvunet")
+        return ("curvunet", ship) if ship is not None else (DEFAULT_SOURCE, None)
     if metrics.is_file():
         res = json.loads(metrics.read_text()).get("methods", {})
         scored = sorted((res[m]["l1_hole"], m) for m in trained if m in res)
@@ -210,8 +218,9 @@ def main(argv=None) -> int:
     rp.add_argument("input", type=Path)
     rp.add_argument("-o", "--output", type=Path, required=True)
     rp.add_argument("--inpainter", default=None,
-                    help="lama, aot, comodgan, crfill, tfill, biharmonic, telea, ns, identity "
-                         "(default: the best trained model, else identity)")
+                    help="curvunet, lama, aot, comodgan, crfill, tfill, biharmonic, telea, ns, "
+                         "identity (default: a trained model in --models, else the shipped "
+                         "curvunet prior, else identity)")
     rp.add_argument("--checkpoint", type=Path, default=None, help="a model.pt for the inpainter")
     rp.add_argument("--deform", choices=["fairing", "paper"], default=None)
     rp.add_argument("--models", type=Path, default=Path("models"))

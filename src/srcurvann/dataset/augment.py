@@ -114,7 +114,9 @@ def make_sample(root, row: dict, variant: str, j: int, *, seed: int, min_coverag
     return f"{row['key']}_{variant}_m{j}", curv, mask, valid, meta
 
 
-def _member(tar, name: str, data: bytes):
+def tar_member(tar, name: str, data: bytes):
+    """Add ``data`` as member ``name`` with fixed metadata (mtime 0, root, 0644): equal bytes in,
+    equal tar out."""
     info = tarfile.TarInfo(name)
     info.size = len(data)
     info.mtime = 0
@@ -129,10 +131,10 @@ def shard_bytes(samples) -> bytes:
     buf = io.BytesIO()
     with tarfile.open(fileobj=buf, mode="w", format=tarfile.USTAR_FORMAT) as tar:
         for key, curv, mask, valid, meta in samples:
-            _member(tar, f"{key}.curv.png", png_bytes(curv))
-            _member(tar, f"{key}.mask.png", png_bytes(mask))
-            _member(tar, f"{key}.valid.png", png_bytes(valid))
-            _member(tar, f"{key}.json", json.dumps(meta, sort_keys=True).encode())
+            tar_member(tar, f"{key}.curv.png", png_bytes(curv))
+            tar_member(tar, f"{key}.mask.png", png_bytes(mask))
+            tar_member(tar, f"{key}.valid.png", png_bytes(valid))
+            tar_member(tar, f"{key}.json", json.dumps(meta, sort_keys=True).encode())
     return buf.getvalue()
 
 

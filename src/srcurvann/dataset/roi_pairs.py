@@ -104,28 +104,19 @@ def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, repa
     return out, failed
 
 
-def _member(tar, name: str, data: bytes):
-    info = tarfile.TarInfo(name)
-    info.size = len(data)
-    info.mtime = 0
-    info.mode = 0o644
-    info.uid = info.gid = 0
-    info.uname = info.gname = ""
-    tar.addfile(info, io.BytesIO(data))
-
-
 def pairs_shard(samples) -> bytes:
     """A WebDataset tar of ``(key, input_t, target_t, mask, valid, meta)``, byte-reproducible."""
+    from srcurvann.dataset.augment import tar_member
     from srcurvann.images.render import png_bytes
 
     buf = io.BytesIO()
     with tarfile.open(fileobj=buf, mode="w", format=tarfile.USTAR_FORMAT) as tar:
         for key, t_in, t_out, mask, valid, meta in samples:
-            _member(tar, f"{key}.input.png", t_png(t_in))
-            _member(tar, f"{key}.target.png", t_png(t_out))
-            _member(tar, f"{key}.mask.png", png_bytes(np.where(mask, 255, 0)))
-            _member(tar, f"{key}.valid.png", png_bytes(np.where(valid, 255, 0)))
-            _member(tar, f"{key}.json", json.dumps(meta, sort_keys=True).encode())
+            tar_member(tar, f"{key}.input.png", t_png(t_in))
+            tar_member(tar, f"{key}.target.png", t_png(t_out))
+            tar_member(tar, f"{key}.mask.png", png_bytes(np.where(mask, 255, 0)))
+            tar_member(tar, f"{key}.valid.png", png_bytes(np.where(valid, 255, 0)))
+            tar_member(tar, f"{key}.json", json.dumps(meta, sort_keys=True).encode())
     return buf.getvalue()
 
 

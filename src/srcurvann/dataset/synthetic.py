@@ -156,11 +156,23 @@ def synthetic_shape(rng, *, faces: int, grid: int, max_tries: int = 8):
     raise RuntimeError(f"no valid shape in {max_tries} draws; last {why}")
 
 
+QUANTUM = 2.0 ** -24      # stored coordinates are multiples of this (shapes span about +-1.4)
+
+
+def quantize(V, quantum: float = QUANTUM):
+    """``V`` rounded to multiples of ``quantum`` (exact in float64 below 2**53 quanta).
+
+    Noise of a few ULPs from a machine's math libraries (a different SIMD path, FMA, a BLAS
+    kernel) then changes a stored coordinate only when it straddles a rounding boundary, about
+    once in 1e8 coordinates at 2**-24, instead of in every file."""
+    return np.round(np.asarray(V, np.float64) / quantum) * quantum
+
+
 def generate_one(i, *, out_dir, faces, seed, grid) -> dict:
     """Make shape ``i`` and write ``synth-XXXX.ply``; returns its info."""
     name = f"synth-{i:04d}"
     V, F, info = synthetic_shape(rng_for(seed, "synthetic", i), faces=faces, grid=grid)
-    save_ply(Path(out_dir) / f"{name}.ply", V, F)
+    save_ply(Path(out_dir) / f"{name}.ply", quantize(V), F)
     return {"name": name, **info}
 
 

@@ -24,6 +24,14 @@ from pathlib import Path
 import numpy as np
 
 CLASSICAL = ("biharmonic", "telea", "ns", "identity")
+# weights trained by the project and shipped with the package (see models/MODEL_CARD.md)
+SHIPPED = Path(__file__).resolve().parents[1] / "models"
+
+
+def shipped_model(arch: str = "curvunet"):
+    """The shipped checkpoint of ``arch`` (``srcurvann/models/ARCH.pt``), or None."""
+    p = SHIPPED / f"{arch}.pt"
+    return p if p.is_file() else None
 
 
 class Inpainter:

@@ -1,0 +1,239 @@
+"""Fuzzing at scale: hypothesis-drawn broken meshes through ``select`` and ``srcurvann repair``.
+
+    python benchmarks/fuzz.py [--cases 1000] [--timeout 60] [--seed 0]
+
+Each case draws up to three defects from :data:`DEFECTS` (NaN and infinite coordinates, huge
+face indices, truncated binary PLY and OFF, pinched vertices, zero-area and duplicated faces,
+flipped patches, unreferenced vertices, a lone triangle, non-manifold edges, holes, garbage and
+empty files, a directory as input, bad output paths, the input as output) on a small sphere,
+writes the file, then runs ``select`` on it (``select_file``) and ``srcurvann repair`` (the CLI's
+``main``, in this process). It counts, and prints with the case that caused it:
+
+- **crashes**: an exception out of ``select_file``, exit code 3 (internal error) from the CLI,
+  or any traceback on its stderr;
+- **hangs**: a call past ``--timeout`` seconds (SIGALRM);
+- **partial files**: anything left under the case's folder that is a temporary or hidden file,
+  an output written although the command failed, or a changed input file;
+- **unclear errors**: a failure whose message does not name the file.
+
+Every figure should be zero. Not in CI's time: about 0.5 s per case on 2 cores.
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import os
+import shutil
+import signal
+import sys
+import tempfile
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+DEFECTS = ("nan", "inf", "huge_index", "truncated_ply", "truncated_off", "pinch", "zero_area",
+           "duplicate_faces", "flip_patch", "unreferenced", "lone_triangle", "nonmanifold_edge",
+           "hole", "garbage", "empty", "directory", "bad_output", "same_output", "huge_coords")
+
+
+def sphere(subdiv=2):
+    import trimesh
+
+    m = trimesh.creation.icosphere(subdiv)
+    return np.asarray(m.vertices, np.float64), np.asarray(m.faces, np.int64)
+
+
+def make_case(defects, seed, folder: Path):
+    """Write the case's input; returns ``(input path, output path)``."""
+    from srcurvann.mesh.io import ply_bytes
+
+    rng = np.random.default_rng(seed)
+    V, F = sphere()
+    if "hole" in defects or rng.random() < 0.5:
+        keep = np.linalg.norm(V[F].mean(1) - V[rng.integers(len(V))], axis=1) > rng.uniform(0.2, 0.6)
+        F = F[keep]
+    if "lone_triangle" in defects:
+        V, F = V[:3], np.array([[0, 1, 2]])
+    if "duplicate_faces" in defects:
+        F = np.vstack([F, F[rng.integers(len(F), size=3)]])
+    if "zero_area" in defects:
+        F = np.vstack([F, [[F[0, 0], F[0, 0], F[0, 1]]]])
+    if "flip_patch" in defects:                       # a whole region wound the other way
+        c = V[rng.integers(len(V))]
+        near = np.linalg.norm(V[F].mean(1) - c, axis=1) < 0.5
+        F[near] = F[near][:, ::-1]
+    if "pinch" in defects:                             # a second sphere touching at one vertex
+        k = int(np.argmin(V @ V[0]))                   # its antipode touches our vertex 0
+        V2 = 0.5 * V + (V[0] - 0.5 * V[k])
+        V, F = np.vstack([V, V2]), np.vstack([F, F + len(V)])
+    if "nonmanifold_edge" in defects:
+        V = np.vstack([V, [[3.0, 3.0, 3.0]]])
+        F = np.vstack([F, [[F[0, 0], F[0, 1], len(V) - 1]]])
+    if "unreferenced" in defects:
+        V = np.vstack([V, rng.normal(size=(2, 3))])
+    if "nan" in defects:
+        V[rng.integers(len(V))] = np.nan
+    if "inf" in defects:
+        V[rng.integers(len(V)), rng.integers(3)] = np.inf
+    if "huge_coords" in defects:
+        V[rng.integers(len(V))] *= 1e300
+    if "huge_index" in defects:
+        F = np.vstack([F, [[0, 1, 2 ** 31 - 1]]])
+    fmt = rng.choice(["ply", "obj", "off"])
+    if "truncated_ply" in defects:
+        fmt = "ply"
+    if "truncated_off" in defects:
+        fmt = "off"
+    if fmt == "ply":
+        data = ply_bytes(V, np.clip(F, -2 ** 31, 2 ** 31 - 1))
+    elif fmt == "obj":
+        data = ("".join(f"v {x!r} {y!r} {z!r}\n" for x, y, z in V) +
+                "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in F)).encode()
+    else:
+        if "truncated_off" in defects:               # binary OFF, then cut
+            head = b"OFF BINARY\n" + np.array([len(V), len(F), 0], ">i4").tobytes()
+            body = V.astype(">f4").tobytes() + np.c_[np.full(len(F), 3), F].astype(">i4").tobytes()
+            data = head + body
+        else:
+            data = (f"OFF\n{len(V)} {len(F)} 0\n" + "".join(f"{x!r} {y!r} {z!r}\n" for x, y, z in V)
+                    + "".join(f"3 {a} {b} {c}\n" for a, b, c in F)).encode()
+    if "truncated_ply" in defects or "truncated_off" in defects:
+        data = data[: int(len(data) * rng.uniform(0.2, 0.95))]
+    if "garbage" in defects:
+        data = rng.integers(0, 256, size=int(rng.integers(1, 400)), dtype=np.uint8).tobytes()
+    if "empty" in defects:
+        data = b""
+    src = folder / f"in{seed}.{fmt}"
+    if "directory" in defects:
+        src = folder / f"dir{seed}.obj"
+        src.mkdir()
+    else:
+        src.write_bytes(data)
+    out = folder / f"out{seed}.ply"
+    if "bad_output" in defects:
+        out = folder / rng.choice([f"out{seed}.stl", f"out{seed}", f"nodir/out{seed}.ply",
+                                   f"in{seed}.{fmt}/x.ply"])
+    if "same_output" in defects:
+        out = src
+    return src, out
+
+
+class Hang(Exception):
+    pass
+
+
+@contextlib.contextmanager
+def limit(seconds):
+    def on_alarm(signum, frame):
+        raise Hang()
+
+    old = signal.signal(signal.SIGALRM, on_alarm)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def leftovers(folder: Path, keep) -> list:
+    return [p.name for p in folder.rglob("*") if p.name.startswith(".") or ".tmp" in p.name
+            or (p.is_file() and p not in keep)]
+
+
+def run_case(defects, seed, root: Path, timeout: float, stats: Counter, problems: list):
+    from srcurvann.cli import main as cli_main
+    from srcurvann.dataset.select import select_file
+
+    folder = Path(tempfile.mkdtemp(dir=root))
+    src, out = make_case(defects, seed, folder)
+    before = src.read_bytes() if src.is_file() else None
+    what = f"case seed={seed} defects={sorted(defects)}"
+    stats["cases"] += 1
+    # select
+    try:
+        with limit(timeout):
+            row = select_file((src.stem, src), root=folder, out_dir=folder / "sel", min_faces=4,
+                              max_faces=10 ** 6, keep_largest_component=False, repair_winding=True,
+                              merge_tolerance=1e-9, min_face_area=1e-14)
+        stats["select_accepted" if row["accepted"] else "select_rejected"] += 1
+        if not row["accepted"] and (folder / "sel" / f"{src.stem}.ply").exists():
+            stats["partial"] += 1
+            problems.append(f"partial: select wrote a rejected mesh: {what}")
+    except Hang:
+        stats["hangs"] += 1
+        problems.append(f"hang: select: {what}")
+    except Exception as exc:  # noqa: BLE001 - counting them is the point
+        stats["crashes"] += 1
+        problems.append(f"crash: select: {type(exc).__name__}: {exc}: {what}")
+    shutil.rmtree(folder / "sel", ignore_errors=True)
+    # repair
+    err = io.StringIO()
+    try:
+        with limit(timeout), contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            rc = cli_main(["repair", str(src), "-o", str(out), "--inpainter", "identity",
+                           "--models", str(folder / "none")])
+    except Hang:
+        stats["hangs"] += 1
+        problems.append(f"hang: repair: {what}")
+        return
+    except SystemExit as exc:        # argparse
+        rc = exc.code
+    text = err.getvalue()
+    stats[f"repair_rc{rc}"] += 1
+    if rc == 3 or "Traceback" in text:
+        stats["crashes"] += 1
+        problems.append(f"crash: repair rc={rc}: {text.strip()[-300:]}: {what}")
+    if rc != 0 and src.name not in text and out.name not in text:
+        stats["unclear"] += 1
+        problems.append(f"unclear: repair rc={rc}: {text.strip()[-200:]}: {what}")
+    if before is not None and src.read_bytes() != before:
+        stats["partial"] += 1
+        problems.append(f"partial: the input changed: {what}")
+    keep = {src} | ({out} if rc == 0 else set())
+    extra = leftovers(folder, keep)
+    if extra:
+        stats["partial"] += 1
+        problems.append(f"partial: left {extra} (rc={rc}): {what}")
+    shutil.rmtree(folder, ignore_errors=True)
+
+
+def main():
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cases", type=int, default=1000)
+    ap.add_argument("--timeout", type=float, default=60.0)
+    args = ap.parse_args()
+    root = Path(tempfile.mkdtemp(prefix="srcurvann-fuzz-"))
+    stats, problems = Counter(), []
+    t0 = time.perf_counter()
+
+    @settings(max_examples=args.cases, deadline=None, derandomize=True, database=None,
+              suppress_health_check=list(HealthCheck))
+    @given(defects=st.sets(st.sampled_from(DEFECTS), max_size=3), seed=st.integers(0, 2 ** 20))
+    def case(defects, seed):
+        run_case(defects, seed, root, args.timeout, stats, problems)
+        if stats["cases"] % 100 == 0:
+            print(f"  {stats['cases']} cases, {time.perf_counter() - t0:.0f} s", file=sys.stderr,
+                  flush=True)
+
+    os.environ.setdefault("SRCURVANN_TIMINGS", str(root / "timings"))
+    case()
+    shutil.rmtree(root, ignore_errors=True)
+    for p in problems[:40]:
+        print(p)
+    print(f"\n{stats['cases']} cases in {time.perf_counter() - t0:.0f} s; select accepted "
+          f"{stats['select_accepted']}, rejected {stats['select_rejected']}; repair exit codes "
+          + ", ".join(f"{k[9:]}: {v}" for k, v in sorted(stats.items()) if k.startswith("repair_rc")))
+    print(f"crashes {stats['crashes']}, hangs {stats['hangs']}, partial files {stats['partial']}, "
+          f"unclear errors {stats['unclear']}")
+    return 1 if stats["crashes"] or stats["hangs"] or stats["partial"] or stats["unclear"] else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
