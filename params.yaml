@@ -112,14 +112,15 @@ train:                          # one model per architecture (dvc.yaml foreach),
     generator: {dim: 128, n_layers: 4, heads: 4, patch: 8, ngf: 16, n_res: 2}
     discriminator: {ndf: 32, n_layers: 3}
   curvunet:                     # scalar residual U-Net on the roi_pairs (train_prior stage), no discriminator
-    generator: {ch: 16, max_ch: 64, levels: 4}
+    generator: {ch: 16, max_ch: 64, levels: 4}   # the shipped weights' sizes
     discriminator: {}
+    init_from: src/srcurvann/models/curvunet.pt  # fine-tune the shipped prior (model card beside it)
 
 evaluate_images:                # image metrics on the test shards, learned models and these
   classical: [biharmonic, telea, ns]
 
 repair:                         # coarse Liepa fill + curvature-image inpainting + deformation
-  methods: [liepa, identity, oracle, biharmonic, lama, aot, comodgan, crfill, tfill, meshfix, spsr,
+  methods: [liepa, identity, oracle, biharmonic, curvunet, lama, aot, comodgan, crfill, tfill, meshfix, spsr,
             pymeshlab_close_holes, point2mesh, sal]
   deform: fairing               # fairing (curvature-targeted least squares) or paper (control points)
   context: 1.0                  # context ring area around a hole, times the hole's area

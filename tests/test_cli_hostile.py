@@ -163,3 +163,22 @@ def test_check_and_repair_agree_on_the_shared_bad_meshes(capsys, tmp_path, name)
     V, F = load_mesh(tmp_path / "out.ply")
     rep = topo.topology_report(F, len(V))
     assert rep.boundary_edges == 0 and rep.nonmanifold_edges == 0 and rep.inconsistent_edges == 0
+
+
+@pytest.mark.parametrize("cut", [3, 11, 13, 20, 40])
+def test_truncated_binary_off_is_a_plain_error(capsys, tmp_path, cut):
+    """Found by benchmarks/fuzz.py: a binary OFF cut inside its header raised numpy's
+    'buffer is smaller than requested size' past the reader."""
+    V, F = icosphere(1)
+    data = (b"OFF BINARY\n" + np.array([len(V), len(F), 0], ">i4").tobytes()
+            + V.astype(">f4").tobytes() + np.c_[np.full(len(F), 3), F].astype(">i4").tobytes())
+    p = tmp_path / "cut.off"
+    p.write_bytes(data[: len(b"OFF BINARY\n") + cut])
+    rc, err = run(capsys, "repair", p, "-o", tmp_path / "out.ply")
+    assert rc == 2 and "cut.off" in err and "truncated" in err, err
+    from srcurvann.dataset.select import select_file
+
+    row = select_file(("cut", p), root=tmp_path, out_dir=tmp_path / "sel", min_faces=4,
+                      max_faces=10 ** 6, keep_largest_component=False, repair_winding=True,
+                      merge_tolerance=1e-9, min_face_area=1e-14)
+    assert not row["accepted"] and "truncated" in row["reason"]

@@ -315,7 +315,7 @@ def test_curvunet_starts_as_the_identity_and_learns_a_residual(size):
         opt.zero_grad()
         loss.backward()
         opt.step()
-    assert float(loss) < 0.05
+    assert float(loss.detach()) < 0.05
 
 
 def test_scalar_inpainter_completes_t_and_rgb(tmp_path):

@@ -40,6 +40,8 @@ def _triangulate(polys) -> np.ndarray:
 
 def _read_off_binary(path: Path, data: bytes):
     head = len(b"OFF BINARY\n") if data.startswith(b"OFF BINARY\n") else data.index(b"\n") + 1
+    if len(data) < head + 12:
+        raise MeshError(path, "binary OFF shorter than its header (truncated?)")
     for endian in ("<", ">"):
         nv, nf, _ = np.frombuffer(data, dtype=endian + "i4", count=3, offset=head)
         if not (0 <= nv < 1 << 28 and 0 <= nf < 1 << 28):
