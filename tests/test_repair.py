@@ -203,3 +203,17 @@ def test_identity_is_a_repair_method_and_needs_no_model(tmp_path):
     cfg = load_params("params.yaml")
     src = make_source("identity", cfg, models=tmp_path)    # no models/identity/model.pt needed
     assert src.name == "identity"
+
+
+def test_liepa_fill_is_byte_reproducible():
+    """CGAL's fairing moves new vertices by about one ULP from call to call; the fill rounds
+    them to a fine grid, so a repair (and the repair stage's outputs) reproduce bit for bit."""
+    V, F = bumpy_sphere()
+    p = perforated(V, F)
+    fills = [liepa_fill(p.V, p.F, density=d) for d in (2 ** 0.5, 2 ** 0.5, 2 ** 0.5, 0.8, 0.8)]
+    for f in fills[1:3]:
+        assert np.array_equal(f.V, fills[0].V) and np.array_equal(f.F, fills[0].F)
+    assert np.array_equal(fills[3].V, fills[4].V)
+    a = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")), coarse_density=0.8, **KW)
+    b = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")), coarse_density=0.8, **KW)
+    assert np.array_equal(a.V, b.V)

@@ -11,6 +11,12 @@ handles (matched to the file's by position).
 
 A hole CGAL cannot fill (its call fails or leaves the loop open) is closed by a fan around the
 loop's centroid instead and reported in ``Fill.warnings``.
+
+CGAL's fairing is not bit-reproducible from call to call (the connectivity is, the new positions
+move by about one ULP: its solve sums in an order that follows memory addresses), so the new
+vertices are rounded to multiples of ``FILL_QUANTUM`` times the bounding-box diagonal (1.5e-8 of
+it): the same input then gives the same bytes except when noise straddles a rounding boundary,
+about once in 1e5 meshes.
 """
 from __future__ import annotations
 
@@ -21,6 +27,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from srcurvann.mesh import topology as topo
+
+FILL_QUANTUM = 2.0 ** -26
 
 
 @dataclass
@@ -148,6 +156,9 @@ def liepa_fill(V, F, *, density: float = 2 ** 0.5) -> Fill:
         V_out = np.vstack([V_out, c])
         F_new = np.concatenate([F_new, fan])
         warnings.append(f"hole with {len(lp)} boundary vertices: CGAL left it open, fan-filled")
+    if len(V_out) > n:
+        q = FILL_QUANTUM * float(np.linalg.norm(np.ptp(V, 0)) or 1.0)
+        V_out[n:] = np.round(V_out[n:] / q) * q
     new_faces = np.arange(m, len(F_new))
     holes = []
     for h in _group_holes(F_new, new_faces, loops):
