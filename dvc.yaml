@@ -170,6 +170,8 @@ stages:
       - src/srcurvann/core/timings.py
       - src/srcurvann/images/__init__.py
       - src/srcurvann/images/colormap.py
+      - src/srcurvann/images/raster.py
+      - src/srcurvann/images/render.py
       - src/srcurvann/inpaint/__init__.py
       - src/srcurvann/inpaint/base.py
       - src/srcurvann/inpaint/classical.py
@@ -214,6 +216,8 @@ stages:
         - src/srcurvann/core/timings.py
         - src/srcurvann/images/__init__.py
         - src/srcurvann/images/colormap.py
+        - src/srcurvann/images/raster.py
+        - src/srcurvann/images/render.py
         - src/srcurvann/inpaint/__init__.py
         - src/srcurvann/inpaint/base.py
         - src/srcurvann/inpaint/classical.py

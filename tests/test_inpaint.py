@@ -266,7 +266,7 @@ def test_classical_inpainters_work_on_t_and_stay_on_the_colormap(name):
     """Inpainting the decoded scalar never leaves the rainbow curve (blending red and blue in RGB
     gives purple, which decodes to curvature that was never there) and recovers a linear ramp."""
     from srcurvann.images.colormap import RAINBOW, color_to_t
-    from srcurvann.inpaint.classical import t_to_rgb
+    from srcurvann.images.colormap import t_to_color as t_to_rgb
 
     n = 48
     t = np.tile(np.linspace(0.05, 0.95, n), (n, 1))            # blue to red across the image

@@ -98,8 +98,9 @@ def check_output(output: Path, input_path: Path) -> None:
         raise UsageError(f"{output}: its folder {parent} is a file")
     if not parent.exists():
         raise UsageError(f"{output}: folder {parent} does not exist")
-    if input_path.exists() and output.exists() and os.path.samefile(output, input_path) or \
-            output.resolve() == input_path.resolve():
+    same = output.resolve() == input_path.resolve() or (        # hard links too
+        input_path.exists() and output.exists() and os.path.samefile(output, input_path))
+    if same:
         raise UsageError(f"{output}: is the input file; write the repair to another path")
     try:                                                   # a real probe: permissions, read-only FS
         fd, probe = tempfile.mkstemp(prefix=f".{output.name}.", suffix=".probe", dir=parent)

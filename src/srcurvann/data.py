@@ -10,8 +10,9 @@ Two shard formats (``stats.json``'s ``format``): ``patches`` (the augment stage:
 images ``input.png`` and ``target.png``). ``encoding`` says what the network reads: ``rainbow``
 gives (3,H,W) RGB, ``scalar`` (1,H,W) ``t``; each format is converted to either (``t`` colored
 through the rainbow LUT, or RGB decoded to ``t``). A scalar network sees the fill's curvature
-in the hole; patch shards have no fill, so their scalar input reads flat there (``t = 0.5``). Pairs are stored once per hole, so the loader
-applies one of the 8 dihedral transforms per sample, drawn from the shuffle's seeded stream.
+in the hole; patch shards have no fill, so their scalar input reads flat there (``t = 0.5``).
+Pairs are stored once per hole, so the loader applies one of the 8 dihedral transforms per
+sample, drawn from the shuffle's seeded stream.
 
 - **Splitting**: shards are dealt to the DDP ranks (``torch.distributed`` when initialized) times
   DataLoader workers, ``shards[i::n]``, so every sample is read once per epoch (with fewer shards
@@ -87,13 +88,14 @@ def iter_shard(path, expected: int | None = None, members=MEMBERS):
 
 def _encoded(arr, encoding: str) -> np.ndarray:
     """A decoded PNG (RGB uint8 rainbow, or 16-bit ``t``) as (C,H,W) float32 in ``encoding``."""
-    from srcurvann.images.colormap import RAINBOW, color_to_t
+    from srcurvann.images.colormap import color_to_t, t_to_color
+    from srcurvann.images.render import T_SCALE
 
     if arr.dtype == np.uint16 or arr.ndim == 2:
-        t = arr.astype(np.float64) / 65535.0
+        t = arr.astype(np.float64) / T_SCALE
         if encoding == "scalar":
             return t[None].astype(np.float32)
-        rgb = RAINBOW[np.rint(t * 255).astype(np.int64)]
+        rgb = t_to_color(t)
     else:
         if encoding == "scalar":
             return color_to_t(arr)[None].astype(np.float32)

@@ -39,19 +39,6 @@ from srcurvann.core.atomic import staged_dir, write_bytes, write_json
 from srcurvann.core.executor import map_items
 from srcurvann.core.seeding import rng_for
 
-T_SCALE = 65535.0
-
-
-def t_png(t) -> bytes:
-    """A ``t`` image (floats in [0, 1]) as a 16-bit gray PNG; equal arrays give equal bytes."""
-    from PIL import Image
-
-    u16 = np.rint(np.clip(np.asarray(t, np.float64), 0.0, 1.0) * T_SCALE).astype(np.uint16)
-    buf = io.BytesIO()
-    Image.fromarray(u16).save(buf, format="PNG", compress_level=6)
-    return buf.getvalue()
-
-
 def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, repair: dict):
     """The pairs of one intact mesh ``(V, F)`` (module notes, steps 1 to 3).
 
@@ -67,6 +54,7 @@ def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, repa
     """
     from srcurvann.dataset.clean import normalize
     from srcurvann.dataset.perforate import PerforationError, perforate as perf
+    from srcurvann.images.curvature import mean_curvature
     from srcurvann.repair.core import Oracle, hole_rois, roi_image
     from srcurvann.repair.fill import liepa_fill
 
@@ -88,13 +76,14 @@ def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, repa
                 fill = liepa_fill(Vn, p.F, **({} if density is None else {"density": density}))
             except (ValueError, RuntimeError):
                 continue
+            H = mean_curvature(fill.V, fill.F)            # the fill does not move here
             for rec, roi in hole_rois(fill, fill.V, len(p.V), context=repair["context"],
                                       max_rings=repair["max_rings"],
                                       max_hole_fraction=repair["max_hole_fraction"]):
                 if roi is None:
                     continue
                 try:
-                    img = roi_image(roi, fill.V, fill.F, **img_kw)
+                    img = roi_image(roi, fill.V, fill.F, H=H, **img_kw)
                     target = oracle(img)
                 except (ValueError, np.linalg.LinAlgError, RuntimeError):
                     continue
@@ -107,13 +96,13 @@ def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, repa
 def pairs_shard(samples) -> bytes:
     """A WebDataset tar of ``(key, input_t, target_t, mask, valid, meta)``, byte-reproducible."""
     from srcurvann.dataset.augment import tar_member
-    from srcurvann.images.render import png_bytes
+    from srcurvann.images.render import png_bytes, t_png_bytes
 
     buf = io.BytesIO()
     with tarfile.open(fileobj=buf, mode="w", format=tarfile.USTAR_FORMAT) as tar:
         for key, t_in, t_out, mask, valid, meta in samples:
-            tar_member(tar, f"{key}.input.png", t_png(t_in))
-            tar_member(tar, f"{key}.target.png", t_png(t_out))
+            tar_member(tar, f"{key}.input.png", t_png_bytes(t_in))
+            tar_member(tar, f"{key}.target.png", t_png_bytes(t_out))
             tar_member(tar, f"{key}.mask.png", png_bytes(np.where(mask, 255, 0)))
             tar_member(tar, f"{key}.valid.png", png_bytes(np.where(valid, 255, 0)))
             tar_member(tar, f"{key}.json", json.dumps(meta, sort_keys=True).encode())

@@ -67,8 +67,12 @@ def curvature_to_color(H, *, transform: str, scale: float):
     -------
     rgb : (..., 3) uint8 array; convex blue, flat green, concave red.
     """
-    t = squash(-np.asarray(H, dtype=np.float64), transform=transform, scale=scale)
-    return RAINBOW[np.rint(t * 255).astype(np.int64)]
+    return t_to_color(squash(-np.asarray(H, dtype=np.float64), transform=transform, scale=scale))
+
+
+def t_to_color(t):
+    """Colormap parameters ``t`` (clipped to [0, 1]) to rainbow RGB through the 256-entry LUT."""
+    return RAINBOW[np.rint(np.clip(t, 0.0, 1.0) * 255).astype(np.int64)]
 
 
 def color_to_t(rgb):

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from srcurvann.core.atomic import write_bytes
-from srcurvann.images.colormap import RAINBOW, squash
+from srcurvann.images.colormap import squash, t_to_color
 from srcurvann.images.raster import rasterize
 
 BACKGROUND = np.array([0, 0, 0], dtype=np.uint8)
@@ -33,8 +33,7 @@ def render_curvature(uv, F, H, size: int, *, transform: str, scale: float) -> Re
     t = squash(-np.asarray(H, dtype=np.float64), transform=transform, scale=scale)
     img, face = rasterize(uv, F, t, size, background=0.5)
     inside = face >= 0
-    rgb = np.where(inside[..., None], RAINBOW[np.rint(np.clip(img, 0, 1) * 255).astype(np.int64)],
-                   BACKGROUND)
+    rgb = np.where(inside[..., None], t_to_color(img), BACKGROUND)
     return Rendered(rgb=rgb.astype(np.uint8), valid=np.where(inside, 255, 0).astype(np.uint8),
                     face=face, t=np.where(inside, np.clip(img, 0, 1), 0.5).astype(np.float32))
 
@@ -46,6 +45,25 @@ def png_bytes(array) -> bytes:
     buf = io.BytesIO()
     Image.fromarray(np.ascontiguousarray(array, dtype=np.uint8)).save(buf, format="PNG",
                                                                      compress_level=6)
+    return buf.getvalue()
+
+
+T_SCALE = 65535.0            # 16-bit t images: t = value / T_SCALE
+
+
+def t_png_bytes(t) -> bytes:
+    """A ``t`` image (floats, clipped to [0, 1]) as a 16-bit gray PNG; equal arrays give equal
+    bytes. ``load_image``/PIL read it back as uint16."""
+    return png_bytes16(np.rint(np.clip(np.asarray(t, np.float64), 0.0, 1.0) * T_SCALE))
+
+
+def png_bytes16(array) -> bytes:
+    """Encode a ``(h,w)`` array of values in 0..65535 as a 16-bit gray PNG."""
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(array, dtype=np.uint16)).save(buf, format="PNG",
+                                                                      compress_level=6)
     return buf.getvalue()
 
 

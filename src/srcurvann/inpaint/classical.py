@@ -19,7 +19,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.ndimage import distance_transform_edt
 
-from srcurvann.images.colormap import RAINBOW, color_to_t
+from srcurvann.images.colormap import color_to_t, t_to_color
+from srcurvann.images.render import T_SCALE
 from srcurvann.inpaint.base import CLASSICAL, Inpainter
 
 
@@ -29,11 +30,6 @@ def fill_outside(image, known):
         return image
     _, (ri, ci) = distance_transform_edt(~known, return_indices=True)
     return image[ri, ci]
-
-
-def t_to_rgb(t):
-    """Color a ``t`` image (values in [0, 1]) through the rainbow LUT."""
-    return RAINBOW[np.rint(np.clip(t, 0.0, 1.0) * 255).astype(np.int64)]
 
 
 class ClassicalInpainter(Inpainter):
@@ -58,9 +54,9 @@ class ClassicalInpainter(Inpainter):
 
         flag = cv2.INPAINT_TELEA if self.name == "telea" else cv2.INPAINT_NS
         # 16-bit: OpenCV's Telea returns garbage on float32 images (seen with 4.x)
-        u16 = np.rint(np.clip(base, 0.0, 1.0) * 65535).astype(np.uint16)
+        u16 = np.rint(np.clip(base, 0.0, 1.0) * T_SCALE).astype(np.uint16)
         out = cv2.inpaint(u16, hole.astype(np.uint8), self.radius, flag)
-        return out.astype(np.float64) / 65535.0
+        return out.astype(np.float64) / T_SCALE
 
     def _fill_t(self, t, hole, valid):
         return np.stack([np.clip(self._one_t(i, h, v), 0.0, 1.0)
@@ -69,4 +65,4 @@ class ClassicalInpainter(Inpainter):
     def _fill(self, images, hole, valid):
         if self.name == "identity":
             return images
-        return t_to_rgb(self._fill_t(color_to_t(images), hole, valid)).astype(np.uint8)
+        return t_to_color(self._fill_t(color_to_t(images), hole, valid))

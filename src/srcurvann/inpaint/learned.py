@@ -63,9 +63,8 @@ class LearnedInpainter(Inpainter):
 
     def _fill(self, images, hole, valid):
         if self.scalar:
-            from srcurvann.images.colormap import color_to_t
-            from srcurvann.inpaint.classical import t_to_rgb
+            from srcurvann.images.colormap import color_to_t, t_to_color
 
-            return t_to_rgb(self._fill_t(color_to_t(images), hole, valid)).astype(np.uint8)
+            return t_to_color(self._fill_t(color_to_t(images), hole, valid))
         y = self._run(images.transpose(0, 3, 1, 2).astype(np.float32) / 255, hole, valid)
         return np.rint(y.transpose(0, 2, 3, 1) * 255).astype(np.uint8)

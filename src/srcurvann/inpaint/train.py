@@ -337,8 +337,8 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
             _set_rng_state(ck["rng"])
             if rank == 0:
                 print(f"train {arch}: resumed from {ckpt_path} at step {step}", file=sys.stderr)
-    elif sizes.get("init_from") or cfg.get("init_from"):
-        src = Path(sizes.get("init_from") or cfg["init_from"])
+    elif sizes.get("init_from") or cfg.get("init_from"):   # the architecture's own wins
+        src = Path(sizes.get("init_from") or cfg.get("init_from"))
         if not src.is_file():
             raise CheckpointError(f"{src}: train.init_from (or train.{arch}.init_from) names no "
                                   f"file")

@@ -15,10 +15,11 @@ Per mesh (paper, "Mesh repair"):
    float colormap parameter ``t`` itself, which skips the 8-bit round trip); the curvature at
    each new and loop vertex is decoded from it at the vertex's image position (colors decoded
    per pixel to ``t``, then bilinearly interpolated). ``target`` says how that becomes the
-   deformation's target: ``residual`` (default) adds to the current curvature the *change* the
-   source made, decoded image minus decoded rendering at the same position, so the rendering's
-   own errors (pixel sampling, quantization) cancel and a source that changes nothing (the
-   ``identity``) moves nothing; ``absolute`` takes the decoded value itself (the paper's reading);
+   deformation's target: ``absolute`` (default) takes the decoded value itself (the paper's
+   reading); ``residual`` adds to the current curvature the *change* the source made, decoded
+   image minus decoded rendering at the same position, so the rendering's own errors (pixel
+   sampling, quantization) cancel and a source that changes nothing (the ``identity``) moves
+   nothing;
 5. deformation (:mod:`deform`, ``deform = paper | fairing``) moves the new vertices only; then
    the band of new vertices next to the original surface is smoothed;
 6. coordinates go back to the input frame, and the original vertices are copied from the input
@@ -236,21 +237,23 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
 TARGETS = ("residual", "absolute")
 
 
-def target_curvature(done, img: RoiImage, H_roi, *, target: str, transform: str, scale: float):
+def target_curvature(done, img: RoiImage, *, target: str, transform: str, scale: float):
     """Per-vertex target mean curvature of a ROI from a completed image ``done`` (RGB or ``t``;
-    module notes, step 4). ``H_roi`` is the current curvature of the ROI's vertices."""
+    module notes, step 4); ``residual`` adds the change to the ROI's own current curvature."""
     Hs = sample_curvature(done, img.uv, transform=transform, scale=scale)
     if target == "absolute":
         return Hs
     ref = img.rgb if np.asarray(done).ndim == 3 else img.t
+    H_roi = mean_curvature(img.roi.V, img.roi.F)
     return H_roi + (Hs - sample_curvature(ref, img.uv, transform=transform, scale=scale))
 
 
-def roi_image(roi, Vc, F, *, image_size, margin, param, transform, scale) -> RoiImage:
+def roi_image(roi, Vc, F, *, image_size, margin, param, transform, scale, H=None) -> RoiImage:
     """The curvature image of one region of interest of the current fill ``(Vc, F)``: exactly
-    what a repair shows its image source (the roi_pairs stage renders its inputs with it)."""
-    H = mean_curvature(Vc, F)[roi.vid]
-    return render_roi(roi, H, image_size=image_size, margin=margin, param=param,
+    what a repair shows its image source (the roi_pairs stage renders its inputs with it).
+    ``H``: the fill's per-vertex mean curvature, when the caller already has it."""
+    H = mean_curvature(Vc, F) if H is None else H
+    return render_roi(roi, H[roi.vid], image_size=image_size, margin=margin, param=param,
                       transform=transform, scale=scale)
 
 
@@ -261,8 +264,7 @@ def _deform_roi(roi, Vc, F, source, rec, *, deform, image_size, margin, param, t
                     transform=transform, scale=scale)
     done = source(img)
     rows = np.concatenate([roi.free, roi.ring])
-    Hs = target_curvature(done, img, mean_curvature(roi.V, roi.F), target=target,
-                          transform=transform, scale=scale)
+    Hs = target_curvature(done, img, target=target, transform=transform, scale=scale)
     if deform == "fairing":
         rec["iterations"] = fair_iters
         return dfm.fair_to_curvature(roi.V, roi.F, roi.free, rows, Hs[rows], iters=fair_iters,
@@ -278,7 +280,9 @@ def _deform_roi(roi, Vc, F, source, rec, *, deform, image_size, margin, param, t
 def hole_rois(fill, Vc, n, *, context, max_rings, max_hole_fraction):
     """Every hole of ``fill`` with its region of interest on the positions ``Vc``: yields
     ``(record, roi)`` with ``roi`` None and ``record["reason"]`` set for a hole that keeps its
-    coarse fill (several loops, too large, nothing to move, no disk)."""
+    coarse fill (several loops, too large, nothing to move, no disk). Lazy: each ROI is cut from
+    ``Vc`` as it is when reached, so a caller that deforms ``Vc`` in place between holes (the
+    repair) gives the next hole the updated positions."""
     for hi, hole in enumerate(fill.holes):
         rec = {"hole": hi, "new_vertices": int(len(hole["vertices"])),
                "new_faces": int(len(hole["faces"])), "deformed": False}

@@ -78,15 +78,16 @@ def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 4, damping: fl
         return V
     E, _, _ = topo.unique_edges(F)
     cap = 0.5 * float(np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1).mean())
+    ops = _operators(V, F)                           # the first linearization
     b_fixed = None
     if residual:
-        L0, A0, N0 = _operators(V, F)
+        L0, A0, N0 = ops
         dH = np.asarray(H_target, np.float64) - mean_curvature(V, F)[rows]
         if not dH.any():
             return V
         b_fixed = (L0 @ V)[rows] - 2.0 * dH[:, None] * A0[rows, None] * N0[rows]
-    for _ in range(iters):
-        L, A, N = _operators(V, F)
+    for it in range(iters):
+        L, A, N = ops if it == 0 else _operators(V, F)
         LR = L[rows]
         b = b_fixed if residual else -2.0 * H_target[:, None] * A[rows, None] * N[rows]
         r = LR @ V - b                                             # (r, 3)

@@ -27,7 +27,8 @@ def repair_kwargs(cfg) -> dict:
 
 def make_source(name: str, cfg, *, gt=None, checkpoint=None, models="models"):
     """The image source called ``name``: ``oracle`` (needs ``gt = (Vg, Fg, holes record)``) or an
-    inpainter (``identity`` and the classical ones need no file; learned ones from ``models/NAME/model.pt`` unless ``checkpoint`` is given)."""
+    inpainter (``identity`` and the classical ones need no file; learned ones from
+    ``models/NAME/model.pt`` unless ``checkpoint`` is given)."""
     from pathlib import Path
 
     from srcurvann.inpaint import get_inpainter

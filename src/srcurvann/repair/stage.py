@@ -4,8 +4,8 @@
 Outputs (one folder, swapped in whole): ``METHOD/NAME.ply`` (the repair, in the perforated mesh's
 frame), ``METHOD/NAME.json`` (per-hole records, warnings) and ``runs.csv`` (one row per mesh and
 method, failures included with their reason). Seconds per mesh and method go to
-``timings/repair.json`` (:mod:`srcurvann.core.timings`), not into the tracked outputs. A learned method without a trained model
-fails with that reason; ``repair.time_limit_s`` bounds one item (SIGALRM in the worker process;
+``timings/repair.json`` (:mod:`srcurvann.core.timings`), not into the tracked outputs. A learned
+method without a trained model fails with that reason; ``repair.time_limit_s`` bounds one item (SIGALRM in the worker process;
 not enforced on Dask's threaded workers).
 """
 from __future__ import annotations

@@ -14,9 +14,9 @@ them (the full sizes are in each module's notes). The adversarial schemes
 Generators map ``[masked image, mask]`` (B,4,H,W) to an image in [0, 1] (the paper's five, on
 rainbow RGB); scalar ones (``encoding = "scalar"``: CurvUNet) map ``[t, mask, valid]`` (B,3,H,W)
 to ``t``, with no discriminator (``adversarial = None``: L1 only). :func:`generator_input` builds
-either input. Two-stage ones (CR-Fill,
-TFill) return ``(image, [extra images])`` in training mode, each extra trained with the
-``train.loss.aux``-weighted L1; every generator returns the image alone in eval mode.
+either input. Two-stage ones (CR-Fill, TFill) return ``(image, [extra images])`` in training
+mode, each extra trained with the ``train.loss.aux``-weighted L1; every generator returns the
+image alone in eval mode.
 """
 from __future__ import annotations
 
