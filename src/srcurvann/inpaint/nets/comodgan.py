@@ -39,6 +39,8 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
+from srcurvann.inpaint.nets.common import pad_to_multiple
+
 _GAIN = math.sqrt(2.0)
 
 
@@ -153,10 +155,7 @@ class CoModGenerator(nn.Module):
         return w
 
     def forward(self, x):
-        size = x.shape[-2:]
-        pad = [(-s) % 2 ** self.n_down for s in size]        # the encoder halves n_down times
-        if any(pad):
-            x = F.pad(x, (0, pad[1], 0, pad[0]), mode="replicate")
+        x, crop = pad_to_multiple(x, 2 ** self.n_down)      # the encoder halves n_down times
         h = self.from_input(x)
         skips = []
         for blk in self.enc:
@@ -171,7 +170,7 @@ class CoModGenerator(nn.Module):
             h = self.dec_a[i](_up(h), style) + skips[i]
             h = self.dec_b[i](h, style)
             rgb = _up(rgb) + self.dec_rgb[i](h, style)
-        return torch.sigmoid(rgb[..., : size[0], : size[1]])
+        return torch.sigmoid(crop(rgb))
 
 
 class ResidualDiscriminator(nn.Module):

@@ -33,6 +33,8 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
+from srcurvann.inpaint.nets.common import pad_to_multiple
+
 
 def _conv(cin, cout, k=3, stride=1, dilation=1, act=True):
     pad = dilation * (k // 2)
@@ -87,17 +89,13 @@ class CRFillGenerator(nn.Module):
         self.refine = _Stage(in_ch, cnum, out_ch)
 
     def forward(self, x):
-        size = x.shape[-2:]
-        pad = [(-s) % 4 for s in size]
-        if any(pad):
-            x = F.pad(x, (0, pad[1], 0, pad[0]), mode="replicate")
+        x, crop = pad_to_multiple(x, 4)
         masked, mask = x[:, :3], x[:, 3:4]
         coarse = (torch.tanh(self.coarse(x)[0]) + 1) / 2
         comp = coarse * mask + masked * (1 - mask)
         y, feat = self.refine(torch.cat([comp, mask], 1))
         refined = (torch.tanh(y) + 1) / 2
-        crop = (..., slice(0, size[0]), slice(0, size[1]))
         if not self.training:
-            return refined[crop]
+            return crop(refined)
         aux = contextual_reconstruction(feat.float(), masked.float(), mask.float())
-        return refined[crop], [coarse[crop], aux[crop]]
+        return crop(refined), [crop(coarse), crop(aux)]

@@ -36,6 +36,8 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
+from srcurvann.inpaint.nets.common import pad_to_multiple
+
 
 def sincos_2d(h: int, w: int, dim: int, device=None):
     """(h*w, dim) fixed 2-D sinusoidal position codes (half the channels per axis)."""
@@ -133,10 +135,7 @@ class TFillGenerator(nn.Module):
             nn.ReLU(True), nn.ReflectionPad2d(3), nn.Conv2d(ngf, out_ch, 7))
 
     def forward(self, x):
-        size = x.shape[-2:]
-        pad = [(-s) % max(self.patch, 4) for s in size]
-        if any(pad):
-            x = F.pad(x, (0, pad[1], 0, pad[0]), mode="replicate")
+        x, crop = pad_to_multiple(x, max(self.patch, 4))
         masked, mask = x[:, :3], x[:, 3:4]
         t = self.embed(x)                                                    # (b, dim, h, w)
         b, d, h, w = t.shape
@@ -148,7 +147,6 @@ class TFillGenerator(nn.Module):
         coarse = torch.sigmoid(self.coarse_head(t))
         comp = coarse * mask + masked * (1 - mask)
         refined = torch.sigmoid(self.refine_up(self.aal(self.refine_down(torch.cat([comp, mask], 1)))))
-        crop = (..., slice(0, size[0]), slice(0, size[1]))
         if not self.training:
-            return refined[crop]
-        return refined[crop], [coarse[crop]]
+            return crop(refined)
+        return crop(refined), [crop(coarse)]
