@@ -18,8 +18,11 @@ $(STAMP): pyproject.toml constraints.txt
 
 install: $(STAMP)
 
+# prints each stage's wall time afterwards (stages DVC skipped as up to date are not listed)
 repro: $(STAMP)
-	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/dvc repro
+	@start=$$(date +%s); PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/dvc repro; rc=$$?; \
+	  echo "== wall time per stage (make repro)"; \
+	  $(BIN)/srcurvann times --since $$start --total $$(( $$(date +%s) - start )); exit $$rc
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

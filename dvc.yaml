@@ -179,7 +179,7 @@ stages:
       - src/srcurvann/data.py
       - src/srcurvann/inpaint/train.py
       - src/srcurvann/inpaint/nets
-      - src/srcurvann/models
+      - src/srcurvann/models/curvunet.pt
       - data/roi_pairs
     params:
       - seed
@@ -225,6 +225,7 @@ stages:
         - src/srcurvann/data.py
         - src/srcurvann/inpaint/train.py
         - src/srcurvann/inpaint/nets
+        - src/srcurvann/models/${item}.pt
         - data/shards
       params:
         - seed

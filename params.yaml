@@ -71,9 +71,9 @@ roi_pairs:                      # repair-time pairs (data/roi_pairs): the repair
   perforations: 2               # seeded perforations per model (perforate params: holes, sizes)
   densities: [0.8, null]        # Liepa fills rendered: the coarse pass (CGAL density 0.8) and the fine one
 
-train:                          # one model per architecture (dvc.yaml foreach), from scratch here
+train:                          # one model per architecture (dvc.yaml foreach), fine-tuned from the shipped weights
   archs: [lama, aot, comodgan, crfill, tfill]  # what `dvc repro` trains; models/ARCH/model.pt
-  steps: 600                    # optimizer steps (one D and one G update each): ~10 min on 2 cores
+  steps: 100                    # optimizer steps (one D and one G update each): a short fine-tuning, ~1.5 min each on 2 cores
   batch_size: 8
   lr: 1.0e-3                    # generator Adam
   lr_d: 1.0e-4                  # discriminator Adam
@@ -90,27 +90,32 @@ train:                          # one model per architecture (dvc.yaml foreach),
   workers: 1                    # DataLoader workers per process
   shuffle_buffer: 1000
   log_every: 25
-  eval_every: 200
+  eval_every: 50
   eval_batches: 8
-  ckpt_every: 200
-  init_from:                    # a checkpoint to fine-tune from (strict keys); null trains from scratch
+  ckpt_every: 50
+  init_from:                    # a checkpoint for every arch (strict keys); train.ARCH.init_from wins; null: from scratch
   resume: true                  # continue from models/ARCH/checkpoint.pt when its config matches
   amp: true                     # float16 autocast on CUDA (ignored on CPU)
   lama:                         # sizes; Big-LaMa is ngf 64, n_blocks 18
     generator: {ngf: 32, n_down: 3, n_blocks: 3}
     discriminator: {ndf: 32, n_layers: 3}
+    init_from: src/srcurvann/models/lama.pt   # the shipped weights (src/srcurvann/models/MODEL_CARD.md)
   aot:                          # the paper's AOT-GAN is dim 256, n_blocks 8
     generator: {dim: 64, n_blocks: 4}
     discriminator: {ndf: 32, n_layers: 3}
+    init_from: src/srcurvann/models/aot.pt   # the shipped weights (src/srcurvann/models/MODEL_CARD.md)
   comodgan:                     # the reference (512 px) is latent 512, n_mapping 8, max_ch 512
     generator: {ngf: 16, max_ch: 128, n_down: 5, latent: 128, n_mapping: 2}
     discriminator: {ndf: 16, max_ch: 128, n_down: 4}
+    init_from: src/srcurvann/models/comodgan.pt   # the shipped weights (src/srcurvann/models/MODEL_CARD.md)
   crfill:                       # the reference is DeepFill v2's layout at cnum 48
     generator: {cnum: 16}
     discriminator: {ndf: 32, n_layers: 3}
+    init_from: src/srcurvann/models/crfill.pt   # the shipped weights (src/srcurvann/models/MODEL_CARD.md)
   tfill:                        # the reference: 512-wide tokens, about a dozen transformer layers
     generator: {dim: 128, n_layers: 4, heads: 4, patch: 8, ngf: 16, n_res: 2}
     discriminator: {ndf: 32, n_layers: 3}
+    init_from: src/srcurvann/models/tfill.pt   # the shipped weights (src/srcurvann/models/MODEL_CARD.md)
   curvunet:                     # scalar residual U-Net on the roi_pairs (train_prior stage), no discriminator
     generator: {ch: 16, max_ch: 64, levels: 4}   # the shipped weights' sizes
     discriminator: {}
@@ -138,18 +143,20 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   time_limit_s: 540             # per mesh and method (the paper allowed 9 minutes)
   completion_budget: 0.8        # point2mesh, sal: stop optimizing at this share of time_limit_s
   sal:                          # implicit MLP on the perforated mesh's points, then marching cubes
-    iters: 1500                 # Adam steps (the paper's SAL trains far longer, on a GPU)
+    # default-run budgets (the whole `dvc repro` in 30 min on 2 cores); the previous CPU settings
+    # are iters 1500, resolution 96 and point2mesh.iters 400; paper-size runs: see the README
+    iters: 400                  # Adam steps (the paper's SAL trains far longer, on a GPU)
     width: 128                  # the original: 8 layers of 512
     depth: 6
     batch: 4096                 # space samples per step
     points: 20000               # surface samples of the input
     knn: 50                     # sample sigma: distance to this neighbour
     lr: 1.0e-3
-    resolution: 96              # marching-cubes grid per axis
+    resolution: 64              # marching-cubes grid per axis
   point2mesh:                   # MeshCNN self-prior deforming the convex hull
     levels: 2                   # coarse-to-fine: one midpoint subdivision per further level
     subdivisions: 3             # initial hull mesh: icosphere level (642 vertices)
-    iters: 400                  # Adam steps per level (the original: thousands, on a GPU)
+    iters: 100                  # Adam steps per level (the original: thousands, on a GPU)
     width: 64                   # MeshConv channels; the original U-Net is wider, with edge pooling
     blocks: 2
     samples: 3000               # Chamfer samples per step (mesh and input)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import hashlib
+import os
 from pathlib import Path
 
 import numpy as np
@@ -62,6 +63,19 @@ def tree_digest(root: Path) -> dict:
     """sha256 of every file under ``root`` by relative path."""
     return {p.relative_to(root).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
             for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _scratch_timings(tmp_path_factory):
+    """Stages the tests run write their timings to a scratch folder: the repository's
+    ``timings/`` keeps the last real run's figures (the README's timing columns)."""
+    old = os.environ.get("SRCURVANN_TIMINGS")
+    os.environ["SRCURVANN_TIMINGS"] = str(tmp_path_factory.mktemp("timings"))
+    yield
+    if old is None:
+        os.environ.pop("SRCURVANN_TIMINGS", None)
+    else:
+        os.environ["SRCURVANN_TIMINGS"] = old
 
 
 @pytest.fixture

@@ -15,6 +15,7 @@ from srcurvann.inpaint.evaluate import (
 )
 from srcurvann.inpaint.nets import ARCHS, build, split_output
 from srcurvann.inpaint.nets.common import net_input
+from conftest import REPO
 from srcurvann.inpaint.nets.crfill import contextual_reconstruction
 from srcurvann.inpaint.train import CheckpointError, _d_in, train
 
@@ -172,6 +173,11 @@ def test_init_from_round_trip_and_mismatch(arch, shard_dir, tmp_path):
           seed=1)
     a, b = _state(tmp_path / "src" / "model.pt"), _state(tmp_path / "ft" / "model.pt")
     assert all(torch.equal(a[k], b[k]) for k in a)
+    # the model file carries the discriminator too, and init_from restores it
+    da = torch.load(tmp_path / "src" / "model.pt", weights_only=True)["D"]
+    db = torch.load(tmp_path / "ft" / "model.pt", weights_only=True)["D"]
+    assert set(da) == set(db) and all(torch.equal(da[k], db[k]) for k in da)
+    assert (len(da) > 0) == (ARCHS[arch].discriminator is not None)
     # the full checkpoint (G and D) works too, and fine-tuning then moves the weights
     train(arch, shard_dir, tmp_path / "ft2", cfg=tiny_cfg(steps=2, resume=False, eval_every=0,
           init_from=str(tmp_path / "src" / "checkpoint.pt")), seed=1)
@@ -333,3 +339,49 @@ def test_scalar_inpainter_completes_t_and_rgb(tmp_path):
     img, mask, valid = smooth_case(32)
     rgb = inp(img, mask, valid)
     assert (rgb[~mask] == img[~mask]).all() and np.abs(rgb.astype(int) - img).max() <= 2
+
+
+def _smooth_curvature_sample(size=64, seed=0):
+    """A rainbow image of a smooth t field (two Gaussian bumps on a tilt) and a disk hole."""
+    from srcurvann.images.colormap import t_to_color
+
+    yy, xx = np.mgrid[0:size, 0:size] / (size - 1)
+    t = 0.5 + 0.2 * (xx - 0.5) + 0.25 * np.exp(-((xx - 0.3) ** 2 + (yy - 0.4) ** 2) / 0.02) \
+        - 0.2 * np.exp(-((xx - 0.7) ** 2 + (yy - 0.6) ** 2) / 0.03)
+    img = t_to_color(np.clip(t, 0, 1)).astype(np.float32)
+    if img.max() > 1.5:
+        img = img / 255.0
+    mask = ((xx - 0.5) ** 2 + (yy - 0.5) ** 2) < 0.15 ** 2
+    return img, mask
+
+
+@pytest.mark.parametrize("arch", ["lama", "aot", "comodgan", "crfill", "tfill"])
+def test_shipped_weights_load_fit_params_and_beat_their_untrained_init(arch):
+    """The weights `train.ARCH.init_from` names exist, are at most 20 MB, load with
+    weights_only into the params' sizes (G and D, strict), and fill a smooth curvature image's
+    hole better than the same network at its random initialization."""
+    from srcurvann.core.config import load_params
+    from srcurvann.inpaint.learned import LearnedInpainter
+    from srcurvann.inpaint.train import load_state
+
+    cfg = load_params(REPO / "params.yaml", [])
+    path = REPO / getattr(cfg.train, arch).init_from
+    assert path.is_file() and path.stat().st_size <= 20 * 2 ** 20, path
+    ck = torch.load(path, weights_only=True)
+    sizes = getattr(cfg.train, arch)
+    G, D, _, gkw = build(arch, dict(sizes.generator), dict(sizes.discriminator))
+    assert ck["arch"] == arch and ck["generator"] == gkw
+    load_state(G, ck["state_dict"], path, "generator")
+    load_state(D, ck["D"], path, "discriminator")
+    img, mask = _smooth_curvature_sample()
+    x = torch.from_numpy(img).permute(2, 0, 1)[None]
+    m = torch.from_numpy(mask.astype(np.float32))[None, None]
+    errs = []
+    for net in (G, build(arch, dict(sizes.generator), dict(sizes.discriminator))[0]):
+        net.eval()
+        with torch.no_grad():
+            out = net(torch.cat([x * (1 - m), m], 1))
+        errs.append(float((out - x).abs().mean(1)[0][torch.from_numpy(mask)].mean()))
+    assert errs[0] < errs[1], errs
+    # and the inference loader reads the same file
+    assert LearnedInpainter.load(path, expect_arch=arch).name == arch

@@ -72,6 +72,30 @@ def test_overrides_and_config_errors(tmp_path, tiny_params, capsys):
     assert not (tmp_path / "t").exists()
 
 
+def test_every_stage_run_records_its_wall_time(tmp_path, tiny_params, capsys, monkeypatch):
+    import time
+
+    monkeypatch.setenv("SRCURVANN_TIMINGS", str(tmp_path / "timings"))
+    t0 = time.time()
+    assert generate.main(["--out", str(tmp_path / "s"), "--params", str(tiny_params),
+                          "data.synthetic.n=1"]) == 0
+    rec = json.loads((tmp_path / "timings" / "stage-generate.json").read_text())
+    assert rec["stage"] == "generate" and rec["rc"] == 0
+    assert 0 < rec["seconds"] <= time.time() - t0 + 1e-3 and rec["started"] >= t0 - 1e-3
+    # a failed stage is recorded with its exit code
+    (tmp_path / "empty").mkdir()
+    assert select.main(["--src", str(tmp_path / "empty"), "--out", str(tmp_path / "sel"),
+                        "--reports", str(tmp_path / "rep"),
+                        "--params", str(tiny_params)]) != 0
+    capsys.readouterr()
+    assert cli_main(["times", "--since", str(t0), "--total", "12.5"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[1].split()[0] == "generate" and out[2].split()[0] == "select"
+    assert out[2].split()[-1] != "0" and out[-1].split()[-2] == "12.5"
+    assert cli_main(["times", "--since", str(time.time() + 60)]) == 0
+    assert capsys.readouterr().out.strip() == "no stage ran"
+
+
 def test_select_keeps_going_over_bad_files(tmp_path, tiny_params):
     src = tmp_path / "src"
     src.mkdir()

@@ -17,7 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from srcurvann.pipeline import STAGES, add_stage_arguments, run_stage
+from srcurvann.pipeline import STAGES, add_stage_arguments, format_stage_times, run_stage, stage_times
 
 EXIT_CODES = {0: "done", 1: "rejected mesh or failed repair", 2: "bad input, output path or params",
               3: "internal error", 130: "interrupted"}
@@ -179,6 +179,12 @@ def _repair(args) -> int:
         name, ck = best_inpainter(args.models, args.metrics)
         print(f"repair: image source {name}" + (f" ({ck})" if ck else
               f" (no trained model in {args.models}/)"), file=sys.stderr)
+    elif ck is None:               # a named network: the user's trained one, else the shipped one
+        from srcurvann.inpaint.base import model_file, shipped_model
+
+        if not model_file(args.models, name).is_file() and shipped_model(name) is not None:
+            ck = shipped_model(name)
+            print(f"repair: image source {name} (shipped weights {ck})", file=sys.stderr)
     try:
         source = make_source(name, cfg, checkpoint=ck, models=args.models)
     except Exception as exc:
@@ -232,8 +238,16 @@ def main(argv=None) -> int:
     chk.add_argument("files", nargs="+", type=Path)
     chk.add_argument("--params", type=Path, default=Path("params.yaml"))
     chk.add_argument("--set", dest="overrides", action="append", default=[], metavar="key=value")
+    tm = sub.add_parser("times", help="print the wall time of each stage's last run (timings/)")
+    tm.add_argument("--since", type=float, default=None,
+                    help="only runs started after this Unix time (e.g. the start of a dvc repro)")
+    tm.add_argument("--total", type=float, default=None, help="the whole command's wall seconds")
     args = parser.parse_args(argv)
     try:
+        if args.command == "times":
+            rows = stage_times(args.since)
+            print(format_stage_times(rows, args.total) if rows else "no stage ran")
+            return 0
         if args.command == "check":
             return _check(args)
         if args.command == "repair":

@@ -9,11 +9,13 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
 from srcurvann.core.config import ConfigError, load_params, to_kwargs
+from srcurvann.core.timings import timings_dir, write_timings
 
 
 @dataclass(frozen=True)
@@ -107,6 +109,7 @@ def _train(p, cfg):
 def _evaluate_images(p, cfg):
     from srcurvann.core.atomic import write_json, write_text
     from srcurvann.inpaint import get_inpainter
+    from srcurvann.inpaint.base import model_file
     from srcurvann.inpaint.evaluate import (evaluate_methods, inpainting_grid, load_test_samples,
                                             markdown_table)
 
@@ -116,7 +119,7 @@ def _evaluate_images(p, cfg):
         return 1
     methods = {}
     for arch in cfg.train.archs:
-        methods[arch] = get_inpainter(arch, checkpoint=Path(p["models"]) / arch / "model.pt")
+        methods[arch] = get_inpainter(arch, checkpoint=model_file(p["models"], arch))
     for name in cfg.evaluate_images.classical:
         methods[name] = get_inpainter(name)
     res, preds = evaluate_methods(samples, methods, keep=6)
@@ -195,7 +198,12 @@ def run_stage(name: str, args: argparse.Namespace) -> int:
         print(f"{name}: {exc}", file=sys.stderr)
         return 2
     paths = {opt: getattr(args, opt) for opt in (*STAGES[name].paths, *STAGES[name].options)}
-    return STAGES[name].run(paths, cfg)
+    t0 = time.time()
+    rc = STAGES[name].run(paths, cfg)
+    run = name + (f"-{paths['arch']}" if paths.get("arch") else "")
+    write_timings(f"stage-{run}", {"stage": run, "seconds": round(time.time() - t0, 3),
+                                   "started": round(t0, 3), "rc": rc})
+    return rc
 
 
 def stage_main(name: str, argv=None) -> int:
@@ -203,3 +211,26 @@ def stage_main(name: str, argv=None) -> int:
     parser = argparse.ArgumentParser(prog=f"python -m stages.{name}", description=STAGES[name].help)
     add_stage_arguments(parser, name)
     return run_stage(name, parser.parse_args(argv))
+
+
+def stage_times(since: float | None = None) -> list[dict]:
+    """The last recorded run of every stage (``timings/stage-*.json``), oldest first; with
+    ``since`` (a Unix time), only the runs that started after it."""
+    import json
+
+    rows = [json.loads(p.read_text()) for p in sorted(timings_dir().glob("stage-*.json"))]
+    rows = [r for r in rows if since is None or r["started"] >= since]
+    return sorted(rows, key=lambda r: r["started"])
+
+
+def format_stage_times(rows: list[dict], total: float | None = None) -> str:
+    """A plain-text table of :func:`stage_times` rows, with their sum (and ``total``, the
+    command's own wall time, which also holds DVC's hashing and start-up)."""
+    lines = [f"{'stage':<24}{'wall s':>9}{'min':>7}  rc"]
+    for r in rows:
+        lines.append(f"{r['stage']:<24}{r['seconds']:>9.1f}{r['seconds'] / 60:>7.1f}  {r['rc']}")
+    s = sum(r["seconds"] for r in rows)
+    lines.append(f"{'stages (sum)':<24}{s:>9.1f}{s / 60:>7.1f}")
+    if total is not None:
+        lines.append(f"{'whole command':<24}{total:>9.1f}{total / 60:>7.1f}")
+    return "\n".join(lines)

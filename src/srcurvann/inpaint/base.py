@@ -94,7 +94,7 @@ def get_inpainter(name: str, *, checkpoint=None, device=None) -> Inpainter:
         One of :func:`available`.
     checkpoint : path-like, optional
         For learned methods: a ``model.pt`` written by the train stage (default
-        ``models/NAME/model.pt``).
+        :func:`model_file` of ``models``).
     device : str, optional
         ``cuda``/``cpu``; default: CUDA when available.
     """
@@ -108,5 +108,13 @@ def get_inpainter(name: str, *, checkpoint=None, device=None) -> Inpainter:
         raise ValueError(f"unknown inpainter '{name}' (expected one of {available()})")
     from srcurvann.inpaint.learned import LearnedInpainter
 
-    path = Path(checkpoint) if checkpoint is not None else Path("models") / name / "model.pt"
+    path = Path(checkpoint) if checkpoint is not None else model_file("models", name)
     return LearnedInpainter.load(path, expect_arch=name, device=device)
+
+
+def model_file(models, name: str) -> Path:
+    """Architecture ``name``'s model in folder ``models``: ``models/NAME/model.pt`` (the train
+    stage's layout), else ``models/NAME.pt`` (the shipped weights' layout, so
+    ``src/srcurvann/models`` works as a models folder), else the first, for the error message."""
+    nested, flat = Path(models) / name / "model.pt", Path(models) / f"{name}.pt"
+    return flat if not nested.is_file() and flat.is_file() else nested

@@ -23,8 +23,10 @@ the data position (epoch, batch in epoch) and the RNG states, with a fingerprint
 config. ``resume`` continues from it when the fingerprint matches (a changed config starts over,
 saying so); the data stream is fast-forwarded to the saved position, so a resumed run reproduces an
 uninterrupted one. ``init_from`` loads generator (and, when present, discriminator) weights with
-strict keys before step 0: fine-tuning from a user's checkpoint. The inference file
-``OUT/model.pt`` holds the generator only (architecture name, kwargs, state dict).
+strict keys before step 0: fine-tuning from a user's checkpoint. The model file
+``OUT/model.pt`` holds the architecture name, both networks' kwargs and the final generator state
+dict (what inference reads), plus the discriminator's (``D``), so that ``init_from`` a model file
+fine-tunes a GAN with its critic instead of a random one (the shipped weights are such files).
 """
 from __future__ import annotations
 
@@ -299,6 +301,7 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     sizes = dict(cfg.get(arch) or {})          # generator/discriminator sizes, init_from
     torch.manual_seed(seed)                  # the same initial weights on every rank
     G, D, scheme, gkw = build(arch, sizes.get("generator"), sizes.get("discriminator"))
+    dkw = ARCHS[arch].defaults["discriminator"] | dict(sizes.get("discriminator") or {})
     r1_every, encoding = ARCHS[arch].r1_every, ARCHS[arch].encoding
     torch.manual_seed(seed + 1000 * rank)
     np.random.seed((seed + 1000 * rank) % 2 ** 32)
@@ -423,7 +426,7 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
                  "world": world, "images": seen}
     if rank == 0 and (stop_after is None or step >= cfg["steps"]):
         _save(out / "model.pt", {"arch": arch, "generator": gkw, "state_dict": _unwrap(G).state_dict(),
-                                 "step": step})
+                                 "discriminator": dkw, "D": _unwrap(D).state_dict(), "step": step})
         if not finished_before:
             write_json(out / "summary.json", {k: (round(v, 6) if isinstance(v, float) else v)
                                               for k, v in summary.items()})

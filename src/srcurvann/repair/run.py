@@ -28,11 +28,11 @@ def repair_kwargs(cfg) -> dict:
 def make_source(name: str, cfg, *, gt=None, checkpoint=None, models="models"):
     """The image source called ``name``: ``oracle`` (needs ``gt = (Vg, Fg, holes record)``) or an
     inpainter (``identity`` and the classical ones need no file; learned ones from
-    ``models/NAME/model.pt`` unless ``checkpoint`` is given)."""
+    ``models/NAME/model.pt`` or ``models/NAME.pt`` unless ``checkpoint`` is given)."""
     from pathlib import Path
 
     from srcurvann.inpaint import get_inpainter
-    from srcurvann.inpaint.base import CLASSICAL
+    from srcurvann.inpaint.base import CLASSICAL, model_file
 
     if name == "oracle":
         if gt is None:
@@ -44,7 +44,7 @@ def make_source(name: str, cfg, *, gt=None, checkpoint=None, models="models"):
                       transform=cfg.curvature.transform, scale=float(cfg.curvature.scale))
     ck = checkpoint
     if ck is None and name not in CLASSICAL:
-        ck = Path(models) / name / "model.pt"
+        ck = model_file(models, name)
     return ImageInpainting(get_inpainter(name, checkpoint=ck))
 
 
