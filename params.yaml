@@ -99,23 +99,25 @@ train:                          # one model per architecture (dvc.yaml foreach),
   lama:                         # sizes; Big-LaMa is ngf 64, n_blocks 18
     generator: {ngf: 32, n_down: 3, n_blocks: 3}
     discriminator: {ndf: 32, n_layers: 3}
-    init_from: src/srcurvann/models/lama.pt   # the shipped weights (src/srcurvann/models/MODEL_CARD.md)
+    init_from: src/srcurvann/models/lama.pt   # the shipped weights (model card: src/srcurvann/models/lama.md)
   aot:                          # the paper's AOT-GAN is dim 256, n_blocks 8
     generator: {dim: 64, n_blocks: 4}
     discriminator: {ndf: 32, n_layers: 3}
-    init_from: src/srcurvann/models/aot.pt   # the shipped weights (src/srcurvann/models/MODEL_CARD.md)
+    init_from: src/srcurvann/models/aot.pt   # the shipped weights (model card: src/srcurvann/models/aot.md)
+    lr: 1.0e-4                  # the AOT-GAN reference's, G and D: at train.lr 1e-3 its tanh head saturated
+    lr_d: 1.0e-4                # (a constant image from step 250 on) in the pretraining run
   comodgan:                     # the reference (512 px) is latent 512, n_mapping 8, max_ch 512
     generator: {ngf: 16, max_ch: 128, n_down: 5, latent: 128, n_mapping: 2}
     discriminator: {ndf: 16, max_ch: 128, n_down: 4}
-    init_from: src/srcurvann/models/comodgan.pt   # the shipped weights (src/srcurvann/models/MODEL_CARD.md)
+    init_from: src/srcurvann/models/comodgan.pt   # the shipped weights (model card: src/srcurvann/models/comodgan.md)
   crfill:                       # the reference is DeepFill v2's layout at cnum 48
     generator: {cnum: 16}
     discriminator: {ndf: 32, n_layers: 3}
-    init_from: src/srcurvann/models/crfill.pt   # the shipped weights (src/srcurvann/models/MODEL_CARD.md)
+    init_from: src/srcurvann/models/crfill.pt   # the shipped weights (model card: src/srcurvann/models/crfill.md)
   tfill:                        # the reference: 512-wide tokens, about a dozen transformer layers
     generator: {dim: 128, n_layers: 4, heads: 4, patch: 8, ngf: 16, n_res: 2}
     discriminator: {ndf: 32, n_layers: 3}
-    init_from: src/srcurvann/models/tfill.pt   # the shipped weights (src/srcurvann/models/MODEL_CARD.md)
+    init_from: src/srcurvann/models/tfill.pt   # the shipped weights (model card: src/srcurvann/models/tfill.md)
   curvunet:                     # scalar residual U-Net on the roi_pairs (train_prior stage), no discriminator
     generator: {ch: 16, max_ch: 64, levels: 4}   # the shipped weights' sizes
     discriminator: {}

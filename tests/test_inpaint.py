@@ -189,6 +189,24 @@ def test_init_from_round_trip_and_mismatch(arch, shard_dir, tmp_path):
               init_from=str(tmp_path / "src" / "model.pt")), seed=0)
 
 
+def test_per_architecture_learning_rates_win(shard_dir, tmp_path):
+    """``train.ARCH.lr`` / ``lr_d`` override the section's: a zero generator rate leaves the
+    generator exactly at its initialization while the critic still learns, and vice versa."""
+    sizes = {**TINY_SIZES["aot"], "lr": 0.0}
+    train("aot", shard_dir, tmp_path / "a", cfg=tiny_cfg(steps=2, eval_every=0, aot=sizes), seed=0)
+    train("aot", shard_dir, tmp_path / "b", cfg=tiny_cfg(steps=0, eval_every=0), seed=0)
+    a, b = (torch.load(tmp_path / d / "model.pt", weights_only=True) for d in ("a", "b"))
+    assert all(torch.equal(a["state_dict"][k], b["state_dict"][k]) for k in a["state_dict"])
+    assert any(not torch.equal(a["D"][k], b["D"][k]) for k in a["D"] if a["D"][k].is_floating_point())
+    sizes = {**TINY_SIZES["aot"], "lr_d": 0.0}
+    train("aot", shard_dir, tmp_path / "c", cfg=tiny_cfg(steps=2, eval_every=0, aot=sizes), seed=0)
+    c = torch.load(tmp_path / "c" / "model.pt", weights_only=True)
+    params = dict(build("aot", **TINY_SIZES["aot"])[1].named_parameters())  # not spectral-norm buffers
+    assert params and all(torch.equal(c["D"][k], b["D"][k]) for k in params)
+    assert any(not torch.equal(c["state_dict"][k], b["state_dict"][k]) for k in c["state_dict"]
+               if c["state_dict"][k].is_floating_point())
+
+
 def _free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -120,6 +120,19 @@ def test_cli_repair_round_trip_and_clear_errors(tmp_path, capsys):
     assert not (tmp_path / "x.ply").exists()
 
 
+def test_cli_repair_with_a_named_network_falls_back_to_its_shipped_weights(tmp_path, capsys):
+    V, F = bumpy_sphere(subdiv=3)
+    p = perforated(V, F)
+    save_mesh(tmp_path / "in.ply", p.V, p.F)
+    rc = cli_main(["repair", str(tmp_path / "in.ply"), "-o", str(tmp_path / "out.ply"),
+                   "--inpainter", "aot", "--models", str(tmp_path / "none")])
+    assert rc == 0
+    assert "shipped weights" in capsys.readouterr().err
+    V2, F2 = load_mesh(tmp_path / "out.ply")
+    assert topo.topology_report(F2, len(V2)).boundary_edges == 0
+    assert np.array_equal(V2[: len(p.V)], p.V)
+
+
 @pytest.mark.shared
 @pytest.mark.slow
 def test_every_bad_shared_mesh_gets_a_clear_error_or_a_valid_repair(tmp_path, capsys):

@@ -125,6 +125,8 @@ class ArchSizeConfig:
     generator: Dict[str, Any] = MISSING
     discriminator: Dict[str, Any] = MISSING
     init_from: Optional[str] = None     # this architecture's checkpoint to fine-tune from
+    lr: Optional[float] = None          # this architecture's generator learning rate (else train.lr)
+    lr_d: Optional[float] = None        # and its discriminator's (else train.lr_d)
 
 
 @dataclass

@@ -283,8 +283,9 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     cfg : dict
         The ``train`` params section (see ``params.yaml``): ``steps``, ``batch_size``, ``lr``,
         ``betas``, loss weights, ``workers``, ``shuffle_buffer``, ``eval_every``,
-        ``eval_batches``, ``ckpt_every``, ``init_from``, ``resume``, ``amp``, the per-architecture
-        size overrides under ``cfg[arch]``.
+        ``eval_batches``, ``ckpt_every``, ``init_from``, ``resume``, ``amp``, and under
+        ``cfg[arch]`` the architecture's sizes and optional ``init_from``, ``lr`` and ``lr_d``,
+        which win over the section-wide values.
     stop_after : int, optional
         Stop (after checkpointing) at this step without finishing: used by tests to simulate an
         interruption.
@@ -311,9 +312,10 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         D = torch.nn.Module()
     D.to(dev)
     use_amp = bool(cfg["amp"]) and dev.type == "cuda"
-    optG = torch.optim.Adam(G.parameters(), lr=cfg["lr"], betas=tuple(cfg["betas"]))
+    lr, lr_d = (sizes.get(k) if sizes.get(k) is not None else cfg[k] for k in ("lr", "lr_d"))
+    optG = torch.optim.Adam(G.parameters(), lr=lr, betas=tuple(cfg["betas"]))
     optD = torch.optim.Adam(list(D.parameters()) or [torch.zeros(1, requires_grad=True)],
-                            lr=cfg["lr_d"], betas=tuple(cfg["betas"]))
+                            lr=lr_d, betas=tuple(cfg["betas"]))
     scaler = torch.amp.GradScaler("cuda", enabled=use_amp)
     perceptual = None
     if cfg.get("perceptual_weights"):
