@@ -114,6 +114,8 @@ train:                          # one model per architecture (dvc.yaml foreach),
     generator: {cnum: 16}
     discriminator: {ndf: 32, n_layers: 3}
     init_from: src/srcurvann/models/crfill.pt   # the shipped weights (model card: src/srcurvann/models/crfill.md)
+    lr: 1.0e-4                  # the CR-Fill / DeepFill v2 reference's: at 1e-3 its tanh head saturated
+    lr_d: 1.0e-4                # too (a constant image by step 250) in the pretraining run
   tfill:                        # the reference: 512-wide tokens, about a dozen transformer layers
     generator: {dim: 128, n_layers: 4, heads: 4, patch: 8, ngf: 16, n_res: 2}
     discriminator: {ndf: 32, n_layers: 3}

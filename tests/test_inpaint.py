@@ -207,6 +207,23 @@ def test_per_architecture_learning_rates_win(shard_dir, tmp_path):
                if c["state_dict"][k].is_floating_point())
 
 
+def test_validation_warns_when_the_generator_output_is_constant(shard_dir, capsys):
+    from srcurvann.inpaint.train import evaluate_l1
+
+    class Saturated(torch.nn.Module):        # a tanh head stuck at +-1: the same image always
+        def forward(self, x):
+            return torch.ones_like(x[:, :3])
+
+    evaluate_l1(Saturated(), shard_dir, torch.device("cpu"), batches=1, batch_size=4, step=3)
+    assert "same image for every validation input" in capsys.readouterr().err
+    class Echo(torch.nn.Module):             # returns the masked input: depends on the input
+        def forward(self, x):
+            return x[:, :3]
+
+    evaluate_l1(Echo(), shard_dir, torch.device("cpu"), batches=1, batch_size=4, step=3)
+    assert "same image" not in capsys.readouterr().err
+
+
 def _free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -454,7 +454,7 @@ def evaluate_l1(G, shards, dev, *, batches: int, batch_size: int, live=None, ste
     G.eval()
     ds = ShardDataset(shards, "val", encoding=encoding)
     dl = torch.utils.data.DataLoader(ds, batch_size=batch_size, collate_fn=collate)
-    tot, n = 0.0, 0.0
+    tot, n, spread = 0.0, 0.0, 0.0
     for i, b in enumerate(dl):
         if i >= batches:
             break
@@ -463,6 +463,7 @@ def evaluate_l1(G, shards, dev, *, batches: int, batch_size: int, live=None, ste
         hole = mask * valid
         tot += float((hole * (pred - img).abs()).sum() / img.shape[1])
         n += float(hole.sum())
+        spread = max(spread, float(pred.std(0).mean())) if pred.shape[0] > 1 else 1.0
         if i == 0 and live is not None:
             k = min(4, img.shape[0])
             comp = pred * mask + img * (1 - mask)
@@ -476,6 +477,10 @@ def evaluate_l1(G, shards, dev, *, batches: int, batch_size: int, live=None, ste
         both = torch.tensor([tot, n], dtype=torch.float64, device=dev)
         dist.all_reduce(both)
         tot, n = float(both[0]), float(both[1])
+    if n and spread < 1e-3:
+        print(f"train: warning: at step {step} the generator returns the same image for every "
+              f"validation input (a saturated output head?); a lower learning rate "
+              f"(train.ARCH.lr, train.ARCH.lr_d) usually avoids this", file=sys.stderr)
     return tot / max(n, 1.0)
 
 
