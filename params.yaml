@@ -120,6 +120,8 @@ train:                          # one model per architecture (dvc.yaml foreach),
     generator: {dim: 128, n_layers: 4, heads: 4, patch: 8, ngf: 16, n_res: 2}
     discriminator: {ndf: 32, n_layers: 3}
     init_from: src/srcurvann/models/tfill.pt   # the shipped weights (model card: src/srcurvann/models/tfill.md)
+    lr: 1.0e-4                  # the reference's; at 1e-3 the pretraining run learned slowly (val L1 0.235 at 500 steps)
+    lr_d: 1.0e-4
   curvunet:                     # scalar residual U-Net on the roi_pairs (train_prior stage), no discriminator
     generator: {ch: 16, max_ch: 64, levels: 4}   # the shipped weights' sizes
     discriminator: {}
