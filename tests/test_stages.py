@@ -11,9 +11,16 @@ from conftest import tree_digest
 from srcurvann.dataset.patches import read_index
 
 
-def run_pipeline(root, params, *overrides):
+def run_pipeline(root, params, *overrides, synthetic=None):
+    """Every data stage into ``root``; with ``synthetic`` (a generated folder), select from a
+    copy of it instead of generating."""
+    import shutil
+
     p = ["--params", str(params), *overrides]
-    assert generate.main(["--out", str(root / "synthetic"), *p]) == 0
+    if synthetic is None:
+        assert generate.main(["--out", str(root / "synthetic"), *p]) == 0
+    else:
+        shutil.copytree(synthetic, root / "synthetic")
     assert select.main(["--src", str(root / "synthetic"), "--out", str(root / "selected"),
                         "--reports", str(root / "reports"), *p]) == 0
     assert perforate.main(["--src", str(root / "selected"), "--out", str(root / "perforated"), *p]) == 0
