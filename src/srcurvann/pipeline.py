@@ -113,6 +113,11 @@ def _evaluate_images(p, cfg):
     from srcurvann.inpaint.evaluate import (evaluate_methods, inpainting_grid, load_test_samples,
                                             markdown_table)
 
+    import torch
+
+    # one thread: multithreaded CPU inference of the default-size networks summed in another
+    # order from run to run, and a forced re-run changed the metrics' bytes
+    torch.set_num_threads(1)
     samples = load_test_samples(p["shards"])
     if not samples:
         print(f"evaluate_images: no test samples in {p['shards']}", file=sys.stderr)
@@ -123,6 +128,8 @@ def _evaluate_images(p, cfg):
     for name in cfg.evaluate_images.classical:
         methods[name] = get_inpainter(name)
     res, preds = evaluate_methods(samples, methods, keep=6)
+    res = {m: {k: (round(v, 7) if isinstance(v, float) else v) for k, v in r.items()}
+           for m, r in res.items()}
     write_json(p["out"], {"test_samples": len(samples), "methods": res})
     write_text(p["report"], markdown_table(res) + "\nColumns of `inpainting_grid.png`: input "
                "(hole white), mask, " + ", ".join(methods) + ", ground truth.\n")
