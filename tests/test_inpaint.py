@@ -383,9 +383,7 @@ def _smooth_curvature_sample(size=64, seed=0):
     yy, xx = np.mgrid[0:size, 0:size] / (size - 1)
     t = 0.5 + 0.2 * (xx - 0.5) + 0.25 * np.exp(-((xx - 0.3) ** 2 + (yy - 0.4) ** 2) / 0.02) \
         - 0.2 * np.exp(-((xx - 0.7) ** 2 + (yy - 0.6) ** 2) / 0.03)
-    img = t_to_color(np.clip(t, 0, 1)).astype(np.float32)
-    if img.max() > 1.5:
-        img = img / 255.0
+    img = t_to_color(t).astype(np.float32) / 255.0         # the LUT is uint8
     mask = ((xx - 0.5) ** 2 + (yy - 0.5) ** 2) < 0.15 ** 2
     return img, mask
 

@@ -104,14 +104,21 @@ def test_baselines_close_the_holes(name):
     assert len(topo.boundary_halfedges(F2)) == 0, name
 
 
-def test_cli_repair_round_trip_and_clear_errors(tmp_path, capsys):
+def _cli_round_trip(tmp_path, inpainter, src, out):
+    """A perforated bumpy sphere saved as ``src``, repaired by the CLI with ``inpainter`` and no
+    trained models into ``out``: ``(rc, perforated mesh, repaired V, F)``."""
     V, F = bumpy_sphere(subdiv=3)
     p = perforated(V, F)
-    save_mesh(tmp_path / "in.obj", p.V, p.F)
-    rc = cli_main(["repair", str(tmp_path / "in.obj"), "-o", str(tmp_path / "out.off"),
-                   "--inpainter", "telea", "--models", str(tmp_path / "none")])
+    save_mesh(tmp_path / src, p.V, p.F)
+    rc = cli_main(["repair", str(tmp_path / src), "-o", str(tmp_path / out),
+                   "--inpainter", inpainter, "--models", str(tmp_path / "none")])
+    V2, F2 = load_mesh(tmp_path / out) if rc == 0 else (None, None)
+    return rc, p, V2, F2
+
+
+def test_cli_repair_round_trip_and_clear_errors(tmp_path, capsys):
+    rc, p, V2, F2 = _cli_round_trip(tmp_path, "telea", "in.obj", "out.off")
     assert rc == 0
-    V2, F2 = load_mesh(tmp_path / "out.off")
     assert topo.topology_report(F2, len(V2)).boundary_edges == 0
     assert np.allclose(V2[: len(p.V)], p.V, atol=1e-12)
     (tmp_path / "bad.obj").write_text("v 0 0 0\nv 1 0 0\nf 1 2 7\n")
@@ -121,14 +128,9 @@ def test_cli_repair_round_trip_and_clear_errors(tmp_path, capsys):
 
 
 def test_cli_repair_with_a_named_network_falls_back_to_its_shipped_weights(tmp_path, capsys):
-    V, F = bumpy_sphere(subdiv=3)
-    p = perforated(V, F)
-    save_mesh(tmp_path / "in.ply", p.V, p.F)
-    rc = cli_main(["repair", str(tmp_path / "in.ply"), "-o", str(tmp_path / "out.ply"),
-                   "--inpainter", "aot", "--models", str(tmp_path / "none")])
+    rc, p, V2, F2 = _cli_round_trip(tmp_path, "aot", "in.ply", "out.ply")
     assert rc == 0
     assert "shipped weights" in capsys.readouterr().err
-    V2, F2 = load_mesh(tmp_path / "out.ply")
     assert topo.topology_report(F2, len(V2)).boundary_edges == 0
     assert np.array_equal(V2[: len(p.V)], p.V)
 

@@ -46,7 +46,8 @@ import torch.nn.functional as F
 from srcurvann.core.atomic import write_bytes, write_json
 from srcurvann.core.timings import write_timings
 from srcurvann.data import ShardDataset, collate
-from srcurvann.inpaint.nets import ARCHS, MASK_CONDITIONED, build, generator_input, split_output
+from srcurvann.inpaint.nets import (ARCHS, MASK_CONDITIONED, arch_kwargs, build, generator_input,
+                                    split_output)
 from srcurvann.inpaint.nets.aot import gaussian_blur
 from srcurvann.inpaint.nets.common import (
     VGGPerceptual,
@@ -302,7 +303,7 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     sizes = dict(cfg.get(arch) or {})          # generator/discriminator sizes, init_from
     torch.manual_seed(seed)                  # the same initial weights on every rank
     G, D, scheme, gkw = build(arch, sizes.get("generator"), sizes.get("discriminator"))
-    dkw = ARCHS[arch].defaults["discriminator"] | dict(sizes.get("discriminator") or {})
+    dkw = arch_kwargs(arch, sizes.get("generator"), sizes.get("discriminator"))[1]
     r1_every, encoding = ARCHS[arch].r1_every, ARCHS[arch].encoding
     torch.manual_seed(seed + 1000 * rank)
     np.random.seed((seed + 1000 * rank) % 2 ** 32)
@@ -463,7 +464,7 @@ def evaluate_l1(G, shards, dev, *, batches: int, batch_size: int, live=None, ste
         hole = mask * valid
         tot += float((hole * (pred - img).abs()).sum() / img.shape[1])
         n += float(hole.sum())
-        spread = max(spread, float(pred.std(0).mean())) if pred.shape[0] > 1 else 1.0
+        spread = max(spread, float(pred.std(0).mean()) if pred.shape[0] > 1 else 1.0)
         if i == 0 and live is not None:
             k = min(4, img.shape[0])
             comp = pred * mask + img * (1 - mask)

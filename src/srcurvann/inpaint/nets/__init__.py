@@ -69,13 +69,19 @@ ARCHS = {
 }
 
 
+def arch_kwargs(name: str, generator: dict | None = None, discriminator: dict | None = None):
+    """``(generator kwargs, discriminator kwargs)``: ``name``'s defaults with the overrides."""
+    a = ARCHS[name]
+    return (a.defaults["generator"] | dict(generator or {}),
+            a.defaults["discriminator"] | dict(discriminator or {}))
+
+
 def build(name: str, generator: dict | None = None, discriminator: dict | None = None):
     """``(G, D, adversarial scheme, generator kwargs)`` for architecture ``name``."""
     if name not in ARCHS:
         raise ValueError(f"unknown architecture '{name}' (expected one of {tuple(ARCHS)})")
     a = ARCHS[name]
-    gkw = a.defaults["generator"] | dict(generator or {})
-    dkw = a.defaults["discriminator"] | dict(discriminator or {})
+    gkw, dkw = arch_kwargs(name, generator, discriminator)
     D = a.discriminator(**dkw) if a.discriminator is not None else None
     return a.generator(**gkw), D, a.adversarial, gkw
 
