@@ -131,6 +131,7 @@ stages:
       - src/srcurvann/inpaint/__init__.py
       - src/srcurvann/inpaint/base.py
       - src/srcurvann/inpaint/classical.py
+      - src/srcurvann/inpaint/factory.py
       - src/srcurvann/inpaint/learned.py
       - src/srcurvann/inpaint/nets
       - src/srcurvann/inpaint/train.py
@@ -175,6 +176,7 @@ stages:
       - src/srcurvann/inpaint/__init__.py
       - src/srcurvann/inpaint/base.py
       - src/srcurvann/inpaint/classical.py
+      - src/srcurvann/inpaint/factory.py
       - src/srcurvann/inpaint/learned.py
       - src/srcurvann/data.py
       - src/srcurvann/inpaint/train.py
@@ -221,6 +223,7 @@ stages:
         - src/srcurvann/inpaint/__init__.py
         - src/srcurvann/inpaint/base.py
         - src/srcurvann/inpaint/classical.py
+        - src/srcurvann/inpaint/factory.py
         - src/srcurvann/inpaint/learned.py
         - src/srcurvann/data.py
         - src/srcurvann/inpaint/train.py

@@ -70,6 +70,10 @@ roi_pairs:                      # repair-time pairs (data/roi_pairs): the repair
   splits: [train, val]          # models perforated for pairs (test models never)
   perforations: 2               # seeded perforations per model (perforate params: holes, sizes)
   densities: [0.8, null]        # Liepa fills rendered: the coarse pass (CGAL density 0.8) and the fine one
+  hole_sets:                    # perforate overrides cycled over perforations (null: the perforate params);
+                                # the prior's pairs: [{n_holes: 5}, {n_holes: 30, min_fraction: 0.005, max_fraction: 0.02}]
+  resolutions: [1.0]            # face-count ratios cycled over perforations: 0.5, 0.25 decimate, 4 subdivides once
+  max_faces: 400000             # a resolution variant above this falls back to the model as it is
 
 train:                          # one model per architecture (dvc.yaml foreach), fine-tuned from the shipped weights
   archs: [lama, aot, comodgan, crfill, tfill]  # what `dvc repro` trains; models/ARCH/model.pt
@@ -96,6 +100,11 @@ train:                          # one model per architecture (dvc.yaml foreach),
   init_from:                    # a checkpoint for every arch (strict keys); train.ARCH.init_from wins; null: from scratch
   resume: true                  # continue from models/ARCH/checkpoint.pt when its config matches
   amp: true                     # float16 autocast on CUDA (ignored on CPU)
+  schedule: constant            # learning rate: constant, or cosine (decays to lr_min at the last step)
+  lr_min: 1.0e-5
+  warmup: 0                     # linear warm-up steps
+  ema: 0                        # EMA decay of the generator's weights (0: off); model.pt then holds the EMA
+  snapshot_every: 0             # model files of the run every N steps (OUT/snapshots/): learning curves
   lama:                         # sizes; Big-LaMa is ngf 64, n_blocks 18
     generator: {ngf: 32, n_down: 3, n_blocks: 3}
     discriminator: {ndf: 32, n_layers: 3}
@@ -146,6 +155,10 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   coarse_density: 0.8           # coarse to fine: first fill with this CGAL density (< 1.41); null: fine only
   target: absolute              # absolute: the decoded curvature; residual: current + the source's change (exactly neutral)
   max_hole_fraction: 0.25       # holes with more boundary vertices than this share keep the coarse fill
+  max_hole_edges:               # leave holes with more boundary edges open (null: fill all); CLI --max-hole-edges
+  max_hole_diameter:            # leave holes wider than this share of the bbox diagonal open; --max-hole-diameter
+  keep_border: false            # leave the longest boundary loop (an open scan's border) open; --keep-border
+  fill_time_limit_s: 10         # a giant hole whose CGAL fill runs longer stays open (holes over 500 edges)
   time_limit_s: 540             # per mesh and method (the paper allowed 9 minutes)
   completion_budget: 0.8        # point2mesh, sal: stop optimizing at this share of time_limit_s
   sal:                          # implicit MLP on the perforated mesh's points, then marching cubes

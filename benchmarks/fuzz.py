@@ -5,16 +5,21 @@
 Each case draws up to three defects from :data:`DEFECTS` (NaN and infinite coordinates, huge
 face indices, truncated binary PLY and OFF, pinched vertices, zero-area and duplicated faces,
 flipped patches, unreferenced vertices, a lone triangle, non-manifold edges, holes, garbage and
-empty files, a directory as input, bad output paths, the input as output) on a small sphere,
-writes the file, then runs ``select`` on it (``select_file``) and ``srcurvann repair`` (the CLI's
-``main``, in this process). It counts, and prints with the case that caused it:
+empty files, a directory as input, bad output paths, the input as output) and of the CLI's
+surfaces (:data:`SURFACES`: a folder of meshes repaired into an output folder, the hole-selection
+flags ``--max-hole-edges``, ``--max-hole-diameter`` and ``--keep-border``, a PLY with vertex
+colors) on a small sphere, writes the file, then runs ``select`` on it (``select_file``) and
+``srcurvann repair`` (the CLI's ``main``, in this process). ``--seed`` picks hypothesis's draw,
+so a run with another seed tries cases the last one did not. It counts, and prints with the
+case that caused it:
 
 - **crashes**: an exception out of ``select_file``, exit code 3 (internal error) from the CLI,
   or any traceback on its stderr;
 - **hangs**: a call past ``--timeout`` seconds (SIGALRM);
 - **partial files**: anything left under the case's folder that is a temporary or hidden file,
   an output written although the command failed, or a changed input file;
-- **unclear errors**: a failure whose message does not name the file.
+- **unclear errors**: a failure whose message does not name the file;
+- **lost colors**: a repaired colored PLY whose original vertices do not keep their colors.
 
 Every figure should be zero. Not in CI's time: about 0.5 s per case on 2 cores.
 """
@@ -37,6 +42,9 @@ import numpy as np
 DEFECTS = ("nan", "inf", "huge_index", "truncated_ply", "truncated_off", "pinch", "zero_area",
            "duplicate_faces", "flip_patch", "unreferenced", "lone_triangle", "nonmanifold_edge",
            "hole", "garbage", "empty", "directory", "bad_output", "same_output", "huge_coords")
+SURFACES = ("folder", "max_edges", "max_diameter", "keep_border", "colored")
+# defects that change the vertex list in cleaning (so colors are compared only without them)
+RENUMBER = {"pinch", "unreferenced", "duplicate_faces", "zero_area", "lone_triangle"}
 
 
 def sphere(subdiv=2):
@@ -47,7 +55,8 @@ def sphere(subdiv=2):
 
 
 def make_case(defects, seed, folder: Path):
-    """Write the case's input; returns ``(input path, output path)``."""
+    """Write the case's input; returns ``(input path, output path, extra CLI flags, the input
+    colors or None)``."""
     from srcurvann.mesh.io import ply_bytes
 
     rng = np.random.default_rng(seed)
@@ -83,12 +92,17 @@ def make_case(defects, seed, folder: Path):
     if "huge_index" in defects:
         F = np.vstack([F, [[0, 1, 2 ** 31 - 1]]])
     fmt = rng.choice(["ply", "obj", "off"])
+    color = None
+    if "colored" in defects:
+        fmt = "ply"
+        color = rng.integers(0, 256, size=(len(V), 4)).astype(np.uint8)
     if "truncated_ply" in defects:
         fmt = "ply"
     if "truncated_off" in defects:
         fmt = "off"
     if fmt == "ply":
-        data = ply_bytes(V, np.clip(F, -2 ** 31, 2 ** 31 - 1))
+        data = ply_bytes(V, np.clip(F, -2 ** 31, 2 ** 31 - 1),
+                         {"color": color} if color is not None else None)
     elif fmt == "obj":
         data = ("".join(f"v {x!r} {y!r} {z!r}\n" for x, y, z in V) +
                 "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in F)).encode()
@@ -107,8 +121,15 @@ def make_case(defects, seed, folder: Path):
     if "empty" in defects:
         data = b""
     src = folder / f"in{seed}.{fmt}"
+    if "folder" in defects:                          # a folder: this case and an intact sphere
+        (folder / "inputs").mkdir()
+        src = folder / "inputs" / f"in{seed}.{fmt}"
+        Vs, Fs = sphere(1)
+        (folder / "inputs" / "good.obj").write_bytes(
+            ("".join(f"v {x!r} {y!r} {z!r}\n" for x, y, z in Vs) +
+             "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in Fs[2:])).encode())
     if "directory" in defects:
-        src = folder / f"dir{seed}.obj"
+        src = src.parent / f"dir{seed}.obj"
         src.mkdir()
     else:
         src.write_bytes(data)
@@ -118,7 +139,17 @@ def make_case(defects, seed, folder: Path):
                                    f"in{seed}.{fmt}/x.ply"])
     if "same_output" in defects:
         out = src
-    return src, out
+    flags = []
+    if "max_edges" in defects:
+        flags += ["--max-hole-edges", str(int(rng.integers(0, 40)))]
+    if "max_diameter" in defects:
+        flags += ["--max-hole-diameter", f"{rng.uniform(-0.1, 1.2):.3g}"]
+    if "keep_border" in defects:
+        flags += ["--keep-border"]
+    if "folder" in defects:
+        return folder / "inputs", folder / rng.choice(["outdir", "outdir/nested", "x.ply"]), \
+            flags, color
+    return src, out, flags, color
 
 
 class Hang(Exception):
@@ -144,13 +175,29 @@ def leftovers(folder: Path, keep) -> list:
             or (p.is_file() and p not in keep)]
 
 
+def _outputs(out: Path, rc) -> set:
+    """The files a folder repair may leave: ``summary.csv`` and each repaired mesh it lists."""
+    import csv
+
+    summary = out / "summary.csv"
+    if not summary.is_file():
+        return set()
+    rows = list(csv.DictReader(open(summary)))
+    return {summary} | {Path(r["output"]) for r in rows if r["status"] == "ok"}
+
+
 def run_case(defects, seed, root: Path, timeout: float, stats: Counter, problems: list):
     from srcurvann.cli import main as cli_main
     from srcurvann.dataset.select import select_file
+    from srcurvann.mesh.io import MeshError, load_mesh_data
 
     folder = Path(tempfile.mkdtemp(dir=root))
-    src, out = make_case(defects, seed, folder)
-    before = src.read_bytes() if src.is_file() else None
+    src, out, flags, color = make_case(defects, seed, folder)
+    inputs = sorted(p for p in src.rglob("*") if p.is_file()) if src.is_dir() and \
+        "folder" in defects else [src]
+    befores = {p: p.read_bytes() for p in inputs if p.is_file()}
+    if "folder" in defects:
+        src = next((p for p in inputs if p.name.startswith("in")), inputs[0])
     what = f"case seed={seed} defects={sorted(defects)}"
     stats["cases"] += 1
     # select
@@ -174,8 +221,9 @@ def run_case(defects, seed, root: Path, timeout: float, stats: Counter, problems
     err = io.StringIO()
     try:
         with limit(timeout), contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-            rc = cli_main(["repair", str(src), "-o", str(out), "--inpainter", "identity",
-                           "--models", str(folder / "none")])
+            target = folder / "inputs" if "folder" in defects else src
+            rc = cli_main(["repair", str(target), "-o", str(out), "--inpainter", "identity",
+                           "--models", str(folder / "none"), *flags])
     except Hang:
         stats["hangs"] += 1
         problems.append(f"hang: repair: {what}")
@@ -187,13 +235,27 @@ def run_case(defects, seed, root: Path, timeout: float, stats: Counter, problems
     if rc == 3 or "Traceback" in text:
         stats["crashes"] += 1
         problems.append(f"crash: repair rc={rc}: {text.strip()[-300:]}: {what}")
-    if rc != 0 and src.name not in text and out.name not in text:
+    if rc != 0 and src.name not in text and out.name not in text and "inputs" not in text:
         stats["unclear"] += 1
         problems.append(f"unclear: repair rc={rc}: {text.strip()[-200:]}: {what}")
-    if before is not None and src.read_bytes() != before:
+    if any(p.read_bytes() != b for p, b in befores.items()):
         stats["partial"] += 1
-        problems.append(f"partial: the input changed: {what}")
-    keep = {src} | ({out} if rc == 0 else set())
+        problems.append(f"partial: an input changed: {what}")
+    if "folder" in defects:
+        keep = set(inputs) | _outputs(out, rc)
+        single_out = out / f"{src.stem}.ply"
+    else:
+        keep = set(inputs) | ({out} if rc == 0 else set())
+        single_out = out
+    if color is not None and not (RENUMBER & defects) and single_out in keep and \
+            single_out.is_file():
+        try:
+            got = load_mesh_data(single_out).attributes.get("color")
+        except MeshError:
+            got = None
+        if got is None or not np.array_equal(got[: len(color)], color):
+            stats["lost_colors"] += 1
+            problems.append(f"lost colors: {single_out.name}: {what}")
     extra = leftovers(folder, keep)
     if extra:
         stats["partial"] += 1
@@ -202,22 +264,25 @@ def run_case(defects, seed, root: Path, timeout: float, stats: Counter, problems
 
 
 def main():
-    from hypothesis import HealthCheck, given, settings
+    from hypothesis import HealthCheck, given, seed, settings
     from hypothesis import strategies as st
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", type=int, default=1000)
     ap.add_argument("--timeout", type=float, default=60.0)
+    ap.add_argument("--seed", type=int, default=0, help="hypothesis's seed: other cases")
     args = ap.parse_args()
     root = Path(tempfile.mkdtemp(prefix="srcurvann-fuzz-"))
     stats, problems = Counter(), []
     t0 = time.perf_counter()
 
-    @settings(max_examples=args.cases, deadline=None, derandomize=True, database=None,
+    @seed(args.seed)
+    @settings(max_examples=args.cases, deadline=None, derandomize=False, database=None,
               suppress_health_check=list(HealthCheck))
-    @given(defects=st.sets(st.sampled_from(DEFECTS), max_size=3), seed=st.integers(0, 2 ** 20))
-    def case(defects, seed):
-        run_case(defects, seed, root, args.timeout, stats, problems)
+    @given(defects=st.sets(st.sampled_from(DEFECTS + SURFACES), max_size=3),
+           case_seed=st.integers(0, 2 ** 20))
+    def case(defects, case_seed):
+        run_case(defects, case_seed, root, args.timeout, stats, problems)
         if stats["cases"] % 100 == 0:
             print(f"  {stats['cases']} cases, {time.perf_counter() - t0:.0f} s", file=sys.stderr,
                   flush=True)
@@ -230,9 +295,11 @@ def main():
     print(f"\n{stats['cases']} cases in {time.perf_counter() - t0:.0f} s; select accepted "
           f"{stats['select_accepted']}, rejected {stats['select_rejected']}; repair exit codes "
           + ", ".join(f"{k[9:]}: {v}" for k, v in sorted(stats.items()) if k.startswith("repair_rc")))
-    print(f"crashes {stats['crashes']}, hangs {stats['hangs']}, partial files {stats['partial']}, "
-          f"unclear errors {stats['unclear']}")
-    return 1 if stats["crashes"] or stats["hangs"] or stats["partial"] or stats["unclear"] else 0
+    print(f"seed {args.seed}: crashes {stats['crashes']}, hangs {stats['hangs']}, partial files "
+          f"{stats['partial']}, unclear errors {stats['unclear']}, lost colors "
+          f"{stats['lost_colors']}")
+    bad = ("crashes", "hangs", "partial", "unclear", "lost_colors")
+    return 1 if any(stats[k] for k in bad) else 0
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from srcurvann.dataset.clean import Rejected, clean_mesh, normalize
+from srcurvann.dataset.clean import Rejected, clean_mesh
+from srcurvann.mesh.normalize import normalize
 from srcurvann.mesh import topology as topo
 from conftest import grid_mesh, icosphere, torus
 

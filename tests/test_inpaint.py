@@ -430,3 +430,69 @@ def test_shipped_weights_load_fit_params_and_beat_their_untrained_init(arch):
             out = net(torch.cat([x * (1 - m), m], 1))
         errs.append(float((out - x).abs().mean(1)[0][torch.from_numpy(mask)].mean()))
     assert errs[0] < errs[1], errs
+
+
+def test_cosine_schedule_decays_to_its_floor_after_a_warm_up():
+    from srcurvann.inpaint.train import lr_factor
+
+    kw = dict(steps=100, schedule="cosine", warmup=10, floor=0.01)
+    assert lr_factor(0, **kw) == pytest.approx(0.1) and lr_factor(9, **kw) == pytest.approx(1.0)
+    assert lr_factor(10, **kw) == pytest.approx(1.0)
+    assert lr_factor(55, **kw) == pytest.approx(0.505)            # half way down
+    assert lr_factor(100, **kw) == pytest.approx(0.01) and lr_factor(500, **kw) == pytest.approx(0.01)
+    f = [lr_factor(t, **kw) for t in range(10, 101)]
+    assert all(a >= b for a, b in zip(f, f[1:]))
+    assert lr_factor(50, steps=100, schedule="constant", warmup=0, floor=0.0) == 1.0
+    with pytest.raises(ValueError, match="unknown train.schedule"):
+        lr_factor(0, steps=1, schedule="step", warmup=0, floor=0.0)
+
+
+def test_ema_weights_are_shipped_snapshots_written_and_resume_is_exact(shard_dir, tmp_path):
+    cfg = tiny_cfg(steps=6, ckpt_every=3, schedule="cosine", lr_min=1e-5, warmup=1, ema=0.9,
+                   snapshot_every=2)
+    train("lama", shard_dir, tmp_path / "a", cfg=cfg, seed=3)
+    snaps = sorted(p.name for p in (tmp_path / "a" / "snapshots").iterdir())
+    assert snaps == ["step-000002.pt", "step-000004.pt", "step-000006.pt"]
+    ck = torch.load(tmp_path / "a" / "checkpoint.pt", weights_only=True)
+    shipped = _state(tmp_path / "a" / "model.pt")
+    assert all(torch.equal(shipped[k], v) for k, v in ck["ema"].items())       # the EMA ships
+    assert any(not torch.equal(shipped[k], ck["G"][k]) for k in shipped)      # not the raw G
+    assert all(torch.equal(shipped[k], v) for k, v in
+               _state(tmp_path / "a" / "snapshots" / "step-000006.pt").items())
+    train("lama", shard_dir, tmp_path / "b", cfg=cfg, seed=3, stop_after=3)
+    train("lama", shard_dir, tmp_path / "b", cfg=cfg, seed=3)
+    b = _state(tmp_path / "b" / "model.pt")
+    assert all(torch.equal(shipped[k], b[k]) for k in shipped)
+
+
+def test_ensemble_means_its_members_and_its_gate_falls_back_to_the_identity(tmp_path):
+    from srcurvann.inpaint.ensemble import Ensemble, pack
+    from srcurvann.inpaint.learned import LearnedInpainter
+
+    torch.manual_seed(0)
+    paths = []
+    for seed in (0, 1):
+        torch.manual_seed(seed)
+        G, _, _, gkw = build("curvunet", {"ch": 4, "max_ch": 8, "levels": 2})
+        torch.nn.init.normal_(G.head.weight, std=0.5)          # a net that changes its input
+        p = tmp_path / f"m{seed}.pt"
+        torch.save({"arch": "curvunet", "generator": gkw, "state_dict": G.state_dict()}, p)
+        paths.append(p)
+    rng = np.random.default_rng(0)
+    t = rng.random((2, 32, 32))
+    hole = np.zeros((2, 32, 32), bool)
+    hole[:, 8:20, 8:20] = True
+    valid = np.ones_like(hole)
+    a, b = (LearnedInpainter.load(p).complete_t(t, hole, valid) for p in paths)
+    same = Ensemble([LearnedInpainter.load(paths[0])] * 2, gate=(0.5, 1.0))
+    assert np.allclose(same.complete_t(t, hole, valid), a)               # agreement: kept
+    assert all(x["weight"] == 1.0 and x["agreement"] == 0.0 for x in same.last)
+    mean = Ensemble.load(paths).complete_t(t, hole, valid)
+    assert np.allclose(mean, (a + b) / 2)
+    strict = Ensemble.load(paths, gate=(1e-6, 2e-6))                   # any spread: identity
+    assert np.allclose(strict.complete_t(t, hole, valid), t)
+    assert all(x["weight"] == 0.0 and x["agreement"] > 0 for x in strict.last)
+    pack(paths, tmp_path / "ens.pt", gate=(1e-6, 2e-6))
+    loaded = get_inpainter("curvunet", checkpoint=tmp_path / "ens.pt")
+    assert isinstance(loaded, Ensemble) and loaded.gate == (1e-6, 2e-6)
+    assert np.allclose(loaded.complete_t(t, hole, valid), t)

@@ -232,3 +232,47 @@ def test_liepa_fill_is_byte_reproducible():
     a = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")), coarse_density=0.8, **KW)
     b = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")), coarse_density=0.8, **KW)
     assert np.array_equal(a.V, b.V)
+
+
+def test_per_hole_work_is_local_and_exact():
+    """No whole-mesh pass inside the loop over holes: every curvature, parametrization and solve
+    of a repair reads one hole's surroundings; and the curvature a ROI is rendered with on its
+    context equals the whole mesh's (two rings of context suffice)."""
+    import srcurvann.repair.core as core
+    from srcurvann.images import parametrize as par
+    from srcurvann.images.curvature import mean_curvature
+
+    V, F = bumpy_sphere(subdiv=5, bumps=8)
+    p = perforate(V, F, rng=rng_for(0, "local"), n_holes=20, min_fraction=0.01,
+                  max_fraction=0.02, max_retries=10)
+    sizes = []
+
+    def spy(fn):
+        def wrapped(Vx, Fx, *a, **k):
+            sizes.append(len(Vx))
+            return fn(Vx, Fx, *a, **k)
+        return wrapped
+
+    fill = liepa_fill(p.V, p.F)
+    H = mean_curvature(fill.V, fill.F)                      # once, the whole mesh
+    img_kw = dict(image_size=48, margin=3, param="harmonic", transform="arctan", scale=8.0)
+    n_roi = 0
+    for rec, roi in core.hole_rois(fill, fill.V, len(p.V), context=1.0, max_rings=6,
+                                   max_hole_fraction=0.25):
+        if roi is None:
+            continue
+        n_roi += 1
+        a = core.roi_image(roi, fill.V, fill.F, H=H, **img_kw)
+        b = core.roi_image(roi, fill.V, fill.F, **img_kw)     # curvature on the context alone
+        assert np.allclose(a.t, b.t, atol=1e-6) and np.array_equal(a.mask, b.mask)
+    assert n_roi >= 15
+    old = (core.mean_curvature, par.parametrize, core.parametrize)
+    try:
+        core.mean_curvature = spy(core.mean_curvature)
+        core.parametrize = spy(core.parametrize)
+        r = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")),
+                        coarse_density=0.8, **(KW | {"image_size": 48}))
+    finally:
+        core.mean_curvature, par.parametrize, core.parametrize = old
+    assert sum(h["deformed"] for h in r.holes) >= 15
+    assert len(sizes) >= 2 * 15 and max(sizes) < 0.05 * len(p.V), (max(sizes), len(p.V))

@@ -34,7 +34,8 @@ def test_pairs_are_what_the_repair_renders_and_the_target_differs_only_in_the_ho
                                densities=[0.8, None], perforate=PERF, repair=kw)
     assert failed == 0 and pairs
     assert {d for _, d, *_ in pairs} == {0.8, None}
-    for k, density, hole, t_in, t_out, mask, valid in pairs:
+    for k, density, hole, t_in, t_out, mask, valid, info in pairs:
+        assert info["resolution"] == 1.0 and info["hole_set"] == 0 and info["edges"] >= 3
         assert t_in.shape == t_out.shape == mask.shape == valid.shape == (48, 48)
         assert np.array_equal(t_in[~mask], t_out[~mask])           # known surface untouched
         assert np.abs(t_in - t_out)[mask & valid].max() > 1e-3      # the truth is not the fill
@@ -94,3 +95,32 @@ def test_stage_splits_by_model_is_reproducible_and_feeds_the_loader(selected_dir
     for it in items:
         keep = it["mask"] == 0
         assert np.array_equal(it["image"][keep].numpy(), it["input"][keep].numpy())
+
+
+def test_pairs_cycle_resolutions_and_hole_sets():
+    V, F = bumpy_sphere(subdiv=4, seed=2)
+    kw = repair_kwargs(_cfg(image_size=32))
+    sets = [{}, {"n_holes": 12, "min_fraction": 0.01, "max_fraction": 0.03}]
+    pairs, failed = mesh_pairs(V, F, rng=(0, "roi_pairs", "v"), perforations=4, densities=[None],
+                               perforate=PERF, repair=kw, hole_sets=sets, resolutions=[1.0, 0.5])
+    assert failed == 0
+    seen = {(k, info["resolution"], info["hole_set"]) for k, *_, info in pairs}
+    assert {(0, 1.0, 0), (1, 1.0, 1), (2, 0.5, 0), (3, 0.5, 1)} <= seen
+    edges = {s: [info["edges"] for *_, info in pairs if info["hole_set"] == s] for s in (0, 1)}
+    assert len(edges[1]) > 2 * len(edges[0]) and np.median(edges[1]) < np.median(edges[0])
+
+
+def test_resampling_keeps_a_closed_manifold_surface():
+    from srcurvann.mesh import topology as topo
+    from srcurvann.mesh.resample import ResampleError, resample
+
+    V, F = bumpy_sphere(subdiv=4)
+    for ratio, lo, hi in ((0.5, 0.45, 0.55), (0.25, 0.2, 0.3), (4, 4, 4)):
+        V2, F2 = resample(V, F, ratio)
+        rep = topo.topology_report(F2, len(V2))
+        assert rep.closed_manifold and rep.components == 1 and rep.genus == 0
+        assert lo <= len(F2) / len(F) <= hi and topo.signed_volume(V2, F2) > 0
+    with pytest.raises(ResampleError, match="powers of 4"):
+        resample(V, F, 2)
+    with pytest.raises(ResampleError, match="more than"):
+        resample(V, F, 4, max_faces=len(F))

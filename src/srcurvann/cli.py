@@ -2,9 +2,12 @@
 
 ``srcurvann STAGE [--opt PATH] [key=value ...]`` runs a pipeline stage exactly as ``dvc repro``
 does (same params, same library call; the ``repair`` stage is ``srcurvann repair-benchmark``);
-``srcurvann repair IN -o OUT [--inpainter NAME] [--checkpoint PATH]`` repairs the holes of one
-mesh; ``srcurvann check FILE ...`` says for each mesh file whether ``select`` would accept it, and
-why not, and whether ``repair`` would take it.
+``srcurvann repair IN -o OUT [--inpainter NAME] [--max-hole-edges N] ...`` repairs the holes of
+one mesh, and ``srcurvann repair A.ply B.obj DIR ... -o OUTDIR`` of many (through the executor,
+``summary.csv`` in OUTDIR); ``srcurvann holes FILE`` lists a mesh's holes before any work;
+``srcurvann check FILE ...`` says for each mesh file whether ``select`` would accept it, and
+why not, and whether ``repair`` would take it. ``repair``, ``holes`` and ``check`` read the
+package's bundled params (the same from any folder) unless ``--params`` names a file.
 
 Every failure is one line on stderr naming the file and the reason, never a traceback; exit
 codes (:data:`EXIT_CODES`): 0 done, 1 a mesh was rejected (``check``) or its repair failed, 2 bad
@@ -30,26 +33,28 @@ class UsageError(Exception):
     """A one-line error for the user (exit code 2)."""
 
 
-def _cleaning(cfg) -> dict:
-    s = cfg.select
-    return dict(repair_winding=s.repair_winding, merge_tolerance=s.merge_tolerance,
-                min_face_area=s.min_face_area)
+def _config(args):
+    """The params of ``repair``, ``holes`` and ``check``: ``--params`` or the package's."""
+    from srcurvann.api import load_config
+
+    return load_config(args.params, args.overrides)
 
 
 def _check(args) -> int:
-    from srcurvann.core.config import ConfigError, load_params, to_kwargs
-    from srcurvann.dataset.clean import Rejected, clean_mesh
+    from srcurvann.core.config import ConfigError, to_kwargs
+    from srcurvann.dataset.clean import Rejected, clean_for_repair, clean_mesh
     from srcurvann.mesh.io import MeshError, load_mesh
 
-    from srcurvann.dataset.clean import clean_for_repair
-
     try:
-        cfg = load_params(_params_path(args.params), args.overrides)
+        cfg = _config(args)
     except ConfigError as exc:
         print(f"check: {exc}", file=sys.stderr)
         return 2
     sel = to_kwargs(cfg.select)
     sel.pop("extensions")
+    s = cfg.select
+    cleaning = dict(repair_winding=s.repair_winding, merge_tolerance=s.merge_tolerance,
+                    min_face_area=s.min_face_area)
     bad = 0
     for path in args.files:
         try:
@@ -63,7 +68,7 @@ def _check(args) -> int:
         except Rejected as exc:
             bad += 1
             try:
-                clean_for_repair(V, F, **_cleaning(cfg))
+                clean_for_repair(V, F, **cleaning)
                 can = "srcurvann repair takes it"
             except Rejected as why:
                 can = f"srcurvann repair refuses it: {'; '.join(why.reasons)}"
@@ -71,13 +76,33 @@ def _check(args) -> int:
     return 1 if bad else 0
 
 
-def _params_path(path: Path) -> Path:
-    """``path`` if it exists, else the package's ``params.yaml`` (the repository's, when running
-    outside it): ``check`` and ``repair`` follow the same rule."""
-    if path.is_file():
-        return path
-    repo = Path(__file__).resolve().parents[2] / "params.yaml"
-    return repo if repo.is_file() else path
+def _holes(args) -> int:
+    from srcurvann.api import RepairError, holes_of
+    from srcurvann.core.config import ConfigError
+
+    try:
+        cfg = _config(args)
+    except ConfigError as exc:
+        print(f"holes: {exc}", file=sys.stderr)
+        return 2
+    bad = 0
+    for path in args.files:
+        try:
+            rows, notes = holes_of(path, cfg)
+        except RepairError as exc:
+            bad += 1
+            print(f"holes: {exc}", file=sys.stderr)
+            continue
+        for note in notes:
+            print(f"holes: {path}: {note}", file=sys.stderr)
+        print(f"{path}: {len(rows)} hole{'s' if len(rows) != 1 else ''}")
+        if rows:
+            print(f"{'hole':>6} {'edges':>7} {'diameter':>11} {'area':>11} {'diam/diag':>10} "
+                  f"{'area/diag^2':>12}")
+        for r in sorted(rows, key=lambda r: (-r["edges"], -r["diameter"], r["hole"])):
+            print(f"{r['hole']:>6} {r['edges']:>7} {r['diameter']:>11.5g} {r['area']:>11.5g} "
+                  f"{r['diameter_rel']:>10.4g} {r['area_rel']:>12.4g}")
+    return 1 if bad else 0
 
 
 def check_output(output: Path, input_path: Path) -> None:
@@ -92,7 +117,8 @@ def check_output(output: Path, input_path: Path) -> None:
         raise UsageError(f"{output}: unsupported output format {what}{hint}; use one of "
                          f"{', '.join(REPAIR_OUTPUTS)}")
     if output.is_dir():
-        raise UsageError(f"{output}: is a directory; give a file name")
+        raise UsageError(f"{output}: is a directory; give a file name (to repair into a "
+                         f"folder, give several inputs or a folder of meshes)")
     parent = output.parent if str(output.parent) else Path(".")
     if parent.exists() and not parent.is_dir():
         raise UsageError(f"{output}: its folder {parent} is a file")
@@ -102,114 +128,190 @@ def check_output(output: Path, input_path: Path) -> None:
         input_path.exists() and output.exists() and os.path.samefile(output, input_path))
     if same:
         raise UsageError(f"{output}: is the input file; write the repair to another path")
+    _probe(parent, output.name)
+
+
+def _probe(folder: Path, name: str) -> None:
+    import os
+    import tempfile
+
     try:                                                   # a real probe: permissions, read-only FS
-        fd, probe = tempfile.mkstemp(prefix=f".{output.name}.", suffix=".probe", dir=parent)
+        fd, probe = tempfile.mkstemp(prefix=f".{name}.", suffix=".probe", dir=folder)
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
-        raise UsageError(f"{output}: cannot write in {parent}: {exc.strerror or exc}") from exc
+        raise UsageError(f"{folder / name}: cannot write in {folder}: {exc.strerror or exc}") \
+            from exc
 
 
-# Without a model of the user's: the shipped learned prior (CurvUNet, srcurvann/models/; its model
-# card has the dev-set table: it beats the identity source there), else the identity source, the
-# best classical one that measured no worse than Liepa on the dev set (benchmarks/repair_oracle.py:
-# identity 0.960x fine-only, 0.944x coarse to fine, never worse on any of 21 meshes; biharmonic
-# 1.04x / 1.22x, Telea 1.22x / 1.48x).
-DEFAULT_SOURCE = "identity"
+def batch_items(inputs, outdir: Path, fmt: str | None):
+    """``[(input file, output file)]`` for inputs that are files or folders (every mesh file
+    under a folder, recursively, its relative path kept under ``outdir``)."""
+    from srcurvann.mesh.io import MESH_EXTENSIONS
+
+    items = []
+    for inp in inputs:
+        if inp.is_dir():
+            files = sorted(p for p in inp.rglob("*")
+                           if p.is_file() and p.suffix.lower().lstrip(".") in MESH_EXTENSIONS)
+            if not files:
+                raise UsageError(f"{inp}: no mesh files ({', '.join(MESH_EXTENSIONS)}) in it")
+            items += [(p, p.relative_to(inp)) for p in files]
+        else:
+            items.append((inp, Path(inp.name)))
+    out, seen = [], {}
+    for src, rel in items:
+        ext = fmt or (rel.suffix.lower() if rel.suffix.lower() in REPAIR_OUTPUTS else ".ply")
+        ext = ext if ext.startswith(".") else f".{ext}"
+        dst = outdir / rel.with_suffix(ext)
+        if dst in seen:
+            raise UsageError(f"{src} and {seen[dst]} would both be written to {dst}; repair "
+                             f"them into different folders, or give --format")
+        seen[dst] = src
+        out.append((src, dst))
+    return out
 
 
-def best_inpainter(models: Path, metrics: Path):
-    """``(name, checkpoint)``: the user's trained CurvUNet prior in ``models/`` if any, else the
-    trained RGB model with the lowest hole L1 in ``metrics/inpainting.json`` (or any trained
-    model), else the shipped prior, else ``(DEFAULT_SOURCE, None)``."""
-    import json
-
-    from srcurvann.inpaint.base import shipped_model
-
-    if (models / "curvunet" / "model.pt").is_file():
-        return "curvunet", models / "curvunet" / "model.pt"
-    trained = sorted(p.parent.name for p in models.glob("*/model.pt"))
-    if not trained:
-        ship = shipped_model("curvunet")
-        return ("curvunet", ship) if ship is not None else (DEFAULT_SOURCE, None)
-    if metrics.is_file():
-        res = json.loads(metrics.read_text()).get("methods", {})
-        scored = sorted((res[m]["l1_hole"], m) for m in trained if m in res)
-        if scored:
-            return scored[0][1], models / scored[0][1] / "model.pt"
-    return trained[0], models / trained[0] / "model.pt"
+def _print_row(row, verbose: bool) -> None:
+    if row["status"] != "ok":
+        print(f"repair: {row['reason']}", file=sys.stderr)
+        return
+    if verbose:
+        print(f"repair: image source {row['source']}", file=sys.stderr)
+    for note in row["notes"]:
+        print(f"repair: {row['file']}: {note}", file=sys.stderr)
+    print(f"repair: {row['file']} -> {row['output']}: {row['holes_found']} holes, "
+          f"{row['holes_deformed']} deformed with {row['source'].split(' ')[0]}, "
+          f"{row['holes_filled'] - row['holes_deformed']} with the coarse fill kept, "
+          f"{row['holes_skipped']} left open, {row['new_vertices']} new vertices, "
+          f"{row['seconds']:.2f} s", file=sys.stderr)
+    if verbose:
+        for h in row.get("holes", []):
+            if h["status"] == "skipped":
+                print(f"  skipped hole {h['hole']} ({h['edges']} edges): {h['reason']}",
+                      file=sys.stderr)
+        for w in row["warnings"]:
+            print(f"  warning: {w}", file=sys.stderr)
 
 
 def _repair(args) -> int:
-    import time
-
-    from srcurvann.core.config import ConfigError, load_params
-    from srcurvann.dataset.clean import Rejected, clean_for_repair
-    from srcurvann.mesh.io import MeshError, load_mesh, save_mesh
-    from srcurvann.repair.core import repair_mesh
-    from srcurvann.repair.run import make_source, repair_kwargs
+    from srcurvann.api import SUMMARY_COLUMNS, image_source, repair_file
+    from srcurvann.core.atomic import write_csv
+    from srcurvann.core.config import ConfigError
+    from srcurvann.core.executor import map_items
 
     try:
-        cfg = load_params(_params_path(args.params), args.overrides)
+        cfg = _config(args)
     except ConfigError as exc:
         print(f"repair: {exc}", file=sys.stderr)
         return 2
+    fmt = f".{args.format.lstrip('.').lower()}" if args.format else None
+    # one input file: -o is the output file; several inputs or a folder: -o is a folder
+    single = len(args.inputs) == 1 and not args.inputs[0].is_dir()
     try:
-        check_output(args.output, args.input)
-        V, F = load_mesh(args.input)
+        if fmt is not None and fmt not in REPAIR_OUTPUTS:
+            raise UsageError(f"--format {args.format}: use one of {', '.join(REPAIR_OUTPUTS)}")
+        for inp in args.inputs:
+            if not inp.exists():
+                raise UsageError(f"{inp}: no such file or folder")
+        if single:
+            check_output(args.output, args.inputs[0])
+            items = [(args.inputs[0], args.output)]
+        else:
+            from srcurvann.mesh.io import MESH_EXTENSIONS
+
+            folder = next((p for p in args.inputs if p.is_dir()), None)
+            if not args.output.is_dir() and \
+                    args.output.suffix.lower().lstrip(".") in MESH_EXTENSIONS:
+                what = f"{folder}: is a directory, not a mesh file; to repair the meshes in it" \
+                    if folder is not None else f"{len(args.inputs)} inputs: to repair them"
+                raise UsageError(f"{what}, give an output folder (-o OUTDIR), not "
+                                 f"{args.output}")
+            if args.output.exists() and not args.output.is_dir():
+                raise UsageError(f"{args.output}: is a file; with several inputs or a folder, "
+                                 f"-o names an output folder")
+            args.output.mkdir(parents=True, exist_ok=True)
+            _probe(args.output, "summary.csv")
+            items = batch_items(args.inputs, args.output, fmt)
+            inputs = {Path(s).resolve() for s, _ in items}
+            clash = [d for _, d in items if d.resolve() in inputs]
+            if clash:
+                raise UsageError(f"{clash[0]}: is an input file; write the repairs to another "
+                                 f"folder")
     except UsageError as exc:
         print(f"repair: {exc}", file=sys.stderr)
         return 2
-    except MeshError as exc:
-        print(f"repair: {exc}", file=sys.stderr)
-        return 2
-    # the cleaning `check` applies (weld, re-orient, split pinches); holes and several components
-    # are what repair handles; anything else is refused with check's reason
-    try:
-        c = clean_for_repair(V, F, **_cleaning(cfg))
-    except Rejected as exc:
-        print(f"repair: {args.input}: {exc}; only holes in a manifold, consistently oriented "
-              f"mesh can be repaired (see `srcurvann check`)", file=sys.stderr)
-        return 2
-    V, F = c.V, c.F
-    for note in c.notes:
-        print(f"repair: {args.input}: {note}", file=sys.stderr)
-    name, ck = args.inpainter, args.checkpoint
-    if name is None:
-        name, ck = best_inpainter(args.models, args.metrics)
-        print(f"repair: image source {name}" + (f" ({ck})" if ck else
-              f" (no trained model in {args.models}/)"), file=sys.stderr)
-    elif ck is None:               # a named network: the user's trained one, else the shipped one
-        from srcurvann.inpaint.base import model_file, shipped_model
-
-        if not model_file(args.models, name).is_file() and shipped_model(name) is not None:
-            ck = shipped_model(name)
-            print(f"repair: image source {name} (shipped weights {ck})", file=sys.stderr)
-    try:
-        source = make_source(name, cfg, checkpoint=ck, models=args.models)
+    opts = dict(inpainter=args.inpainter, checkpoint=args.checkpoint, deform=args.deform,
+                max_hole_edges=args.max_hole_edges, max_hole_diameter=args.max_hole_diameter,
+                keep_border=True if args.keep_border else None, models=args.models,
+                metrics=args.metrics)
+    try:                     # the image source once here: a bad name or checkpoint is exit 2
+        src = image_source(cfg, inpainter=args.inpainter, checkpoint=args.checkpoint,
+                           models=args.models, metrics=args.metrics)
+        desc = src[1]
     except Exception as exc:
-        print(f"repair: inpainter '{name}': {exc}", file=sys.stderr)
+        print(f"repair: inpainter '{args.inpainter or 'default'}': {exc}", file=sys.stderr)
         return 2
-    kw = repair_kwargs(cfg)
-    if args.deform:
-        kw["deform"] = args.deform
-    t0 = time.perf_counter()
-    try:
-        r = repair_mesh(V, F, source, **kw)
-    except (ValueError, RuntimeError) as exc:
-        print(f"repair: {args.input}: {exc}", file=sys.stderr)
-        return 1
-    try:
-        save_mesh(args.output, r.V, r.F)
-    except OSError as exc:
-        print(f"repair: {args.output}: cannot write: {exc.strerror or exc}", file=sys.stderr)
+    if single:
+        row = repair_file(items[0], cfg=cfg, progress=True, source=src, **opts)
+        _print_row(row, verbose=True)
+        return 0 if row["status"] == "ok" else (1 if row.get("error") == "repair" else 2)
+    print(f"repair: image source {desc}", file=sys.stderr)
+    res = map_items(repair_file, items, names=[str(s) for s, _ in items],
+                    workers=cfg.run.workers, scheduler=cfg.run.scheduler, desc="repair",
+                    params=str(args.params) if args.params else None,
+                    overrides=list(args.overrides), **opts)
+    rows = []
+    for (src, dst), r in zip(items, res):
+        row = r.value if r.ok else {"file": str(src), "output": str(dst), "status": "failed",
+                                    "reason": f"{src}: {r.error}", "notes": [], "warnings": []}
+        _print_row(row, verbose=False)
+        rows.append(row)
+    write_csv(args.output / "summary.csv", rows, SUMMARY_COLUMNS)
+    failed = sum(r["status"] != "ok" for r in rows)
+    print(f"repair: {len(rows) - failed} of {len(rows)} meshes repaired into {args.output}; "
+          f"summary in {args.output / 'summary.csv'}" + (f"; {failed} failed" if failed else ""),
+          file=sys.stderr)
+    return 1 if failed else 0
+
+
+def _curve(args) -> int:
+    """Learning curve of a run's snapshots on perforated meshes; optionally pick the best."""
+    import json
+    import shutil
+
+    from srcurvann.core.atomic import write_json
+    from srcurvann.core.config import package_params
+    from srcurvann.evaluate.ratios import format_table, learning_curve
+
+    cks = []
+    for p in args.checkpoints:
+        cks += sorted(p.glob("*.pt")) if p.is_dir() else [p]
+    if not cks:
+        print("curve: no checkpoints given", file=sys.stderr)
         return 2
-    deformed = sum(1 for h in r.holes if h.get("deformed"))
-    print(f"repair: {args.input} -> {args.output}: {len(r.holes)} holes, {deformed} deformed with "
-          f"{name} + {kw['deform']}, {len(r.V) - r.n_original} new vertices, "
-          f"{time.perf_counter() - t0:.2f} s", file=sys.stderr)
-    for w in r.warnings:
-        print(f"  warning: {w}", file=sys.stderr)
+    res = learning_curve(cks, args.data, arch=args.arch, mode=args.mode, modes=args.modes,
+                         params=args.params or package_params(), models=args.models,
+                         workers=args.workers, overrides=list(args.overrides))
+    t = res["table"]
+    for n, why in t["failed"].items():
+        print(f"curve: {n}: {why}", file=sys.stderr)
+    print(format_table(t))
+    print(f"\n{'checkpoint':>40} " + " ".join(f"{m + ' median/better/worst':>26}"
+                                             for m in args.modes))
+    for row in res["curve"]:
+        cells = " ".join(f"{row[m][0]:>12.3f} {row[m][1]:>5}/{len(t['names']):<3} {row[m][2]:>6.3f}"
+                         for m in args.modes)
+        print(f"{Path(row['checkpoint']).name:>40} {cells}")
+    print(f"best by the {args.mode} median: {res['best']}")
+    if args.json:
+        write_json(args.json, {"curve": res["curve"], "best": res["best"], "mode": args.mode,
+                               "names": t["names"], "rows": t["rows"],
+                               "per_mesh": t["per_mesh"], "data": str(args.data)})
+    if args.pick:
+        args.pick.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(res["best"], args.pick)
+        print(f"curve: copied {res['best']} to {args.pick}", file=sys.stderr)
     return 0
 
 
@@ -221,23 +323,54 @@ def main(argv=None) -> int:
     for name, stage in STAGES.items():
         cmd = "repair-benchmark" if name == "repair" else name
         add_stage_arguments(sub.add_parser(cmd, help=stage.help), name)
-    rp = sub.add_parser("repair", help="repair the holes of one mesh (OBJ/OFF/PLY/STL)")
-    rp.add_argument("input", type=Path)
-    rp.add_argument("-o", "--output", type=Path, required=True)
+    rp = sub.add_parser("repair", help="repair the holes of meshes (OBJ/OFF/PLY/STL/GLB in; "
+                                       "PLY/OBJ/OFF out)")
+    rp.add_argument("inputs", type=Path, nargs="+", metavar="INPUT",
+                    help="mesh files or folders (every mesh file under a folder)")
+    rp.add_argument("-o", "--output", type=Path, required=True,
+                    help="the output file for one input file, else an output folder")
+    rp.add_argument("--format", default=None, help="output format in a folder: ply, obj or off "
+                    "(default: the input's, PLY for STL/GLB)")
     rp.add_argument("--inpainter", default=None,
                     help="curvunet, lama, aot, comodgan, crfill, tfill, biharmonic, telea, ns, "
                          "identity (default: a trained model in --models, else the shipped "
                          "curvunet prior, else identity)")
     rp.add_argument("--checkpoint", type=Path, default=None, help="a model.pt for the inpainter")
     rp.add_argument("--deform", choices=["fairing", "paper"], default=None)
+    rp.add_argument("--max-hole-edges", type=int, default=None, metavar="N",
+                    help="leave holes with more than N boundary edges open")
+    rp.add_argument("--max-hole-diameter", type=float, default=None, metavar="D",
+                    help="leave holes wider than D times the bounding-box diagonal open")
+    rp.add_argument("--keep-border", action="store_true",
+                    help="leave the longest boundary loop (an open scan's border) open")
     rp.add_argument("--models", type=Path, default=Path("models"))
     rp.add_argument("--metrics", type=Path, default=Path("metrics/inpainting.json"))
-    rp.add_argument("--params", type=Path, default=Path("params.yaml"))
+    rp.add_argument("--params", type=Path, default=None,
+                    help="a params file (default: the package's defaults)")
     rp.add_argument("--set", dest="overrides", action="append", default=[], metavar="key=value")
+    ho = sub.add_parser("holes", help="list the holes of meshes (id, edges, diameter, area), "
+                                      "largest first")
+    ho.add_argument("files", nargs="+", type=Path)
+    ho.add_argument("--params", type=Path, default=None)
+    ho.add_argument("--set", dest="overrides", action="append", default=[], metavar="key=value")
     chk = sub.add_parser("check", help="say whether select would accept each mesh file, and why not")
     chk.add_argument("files", nargs="+", type=Path)
-    chk.add_argument("--params", type=Path, default=Path("params.yaml"))
+    chk.add_argument("--params", type=Path, default=None)
     chk.add_argument("--set", dest="overrides", action="append", default=[], metavar="key=value")
+    cv = sub.add_parser("curve", help="a training run's snapshots judged by repair quality "
+                                      "against Liepa on perforated meshes (a validation split)")
+    cv.add_argument("checkpoints", nargs="+", type=Path, help="model files or snapshot folders")
+    cv.add_argument("--data", type=Path, required=True,
+                    help="a folder with selected/ and perforated/ (e.g. train-real's val split)")
+    cv.add_argument("--arch", default="curvunet")
+    cv.add_argument("--mode", default="c2f", choices=["fine", "c2f"], help="the mode to pick by")
+    cv.add_argument("--modes", nargs="+", default=["fine", "c2f"], choices=["fine", "c2f"])
+    cv.add_argument("--workers", type=int, default=2)
+    cv.add_argument("--models", type=Path, default=Path("models"))
+    cv.add_argument("--json", type=Path, default=None)
+    cv.add_argument("--pick", type=Path, default=None, help="copy the best checkpoint here")
+    cv.add_argument("--params", type=Path, default=None)
+    cv.add_argument("--set", dest="overrides", action="append", default=[], metavar="key=value")
     tm = sub.add_parser("times", help="print the wall time of each stage's last run (timings/)")
     tm.add_argument("--since", type=float, default=None,
                     help="only runs started after this Unix time (e.g. the start of a dvc repro)")
@@ -250,6 +383,10 @@ def main(argv=None) -> int:
             return 0
         if args.command == "check":
             return _check(args)
+        if args.command == "holes":
+            return _holes(args)
+        if args.command == "curve":
+            return _curve(args)
         if args.command == "repair":
             return _repair(args)
         return run_stage("repair" if args.command == "repair-benchmark" else args.command, args)
@@ -257,7 +394,7 @@ def main(argv=None) -> int:
         print("srcurvann: interrupted", file=sys.stderr)
         return 130
     except Exception as exc:           # never a traceback: one line, naming the input
-        where = getattr(args, "input", None) or ""
+        where = " ".join(str(p) for p in getattr(args, "inputs", None) or [])
         print(f"srcurvann {args.command}: {where}{': ' if where else ''}internal error: "
               f"{type(exc).__name__}: {str(exc).strip().splitlines()[0] if str(exc).strip() else ''}"
               f" (please report this line)", file=sys.stderr)

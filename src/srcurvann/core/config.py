@@ -18,6 +18,17 @@ from omegaconf.errors import OmegaConfBaseException
 DEFAULT_PARAMS = Path("params.yaml")
 
 
+def package_params() -> Path:
+    """The params file the package's commands default to (``srcurvann repair``, ``check``,
+    ``holes`` and :func:`srcurvann.repair`): the copy of the repository's ``params.yaml`` that a
+    wheel carries (``srcurvann/params.yaml``, copied by ``setup.py`` at build time), else, in a
+    source checkout or an editable install, the repository's own. Never the working
+    directory's: a command run from any folder gets the same defaults."""
+    pkg = Path(__file__).resolve().parents[1]
+    bundled = pkg / "params.yaml"
+    return bundled if bundled.is_file() else pkg.parents[1] / "params.yaml"
+
+
 class ConfigError(ValueError):
     """A params file or override that does not fit the schema."""
 
@@ -127,6 +138,10 @@ class ArchSizeConfig:
     init_from: Optional[str] = None     # this architecture's checkpoint to fine-tune from
     lr: Optional[float] = None          # this architecture's generator learning rate (else train.lr)
     lr_d: Optional[float] = None        # and its discriminator's (else train.lr_d)
+    schedule: Optional[str] = None      # these four win over train.{schedule,lr_min,warmup,ema}
+    lr_min: Optional[float] = None
+    warmup: Optional[int] = None
+    ema: Optional[float] = None
 
 
 @dataclass
@@ -148,6 +163,11 @@ class TrainConfig:
     init_from: Optional[str] = MISSING
     resume: bool = MISSING
     amp: bool = MISSING
+    schedule: str = MISSING             # constant | cosine (decays to lr_min over the steps)
+    lr_min: float = MISSING
+    warmup: int = MISSING               # linear warm-up steps
+    ema: float = MISSING                # EMA decay of the generator's weights (0: off)
+    snapshot_every: int = MISSING       # write OUT/snapshots/step-N.pt every N steps (0: off)
     lama: ArchSizeConfig = field(default_factory=ArchSizeConfig)
     aot: ArchSizeConfig = field(default_factory=ArchSizeConfig)
     comodgan: ArchSizeConfig = field(default_factory=ArchSizeConfig)
@@ -161,6 +181,9 @@ class RoiPairsConfig:
     splits: List[str] = MISSING
     perforations: int = MISSING
     densities: List[Optional[float]] = MISSING
+    hole_sets: Optional[List[Dict[str, Any]]] = MISSING    # perforate overrides, cycled
+    resolutions: List[float] = MISSING                     # face-count ratios, cycled
+    max_faces: Optional[int] = MISSING                     # no variant above this
 
 
 @dataclass
@@ -210,6 +233,10 @@ class RepairConfig:
     coarse_density: Optional[float] = MISSING
     target: str = MISSING
     max_hole_fraction: float = MISSING
+    max_hole_edges: Optional[int] = MISSING
+    max_hole_diameter: Optional[float] = MISSING
+    keep_border: bool = MISSING
+    fill_time_limit_s: float = MISSING
     time_limit_s: float = MISSING
     completion_budget: float = MISSING
     sal: SALConfig = field(default_factory=SALConfig)

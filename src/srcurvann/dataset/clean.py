@@ -44,6 +44,8 @@ class Cleaned:
     F: np.ndarray
     genus: int
     notes: list = field(default_factory=list)
+    source: np.ndarray | None = None    # (n,) input vertex of every output vertex, so per-vertex
+    #                                     attributes (colors, normals) follow the cleaning
 
 
 def weld_vertices(V, F, tolerance: float):
@@ -51,7 +53,8 @@ def weld_vertices(V, F, tolerance: float):
 
     Returns
     -------
-    V2 : (k,3) float64, F2 : (m,3) int64
+    V2 : (k,3) float64, F2 : (m,3) int64, source : (k,) int64, the input vertex kept for each
+    output vertex (the first of each welded group)
     """
     if tolerance > 0:
         key = np.round(V / tolerance).astype(np.int64)
@@ -61,7 +64,7 @@ def weld_vertices(V, F, tolerance: float):
     order = np.argsort(first, kind="stable")          # unique groups in first-seen order
     rank = np.empty_like(order)
     rank[order] = np.arange(len(order))
-    return V[first[order]], rank[inv.reshape(-1)][F]
+    return V[first[order]], rank[inv.reshape(-1)][F], first[order]
 
 
 def defects(rep: topo.TopologyReport, F) -> list:
@@ -93,7 +96,8 @@ def repair_unambiguous(V, F, *, repair_winding: bool, merge_tolerance: float,
 
     Returns
     -------
-    V, F, notes (each repair made), rep (the topology report of the result)
+    V, F, notes (each repair made), rep (the topology report of the result), source (the input
+    vertex of every output vertex)
 
     Raises
     ------
@@ -110,11 +114,12 @@ def repair_unambiguous(V, F, *, repair_winding: bool, merge_tolerance: float,
     if not np.isfinite(diag) or diag <= 0:
         raise Rejected(["degenerate geometry: zero or non-finite bounding box"])
     n0 = len(V)
-    V, F, _ = topo.remove_unreferenced(V, F)
+    V, F, src = topo.remove_unreferenced(V, F)
     if len(V) < n0:
         notes.append(f"dropped {n0 - len(V)} unreferenced vertices")
     n1 = len(V)
-    V, F = weld_vertices(V, F, merge_tolerance * diag)
+    V, F, kept = weld_vertices(V, F, merge_tolerance * diag)
+    src = src[kept]
     if len(V) < n1:
         notes.append(f"welded {n1 - len(V)} duplicate vertices")
     collapsed = (F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 0] == F[:, 2])
@@ -123,14 +128,16 @@ def repair_unambiguous(V, F, *, repair_winding: bool, merge_tolerance: float,
         notes.append(f"dropped {int(collapsed.sum())} collapsed faces")
     if len(F) == 0:
         raise Rejected(["degenerate geometry: no faces left after welding"])
-    V, F, _ = topo.remove_unreferenced(V, F)
+    V, F, kept = topo.remove_unreferenced(V, F)
+    src = src[kept]
     tiny = topo.face_areas(V, F) < min_face_area * diag**2
     if tiny.any():
         raise Rejected([f"degenerate geometry: {int(tiny.sum())} zero-area faces"])
     rep = topo.topology_report(F, len(V))
     if rep.nonmanifold_vertices and not rep.nonmanifold_edges:
         k = rep.nonmanifold_vertices
-        V, F, _ = topo.split_nonmanifold_vertices(V, F)
+        V, F, kept = topo.split_nonmanifold_vertices(V, F)
+        src = src[kept]
         notes.append(f"split {k} non-manifold (pinched) vertices")
         rep = topo.topology_report(F, len(V))
     if rep.inconsistent_edges and repair_winding and not rep.nonmanifold_edges:
@@ -143,7 +150,7 @@ def repair_unambiguous(V, F, *, repair_winding: bool, merge_tolerance: float,
             F, rep = np.asarray(F2, dtype=np.int64), rep2
             if topo.signed_volume(V, F) < 0:       # BFS keeps an arbitrary seed's orientation
                 F = F[:, ::-1].copy()
-    return V, F, notes, rep
+    return V, F, notes, rep, src
 
 
 REPAIRABLE = ("open:", "several components")      # the defects srcurvann repair handles
@@ -153,14 +160,14 @@ def clean_for_repair(V, F, *, repair_winding: bool, merge_tolerance: float,
                      min_face_area: float) -> Cleaned:
     """The same cleaning as :func:`clean_mesh` for a mesh to repair: holes and several
     components are accepted, every other defect is a :class:`Rejected` with ``check``'s words."""
-    V, F, notes, rep = repair_unambiguous(V, F, repair_winding=repair_winding,
-                                          merge_tolerance=merge_tolerance,
-                                          min_face_area=min_face_area)
+    V, F, notes, rep, src = repair_unambiguous(V, F, repair_winding=repair_winding,
+                                               merge_tolerance=merge_tolerance,
+                                               min_face_area=min_face_area)
     why = [d for d in defects(rep, F) if not d.startswith(REPAIRABLE)]
     if why:
         raise Rejected(why, notes)
     genus = -1 if rep.genus is None else int(rep.genus)      # undefined for an open mesh
-    return Cleaned(V=V, F=np.ascontiguousarray(F), genus=genus, notes=notes)
+    return Cleaned(V=V, F=np.ascontiguousarray(F), genus=genus, notes=notes, source=src)
 
 
 def clean_mesh(V, F, *, min_faces: int, max_faces: int, keep_largest_component: bool,
@@ -195,9 +202,9 @@ def clean_mesh(V, F, *, min_faces: int, max_faces: int, keep_largest_component: 
     """
     if len(np.asarray(F)) > max_faces:
         raise Rejected([f"too many faces: {len(F)} > max_faces {max_faces}"])
-    V, F, notes, rep = repair_unambiguous(V, F, repair_winding=repair_winding,
-                                          merge_tolerance=merge_tolerance,
-                                          min_face_area=min_face_area)
+    V, F, notes, rep, _ = repair_unambiguous(V, F, repair_winding=repair_winding,
+                                             merge_tolerance=merge_tolerance,
+                                             min_face_area=min_face_area)
     if rep.components > 1 and keep_largest_component:
         _, label = topo.face_components(F, len(V))
         big = np.argmax(np.bincount(label))
@@ -214,18 +221,3 @@ def clean_mesh(V, F, *, min_faces: int, max_faces: int, keep_largest_component: 
         F = F[:, ::-1].copy()
         notes.append("flipped all faces to point outward")
     return Cleaned(V=V, F=np.ascontiguousarray(F), genus=int(rep.genus), notes=notes)
-
-
-def normalize(V):
-    """Center on the bounding-box center and scale the box diagonal to 1.
-
-    Returns
-    -------
-    Vn : (n,3) float64 array, ``(V - center) * scale``
-    center : (3,) float64 array
-    scale : float
-    """
-    lo, hi = V.min(0), V.max(0)
-    center = (lo + hi) / 2.0
-    scale = 1.0 / float(np.linalg.norm(hi - lo))
-    return (V - center) * scale, center, scale

@@ -7,7 +7,14 @@ fill inside, the loop ring masked too. This stage makes exactly that input and i
 
 1. every selected model of ``roi_pairs.splits`` (by model, from ``select``'s manifest, so the
    split is the pipeline's) is perforated ``roi_pairs.perforations`` times, each draw with its own
-   stream ``rng_for(seed, "roi_pairs", model, k)`` and the ``perforate`` params;
+   stream ``rng_for(seed, "roi_pairs", model, k)`` and the ``perforate`` params. Variety, as
+   scans have it: perforation ``k`` uses hole set ``hole_sets[k % S]`` and resolution
+   ``resolutions[(k // S) % R]`` of the model (:func:`srcurvann.mesh.resample.resample`:
+   decimated to that share of its faces, or Loop-subdivided for 4), so every resolution gets
+   every hole set (``n_holes``,
+   ``min_fraction``, ``max_fraction`` over the ``perforate`` params: the benchmark's 5 large
+   holes, or dozens of small ones of 8 to 40 boundary edges); a resolution that cannot be made
+   (the mesh would break, or exceed ``max_faces``) falls back to the model as it is;
 2. each perforation is Liepa-filled at every density of ``roi_pairs.densities`` (the coarse and
    the fine pass of the coarse-to-fine repair; ``null`` is CGAL's default, the fine pass);
 3. every hole whose region of interest the repair would deform is rendered by the repair's own
@@ -21,7 +28,7 @@ Shards (one per model, ``SPLIT-NAME.tar``, byte-reproducible like ``augment``'s)
 of the rendering and of the oracle, 16-bit gray, ``t = value / 65535``), ``KEY.mask.png`` (255 =
 to inpaint), ``KEY.valid.png`` (255 = inside the patch) and ``KEY.json`` (``model``, ``split``,
 ``perforation``, ``pass``, ``density``, ``hole``, ``mask_fraction``, ``transform``,
-``curv_scale``). ``stats.json`` has ``format: pairs`` and per split the models, samples and
+``curv_scale``, ``resolution``, ``hole_set``, ``edges``). ``stats.json`` has ``format: pairs`` and per split the models, samples and
 shards with their counts, the form :class:`srcurvann.data.ShardDataset` reads.
 """
 from __future__ import annotations
@@ -39,20 +46,27 @@ from srcurvann.core.atomic import staged_dir, write_bytes, write_json
 from srcurvann.core.executor import map_items
 from srcurvann.core.seeding import rng_for
 
-def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, repair: dict):
+def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, repair: dict,
+               hole_sets=None, resolutions=(1.0,), max_faces: int | None = None):
     """The pairs of one intact mesh ``(V, F)`` (module notes, steps 1 to 3).
 
     Parameters
     ----------
     perforate : keywords of :func:`srcurvann.dataset.perforate.perforate` (not ``rng``)
     repair : :func:`srcurvann.repair.run.repair_kwargs`, the settings the repair renders with
+    hole_sets : list of dicts, optional
+        Overrides of ``perforate`` per perforation (module notes); None: ``perforate`` alone.
+    resolutions : sequence of float
+        Face-count ratios of the model's variants, cycled over the perforations.
 
     Returns
     -------
-    list of ``(perforation, density, hole, input_t, target_t, mask, valid)``, plus the number of
-    perforations that failed.
+    list of ``(perforation, density, hole, input_t, target_t, mask, valid, info)`` (``info``:
+    resolution, hole set, boundary edges), plus the number of perforations that failed.
     """
-    from srcurvann.dataset.clean import normalize
+    from srcurvann.mesh.resample import ResampleError, resample
+
+    from srcurvann.mesh.normalize import normalize
     from srcurvann.dataset.perforate import PerforationError, perforate as perf
     from srcurvann.images.curvature import mean_curvature
     from srcurvann.repair.core import Oracle, hole_rois, roi_image
@@ -60,9 +74,21 @@ def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, repa
 
     img_kw = {k: repair[k] for k in ("image_size", "margin", "param", "transform", "scale")}
     out, failed = [], 0
+    sets = list(hole_sets) if hole_sets else [{}]
+    resolutions = list(resolutions) or [1.0]
+    variants = {}
+    V0, F0 = V, F
     for k in range(perforations):
+        hs = k % len(sets)
+        ratio = float(resolutions[(k // len(sets)) % len(resolutions)])
+        if ratio not in variants:
+            try:
+                variants[ratio] = resample(V0, F0, ratio, max_faces=max_faces)
+            except ResampleError:
+                variants[ratio] = (V0, F0)
+        V, F = variants[ratio]
         try:
-            p = perf(V, F, rng=rng_for(*rng, k), **perforate)
+            p = perf(V, F, rng=rng_for(*rng, k), **(perforate | dict(sets[hs])))
         except PerforationError:
             failed += 1
             continue
@@ -89,7 +115,9 @@ def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, repa
                     continue
                 if target is img.t or not img.mask.any():
                     continue
-                out.append((k, density, rec["hole"], img.t, target, img.mask, img.valid))
+                info = {"resolution": ratio if variants[ratio][0] is not V0 or ratio == 1 else 1.0,
+                        "hole_set": hs, "edges": rec["edges"]}
+                out.append((k, density, rec["hole"], img.t, target, img.mask, img.valid, info))
     return out, failed
 
 
@@ -109,7 +137,8 @@ def pairs_shard(samples) -> bytes:
     return buf.getvalue()
 
 
-def pairs_item(item, *, selected, out_dir, seed, perforations, densities, perforate, repair):
+def pairs_item(item, *, selected, out_dir, seed, perforations, densities, perforate, repair,
+               hole_sets=None, resolutions=(1.0,), max_faces=None):
     """One model's shard; returns ``(shard name, samples, failed perforations, seconds)``."""
     from srcurvann.mesh.io import load_mesh
 
@@ -117,13 +146,14 @@ def pairs_item(item, *, selected, out_dir, seed, perforations, densities, perfor
     t0 = time.perf_counter()
     V, F = load_mesh(Path(selected) / "meshes" / f"{name}.ply")
     pairs, failed = mesh_pairs(V, F, rng=(seed, "roi_pairs", name), perforations=perforations,
-                               densities=densities, perforate=perforate, repair=repair)
+                               densities=densities, perforate=perforate, repair=repair,
+                               hole_sets=hole_sets, resolutions=resolutions, max_faces=max_faces)
     samples = []
-    for k, density, hole, t_in, t_out, mask, valid in pairs:
+    for k, density, hole, t_in, t_out, mask, valid, info in pairs:
         pas = "fine" if density is None else "coarse"
         meta = {"model": name, "split": split, "perforation": k, "pass": pas, "density": density,
                 "hole": hole, "mask_fraction": round(float(mask.sum()) / max(int(valid.sum()), 1), 6),
-                "transform": repair["transform"], "curv_scale": float(repair["scale"])}
+                "transform": repair["transform"], "curv_scale": float(repair["scale"]), **info}
         samples.append((f"{name}_p{k}_{pas}_h{hole}", t_in, t_out, mask, valid, meta))
     shard = f"{split}-{name}.tar"
     if samples:
@@ -145,14 +175,18 @@ def roi_pairs_dataset(selected, out, *, seed: int, cfg, workers: int = 1, schedu
             if r["accepted"] and r["split"] in set(rp.splits)]
     items = [(r["name"], r["split"]) for r in rows]
     densities = [None if d is None else float(d) for d in rp.densities]
+    hole_sets = [dict(h) for h in to_kwargs(rp)["hole_sets"] or []] or None
+    resolutions = [float(r) for r in rp.resolutions]
     stats = {"format": "pairs", "seed": seed, "perforations": rp.perforations,
-             "densities": densities, "splits": {}}
+             "densities": densities, "hole_sets": hole_sets, "resolutions": resolutions,
+             "splits": {}}
     t0 = time.perf_counter()
     with staged_dir(out) as stage:
         res = map_items(pairs_item, items, names=[n for n, _ in items], workers=workers,
                         scheduler=scheduler, desc="roi_pairs", selected=str(selected),
                         out_dir=str(stage), seed=seed, perforations=rp.perforations,
-                        densities=densities, perforate=perf, repair=repair_kwargs(cfg))
+                        densities=densities, perforate=perf, repair=repair_kwargs(cfg),
+                        hole_sets=hole_sets, resolutions=resolutions, max_faces=rp.max_faces)
         for (name, split), r in zip(items, res):
             s = stats["splits"].setdefault(split, {"models": 0, "model_names": [], "samples": 0,
                                                    "failed_perforations": 0, "shards": {}})

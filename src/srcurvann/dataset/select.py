@@ -17,7 +17,8 @@ import numpy as np
 
 from srcurvann.core.atomic import csv_text, staged_dir, write_text
 from srcurvann.core.executor import map_items
-from srcurvann.dataset.clean import Rejected, clean_mesh, normalize
+from srcurvann.dataset.clean import Rejected, clean_mesh
+from srcurvann.mesh.normalize import normalize
 from srcurvann.dataset.split import assign_splits
 from srcurvann.mesh.io import MeshError, load_mesh, save_ply
 from srcurvann.viz import save_png

@@ -1,3 +1,4 @@
 """Image inpainters behind one interface (:mod:`srcurvann.inpaint.base`): learned networks
 (:mod:`.nets`) and classical methods (:mod:`.classical`), selected by name."""
-from srcurvann.inpaint.base import Inpainter, available, get_inpainter  # noqa: F401
+from srcurvann.inpaint.base import Inpainter  # noqa: F401
+from srcurvann.inpaint.factory import available, get_inpainter  # noqa: F401

@@ -15,7 +15,8 @@ the scalar networks) also complete ``t`` images directly, without the 8-bit colo
 
 Names: ``lama``, ``aot`` (and any other architecture in :mod:`srcurvann.inpaint.nets`) load a
 generator checkpoint; ``biharmonic``, ``telea``, ``ns`` are classical and need none;
-``identity`` returns its input (the neutral source of a repair).
+``identity`` returns its input (the neutral source of a repair). The factory that picks one by
+name, :func:`srcurvann.inpaint.factory.get_inpainter`, sits above both implementations.
 """
 from __future__ import annotations
 
@@ -76,40 +77,6 @@ class Inpainter:
 
     def _fill(self, images, hole, valid):  # pragma: no cover - interface
         raise NotImplementedError
-
-
-def available():
-    """Every method name ``get_inpainter`` knows."""
-    from srcurvann.inpaint.nets import ARCHS
-
-    return tuple(ARCHS) + CLASSICAL
-
-
-def get_inpainter(name: str, *, checkpoint=None, device=None) -> Inpainter:
-    """The inpainter called ``name``.
-
-    Parameters
-    ----------
-    name : str
-        One of :func:`available`.
-    checkpoint : path-like, optional
-        For learned methods: a ``model.pt`` written by the train stage (default
-        :func:`model_file` of ``models``).
-    device : str, optional
-        ``cuda``/``cpu``; default: CUDA when available.
-    """
-    if name in CLASSICAL:
-        from srcurvann.inpaint.classical import ClassicalInpainter
-
-        return ClassicalInpainter(name)
-    from srcurvann.inpaint.nets import ARCHS
-
-    if name not in ARCHS:
-        raise ValueError(f"unknown inpainter '{name}' (expected one of {available()})")
-    from srcurvann.inpaint.learned import LearnedInpainter
-
-    path = Path(checkpoint) if checkpoint is not None else model_file("models", name)
-    return LearnedInpainter.load(path, expect_arch=name, device=device)
 
 
 def model_file(models, name: str) -> Path:

@@ -22,7 +22,9 @@ class LearnedInpainter(Inpainter):
 
     @classmethod
     def load(cls, path, *, expect_arch: str | None = None, device=None):
-        """Load ``model.pt`` (from the train stage) with ``weights_only=True`` and strict keys."""
+        """Load ``model.pt`` (from the train stage) with ``weights_only=True`` and strict keys;
+        an ensemble file (:func:`srcurvann.inpaint.ensemble.pack`) gives an
+        :class:`~srcurvann.inpaint.ensemble.Ensemble` of its members."""
         from srcurvann.inpaint.nets import build
         from srcurvann.inpaint.train import CheckpointError, load_state
 
@@ -39,10 +41,17 @@ class LearnedInpainter(Inpainter):
                                   f"state_dict)")
         if expect_arch is not None and ck["arch"] != expect_arch:
             raise CheckpointError(f"{path}: holds a '{ck['arch']}' model, '{expect_arch}' requested")
-        G, _, _, _ = build(ck["arch"], ck.get("generator"))
-        load_state(G, ck["state_dict"], path, "generator")
         dev = torch.device(device or ("cuda" if torch.cuda.is_available() else "cpu"))
-        return cls(ck["arch"], G.to(dev), dev)
+        members = []
+        for i, state in enumerate(ck.get("members") or [ck["state_dict"]]):
+            G, _, _, _ = build(ck["arch"], ck.get("generator"))
+            load_state(G, state, path, "generator" if "members" not in ck else f"member {i}")
+            members.append(cls(ck["arch"], G.to(dev), dev))
+        if "members" not in ck:
+            return members[0]
+        from srcurvann.inpaint.ensemble import Ensemble       # an ensemble file (ensemble.pack)
+
+        return Ensemble(members, gate=ck.get("gate"))
 
     @torch.no_grad()
     def _run(self, x, hole, valid):

@@ -18,9 +18,19 @@ Devices: CUDA with AMP (float16 autocast and a GradScaler) when available, CPU o
 ``torchrun`` (``WORLD_SIZE`` > 1) the models are wrapped in DDP (NCCL on CUDA, gloo on CPU), each
 rank reads its own part of the stream, rank 0 writes checkpoints and logs.
 
-Checkpoints (``OUT/checkpoint.pt``, atomic): both networks, both optimizers, the scaler, the step,
-the data position (epoch, batch in epoch) and the RNG states, with a fingerprint of the training
-config. ``resume`` continues from it when the fingerprint matches (a changed config starts over,
+Schedule and averaging: ``schedule: cosine`` decays both learning rates from their values to
+``lr_min`` (times the ratio of the two) over ``steps``, after ``warmup`` linear steps; it is a
+function of the step, so a resumed run follows the same curve. ``ema`` > 0 keeps an exponential
+moving average of the generator's weights (decay ``min(ema, (1 + t) / (10 + t))``, the usual
+warm-up), which validation, snapshots and ``model.pt`` use: the averaged weights are what is
+evaluated and shipped. ``snapshot_every`` writes ``OUT/snapshots/step-NNNNNN.pt`` model files
+along the run, for a learning curve and for choosing a checkpoint on a validation split
+(:mod:`srcurvann.evaluate.ratios`). Per architecture, ``train.ARCH.{schedule, lr_min, warmup,
+ema}`` win over the section's values.
+
+Checkpoints (``OUT/checkpoint.pt``, atomic): both networks, both optimizers, the scaler, the
+EMA, the step, the data position (epoch, batch in epoch) and the RNG states, with a fingerprint of
+the training config. ``resume`` continues from it when the fingerprint matches (a changed config starts over,
 saying so); the data stream is fast-forwarded to the saved position, so a resumed run reproduces an
 uninterrupted one. ``init_from`` loads generator (and, when present, discriminator) weights with
 strict keys before step 0: fine-tuning from a user's checkpoint. The model file
@@ -88,6 +98,49 @@ def load_state(module, state: dict, path, what: str) -> None:
 
 def _unwrap(m):
     return m.module if hasattr(m, "module") else m
+
+
+SCHEDULES = ("constant", "cosine")
+
+
+def lr_factor(step: int, *, steps: int, schedule: str, warmup: int, floor: float) -> float:
+    """The learning rate at optimizer step ``step`` (0-based) over its initial value:
+    ``constant`` 1, ``cosine`` half a cosine from 1 to ``floor`` over ``steps``, both after a
+    linear warm-up of ``warmup`` steps."""
+    import math
+
+    if schedule not in SCHEDULES:
+        raise ValueError(f"unknown train.schedule '{schedule}' (expected one of {SCHEDULES})")
+    if warmup and step < warmup:
+        return (step + 1) / warmup
+    if schedule == "constant":
+        return 1.0
+    span = max(steps - warmup, 1)
+    x = min(max(step - warmup, 0) / span, 1.0)
+    return floor + (1.0 - floor) * 0.5 * (1.0 + math.cos(math.pi * x))
+
+
+class EMA:
+    """Exponential moving average of a module's floating-point parameters and buffers."""
+
+    def __init__(self, module, decay: float):
+        self.decay = float(decay)
+        self.shadow = {k: v.detach().clone() for k, v in module.state_dict().items()}
+
+    @torch.no_grad()
+    def update(self, module, step: int) -> None:
+        d = min(self.decay, (1.0 + step) / (10.0 + step))
+        for k, v in module.state_dict().items():
+            if v.dtype.is_floating_point:
+                self.shadow[k].mul_(d).add_(v.detach(), alpha=1.0 - d)
+            else:
+                self.shadow[k].copy_(v)
+
+    def state_dict(self) -> dict:
+        return {k: v.clone() for k, v in self.shadow.items()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.shadow = {k: v.clone() for k, v in state.items()}
 
 
 def _dist():
@@ -313,7 +366,11 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         D = torch.nn.Module()
     D.to(dev)
     use_amp = bool(cfg["amp"]) and dev.type == "cuda"
-    lr, lr_d = (sizes.get(k) if sizes.get(k) is not None else cfg[k] for k in ("lr", "lr_d"))
+    lr, lr_d, schedule, lr_min, warmup, ema_decay = (
+        sizes.get(k) if sizes.get(k) is not None else cfg.get(k, default) for k, default in
+        (("lr", None), ("lr_d", None), ("schedule", "constant"), ("lr_min", 0.0),
+         ("warmup", 0), ("ema", 0.0)))
+    lr_factor(0, steps=cfg["steps"], schedule=schedule, warmup=warmup, floor=0.0)  # checks the name
     optG = torch.optim.Adam(G.parameters(), lr=lr, betas=tuple(cfg["betas"]))
     optD = torch.optim.Adam(list(D.parameters()) or [torch.zeros(1, requires_grad=True)],
                             lr=lr_d, betas=tuple(cfg["betas"]))
@@ -327,6 +384,7 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     fp = fingerprint(cfg | {"arch": arch, "seed": seed, "gkw": gkw})
     ckpt_path = out / "checkpoint.pt"
     step, epoch, index = 0, 0, 0
+    ema = None
     if cfg["resume"] and ckpt_path.is_file():
         ck = torch.load(ckpt_path, map_location=dev, weights_only=True)
         if ck.get("fingerprint") != fp:
@@ -340,6 +398,9 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
             optD.load_state_dict(ck["optD"])
             scaler.load_state_dict(ck["scaler"])
             step, epoch, index = ck["step"], ck["epoch"], ck["index"]
+            if ck.get("ema") is not None:
+                ema = EMA(G, ema_decay)
+                ema.load_state_dict(ck["ema"])
             _set_rng_state(ck["rng"])
             if rank == 0:
                 print(f"train {arch}: resumed from {ckpt_path} at step {step}", file=sys.stderr)
@@ -357,6 +418,9 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
             load_state(G, ck, src, "generator")
         if rank == 0:
             print(f"train {arch}: initialized from {src}", file=sys.stderr)
+    if ema_decay and ema is None:
+        ema = EMA(G, ema_decay)                      # from the initial (or init_from) weights
+    floor = lr_min / lr if lr else 0.0
     if distributed:
         from torch.nn.parallel import DistributedDataParallel as DDP
 
@@ -378,21 +442,35 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     G.train()
     D.train()
     t0, seen, summary = time.perf_counter(), 0, {}
+    def averaged():
+        """The generator validation, snapshots and model.pt use: the EMA when there is one."""
+        if ema is None:
+            return _unwrap(G)
+        avg = build(arch, sizes.get("generator"), sizes.get("discriminator"))[0].to(dev)
+        avg.load_state_dict(ema.shadow)
+        return avg
+
     while step < cfg["steps"]:
         b = next(batches)
         img, inp, mask, valid = (b[k].to(dev, non_blocking=True)
                                  for k in ("image", "input", "mask", "valid"))
+        f = lr_factor(step, steps=cfg["steps"], schedule=schedule, warmup=warmup, floor=floor)
+        for opt, base in ((optG, lr), (optD, lr_d)):
+            for group in opt.param_groups:
+                group["lr"] = base * f
         losses = train_step(G, D, scheme, img, mask, valid, optG=optG, optD=optD, scaler=scaler,
                             weights=w, amp=use_amp, perceptual=perceptual, step=step,
                             r1_every=r1_every, inp=inp, encoding=encoding)
+        if ema is not None:
+            ema.update(_unwrap(G), step)
         step += 1
         seen += img.shape[0] * world
-        summary = {"step": step, **losses}
+        summary = {"step": step, **losses, "lr": lr * f}
         if live is not None and (step % cfg["log_every"] == 0 or step == cfg["steps"]):
-            for k in ("g_loss", "d_loss", "l1", "adv"):
+            for k in ("g_loss", "d_loss", "l1", "adv", "lr"):
                 live.log_metric(f"train/{k}", summary[k])
         if cfg["eval_every"] and (step % cfg["eval_every"] == 0 or step == cfg["steps"]):
-            val = evaluate_l1(_unwrap(G), shards, dev, batches=cfg["eval_batches"],
+            val = evaluate_l1(averaged(), shards, dev, batches=cfg["eval_batches"],
                               batch_size=cfg["batch_size"], live=live, step=step,
                               encoding=encoding)
             summary["val_l1_hole"] = val
@@ -401,12 +479,17 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
             G.train()
         if live is not None and (step % cfg["log_every"] == 0 or step == cfg["steps"]):
             live.next_step()
+        snap = cfg.get("snapshot_every") or 0
+        if rank == 0 and snap and step % snap == 0:
+            _save(out / "snapshots" / f"step-{step:06d}.pt",
+                  {"arch": arch, "generator": gkw, "state_dict": averaged().state_dict(),
+                   "discriminator": dkw, "D": _unwrap(D).state_dict(), "step": step})
         if rank == 0 and (step % cfg["ckpt_every"] == 0 or step == cfg["steps"] or step == stop_after):
             _save(ckpt_path, {"G": _unwrap(G).state_dict(), "D": _unwrap(D).state_dict(),
                               "optG": optG.state_dict(), "optD": optD.state_dict(),
                               "scaler": scaler.state_dict(), "step": step, "epoch": batches.epoch,
                               "index": batches.index, "rng": _rng_state(), "fingerprint": fp,
-                              "arch": arch})
+                              "arch": arch, "ema": ema.state_dict() if ema is not None else None})
         if stop_after is not None and step >= stop_after:
             break
     elapsed = time.perf_counter() - t0
@@ -428,7 +511,7 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         speed = {"images_per_s": seen / max(elapsed, 1e-9), "seconds": elapsed, "device": str(dev),
                  "world": world, "images": seen}
     if rank == 0 and (stop_after is None or step >= cfg["steps"]):
-        _save(out / "model.pt", {"arch": arch, "generator": gkw, "state_dict": _unwrap(G).state_dict(),
+        _save(out / "model.pt", {"arch": arch, "generator": gkw, "state_dict": averaged().state_dict(),
                                  "discriminator": dkw, "D": _unwrap(D).state_dict(), "step": step})
         if not finished_before:
             write_json(out / "summary.json", {k: (round(v, 6) if isinstance(v, float) else v)

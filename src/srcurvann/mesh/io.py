@@ -10,6 +10,7 @@ refuses them (they would move the original vertices).
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -58,7 +59,7 @@ def _read_off_binary(path: Path, data: bytes):
                 rec = rec.reshape(int(nf), stride // 4)
                 if not np.all(rec[:, 0] == 3):
                     raise MeshError(path, "binary OFF with non-triangle faces is not supported")
-                return V.astype(np.float64), rec[:, 1:4].astype(np.int64)
+                return V.astype(np.float64), rec[:, 1:4].astype(np.int64), {}, []
     raise MeshError(path, "binary OFF whose sizes do not match the file length (truncated?)")
 
 
@@ -81,17 +82,30 @@ def _read_off(path: Path):
         rest = [head] + rest
     if not rest:
         raise MeshError(path, "OFF file without counts")
+    attrs = {}
     try:
         nv, nf = (int(x) for x in rest[0].split()[:2])
-        V = np.array([ln.split()[:3] for ln in rest[1:1 + nv]], dtype=np.float64).reshape(-1, 3)
+        rows = [ln.split() for ln in rest[1:1 + nv]]
+        V = np.array([r[:3] for r in rows], dtype=np.float64).reshape(-1, 3)
         polys = [[int(x) for x in ln.split()[1:1 + int(ln.split()[0])]]
                  for ln in rest[1 + nv:1 + nv + nf]]
+        kind = head.upper()
+        col = 3
+        if "N" in kind and rows and all(len(r) >= 6 for r in rows):
+            attrs["normal"] = np.array([r[3:6] for r in rows], dtype=np.float64)
+            col = 6
+        if "C" in kind and rows and all(len(r) >= col + 3 for r in rows):
+            width = min(len(r) for r in rows) - col
+            c = np.array([r[col:col + min(width, 4)] for r in rows], dtype=np.float64)
+            if c.size and c.max() <= 1.0 and any("." in x for x in rows[0][col:]):
+                c = c * 255.0                          # float colors in [0, 1]
+            attrs["color"] = np.clip(np.rint(c), 0, 255).astype(np.uint8)
     except (ValueError, IndexError) as exc:
         raise MeshError(path, f"malformed OFF: {exc}") from exc
     if len(V) != nv or len(polys) != nf:
         raise MeshError(path, f"OFF declares {nv} vertices and {nf} faces but holds "
                               f"{len(V)} and {len(polys)} (truncated?)")
-    return V, _triangulate(polys)
+    return V, _triangulate(polys), attrs, []
 
 
 def _read_trimesh(path: Path):
@@ -106,11 +120,69 @@ def _read_trimesh(path: Path):
         raise MeshError(path, f"unreadable: {type(exc).__name__}: {msg}") from exc
     if not isinstance(mesh, trimesh.Trimesh):
         raise MeshError(path, "no triangle geometry in file (point cloud or empty scene)")
-    return np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)
+    V, F = np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)
+    attrs, notes = _trimesh_attributes(mesh, len(V))
+    return V, F, attrs, notes
+
+
+_PLY_COLOR = (("red", "green", "blue", "alpha"), ("r", "g", "b", "a"),
+              ("diffuse_red", "diffuse_green", "diffuse_blue", "diffuse_alpha"))
+
+
+def _trimesh_attributes(mesh, n: int):
+    """Per-vertex attributes trimesh read (PLY properties, vertex colors) and notes on what is
+    not carried (textures, face colors)."""
+    attrs, notes = {}, []
+    raw = (mesh.metadata or {}).get("_ply_raw", {}).get("vertex", {}).get("data")
+    if raw is not None and getattr(raw, "dtype", None) is not None and raw.dtype.names \
+            and len(raw) == n:
+        names = list(raw.dtype.names)
+        used = {"x", "y", "z"}
+        if {"nx", "ny", "nz"} <= set(names):
+            attrs["normal"] = np.stack([raw[k] for k in ("nx", "ny", "nz")], 1)
+            used |= {"nx", "ny", "nz"}
+        for group in _PLY_COLOR:
+            have = [k for k in group if k in names]
+            if len(have) >= 3 and have[:3] == list(group[:3]):
+                attrs["color"] = np.stack([raw[k] for k in have], 1)
+                used |= set(have)
+                break
+        for k in names:
+            if k not in used and raw[k].ndim == 1:
+                attrs[k] = np.asarray(raw[k])
+    else:
+        visual = getattr(mesh, "visual", None)
+        kind = getattr(visual, "kind", None)
+        if kind == "vertex":
+            attrs["color"] = np.asarray(visual.vertex_colors, dtype=np.uint8)
+        elif kind == "face":
+            notes.append("face colors are not carried over (only per-vertex attributes are)")
+    visual = getattr(mesh, "visual", None)
+    if getattr(visual, "kind", None) == "texture":
+        notes.append("texture coordinates and materials are not read: the repair writes the "
+                     "geometry (and any per-vertex colors), not the texture")
+    return attrs, notes
+
+
+@dataclass
+class MeshData:
+    """A mesh file's geometry and its per-vertex attributes.
+
+    ``attributes`` maps a name to an ``(n,)`` or ``(n,k)`` array with the file's dtype:
+    ``color`` ((n,3) or (n,4), usually uint8: PLY red/green/blue/alpha, OBJ ``v x y z r g b``,
+    COFF), ``normal`` ((n,3): PLY nx/ny/nz, NOFF) and any other PLY vertex property by its name
+    (``quality``, ``confidence``, ...). ``notes`` says what the file holds that is not read
+    (textures, face colors)."""
+
+    V: np.ndarray
+    F: np.ndarray
+    attributes: dict = field(default_factory=dict)
+    notes: list = field(default_factory=list)
 
 
 def load_mesh(path):
-    """Read a mesh file into arrays.
+    """Read a mesh file into arrays (geometry only; :func:`load_mesh_data` also reads the
+    per-vertex attributes).
 
     Parameters
     ----------
@@ -129,6 +201,13 @@ def load_mesh(path):
         When the file is missing, empty, unreadable, or holds no faces, or face indices point
         outside the vertex list.
     """
+    d = load_mesh_data(path)
+    return d.V, d.F
+
+
+def load_mesh_data(path) -> MeshData:
+    """Read a mesh file with its per-vertex attributes (:class:`MeshData`); the same checks
+    and errors as :func:`load_mesh`."""
     path = Path(path)
     if path.is_dir():
         raise MeshError(path, "is a directory, not a mesh file")
@@ -140,7 +219,7 @@ def load_mesh(path):
     if ext not in MESH_EXTENSIONS:
         raise MeshError(path, f"unsupported extension '.{ext}'")
     try:
-        V, F = _read_off(path) if ext == "off" else _read_trimesh(path)
+        V, F, attrs, notes = _read_off(path) if ext == "off" else _read_trimesh(path)
     except OSError as exc:
         raise MeshError(path, f"cannot read: {exc.strerror or exc}") from exc
     V = np.ascontiguousarray(V, dtype=np.float64).reshape(-1, 3)
@@ -149,31 +228,81 @@ def load_mesh(path):
         raise MeshError(path, "no faces")
     if F.min() < 0 or F.max() >= len(V):
         raise MeshError(path, "face indices outside the vertex list")
-    return V, F
+    attrs = {k: np.ascontiguousarray(a) for k, a in attrs.items() if len(a) == len(V)}
+    return MeshData(V, F, attrs, list(notes))
 
 
-def ply_bytes(V, F) -> bytes:
-    """Binary little-endian PLY with float64 vertices and int32 triangle lists."""
+_PLY_TYPES = {"u1": "uchar", "i1": "char", "u2": "ushort", "i2": "short", "u4": "uint",
+              "i4": "int", "f4": "float", "f8": "double"}
+
+
+def _ply_columns(attributes: dict, n: int):
+    """``[(property name, little-endian dtype, (n,) values)]`` of the attributes, in order:
+    ``normal`` as nx/ny/nz, ``color`` as red/green/blue[/alpha], vectors as NAME_0.., others as
+    stored (int64 and bool narrowed to int32 and uchar, other types to double)."""
+    cols = []
+    for name, a in (attributes or {}).items():
+        a = np.asarray(a)
+        if len(a) != n:
+            raise ValueError(f"attribute '{name}' has {len(a)} rows for {n} vertices")
+        a2 = a.reshape(n, -1)
+        if name == "normal":
+            names = ["nx", "ny", "nz"][: a2.shape[1]]
+        elif name == "color":
+            names = ["red", "green", "blue", "alpha"][: a2.shape[1]]
+        elif a.ndim == 1:
+            names = [name]
+        else:
+            names = [f"{name}_{j}" for j in range(a2.shape[1])]
+        if a2.dtype == np.bool_:
+            a2 = a2.astype(np.uint8)
+        elif a2.dtype.kind in "iu" and a2.dtype.itemsize == 8:
+            a2 = a2.astype(np.int32) if np.abs(a2).max(initial=0) < 2 ** 31 else \
+                a2.astype(np.float64)
+        key = a2.dtype.str.lstrip("<>|=")
+        if key not in _PLY_TYPES:
+            a2, key = a2.astype(np.float64), "f8"
+        for j, nm in enumerate(names):
+            cols.append((nm, "<" + key, a2[:, j]))
+    return cols
+
+
+def ply_bytes(V, F, attributes=None) -> bytes:
+    """Binary little-endian PLY with float64 vertices, the per-vertex ``attributes``
+    (:class:`MeshData`) as further vertex properties, and int32 triangle lists."""
     V = np.ascontiguousarray(V, dtype="<f8").reshape(-1, 3)
     F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
+    cols = _ply_columns(attributes, len(V))
+    props = "".join(f"property {_PLY_TYPES[dt[1:]]} {nm}\n" for nm, dt, _ in cols)
     header = (
         "ply\nformat binary_little_endian 1.0\n"
         f"element vertex {len(V)}\nproperty double x\nproperty double y\nproperty double z\n"
-        f"element face {len(F)}\nproperty list uchar int vertex_indices\nend_header\n"
+        f"{props}element face {len(F)}\nproperty list uchar int vertex_indices\nend_header\n"
     ).encode("ascii")
+    if cols:
+        verts = np.zeros(len(V), dtype=[("x", "<f8"), ("y", "<f8"), ("z", "<f8")]
+                         + [(nm, dt) for nm, dt, _ in cols])
+        verts["x"], verts["y"], verts["z"] = V[:, 0], V[:, 1], V[:, 2]
+        for nm, _, col in cols:
+            verts[nm] = col
+        vbytes = verts.tobytes()
+    else:
+        vbytes = V.tobytes()
     faces = np.zeros(len(F), dtype=[("n", "u1"), ("idx", "<i4", (3,))])
     faces["n"] = 3
     faces["idx"] = F
-    return header + V.tobytes() + faces.tobytes()
+    return header + vbytes + faces.tobytes()
 
 
-def save_ply(path, V, F) -> None:
-    """Write ``(V, F)`` to ``path`` as binary PLY, atomically."""
-    write_bytes(path, ply_bytes(V, F))
+def save_ply(path, V, F, attributes=None) -> None:
+    """Write ``(V, F)`` (and per-vertex ``attributes``) to ``path`` as binary PLY, atomically."""
+    write_bytes(path, ply_bytes(V, F, attributes))
 
 
-def text_bytes(V, F, fmt: str) -> bytes:
-    """OBJ or OFF text with round-trip (17 significant digit) coordinates."""
+def text_bytes(V, F, fmt: str, color=None) -> bytes:
+    """OBJ or OFF text with round-trip (17 significant digit) coordinates; ``color`` ((n,3|4)
+    uint8) becomes OBJ's ``v x y z r g b`` (floats in [0, 1], which read back to the same
+    bytes) or a COFF file (``x y z r g b a``, integers)."""
     import io
 
     V = np.asarray(V, dtype=np.float64).reshape(-1, 3)
@@ -181,29 +310,53 @@ def text_bytes(V, F, fmt: str) -> bytes:
     buf = io.StringIO()
     if fmt == "obj":
         buf.write("# srcurvann\n")
-        np.savetxt(buf, V, fmt="v %.17g %.17g %.17g")
+        if color is not None:
+            np.savetxt(buf, np.c_[V, np.asarray(color, np.float64)[:, :3] / 255.0],
+                       fmt="v %.17g %.17g %.17g %.17g %.17g %.17g")
+        else:
+            np.savetxt(buf, V, fmt="v %.17g %.17g %.17g")
         np.savetxt(buf, F + 1, fmt="f %d %d %d")
     else:
-        buf.write(f"OFF\n{len(V)} {len(F)} 0\n")
-        np.savetxt(buf, V, fmt="%.17g %.17g %.17g")
+        if color is not None:
+            c = np.asarray(color, np.int64)
+            c = np.c_[c[:, :3], c[:, 3] if c.shape[1] > 3 else np.full(len(c), 255)]
+            buf.write(f"COFF\n{len(V)} {len(F)} 0\n")
+            for row, ci in zip(V.tolist(), c.tolist()):
+                buf.write("%.17g %.17g %.17g %d %d %d %d\n" % (*row, *ci))
+        else:
+            buf.write(f"OFF\n{len(V)} {len(F)} 0\n")
+            np.savetxt(buf, V, fmt="%.17g %.17g %.17g")
         np.savetxt(buf, np.c_[np.full(len(F), 3), F], fmt="%d %d %d %d")
     return buf.getvalue().encode("ascii")
 
 
-def save_mesh(path, V, F) -> None:
+def save_mesh(path, V, F, attributes=None) -> list:
     """Write ``(V, F)`` in the format of ``path``'s extension, atomically.
 
-    PLY uses :func:`ply_bytes`, OBJ and OFF :func:`text_bytes` (all exact); other formats go
-    through trimesh (STL, GLB: float32).
+    PLY uses :func:`ply_bytes` (every attribute), OBJ and OFF :func:`text_bytes` (vertex
+    colors only; all coordinates exact); other formats go through trimesh (STL, GLB: float32,
+    no attributes).
+
+    Returns
+    -------
+    notes : list of str, the attributes the format could not hold.
     """
     path = Path(path)
-    if path.suffix.lower() == ".ply":
-        save_ply(path, V, F)
-        return
-    if path.suffix.lower() in (".obj", ".off"):
-        write_bytes(path, text_bytes(V, F, path.suffix.lower()[1:]))
-        return
+    ext = path.suffix.lower()
+    attributes = dict(attributes or {})
+    if ext == ".ply":
+        save_ply(path, V, F, attributes)
+        return []
+    color = attributes.pop("color", None) if ext in (".obj", ".off") else None
+    dropped = sorted(attributes) + (["alpha"] if ext == ".obj" and color is not None
+                                    and np.asarray(color).shape[1] > 3 else [])
+    notes = [f"{path.suffix} keeps no per-vertex {', '.join(dropped)}: write PLY to keep them"] \
+        if dropped else []
+    if ext in (".obj", ".off"):
+        write_bytes(path, text_bytes(V, F, ext[1:], color=color))
+        return notes
     import trimesh
 
-    data = trimesh.Trimesh(V, F, process=False).export(file_type=path.suffix.lower().lstrip("."))
+    data = trimesh.Trimesh(V, F, process=False).export(file_type=ext.lstrip("."))
     write_bytes(path, data if isinstance(data, bytes) else data.encode("utf-8"))
+    return notes

@@ -37,8 +37,17 @@ def unique_edges(F):
     count : (k,) int64 array, how many half-edges use each edge.
     """
     H = np.sort(halfedges(F), axis=1)
-    E, inv, count = np.unique(H, axis=0, return_inverse=True, return_counts=True)
-    return E, inv.reshape(-1), count
+    n = int(H.max()) + 1 if len(H) else 1
+    keys, inv, count = np.unique(pair_keys(H, n), return_inverse=True, return_counts=True)
+    return np.stack([keys // n, keys % n], 1), inv.reshape(-1), count
+
+
+def pair_keys(P, n: int):
+    """One int64 per row of the ``(k,2)`` int array ``P`` with entries in ``[0, n)``, ordered as
+    the rows are lexicographically: ``np.unique`` on them is ``np.unique(P, axis=0)`` at a
+    fraction of the cost (a 1-D sort instead of a row sort)."""
+    P = np.asarray(P, dtype=np.int64)
+    return P[:, 0] * np.int64(n) + P[:, 1]
 
 
 def boundary_halfedges(F):
@@ -47,13 +56,13 @@ def boundary_halfedges(F):
     return halfedges(F)[count[inv] == 1]
 
 
-def _corner_fans(F):
+def _corner_fans(F, inv=None):
     """Fan label of every corner ``3f+j``: corners ``(f, v)`` and ``(g, v)`` share a label when
     faces ``f`` and ``g`` are joined around ``v`` by a chain of edges through ``v``."""
     F = np.asarray(F, dtype=np.int64)
     m = len(F)
     H = halfedges(F)                                   # (3m, 2)
-    _, inv, _ = unique_edges(F)
+    inv = unique_edges(F)[1] if inv is None else inv
     h = np.arange(3 * m)
     corner_a = h                                       # corner holding H[h, 0]
     corner_b = (h // 3) * 3 + (h % 3 + 1) % 3          # corner holding H[h, 1]
@@ -69,11 +78,15 @@ def _corner_fans(F):
     return connected_components(g, directed=False)[1]
 
 
-def vertex_fans(F, n_vertices: int):
+def vertex_fans(F, n_vertices: int, inv=None):
     """How many face fans meet at each vertex (0 for an unreferenced vertex, 1 when manifold)."""
     F = np.asarray(F, dtype=np.int64)
-    pairs = np.unique(np.stack([F.reshape(-1), _corner_fans(F)], 1), axis=0)
-    return np.bincount(pairs[:, 0], minlength=n_vertices)
+    if len(F) == 0:
+        return np.zeros(n_vertices, dtype=np.int64)
+    labels = _corner_fans(F, inv)
+    L = int(labels.max()) + 1
+    keys = np.unique(pair_keys(np.stack([F.reshape(-1), labels], 1), L))
+    return np.bincount(keys // L, minlength=n_vertices)
 
 
 def split_nonmanifold_vertices(V, F):
@@ -91,8 +104,10 @@ def split_nonmanifold_vertices(V, F):
     F = np.asarray(F, dtype=np.int64)
     corner_v = F.reshape(-1)
     label = _corner_fans(F)
-    pairs, first, inv = np.unique(np.stack([corner_v, label], 1), axis=0,
-                                  return_index=True, return_inverse=True)
+    L = int(label.max()) + 1
+    keys, first, inv = np.unique(pair_keys(np.stack([corner_v, label], 1), L),
+                                 return_index=True, return_inverse=True)
+    pairs = np.stack([keys // L, keys % L], 1)
     inv = inv.reshape(-1)
     # order the fans of each vertex by first appearance; fan 0 keeps the vertex id
     order = np.lexsort((first, pairs[:, 0]))
@@ -108,7 +123,7 @@ def split_nonmanifold_vertices(V, F):
     return V[source], new_id[inv].reshape(-1, 3), source
 
 
-def face_components(F, n_vertices: Optional[int] = None):
+def face_components(F, n_vertices: Optional[int] = None, inv=None):
     """Label faces by connected component, faces sharing an edge being connected.
 
     Faces that touch only at a vertex are separate components (the pinch is a non-manifold
@@ -123,7 +138,7 @@ def face_components(F, n_vertices: Optional[int] = None):
     m = len(F)
     if m == 0:
         return 0, np.zeros(0, np.int64)
-    _, inv, _ = unique_edges(F)
+    inv = unique_edges(F)[1] if inv is None else inv
     order = np.argsort(inv, kind="stable")
     same = inv[order][1:] == inv[order][:-1]
     f0, f1 = order[:-1][same] // 3, order[1:][same] // 3
@@ -216,10 +231,10 @@ def topology_report(F, n_vertices: int) -> TopologyReport:
     twins = count[inv] == 2
     # with two faces on an edge, consistent winding means opposite directions
     key = H[twins]
-    dup = np.unique(key, axis=0, return_counts=True)[1]
+    dup = np.unique(pair_keys(key, n_vertices), return_counts=True)[1]
     inconsistent = int((dup > 1).sum())
-    fans = vertex_fans(F, n_vertices)
-    ncomp, _ = face_components(F, n_vertices)
+    fans = vertex_fans(F, n_vertices, inv)
+    ncomp, _ = face_components(F, n_vertices, inv)
     euler = int(n_vertices - (fans == 0).sum()) - len(E) + len(F)
     closed = bool((count == 1).sum() == 0 and (count > 2).sum() == 0)
     genus = (2 - euler) // 2 if closed and ncomp == 1 and (fans > 1).sum() == 0 else None
@@ -278,3 +293,90 @@ def rows_in(A, B):
     B = np.ascontiguousarray(B, dtype=np.int64)
     view = np.dtype((np.void, A.dtype.itemsize * A.shape[1]))
     return np.isin(A.view(view).ravel(), B.view(view).ravel())
+
+
+# --- local neighbourhoods: work proportional to the region, not to the mesh -------------------
+# A per-hole loop over a scan must never touch every vertex or face; these helpers gather a
+# region from a vertex-to-face index built once per mesh.
+
+def vertex_faces(F, n_vertices: int):
+    """The faces around every vertex, as CSR arrays built once per mesh.
+
+    Returns
+    -------
+    indptr : (n+1,) int64 array
+    faces : (3m,) int64 array; the faces of vertex ``v`` are ``faces[indptr[v]:indptr[v+1]]``,
+        in increasing order.
+    """
+    F = np.asarray(F, dtype=np.int64)
+    flat = F.reshape(-1)
+    order = np.argsort(flat, kind="stable")
+    indptr = np.zeros(n_vertices + 1, dtype=np.int64)
+    np.cumsum(np.bincount(flat, minlength=n_vertices), out=indptr[1:])
+    return indptr, order // 3
+
+
+def gather_rows(indptr, indices, rows):
+    """Concatenated ``indices[indptr[r]:indptr[r+1]]`` for every ``r`` in ``rows`` (vectorized)."""
+    rows = np.asarray(rows, dtype=np.int64)
+    start, stop = indptr[rows], indptr[rows + 1]
+    lens = stop - start
+    if lens.sum() == 0:
+        return np.zeros(0, dtype=np.asarray(indices).dtype)
+    offs = np.repeat(start - np.r_[0, np.cumsum(lens)[:-1]], lens)
+    return indices[np.arange(int(lens.sum())) + offs]
+
+
+def grow_faces(F, vf, faces, rings: int):
+    """Face sets grown from ``faces`` ring by ring over shared vertices.
+
+    Parameters
+    ----------
+    vf : the :func:`vertex_faces` of ``F``
+    faces : (k,) int array, the start
+    rings : int, how many rings to add
+
+    Returns
+    -------
+    levels : list of ``rings + 1`` sorted int64 arrays, ``levels[0]`` the start (unique) and
+        ``levels[r]`` every face sharing a vertex with ``levels[r - 1]``.
+    """
+    F = np.asarray(F, dtype=np.int64)
+    cur = np.unique(np.asarray(faces, dtype=np.int64))
+    levels = [cur]
+    for _ in range(rings):
+        nxt = np.unique(gather_rows(*vf, np.unique(F[cur])))
+        if len(nxt) == len(cur):                  # a whole component: nothing more to reach
+            return levels + [cur] * (rings + 1 - len(levels))
+        cur = nxt
+        levels.append(cur)
+    return levels
+
+
+def vertex_ring_faces(F, vf, vertices, rings: int = 1):
+    """Every face within ``rings`` rings of ``vertices`` (1: the faces touching them)."""
+    start = np.unique(gather_rows(*vf, np.unique(np.asarray(vertices, dtype=np.int64))))
+    return grow_faces(F, vf, start, max(rings - 1, 0))[-1]
+
+
+def submesh(V, F, faces):
+    """The faces ``faces`` of ``(V, F)`` as a mesh of their own, in work proportional to them.
+
+    Returns
+    -------
+    Vs : (k,3) float64 array, Fs : (len(faces),3) int64 array (local ids, faces in the given
+    order), vid : (k,) int64 array, sorted: local vertex ``i`` is vertex ``vid[i]``.
+    """
+    Fg = np.asarray(F, dtype=np.int64)[np.asarray(faces, dtype=np.int64)]
+    vid, inv = np.unique(Fg.reshape(-1), return_inverse=True)
+    return np.asarray(V)[vid], inv.reshape(-1, 3).astype(np.int64), vid
+
+
+def local_ids(vid, ids):
+    """Local ids of global vertices ``ids`` in a :func:`submesh` with sorted ``vid``; -1 where a
+    vertex is not in it."""
+    ids = np.asarray(ids, dtype=np.int64)
+    pos = np.searchsorted(vid, ids)
+    pos = np.minimum(pos, max(len(vid) - 1, 0))
+    ok = (len(vid) > 0) & (vid[pos] == ids) if len(vid) else np.zeros(len(ids), bool)
+    return np.where(ok, pos, -1)

@@ -3,15 +3,20 @@
 Per mesh (paper, "Mesh repair"):
 
 1. normalize (bounding-box center and diagonal, as the training meshes were), find the boundary
-   loops and coarse-fill every hole (:func:`fill.liepa_fill`);
-2. per hole, the region of interest: the new faces plus rings of original faces, grown until the
+   loops once, choose the holes to fill (:mod:`srcurvann.repair.holes`: size limits, the open
+   border of a scan) and coarse-fill them (:func:`fill.liepa_fill`, each on its neighbourhood);
+2. per hole, its *context*: the faces within ``max_rings + 2`` rings of its new faces, cut once
+   from a vertex-to-face index of the fill (:func:`hole_context`); everything below reads the
+   context alone, so a hole costs the same in a 10 k-face and a 10 M-face mesh;
+3. the region of interest (ROI): the new faces plus rings of original faces, grown until the
    original part's area is ``context`` times the hole's (at most ``max_rings`` rings, at least
    one), shrunk again if the union is not a topological disk;
-3. the ROI is parametrized and rendered exactly as the patches stage does (mean curvature of the
-   current filled mesh, same colormap and image size); the hole mask is every face touching a new
-   vertex or the hole's boundary loop (the loop's curvature is biased by the coarse fill, so it is
-   inpainted too);
-4. the image source completes the image (an RGB rainbow image, or for scalar sources the
+4. the ROI is parametrized and rendered exactly as the patches stage does (mean curvature of the
+   current filled mesh, same colormap and image size: the curvature of a ROI vertex reads its one
+   ring, and a boundary vertex's its neighbours', so the context's two extra rings make it the
+   whole mesh's value); the hole mask is every face touching a new vertex or the hole's boundary
+   loop (the loop's curvature is biased by the coarse fill, so it is inpainted too);
+5. the image source completes the image (an RGB rainbow image, or for scalar sources the
    float colormap parameter ``t`` itself, which skips the 8-bit round trip); the curvature at
    each new and loop vertex is decoded from it at the vertex's image position (colors decoded
    per pixel to ``t``, then bilinearly interpolated). ``target`` says how that becomes the
@@ -20,19 +25,25 @@ Per mesh (paper, "Mesh repair"):
    image minus decoded rendering at the same position, so the rendering's own errors (pixel
    sampling, quantization) cancel and a source that changes nothing (the ``identity``) moves
    nothing;
-5. deformation (:mod:`deform`, ``deform = paper | fairing``) moves the new vertices only; then
+6. deformation (:mod:`deform`, ``deform = paper | fairing``) moves the new vertices only; then
    the band of new vertices next to the original surface is smoothed;
-6. coordinates go back to the input frame, and the original vertices are copied from the input
+7. coordinates go back to the input frame, and the original vertices are copied from the input
    exactly, so they never move.
 
+Holes are repaired independently: each one's context holds the other holes' coarse fills as
+they are (a whole-mesh sequential repair let a later hole see an earlier one deformed), so the
+result does not depend on the order of the holes.
+
 Coarse to fine (``coarse_density``) carries the coarse pass over as a *displacement*: the deformed
-minus the undeformed coarse fill, interpolated at the fine fill's new vertices (closest point on
-the coarse fill, barycentric) and added to Liepa's fine fill (:func:`transfer`), so a coarse pass
-that changes nothing leaves the fine pass starting from Liepa's fine fill.
+minus the undeformed coarse fill of the same hole, interpolated at the fine fill's new vertices
+(closest point on that hole's coarse fill, barycentric) and added to Liepa's fine fill
+(:func:`transfer`), so a coarse pass that changes nothing leaves the fine pass starting from
+Liepa's fine fill.
 
 A hole that cannot be handled (the ROI is no disk even with one ring, the loop is not simple, or
 it has more than ``max_hole_fraction`` of the mesh's vertices on its boundary) keeps its coarse
-fill and is reported in ``warnings``.
+fill and is reported in ``warnings``; a hole left open on purpose, or whose fill ran over its
+time limit, is in ``skipped``.
 
 An *image source* gives the completed image of a ROI: :class:`ImageInpainting` wraps any
 :class:`srcurvann.inpaint.Inpainter` (``identity`` among them, the neutral element: its target is
@@ -46,15 +57,36 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from srcurvann.dataset.clean import normalize
 from srcurvann.images.colormap import color_to_t, unsquash
 from srcurvann.images.curvature import mean_curvature
 from srcurvann.images.parametrize import parametrize
 from srcurvann.images.render import render_curvature
 from srcurvann.images.segment import why_not_disk
 from srcurvann.mesh import topology as topo
+from srcurvann.mesh.normalize import normalize
 from srcurvann.repair import deform as dfm
 from srcurvann.repair.fill import liepa_fill
+from srcurvann.repair.holes import hole_table, select_holes
+
+# rings of faces a hole's context holds beyond the ROI's largest growth: the mean curvature of a
+# vertex reads its one ring, and a boundary vertex's reads its neighbours' (curvature.py), so two
+# more rings make every ROI vertex's curvature exactly the whole mesh's
+CURVATURE_RINGS = 2
+
+
+@dataclass
+class HoleContext:
+    """One filled hole and its surroundings, cut from a fill: everything its repair reads, in
+    local ids (``vid``/``fid`` give the fill's global ids, both sorted)."""
+    V: np.ndarray              # (k,3) positions
+    F: np.ndarray              # (t,3) local faces
+    vid: np.ndarray            # (k,) global vertex ids
+    fid: np.ndarray            # (t,) global face ids
+    hole_faces: np.ndarray     # local ids of the hole's new faces
+    free: np.ndarray           # local ids of the hole's new vertices
+    loop: np.ndarray           # local ids of the hole's boundary loop vertices
+    loops: list                # the hole's boundary loops (global ids)
+    m_original: int            # global faces below this id are original surface
 
 
 @dataclass
@@ -69,6 +101,8 @@ class ROI:
     rings: int
     m_original: int = 0        # faces below this id are original surface
     loops: list = field(default_factory=list)   # the hole's boundary loops (global ids)
+    ctx: HoleContext | None = None              # the context it was cut from
+    ctx_ids: np.ndarray | None = None           # local i is the context's vertex ctx_ids[i]
 
 
 @dataclass
@@ -88,54 +122,60 @@ class ImageInpainting:
     def __init__(self, inpainter):
         self.inpainter = inpainter
         self.name = getattr(inpainter, "name", "?")
+        self.last = None
 
     def __call__(self, img: RoiImage):
         if getattr(self.inpainter, "scalar", False) and img.t is not None:
-            return self.inpainter.complete_t(img.t, img.mask, img.valid)
-        return self.inpainter(img.rgb, img.mask, img.valid)
+            out = self.inpainter.complete_t(img.t, img.mask, img.valid)
+        else:
+            out = self.inpainter(img.rgb, img.mask, img.valid)
+        last = getattr(self.inpainter, "last", None)     # an ensemble's gate, for the record
+        self.last = last[0] if last else None
+        return out
 
 
-def hole_roi(F, n_original: int, hole: dict, *, V, context: float, max_rings: int,
-             m_original: int):
-    """The region of interest of one filled hole (see module notes), or ``(None, reason)``."""
-    nf = len(F)
-    hole_faces = np.asarray(hole["faces"], dtype=np.int64)
-    area = topo.face_areas(V, F)
-    hole_area = float(area[hole_faces].sum())
-    A = _face_vertex_incidence(F, len(V))
-    sel = np.zeros(nf, dtype=bool)
-    sel[hole_faces] = True
-    levels = [sel.copy()]
+def hole_context(fill, Vc, hole: dict, vf, rings: int) -> HoleContext:
+    """The faces of ``fill`` within ``rings`` rings of ``hole``'s new faces, at positions ``Vc``;
+    ``vf`` is :func:`~srcurvann.mesh.topology.vertex_faces` of ``fill.F`` (built once per fill).
+    Work proportional to the context, never to the mesh."""
+    fid = topo.grow_faces(fill.F, vf, hole["faces"], rings)[-1]
+    Vs, Fs, vid = topo.submesh(Vc, fill.F, fid)
+    loop_v = np.unique(np.concatenate([np.asarray(lp) for lp in hole["loops"]])) \
+        if hole["loops"] else np.zeros(0, np.int64)
+    free, loop = topo.local_ids(vid, hole["vertices"]), topo.local_ids(vid, loop_v)
+    return HoleContext(V=Vs, F=Fs, vid=vid, fid=fid,
+                       hole_faces=np.searchsorted(fid, np.asarray(hole["faces"], np.int64)),
+                       free=free[free >= 0], loop=loop[loop >= 0], loops=list(hole["loops"]),
+                       m_original=fill.m_original)
+
+
+def hole_roi(ctx: HoleContext, *, context: float, max_rings: int):
+    """The region of interest of one filled hole (see module notes), or ``(None, reason)``:
+    the hole's faces plus rings of faces, grown until the original part's area is ``context``
+    times the hole's (at most ``max_rings`` rings), shrunk ring by ring while not a disk."""
+    area = topo.face_areas(ctx.V, ctx.F)
+    vf = topo.vertex_faces(ctx.F, len(ctx.V))
+    cur = np.unique(ctx.hole_faces)
+    hole_area = float(area[cur].sum())
+    levels = [cur]
     for _ in range(max_rings):
-        verts = (A @ sel.astype(np.float64)) > 0
-        sel = (A.T @ verts.astype(np.float64)) > 0
-        levels.append(sel.copy())
-        if float(area[sel].sum()) - hole_area >= context * hole_area:
+        cur = np.unique(topo.gather_rows(*vf, np.unique(ctx.F[cur])))
+        levels.append(cur)
+        if float(area[cur].sum()) - hole_area >= context * hole_area:
             break
     why = "no ring"
     for rings in range(len(levels) - 1, 0, -1):
-        faces = np.flatnonzero(levels[rings])
-        Vs, Fs, vid = topo.remove_unreferenced(V, F[faces])
+        faces = levels[rings]
+        Vs, Fs, cid = topo.submesh(ctx.V, ctx.F, faces)
         why = why_not_disk(Fs)
         if why is None:
-            g2l = np.full(len(V), -1, dtype=np.int64)
-            g2l[vid] = np.arange(len(vid))
-            free = g2l[np.asarray(hole["vertices"], dtype=np.int64)]
-            loop_v = np.unique(np.concatenate([np.asarray(lp) for lp in hole["loops"]])) \
-                if hole["loops"] else np.zeros(0, np.int64)
-            ring = g2l[loop_v]
+            free, ring = topo.local_ids(cid, ctx.free), topo.local_ids(cid, ctx.loop)
+            gv = ctx.vid[cid]
             outer = topo.boundary_loops(Fs)[0]
-            start = int(outer[np.argmin(vid[outer])])
-            return ROI(faces, vid, Vs, Fs, free[free >= 0], ring[ring >= 0], start, rings,
-                       m_original=m_original, loops=hole["loops"]), None
+            start = int(outer[np.argmin(gv[outer])])
+            return ROI(ctx.fid[faces], gv, Vs, Fs, free[free >= 0], ring[ring >= 0], start, rings,
+                       m_original=ctx.m_original, loops=ctx.loops, ctx=ctx, ctx_ids=cid), None
     return None, f"region of interest is not a disk ({why})"
-
-
-def _face_vertex_incidence(F, n):
-    import scipy.sparse as sp
-
-    m = len(F)
-    return sp.csr_matrix((np.ones(3 * m), (F.reshape(-1), np.repeat(np.arange(m), 3))), shape=(n, m))
 
 
 def render_roi(roi: ROI, H_local, *, image_size: int, margin: int, param: str, transform: str,
@@ -169,69 +209,11 @@ class RepairResult:
     V: np.ndarray
     F: np.ndarray
     n_original: int
-    holes: list
+    holes: list                # per filled hole: its record (see repair_mesh)
     warnings: list
     seconds: dict
-
-
-def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int = 128,
-                margin: int = 4, param: str = "harmonic", transform: str = "arctan",
-                scale: float = 8.0, context: float = 1.0, max_rings: int = 8,
-                color_threshold: float = 30.0, max_iters: int = 20, step: float = 1.0,
-                fair_iters: int = 4, damping: float = 0.1, normal_only: bool = True,
-                band_smooth_iters: int = 1, max_hole_fraction: float = 0.25,
-                coarse_density: float | None = None, target: str = "absolute") -> RepairResult:
-    """Repair every hole of ``(V, F)`` (see module notes).
-
-    Parameters
-    ----------
-    source : image source or None
-        ``None`` gives the coarse (Liepa) fill only.
-    deform : {"fairing", "paper"}
-    coarse_density : float, optional
-        Coarse to fine: fill with this CGAL density first (coarser than the default sqrt(2)),
-        render, inpaint and deform that coarse fill, carry its displacement over to the fine fill
-        (:func:`transfer`), then render, inpaint and deform the fine fill. ``None``: fine only.
-    target : {"residual", "absolute"}
-        How the decoded image becomes the target curvature (module notes, step 4).
-
-    Returns
-    -------
-    RepairResult, in the input's frame; ``V[:n_original]`` equals the input exactly.
-    """
-    if deform not in ("fairing", "paper"):
-        raise ValueError(f"unknown deformation '{deform}' (expected paper or fairing)")
-    if target not in TARGETS:
-        raise ValueError(f"unknown curvature target '{target}' (expected one of {TARGETS})")
-    V0 = np.asarray(V, dtype=np.float64)
-    F0 = np.asarray(F, dtype=np.int64)
-    t0 = time.perf_counter()
-    Vn, center, s = normalize(V0)
-    if hasattr(source, "set_frame"):
-        source.set_frame(center, s)
-    fill = liepa_fill(Vn, F0)
-    t_fill = time.perf_counter() - t0
-    warnings = list(fill.warnings)
-    report = []
-    n = len(V0)
-    dkw = dict(deform=deform, image_size=image_size, margin=margin, param=param,
-               transform=transform, scale=scale, context=context, max_rings=max_rings,
-               color_threshold=color_threshold, max_iters=max_iters, step=step,
-               fair_iters=fair_iters, damping=damping, normal_only=normal_only,
-               band_smooth_iters=band_smooth_iters, max_hole_fraction=max_hole_fraction,
-               target=target)
-    Vc = fill.V.copy()
-    if source is not None and coarse_density is not None and len(fill.holes):
-        coarse = liepa_fill(Vn, F0, density=coarse_density)
-        Vk, _, _ = _deform_holes(coarse, coarse.V.copy(), source, n, **dkw)
-        Vc = transfer(coarse, Vk, fill)
-    if source is not None:
-        Vc, report, more = _deform_holes(fill, Vc, source, n, **dkw)
-        warnings += more
-    out = Vc / s + center
-    out[:n] = V0                                  # the original vertices, exactly
-    return RepairResult(out, fill.F, n, report, warnings,
-                        {"fill": t_fill, "total": time.perf_counter() - t0})
+    skipped: list = field(default_factory=list)     # holes left open: loop_index, edges, reason
+    table: list = field(default_factory=list)       # every hole's size (repair.holes.hole_table)
 
 
 TARGETS = ("residual", "absolute")
@@ -251,18 +233,23 @@ def target_curvature(done, img: RoiImage, *, target: str, transform: str, scale:
 def roi_image(roi, Vc, F, *, image_size, margin, param, transform, scale, H=None) -> RoiImage:
     """The curvature image of one region of interest of the current fill ``(Vc, F)``: exactly
     what a repair shows its image source (the roi_pairs stage renders its inputs with it).
-    ``H``: the fill's per-vertex mean curvature, when the caller already has it."""
-    H = mean_curvature(Vc, F) if H is None else H
-    return render_roi(roi, H[roi.vid], image_size=image_size, margin=margin, param=param,
+    ``H``: the fill's per-vertex mean curvature, when the caller already has it; else it is
+    computed on the ROI's context alone (the same values: module notes)."""
+    if H is not None:
+        H_roi = np.asarray(H)[roi.vid]
+    else:
+        ctx = roi.ctx
+        H_roi = mean_curvature(np.asarray(Vc)[ctx.vid], ctx.F)[roi.ctx_ids]
+    return render_roi(roi, H_roi, image_size=image_size, margin=margin, param=param,
                       transform=transform, scale=scale)
 
 
-def _deform_roi(roi, Vc, F, source, rec, *, deform, image_size, margin, param, transform, scale,
-                color_threshold, max_iters, step, fair_iters, damping, normal_only, target):
-    """Render, inpaint and deform one region of interest; returns its new local positions."""
-    img = roi_image(roi, Vc, F, image_size=image_size, margin=margin, param=param,
-                    transform=transform, scale=scale)
+def _deform_roi(roi, img, source, rec, *, deform, transform, scale, color_threshold, max_iters,
+                step, fair_iters, damping, normal_only, target):
+    """Inpaint one rendered region of interest and deform it; returns its new local positions."""
     done = source(img)
+    if getattr(source, "last", None):
+        rec["gate"] = source.last
     rows = np.concatenate([roi.free, roi.ring])
     Hs = target_curvature(done, img, target=target, transform=transform, scale=scale)
     if deform == "fairing":
@@ -277,103 +264,248 @@ def _deform_roi(roi, Vc, F, source, rec, *, deform, image_size, margin, param, t
     return Vr
 
 
+def why_keep_coarse(hole: dict, n: int, max_hole_fraction: float):
+    """Why a filled hole keeps its coarse fill before any ROI is cut (several loops, too large,
+    nothing to move), or None."""
+    n_b = sum(len(lp) for lp in hole["loops"])
+    if len(hole["loops"]) != 1:
+        return f"{len(hole['loops'])} boundary loops"
+    if n_b > max_hole_fraction * n:
+        return (f"{n_b} boundary vertices, more than repair.max_hole_fraction="
+                f"{max_hole_fraction} of {n}")
+    if len(hole["vertices"]) == 0:
+        return "no new vertex to move"
+    return None
+
+
+def _record(hi: int, hole: dict) -> dict:
+    return {"hole": hi, "loop_index": int(hole.get("loop_index", hi)),
+            "edges": int(sum(len(lp) for lp in hole["loops"])),
+            "new_vertices": int(len(hole["vertices"])), "new_faces": int(len(hole["faces"])),
+            "deformed": False}
+
+
 def hole_rois(fill, Vc, n, *, context, max_rings, max_hole_fraction):
     """Every hole of ``fill`` with its region of interest on the positions ``Vc``: yields
     ``(record, roi)`` with ``roi`` None and ``record["reason"]`` set for a hole that keeps its
-    coarse fill (several loops, too large, nothing to move, no disk). Lazy: each ROI is cut from
-    ``Vc`` as it is when reached, so a caller that deforms ``Vc`` in place between holes (the
-    repair) gives the next hole the updated positions."""
+    coarse fill (several loops, too large, nothing to move, no disk). Each ROI is cut from its
+    hole's context (:func:`hole_context`), so the cost per hole is local."""
+    vf = topo.vertex_faces(fill.F, len(fill.V))
     for hi, hole in enumerate(fill.holes):
-        rec = {"hole": hi, "new_vertices": int(len(hole["vertices"])),
-               "new_faces": int(len(hole["faces"])), "deformed": False}
-        n_b = sum(len(lp) for lp in hole["loops"])
-        if len(hole["loops"]) != 1:
-            rec["reason"] = f"{len(hole['loops'])} boundary loops"
-        elif n_b > max_hole_fraction * n:
-            rec["reason"] = (f"{n_b} boundary vertices, more than repair.max_hole_fraction="
-                             f"{max_hole_fraction} of {n}")
-        elif len(hole["vertices"]) == 0:
-            rec["reason"] = "no new vertex to move"
-        if "reason" in rec:
-            yield rec, None
-            continue
-        roi, why = hole_roi(fill.F, n, hole, V=Vc, context=context, max_rings=max_rings,
-                            m_original=fill.m_original)
+        rec = _record(hi, hole)
+        why = why_keep_coarse(hole, n, max_hole_fraction)
+        roi = None
+        if why is None:
+            ctx = hole_context(fill, Vc, hole, vf, max_rings + CURVATURE_RINGS)
+            roi, why = hole_roi(ctx, context=context, max_rings=max_rings)
         if roi is None:
             rec["reason"] = why
-            yield rec, None
-            continue
-        roi.V = Vc[roi.vid]
         yield rec, roi
 
 
-def _deform_holes(fill, Vc, source, n, *, deform, image_size, margin, param, transform, scale,
-                  context, max_rings, color_threshold, max_iters, step, fair_iters, damping,
-                  normal_only, band_smooth_iters, max_hole_fraction, target):
-    """Render, inpaint and deform every hole of ``fill`` starting from positions ``Vc``;
-    returns ``(Vc, per-hole records, warnings)``."""
-    Vc = Vc.copy()
-    report, warnings = [], []
-    for rec, roi in hole_rois(fill, Vc, n, context=context, max_rings=max_rings,
-                              max_hole_fraction=max_hole_fraction):
-        hi = rec["hole"]
-        if roi is None:
-            warnings.append(f"hole {hi}: coarse fill only: {rec['reason']}")
-            report.append(rec)
-            continue
-        try:
-            Vr = _deform_roi(roi, Vc, fill.F, source, rec, deform=deform, image_size=image_size,
-                             margin=margin, param=param, transform=transform, scale=scale,
-                             color_threshold=color_threshold, max_iters=max_iters, step=step,
-                             fair_iters=fair_iters, damping=damping, normal_only=normal_only,
-                             target=target)
-        except (ValueError, np.linalg.LinAlgError, RuntimeError) as exc:
-            rec["reason"] = f"{type(exc).__name__}: {exc}; kept the coarse fill"
-            warnings.append(f"hole {hi}: {rec['reason']}")
-            report.append(rec)
-            continue
-        hole_size = float(np.ptp(roi.V, 0).max())
-        moved = np.linalg.norm(Vr[roi.free] - roi.V[roi.free], axis=1)
-        if not np.isfinite(Vr).all() or moved.max() > hole_size:
-            rec["reason"] = (f"deformation diverged (moved {moved.max():.3g}, region size "
-                             f"{hole_size:.3g}); kept the coarse fill")
-            warnings.append(f"hole {hi}: {rec['reason']}")
-            report.append(rec)
-            continue
-        is_free = np.zeros(len(roi.V), dtype=bool)
-        is_free[roi.free] = True
-        A = topo.vertex_adjacency(roi.F, len(roi.V))
-        near = (A @ (~is_free).astype(np.float64)) > 0
-        Vr = dfm.smooth_band(Vr, roi.F, np.flatnonzero(is_free & near), iters=band_smooth_iters)
-        Vc[roi.vid[roi.free]] = Vr[roi.free]
-        rec.update(deformed=True, rings=roi.rings, roi_faces=int(len(roi.F)),
-                   max_move=float(np.linalg.norm(Vr[roi.free] - roi.V[roi.free], axis=1).max()))
-        report.append(rec)
-    return Vc, report, warnings
+def deform_hole(ctx: HoleContext, source, rec: dict, *, deform, image_size, margin, param,
+                transform, scale, context, max_rings, color_threshold, max_iters, step,
+                fair_iters, damping, normal_only, band_smooth_iters, target):
+    """Render, inpaint and deform one hole on its context (one pass).
+
+    Returns
+    -------
+    V : (k,3) the context's positions with the hole's new vertices moved, or None when the hole
+        keeps its positions (``rec["reason"]`` says why).
+    """
+    roi, why = hole_roi(ctx, context=context, max_rings=max_rings)
+    if roi is None:
+        rec["reason"] = why
+        return None
+    try:
+        H = mean_curvature(ctx.V, ctx.F)[roi.ctx_ids]
+        img = render_roi(roi, H, image_size=image_size, margin=margin, param=param,
+                         transform=transform, scale=scale)
+        Vr = _deform_roi(roi, img, source, rec, deform=deform, transform=transform, scale=scale,
+                         color_threshold=color_threshold, max_iters=max_iters, step=step,
+                         fair_iters=fair_iters, damping=damping, normal_only=normal_only,
+                         target=target)
+    except (ValueError, np.linalg.LinAlgError, RuntimeError) as exc:
+        rec["reason"] = f"{type(exc).__name__}: {exc}; kept the coarse fill"
+        return None
+    hole_size = float(np.ptp(roi.V, 0).max())
+    moved = np.linalg.norm(Vr[roi.free] - roi.V[roi.free], axis=1)
+    if not np.isfinite(Vr).all() or moved.max() > hole_size:
+        rec["reason"] = (f"deformation diverged (moved {moved.max():.3g}, region size "
+                         f"{hole_size:.3g}); kept the coarse fill")
+        return None
+    is_free = np.zeros(len(roi.V), dtype=bool)
+    is_free[roi.free] = True
+    A = topo.vertex_adjacency(roi.F, len(roi.V))
+    near = (A @ (~is_free).astype(np.float64)) > 0
+    Vr = dfm.smooth_band(Vr, roi.F, np.flatnonzero(is_free & near), iters=band_smooth_iters)
+    rec.update(deformed=True, rings=roi.rings, roi_faces=int(len(roi.F)),
+               max_move=float(np.linalg.norm(Vr[roi.free] - roi.V[roi.free], axis=1).max()))
+    V = ctx.V.copy()
+    V[roi.ctx_ids[roi.free]] = Vr[roi.free]
+    return V
+
+
+def transfer_displacement(Vc, Fc, D, points):
+    """The displacement ``D`` (per vertex of the triangles ``(Vc, Fc)``) interpolated at
+    ``points``: barycentric on the closest triangle (:func:`transfer`)."""
+    import trimesh
+
+    if len(Fc) == 0 or len(points) == 0 or not np.any(D):
+        return np.zeros((len(points), 3))
+    m = trimesh.Trimesh(Vc, Fc, process=False)
+    q, _, tri = trimesh.proximity.closest_point(m, points)
+    bary = np.clip(trimesh.triangles.points_to_barycentric(Vc[Fc[tri]], q), 0.0, 1.0)
+    bary /= bary.sum(1, keepdims=True)
+    return np.einsum("kj,kjc->kc", bary, D[Fc[tri]])
+
+
+def _carry_coarse(coarse: HoleContext, Vk, fine: HoleContext):
+    """The fine context's positions plus the coarse pass's displacement (:func:`transfer`)."""
+    D = np.asarray(Vk, np.float64) - coarse.V
+    V = fine.V.copy()
+    V[fine.free] += transfer_displacement(coarse.V, coarse.F[coarse.hole_faces], D, V[fine.free])
+    return V
 
 
 def transfer(coarse, Vk, fine):
     """Initial positions for the fine fill's new vertices: Liepa's fine fill plus the coarse
     pass's displacement ``Vk - coarse.V``, interpolated at each fine new vertex by its
-    barycentric coordinates on the closest undeformed coarse new face (the displacement is zero
-    on the original vertices, so it fades to zero at the hole's boundary). A coarse pass that
-    moved nothing returns the fine fill unchanged."""
-    import trimesh
-
+    barycentric coordinates on the closest undeformed coarse new face of the same hole (the
+    displacement is zero on the original vertices, so it fades to zero at the hole's boundary).
+    A coarse pass that moved nothing returns the fine fill unchanged."""
     V = fine.V.copy()
-    if len(coarse.new_faces) == 0 or len(fine.new_vertices) == 0:
-        return V
     D = np.asarray(Vk, np.float64) - coarse.V
     D[:coarse.n_original] = 0.0
-    if not D.any():
-        return V
-    Fc = coarse.F[coarse.new_faces]
-    m = trimesh.Trimesh(coarse.V, Fc, process=False)
-    q, _, tri = trimesh.proximity.closest_point(m, V[fine.new_vertices])
-    bary = np.clip(trimesh.triangles.points_to_barycentric(coarse.V[Fc[tri]], q), 0.0, 1.0)
-    bary /= bary.sum(1, keepdims=True)
-    V[fine.new_vertices] += np.einsum("kj,kjc->kc", bary, D[Fc[tri]])
+    by_loop = {h["loop_index"]: h for h in coarse.holes}
+    for h in fine.holes:
+        c = by_loop.get(h["loop_index"])
+        if c is None or len(h["vertices"]) == 0:
+            continue
+        Fc = coarse.F[c["faces"]]
+        V[h["vertices"]] += transfer_displacement(coarse.V, Fc, D, V[h["vertices"]])
     return V
+
+
+def repair_hole(fine: HoleContext, coarse: HoleContext | None, source, rec: dict, **kw):
+    """One hole's repair on its contexts: the coarse pass (when ``coarse`` is given) deformed
+    and carried over to the fine fill, then the fine pass. Returns the fine context's new
+    positions of its ``free`` vertices, or None (``rec["reason"]`` says why)."""
+    V = fine.V
+    if coarse is not None:
+        crec = {"deformed": False}
+        Vk = deform_hole(coarse, source, crec, **kw)
+        rec["coarse"] = {k: crec[k] for k in ("deformed", "reason", "gate") if k in crec}
+        if Vk is not None:
+            V = _carry_coarse(coarse, Vk, fine)
+    start = HoleContext(**{**fine.__dict__, "V": V})
+    out = deform_hole(start, source, rec, **kw)
+    if out is None:
+        return None if V is fine.V else V[fine.free]      # the carried coarse pass, if any
+    return out[fine.free]
+
+
+def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int = 128,
+                margin: int = 4, param: str = "harmonic", transform: str = "arctan",
+                scale: float = 8.0, context: float = 1.0, max_rings: int = 8,
+                color_threshold: float = 30.0, max_iters: int = 20, step: float = 1.0,
+                fair_iters: int = 4, damping: float = 0.1, normal_only: bool = True,
+                band_smooth_iters: int = 1, max_hole_fraction: float = 0.25,
+                coarse_density: float | None = None, target: str = "absolute",
+                max_hole_edges: int | None = None, max_hole_diameter: float | None = None,
+                keep_border: bool = False, fill_time_limit_s: float = 10.0,
+                progress: bool = False) -> RepairResult:
+    """Repair the holes of ``(V, F)`` (see module notes).
+
+    Parameters
+    ----------
+    source : image source or None
+        ``None`` gives the coarse (Liepa) fill only.
+    deform : {"fairing", "paper"}
+    coarse_density : float, optional
+        Coarse to fine: fill with this CGAL density first (coarser than the default sqrt(2)),
+        render, inpaint and deform that coarse fill, carry its displacement over to the fine fill
+        (:func:`transfer`), then render, inpaint and deform the fine fill. ``None``: fine only.
+    target : {"residual", "absolute"}
+        How the decoded image becomes the target curvature (module notes, step 4).
+    max_hole_edges, max_hole_diameter, keep_border
+        Which holes to leave open (:func:`srcurvann.repair.holes.select_holes`).
+    fill_time_limit_s : float
+        A giant hole whose CGAL fill runs longer stays open (:mod:`srcurvann.repair.fill`).
+    progress : bool
+        A progress bar over the holes (stderr).
+
+    Returns
+    -------
+    RepairResult, in the input's frame; ``V[:n_original]`` equals the input exactly. ``holes``
+    has one record per filled hole (``hole``, ``loop_index``, ``edges``, ``new_vertices``,
+    ``new_faces``, ``deformed`` and, when not deformed, ``reason``), ``skipped`` every hole
+    left open and why, ``table`` every hole's size.
+    """
+    if deform not in ("fairing", "paper"):
+        raise ValueError(f"unknown deformation '{deform}' (expected paper or fairing)")
+    if target not in TARGETS:
+        raise ValueError(f"unknown curvature target '{target}' (expected one of {TARGETS})")
+    V0 = np.asarray(V, dtype=np.float64)
+    F0 = np.asarray(F, dtype=np.int64)
+    t0 = time.perf_counter()
+    Vn, center, s = normalize(V0)
+    if hasattr(source, "set_frame"):
+        source.set_frame(center, s)
+    loops = topo.boundary_loops(F0)
+    table = hole_table(V0, loops)
+    chosen, skip = select_holes(table, max_edges=max_hole_edges, max_diameter=max_hole_diameter,
+                                keep_border=keep_border)
+    fkw = dict(loops=loops, time_limit_s=fill_time_limit_s)
+    fill = liepa_fill(Vn, F0, holes=chosen, skip_reasons=skip, **fkw)
+    t_fill = time.perf_counter() - t0
+    warnings = list(fill.warnings)
+    n = len(V0)
+    dkw = dict(deform=deform, image_size=image_size, margin=margin, param=param,
+               transform=transform, scale=scale, context=context, max_rings=max_rings,
+               color_threshold=color_threshold, max_iters=max_iters, step=step,
+               fair_iters=fair_iters, damping=damping, normal_only=normal_only,
+               band_smooth_iters=band_smooth_iters, target=target)
+    Vc = fill.V.copy()
+    report = [_record(hi, h) for hi, h in enumerate(fill.holes)]
+    if source is not None and fill.holes:
+        coarse, vfc = None, None
+        if coarse_density is not None:
+            coarse = liepa_fill(Vn, F0, density=coarse_density,
+                                holes=[h["loop_index"] for h in fill.holes], **fkw)
+            vfc = topo.vertex_faces(coarse.F, len(coarse.V))
+            by_loop = {h["loop_index"]: h for h in coarse.holes}
+        vf = topo.vertex_faces(fill.F, len(fill.V))
+        rings = max_rings + CURVATURE_RINGS
+        holes = enumerate(fill.holes)
+        if progress:
+            from tqdm import tqdm
+
+            holes = tqdm(holes, total=len(fill.holes), desc="holes", unit="hole", leave=False,
+                         mininterval=1.0, disable=None)      # (None: off when not a terminal)
+        for hi, hole in holes:
+            rec = report[hi]
+            why = why_keep_coarse(hole, n, max_hole_fraction)
+            if why is not None:
+                rec["reason"] = why
+                warnings.append(f"hole {hi}: coarse fill only: {why}")
+                continue
+            ctx = hole_context(fill, fill.V, hole, vf, rings)
+            cctx = None
+            if coarse is not None and hole["loop_index"] in by_loop:
+                ch = by_loop[hole["loop_index"]]
+                if why_keep_coarse(ch, n, max_hole_fraction) is None:
+                    cctx = hole_context(coarse, coarse.V, ch, vfc, rings)
+            pos = repair_hole(ctx, cctx, source, rec, **dkw)
+            if pos is not None:
+                Vc[ctx.vid[ctx.free]] = pos
+            if not rec["deformed"]:
+                warnings.append(f"hole {hi}: coarse fill only: {rec.get('reason', '?')}")
+    out = Vc / s + center
+    out[:n] = V0                                  # the original vertices, exactly
+    return RepairResult(out, fill.F, n, report, warnings,
+                        {"fill": t_fill, "total": time.perf_counter() - t0},
+                        skipped=fill.skipped, table=table)
 
 
 class Oracle:

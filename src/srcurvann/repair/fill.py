@@ -1,27 +1,44 @@
-"""Coarse hole filling (Liepa 2003) through CGAL's Python bindings, and the classical fillers.
+"""Coarse hole filling (Liepa 2003) through CGAL's Python bindings, one hole at a time on its own
+neighbourhood, and the fan fill for what CGAL cannot close.
 
-``liepa_fill`` triangulates every hole with the minimum-weight triangulation, refines it to the
+``liepa_fill`` triangulates each hole with the minimum-weight triangulation, refines it to the
 density of the surrounding surface and fairs it (CGAL's ``triangulate_refine_and_fair_hole``).
-The mesh crosses into CGAL as an OFF file, which is much faster than building the Polyhedron
-element by element. CGAL keeps the input vertex order and appends the new vertices; it writes
-coordinates with 6 significant digits, so the original vertices are restored from the input
-exactly (after checking the order really was kept), which is what guarantees that repair never
-moves an original vertex, and the new vertices are read at full precision from CGAL's vertex
-handles (matched to the file's by position).
 
-A hole CGAL cannot fill (its call fails or leaves the loop open) is closed by a fan around the
-loop's centroid instead and reported in ``Fill.warnings``.
+**Local work.** CGAL reads only the hole and its surroundings: the triangulation reads the loop's
+points, the refinement the edge lengths at the loop vertices, the fairing the cotangent
+Laplacian of the loop vertices; all three live in the loop vertices' one ring of faces. So each
+hole is filled on a small submesh, the faces within ``rings`` rings (default 2, one to spare) of
+its loop, built in memory (``polygon_soup_to_polygon_mesh``; no text file of the mesh), and
+the vertex-to-face index that finds those faces is built once per mesh. A mesh of a million faces
+with a hundred holes then costs one linear pass plus a hundred small fills. Holes are filled
+independently of each other: two holes within two rings of each other each see the other open
+(a whole-mesh sequential fill let the later one see the earlier one's triangles).
 
-CGAL's fairing is not bit-reproducible from call to call (the connectivity is, the new positions
-move by about one ULP: its solve sums in an order that follows memory addresses), so the new
-vertices are rounded to multiples of ``FILL_QUANTUM`` times the bounding-box diagonal (1.5e-8 of
-it): the same input then gives the same bytes except when noise straddles a rounding boundary,
-about once in 1e5 meshes.
+**Exactness.** The original vertices are never rewritten (the output's first ``n`` rows are the
+input), the new vertices are read at full precision from CGAL's vertex handles and the new faces
+from the facet handles CGAL returns, in the surrounding surface's orientation. CGAL's fairing is
+not bit-reproducible from call to call (its new positions move by about one ULP: its solve sums in
+an order that follows memory addresses), so new vertices are rounded to multiples of
+``FILL_QUANTUM`` times the bounding-box diagonal (1.5e-8 of it): the same input then gives the
+same bytes except when noise straddles a rounding boundary, about once in 1e5 meshes.
+
+**Hole selection.** ``holes`` names the loops to fill (indices into
+:func:`srcurvann.mesh.topology.boundary_loops`, longest first); the rest stay open and are listed
+in ``Fill.skipped`` with the reason given by the caller (``srcurvann.repair.holes`` chooses them
+by size).
+
+**Giant holes never hang.** CGAL's triangulation restricts its search to a 3D Delaunay
+triangulation of the loop, which is fast (a 3,000-edge loop in 0.3 s), but falls back to the
+cubic dynamic program when that fails, which on thousands of edges runs for hours. A loop with
+more than ``guard_edges`` edges is therefore filled in a child process that is killed after
+``time_limit_s``; such a hole stays open and is reported in ``skipped`` with the reason.
+
+A hole CGAL cannot fill (its call fails or returns no face) is closed by a fan around the loop's
+centroid instead and reported in ``Fill.warnings``.
 """
 from __future__ import annotations
 
-import os
-import tempfile
+import multiprocessing as mp
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -37,8 +54,12 @@ class Fill:
     F: np.ndarray                  # (m', 3): the input faces first, then the new ones
     n_original: int                # input vertex count
     m_original: int                # input face count
-    holes: list = field(default_factory=list)   # per hole: {"loop", "faces", "vertices"}
+    holes: list = field(default_factory=list)   # per filled hole: "loop_index", "loops",
+    #                                             "faces", "vertices" (see liepa_fill)
     warnings: list = field(default_factory=list)
+    skipped: list = field(default_factory=list)  # per hole left open: "loop_index", "edges",
+    #                                              "reason"
+    loops: list = field(default_factory=list)    # every boundary loop of the input
 
     @property
     def new_vertices(self):
@@ -49,24 +70,8 @@ class Fill:
         return np.arange(self.m_original, len(self.F))
 
 
-def _write_off(path, V, F):
-    with open(path, "w") as fh:
-        fh.write(f"OFF\n{len(V)} {len(F)} 0\n")
-        np.savetxt(fh, V, fmt="%.17g")
-        np.savetxt(fh, np.c_[np.full(len(F), 3), F], fmt="%d")
-
-
-def _read_off(path):
-    with open(path) as fh:
-        tokens = fh.read().split()
-    if tokens[0] != "OFF":
-        raise ValueError(f"{path}: not an OFF file")
-    n, m = int(tokens[1]), int(tokens[2])
-    vals = np.array(tokens[4:4 + 3 * n], dtype=np.float64).reshape(n, 3)
-    faces = np.array(tokens[4 + 3 * n:4 + 3 * n + 4 * m], dtype=np.int64).reshape(m, 4)
-    if (faces[:, 0] != 3).any():
-        raise ValueError(f"{path}: CGAL wrote non-triangle faces")
-    return vals, faces[:, 1:]
+class FillError(ValueError):
+    """A hole that cannot be filled at all (the message says why)."""
 
 
 def fan_fill(V, loop):
@@ -79,90 +84,208 @@ def fan_fill(V, loop):
     return c, np.stack([b, a, np.full(len(loop), k)], 1)
 
 
-def _group_holes(F, new_faces, loops):
-    """New faces grouped into holes (edge components), each with its boundary loop."""
-    holes = []
-    if len(new_faces) == 0:
-        return holes
-    n_c, comp = topo.face_components(F[new_faces])
-    vert_loop = np.full(int(F.max()) + 1, -1, dtype=np.int64)     # loop of each loop vertex
-    for i, lp in enumerate(loops):
-        vert_loop[np.asarray(lp, dtype=np.int64)] = i
-    for c in range(n_c):
-        faces = new_faces[comp == c]
-        li = np.unique(vert_loop[np.unique(F[faces])])
-        holes.append({"faces": faces, "loops": [int(i) for i in li if i >= 0]})
-    return holes
+def _border_halfedge(v, b: int):
+    """CGAL's border half-edge ``b -> a`` opposite the mesh half-edge ``a -> b``, ``v`` being
+    vertex ``a``'s handle (ids as set by :func:`fill_local`), found by circulating around ``a``."""
+    h = v.halfedge()
+    for _ in range(v.vertex_degree() + 1):
+        if h.is_border() and h.opposite().vertex().id() == b:
+            return h
+        h = h.next_on_vertex()
+    return None
 
 
-def liepa_fill(V, F, *, density: float = 2 ** 0.5) -> Fill:
-    """Fill every hole of ``(V, F)`` (see module notes).
+def fill_local(Vs, Fs, loop, density: float):
+    """Fill one hole of a small mesh with CGAL (module notes).
 
-    ``density`` is CGAL's ``density_control_factor`` (its default, sqrt(2)); smaller values give
-    coarser fills (the coarse level of the coarse-to-fine repair).
+    Parameters
+    ----------
+    Vs : (k,3) float array, Fs : (m,3) int array
+        The submesh around the hole (edge-manifold, consistently oriented).
+    loop : (b,) int array
+        The hole's boundary loop in local ids, following the face orientation.
+    density : float
+        CGAL's ``density_control_factor``.
 
     Returns
     -------
-    Fill, with ``holes[i] = {"loop": loop vertex ids, "faces": new face ids, "vertices": new
-    vertex ids}`` in the order of :func:`topology.boundary_loops`.
+    P_new : (j,3) float64 array, the new vertices (local ids ``k .. k+j-1``)
+    F_new : (t,3) int64 array, the new faces in local ids
+    Empty arrays when CGAL returned no face.
     """
     import CGAL.CGAL_Polygon_mesh_processing as pmp
+    from CGAL.CGAL_Kernel import Point_3
     from CGAL.CGAL_Polyhedron_3 import Polyhedron_3
 
+    Vs = np.asarray(Vs, dtype=np.float64)
+    Fs = np.asarray(Fs, dtype=np.int64)
+    P = Polyhedron_3()
+    pmp.polygon_soup_to_polygon_mesh([Point_3(*p) for p in Vs.tolist()], Fs.tolist(), P)
+    if P.size_of_vertices() != len(Vs) or P.size_of_facets() != len(Fs):
+        raise FillError("CGAL could not read the hole's surroundings as a polyhedral surface "
+                        "(non-manifold or inconsistently oriented input)")
+    handles = list(P.vertices())                  # CGAL keeps the soup's vertex order
+    for i, v in enumerate(handles):
+        v.set_id(i)
+    k = len(Vs)
+    h = _border_halfedge(handles[int(loop[0])], int(loop[1]))
+    if h is None:
+        raise FillError("the hole's boundary is not a border of its surroundings")
+    faces_out, verts_out = [], []
+    pmp.triangulate_refine_and_fair_hole(P, h, faces_out, verts_out, float(density))
+    for j, v in enumerate(verts_out):
+        v.set_id(k + j)
+    P_new = np.array([[v.point().x(), v.point().y(), v.point().z()] for v in verts_out],
+                     dtype=np.float64).reshape(-1, 3)
+    tris = []
+    for f in faces_out:
+        e = f.halfedge()
+        tris.append((e.vertex().id(), e.next().vertex().id(), e.next().next().vertex().id()))
+    return P_new, np.array(tris, dtype=np.int64).reshape(-1, 3)
+
+
+def _fill_child(conn, Vs, Fs, loop, density):
+    try:
+        conn.send(("ok", fill_local(Vs, Fs, loop, density)))
+    except Exception as exc:  # noqa: BLE001 - reported to the parent
+        conn.send(("error", f"{type(exc).__name__}: {exc}"))
+    conn.close()
+
+
+def _fill_guarded(Vs, Fs, loop, density, time_limit_s: float):
+    """:func:`fill_local` in a child process killed after ``time_limit_s``; ``None`` on
+    timeout."""
+    ctx = mp.get_context("spawn")
+    parent, child = ctx.Pipe(duplex=False)
+    p = ctx.Process(target=_fill_child, args=(child, Vs, Fs, loop, density), daemon=True)
+    p.start()
+    child.close()
+    try:
+        if not parent.poll(time_limit_s):
+            return None
+        status, value = parent.recv()
+    except EOFError:                               # the child died (a crash in CGAL)
+        status, value = "error", "CGAL's fill crashed"
+    finally:
+        if p.is_alive():
+            p.kill()
+        p.join()
+    if status == "error":
+        raise FillError(value)
+    return value
+
+
+def fill_hole(V, F, vf, loop, *, density: float, rings: int = 2, guard_edges: int = 500,
+              time_limit_s: float = 10.0):
+    """Fill the hole bounded by ``loop`` (global ids) on its neighbourhood.
+
+    Returns
+    -------
+    P_new : (j,3) new vertex positions; F_new : (t,3) new faces, with original vertices in
+    global ids and new vertex ``i`` as ``-1 - i``; how : ``"cgal"``, ``"fan"`` or ``"timeout"``.
+    """
+    loop = np.asarray(loop, dtype=np.int64)
+    faces = topo.vertex_ring_faces(F, vf, loop, rings)
+    Vs, Fs, vid = topo.submesh(V, F, faces)
+    loc = topo.local_ids(vid, loop)                  # (loop vertices keep their ids below)
+    if topo.vertex_fans(Fs, len(Vs)).max() > 1:      # a pinch on the region's outer border
+        Vs, Fs, src = topo.split_nonmanifold_vertices(Vs, Fs)
+        vid = vid[src]
+    k = len(Vs)
+    how = "cgal"
+    try:
+        if len(loop) > guard_edges:
+            res = _fill_guarded(Vs, Fs, loc, density, time_limit_s)
+            if res is None:
+                return None, None, "timeout"
+        else:
+            res = fill_local(Vs, Fs, loc, density)
+        P_new, F_new = res
+    except (FillError, RuntimeError) as exc:
+        P_new, F_new, how = np.zeros((0, 3)), np.zeros((0, 3), np.int64), f"fan ({exc})"
+    if len(F_new) == 0:
+        c, fan = fan_fill(Vs, loc)
+        P_new, F_new = c[None], fan
+        how = how if how != "cgal" else "fan"
+    if len(loop) == 3 and len(F_new) == 1:
+        tri = np.sort(F_new[0])
+        if (np.sort(Fs, 1) == tri).all(1).any():
+            raise FillError("a filled hole would repeat an input face: a hole bounded by three "
+                            "edges of one triangle (a lone triangle, or a strip of one face) "
+                            "leaves nothing to fill")
+    is_new = F_new >= k
+    out = np.where(is_new, -1 - (F_new - k), vid[np.minimum(F_new, k - 1)])
+    return P_new, out, how
+
+
+def liepa_fill(V, F, *, density: float = 2 ** 0.5, holes=None, skip_reasons=None,
+               rings: int = 2, guard_edges: int = 500, time_limit_s: float = 10.0,
+               loops=None) -> Fill:
+    """Fill the holes of ``(V, F)`` (see module notes).
+
+    Parameters
+    ----------
+    density : float
+        CGAL's ``density_control_factor`` (its default, sqrt(2)); smaller values give coarser
+        fills (the coarse level of the coarse-to-fine repair).
+    holes : sequence of int, optional
+        Indices (into ``loops``) of the holes to fill; default all.
+    skip_reasons : dict, optional
+        ``{loop index: reason}`` for the holes left open on purpose (copied into ``skipped``).
+    rings : int
+        Rings of faces around a loop that CGAL sees.
+    guard_edges, time_limit_s : loops longer than ``guard_edges`` are filled in a child process
+        killed after ``time_limit_s`` seconds (module notes).
+    loops : list of arrays, optional
+        ``topology.boundary_loops(F)``, when the caller already has them.
+
+    Returns
+    -------
+    Fill, with ``holes[i] = {"loop_index", "loops": [loop], "faces": new face ids, "vertices":
+    new vertex ids}`` in the order of ``holes`` (loop order by default).
+
+    Raises
+    ------
+    FillError
+        For a hole bounded by the three edges of one triangle (nothing to fill).
+    """
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)
-    loops = topo.boundary_loops(F)
-    warnings = []
-    if not loops:
-        return Fill(V.copy(), F.copy(), len(V), len(F), [], [])
-    with tempfile.TemporaryDirectory(prefix="srcurvann-fill-") as tmp:
-        src, dst = os.path.join(tmp, "in.off"), os.path.join(tmp, "out.off")
-        _write_off(src, V, F)
-        P = Polyhedron_3(src)
-        if P.size_of_vertices() != len(V) or P.size_of_facets() != len(F):
-            raise ValueError("CGAL could not read the mesh as a polyhedral surface "
-                             "(non-manifold or inconsistently oriented input)")
-        made = []
-        for _ in range(len(loops)):
-            border = [h for h in P.halfedges() if h.is_border()]
-            if not border:
-                break
-            vout = []
-            pmp.triangulate_refine_and_fair_hole(P, border[0], [], vout, float(density))
-            made += vout
-        P.write_to_file(dst)
-        V2, F2 = _read_off(dst)
-        exact = np.array([[v.point().x(), v.point().y(), v.point().z()] for v in made]).reshape(-1, 3)
+    loops = topo.boundary_loops(F) if loops is None else loops
     n, m = len(V), len(F)
-    if len(V2) < n or np.abs(V2[:n] - V).max() > 1e-4 * float(np.ptp(V, 0).max() + 1e-300):
-        raise ValueError("CGAL did not keep the input vertex order")
-    V2[:n] = V                                    # exact originals (CGAL writes 6 digits)
-    if len(exact) and len(V2) > n:                # new vertices at full precision, from CGAL
-        from scipy.spatial import cKDTree
-
-        d, j = cKDTree(exact).query(V2[n:])
-        if len(np.unique(j)) == len(j) and d.max() < 1e-4:
-            V2[n:] = exact[j]
-    is_new = ~topo.rows_in(np.sort(F2, 1), np.sort(F, 1))
-    F_new = np.concatenate([F, F2[is_new]])
-    if len(F_new) != len(F2):
-        raise ValueError("a filled hole would repeat an input face: a hole bounded by three "
-                         "edges of one triangle (a lone triangle, or a strip of one face) leaves "
-                         "nothing to fill")
-    # holes CGAL left open: fan fill
-    V_out = V2
-    for lp in topo.boundary_loops(F_new) if len(topo.boundary_halfedges(F_new)) else []:
-        c, fan = fan_fill(V_out, lp)
-        V_out = np.vstack([V_out, c])
-        F_new = np.concatenate([F_new, fan])
-        warnings.append(f"hole with {len(lp)} boundary vertices: CGAL left it open, fan-filled")
-    if len(V_out) > n:
-        q = FILL_QUANTUM * float(np.linalg.norm(np.ptp(V, 0)) or 1.0)
-        V_out[n:] = np.round(V_out[n:] / q) * q
-    new_faces = np.arange(m, len(F_new))
-    holes = []
-    for h in _group_holes(F_new, new_faces, loops):
-        verts = np.unique(F_new[h["faces"]])
-        holes.append({"loops": [loops[i] for i in h["loops"]], "faces": h["faces"],
-                      "vertices": verts[verts >= n]})
-    return Fill(V_out, F_new, n, m, holes, warnings)
+    which = list(range(len(loops))) if holes is None else [int(i) for i in holes]
+    skip = dict(skip_reasons or {})
+    skipped = [{"loop_index": i, "edges": int(len(loops[i])), "reason": skip.get(i, "not selected")}
+               for i in range(len(loops)) if i not in set(which)]
+    if not which:
+        return Fill(V.copy(), F.copy(), n, m, [], [], skipped, loops)
+    vf = topo.vertex_faces(F, n)
+    q = FILL_QUANTUM * float(np.linalg.norm(np.ptp(V, 0)) or 1.0)
+    newV, newF, holes_out, warnings = [], [], [], []
+    nv, nf = n, m
+    for i in which:
+        lp = loops[i]
+        P_new, F_loc, how = fill_hole(V, F, vf, lp, density=density, rings=rings,
+                                      guard_edges=guard_edges, time_limit_s=time_limit_s)
+        if how == "timeout":
+            reason = (f"CGAL's triangulation of this {len(lp)}-edge hole ran over "
+                      f"{time_limit_s:g} s; left open (raise repair.fill_time_limit_s, or close "
+                      f"it with repair.max_hole_edges and another tool)")
+            skipped.append({"loop_index": i, "edges": int(len(lp)), "reason": reason})
+            warnings.append(f"hole {i}: {reason}")
+            continue
+        if how != "cgal":
+            warnings.append(f"hole {i} with {len(lp)} boundary vertices: CGAL could not fill "
+                            f"it, fan-filled" + (f": {how[5:-1]}" if how.startswith("fan (") else ""))
+        P_new = np.round(P_new / q) * q
+        F_glob = np.where(F_loc < 0, nv + (-1 - F_loc), F_loc)
+        holes_out.append({"loop_index": i, "loops": [lp], "faces": np.arange(nf, nf + len(F_glob)),
+                          "vertices": np.arange(nv, nv + len(P_new))})
+        newV.append(P_new)
+        newF.append(F_glob)
+        nv += len(P_new)
+        nf += len(F_glob)
+    V_out = np.vstack([V, *newV]) if newV else V.copy()
+    F_out = np.concatenate([F, *newF]) if newF else F.copy()
+    skipped.sort(key=lambda s: s["loop_index"])
+    return Fill(V_out, F_out, n, m, holes_out, warnings, skipped, loops)

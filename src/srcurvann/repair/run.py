@@ -22,7 +22,9 @@ def repair_kwargs(cfg) -> dict:
                 color_threshold=r.color_threshold, max_iters=r.max_iters, step=r.step,
                 fair_iters=r.fair_iters, damping=r.damping, normal_only=r.normal_only,
                 band_smooth_iters=r.band_smooth_iters, max_hole_fraction=r.max_hole_fraction,
-                coarse_density=r.coarse_density, target=r.target)
+                coarse_density=r.coarse_density, target=r.target, max_hole_edges=r.max_hole_edges,
+                max_hole_diameter=r.max_hole_diameter, keep_border=r.keep_border,
+                fill_time_limit_s=float(r.fill_time_limit_s))
 
 
 def make_source(name: str, cfg, *, gt=None, checkpoint=None, models="models"):
