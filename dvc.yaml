@@ -133,6 +133,7 @@ stages:
       - src/srcurvann/inpaint/classical.py
       - src/srcurvann/inpaint/factory.py
       - src/srcurvann/inpaint/learned.py
+      - src/srcurvann/inpaint/ensemble.py
       - src/srcurvann/inpaint/nets
       - src/srcurvann/inpaint/train.py
       - src/srcurvann/viz.py
@@ -178,6 +179,7 @@ stages:
       - src/srcurvann/inpaint/classical.py
       - src/srcurvann/inpaint/factory.py
       - src/srcurvann/inpaint/learned.py
+      - src/srcurvann/inpaint/ensemble.py
       - src/srcurvann/data.py
       - src/srcurvann/inpaint/train.py
       - src/srcurvann/inpaint/nets
@@ -225,6 +227,7 @@ stages:
         - src/srcurvann/inpaint/classical.py
         - src/srcurvann/inpaint/factory.py
         - src/srcurvann/inpaint/learned.py
+        - src/srcurvann/inpaint/ensemble.py
         - src/srcurvann/data.py
         - src/srcurvann/inpaint/train.py
         - src/srcurvann/inpaint/nets

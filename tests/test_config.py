@@ -14,7 +14,12 @@ def test_repo_params_fit_the_schema():
 @pytest.mark.parametrize("override", [f"{k}={v}" for k, v in TINY.items()]
                          + ["run.scheduler=local", "run.scheduler=tcp://10.0.0.1:8786",
                             "select.extensions=[.obj,.ply]", "perforate.splits=[test,val]",
-                            "data.source=../shared/meshes/dev", "select.keep_largest_component=true"])
+                            "data.source=../shared/meshes/dev", "select.keep_largest_component=true",
+                            "roi_pairs.hole_sets=[{n_holes: 5}, {n_holes: 30, min_fraction: 0.005, "
+                            "max_fraction: 0.02}]", "roi_pairs.resolutions=[1.0,0.5,0.25,4.0]",
+                            "train.schedule=cosine", "train.ema=0.999", "repair.max_hole_edges=300",
+                            "repair.max_hole_diameter=0.05", "repair.keep_border=True",
+                            "train.curvunet.generator={ch: 16, max_ch: 128, levels: 5}"])
 def test_documented_overrides_apply(override):
     key, value = override.split("=", 1)
     cfg = load_params(REPO / "params.yaml", [override])
@@ -55,3 +60,9 @@ def test_params_are_read_only():
     cfg = load_params(REPO / "params.yaml")
     with pytest.raises(Exception):
         cfg.seed = 3
+
+
+def test_the_package_defaults_are_the_repository_params_in_a_checkout():
+    from srcurvann.core.config import package_params
+
+    assert package_params() == REPO / "params.yaml"

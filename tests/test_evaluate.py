@@ -91,3 +91,41 @@ def test_every_method_appears_in_the_tables_and_failures_are_counted(tmp_path):
     assert json.loads((tmp_path / "m.json").read_text())["liepa"]["hole_gt_mean_mean"] > 0
     assert (tmp_path / "rp" / "figures" / "a.png").stat().st_size > 1000
     assert (tmp_path / "rp" / "hausdorff_box.png").is_file()
+
+
+def test_learning_curve_judges_checkpoints_by_repair_quality_and_picks_one(tmp_path, capsys):
+    """`srcurvann curve`: each checkpoint's median ratio to Liepa on perforated meshes, and the
+    best one copied out; an untrained CurvUNet (zero head) is exactly the identity source."""
+    import json
+
+    import torch
+
+    from srcurvann.cli import main as cli_main
+    from srcurvann.core.atomic import write_json
+    from srcurvann.inpaint.nets import build
+    from srcurvann.mesh.io import save_ply
+    from test_repair import bumpy_sphere, perforated
+
+    data = tmp_path / "val"
+    for i in range(2):
+        V, F = bumpy_sphere(subdiv=3, seed=i)
+        p = perforated(V, F, seed=i)
+        save_ply(data / "selected" / "meshes" / f"m{i}.ply", V, F)
+        save_ply(data / "perforated" / "meshes" / f"m{i}.ply", p.V, p.F)
+        write_json(data / "perforated" / "holes" / f"m{i}.json",
+                   {"removed_vertices": p.removed_vertices.tolist(),
+                    "removed_faces": p.removed_faces.tolist()})
+    G, _, _, gkw = build("curvunet", {"ch": 4, "max_ch": 8, "levels": 2})
+    snaps = tmp_path / "snapshots"
+    snaps.mkdir()
+    torch.save({"arch": "curvunet", "generator": gkw, "state_dict": G.state_dict()},
+               snaps / "step-000001.pt")
+    rc = cli_main(["curve", str(snaps), "--data", str(data), "--workers", "1", "--modes", "fine",
+                   "--mode", "fine", "--json", str(tmp_path / "curve.json"),
+                   "--pick", str(tmp_path / "best.pt"), "--set", "patches.image_size=48"])
+    assert rc == 0, capsys.readouterr().err
+    res = json.loads((tmp_path / "curve.json").read_text())
+    assert res["names"] == ["m0", "m1"] and len(res["curve"]) == 1
+    ident = res["per_mesh"]["m0"]["err"]["identity/fine"]
+    assert res["per_mesh"]["m0"]["err"][f"curvunet@{snaps / 'step-000001.pt'}/fine"] == ident
+    assert (tmp_path / "best.pt").read_bytes() == (snaps / "step-000001.pt").read_bytes()

@@ -33,22 +33,26 @@ class UsageError(Exception):
     """A one-line error for the user (exit code 2)."""
 
 
-def _config(args):
-    """The params of ``repair``, ``holes`` and ``check``: ``--params`` or the package's."""
+def _config(args, what: str):
+    """The params of ``repair``, ``holes`` and ``check`` (``--params`` or the package's), or
+    None after printing why they do not load (exit code 2)."""
     from srcurvann.api import load_config
+    from srcurvann.core.config import ConfigError
 
-    return load_config(args.params, args.overrides)
+    try:
+        return load_config(args.params, args.overrides)
+    except ConfigError as exc:
+        print(f"{what}: {exc}", file=sys.stderr)
+        return None
 
 
 def _check(args) -> int:
-    from srcurvann.core.config import ConfigError, to_kwargs
+    from srcurvann.core.config import to_kwargs
     from srcurvann.dataset.clean import Rejected, clean_for_repair, clean_mesh
     from srcurvann.mesh.io import MeshError, load_mesh
 
-    try:
-        cfg = _config(args)
-    except ConfigError as exc:
-        print(f"check: {exc}", file=sys.stderr)
+    cfg = _config(args, "check")
+    if cfg is None:
         return 2
     sel = to_kwargs(cfg.select)
     sel.pop("extensions")
@@ -78,12 +82,9 @@ def _check(args) -> int:
 
 def _holes(args) -> int:
     from srcurvann.api import RepairError, holes_of
-    from srcurvann.core.config import ConfigError
 
-    try:
-        cfg = _config(args)
-    except ConfigError as exc:
-        print(f"holes: {exc}", file=sys.stderr)
+    cfg = _config(args, "holes")
+    if cfg is None:
         return 2
     bad = 0
     for path in args.files:
@@ -108,7 +109,6 @@ def _holes(args) -> int:
 def check_output(output: Path, input_path: Path) -> None:
     """Refuse, before any work, an output path the repair could not be written to."""
     import os
-    import tempfile
 
     if output.suffix.lower() not in REPAIR_OUTPUTS:
         what = f"'{output.suffix}'" if output.suffix else "no extension"
@@ -197,13 +197,10 @@ def _print_row(row, verbose: bool) -> None:
 def _repair(args) -> int:
     from srcurvann.api import SUMMARY_COLUMNS, image_source, repair_file
     from srcurvann.core.atomic import write_csv
-    from srcurvann.core.config import ConfigError
     from srcurvann.core.executor import map_items
 
-    try:
-        cfg = _config(args)
-    except ConfigError as exc:
-        print(f"repair: {exc}", file=sys.stderr)
+    cfg = _config(args, "repair")
+    if cfg is None:
         return 2
     fmt = f".{args.format.lstrip('.').lower()}" if args.format else None
     # one input file: -o is the output file; several inputs or a folder: -o is a folder
@@ -277,7 +274,6 @@ def _repair(args) -> int:
 
 def _curve(args) -> int:
     """Learning curve of a run's snapshots on perforated meshes; optionally pick the best."""
-    import json
     import shutil
 
     from srcurvann.core.atomic import write_json

@@ -31,8 +31,6 @@ def make_source(name: str, cfg, *, gt=None, checkpoint=None, models="models"):
     """The image source called ``name``: ``oracle`` (needs ``gt = (Vg, Fg, holes record)``) or an
     inpainter (``identity`` and the classical ones need no file; learned ones from
     ``models/NAME/model.pt`` or ``models/NAME.pt`` unless ``checkpoint`` is given)."""
-    from pathlib import Path
-
     from srcurvann.inpaint import get_inpainter
     from srcurvann.inpaint.base import CLASSICAL, model_file
 
