@@ -43,8 +43,6 @@ DEFECTS = ("nan", "inf", "huge_index", "truncated_ply", "truncated_off", "pinch"
            "duplicate_faces", "flip_patch", "unreferenced", "lone_triangle", "nonmanifold_edge",
            "hole", "garbage", "empty", "directory", "bad_output", "same_output", "huge_coords")
 SURFACES = ("folder", "max_edges", "max_diameter", "keep_border", "colored")
-# defects that change the vertex list in cleaning (so colors are compared only without them)
-RENUMBER = {"pinch", "unreferenced", "duplicate_faces", "zero_area", "lone_triangle"}
 
 
 def sphere(subdiv=2):
@@ -247,13 +245,22 @@ def run_case(defects, seed, root: Path, timeout: float, stats: Counter, problems
     else:
         keep = set(inputs) | ({out} if rc == 0 else set())
         single_out = out
-    if color is not None and not (RENUMBER & defects) and single_out in keep and \
-            single_out.is_file():
+    ok_out = rc == 0 if "folder" not in defects else single_out in _outputs(out, rc)
+    if color is not None and ok_out and single_out.is_file():
+        # every output vertex at an input vertex's exact position keeps that vertex's color
+        # (cleaning may drop and renumber vertices; welded duplicates keep the first's)
         try:
-            got = load_mesh_data(single_out).attributes.get("color")
+            d_in, d_out = load_mesh_data(src), load_mesh_data(single_out)
+            got = d_out.attributes.get("color")
+            first = {}
+            for v, c in zip(map(bytes, d_in.V), color):
+                first.setdefault(v, c)
+            pairs = [(first[bytes(v)], g) for v, g in zip(d_out.V, got) if bytes(v) in first] \
+                if got is not None else []
+            lost = got is None or any(not np.array_equal(a, b) for a, b in pairs)
         except MeshError:
-            got = None
-        if got is None or not np.array_equal(got[: len(color)], color):
+            lost = True
+        if lost:
             stats["lost_colors"] += 1
             problems.append(f"lost colors: {single_out.name}: {what}")
     extra = leftovers(folder, keep)

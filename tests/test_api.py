@@ -137,3 +137,14 @@ def test_an_installed_wheel_repairs_from_any_folder(tmp_path):
         r = subprocess.run(exe + cmd, env=env, cwd=work, capture_output=True, text=True)
         assert r.returncode == 0 and "scan.ply: 3 holes" in r.stdout or "fixed.ply: ok" in r.stdout, \
             (cmd, r.stdout, r.stderr)
+
+
+def test_the_readme_python_example_runs(tmp_path, monkeypatch, capsys):
+    text = (REPO / "README.md").read_text()
+    block = text.split("```python\n", 1)[1].split("```", 1)[0]
+    monkeypatch.chdir(tmp_path)
+    exec(compile(block.replace("/tmp/repaired.ply", str(tmp_path / "repaired.ply")), "README",
+                 "exec"), {})
+    out = capsys.readouterr().out
+    assert "1 holes filled; 0 left open; watertight: True" in out
+    assert (tmp_path / "repaired.ply").is_file()

@@ -9,6 +9,7 @@ from srcurvann.evaluate.metrics import hole_distance
 from srcurvann.inpaint import get_inpainter
 from srcurvann.mesh import topology as topo
 from srcurvann.mesh.io import load_mesh, save_mesh
+from srcurvann.mesh.normalize import normalize
 from srcurvann.repair.core import ImageInpainting, Oracle, repair_mesh
 from srcurvann.repair.fill import liepa_fill
 from srcurvann.repair.run import BASELINES, run_baseline
@@ -88,6 +89,25 @@ def test_hole_too_large_or_without_interior_keeps_the_coarse_fill_with_a_warning
     assert r.warnings and all("coarse fill only" in w for w in r.warnings)
     assert not any(h["deformed"] for h in r.holes)
     assert topo.topology_report(r.F, len(r.V)).boundary_edges == 0
+
+
+def test_holes_with_few_new_vertices_keep_liepas_fill_exactly():
+    V, F = bumpy_sphere(subdiv=4)
+    p = perforated(V, F)
+    src = ImageInpainting(get_inpainter("biharmonic"))
+    fill = liepa_fill(*normalize(p.V)[:1], p.F)           # the repair's own fill (its frame)
+    sizes = sorted(len(h["vertices"]) for h in fill.holes)
+    cut = sizes[len(sizes) // 2]                          # the smaller holes fall under it
+    liepa = repair_mesh(p.V, p.F, None)
+    r = repair_mesh(p.V, p.F, src, **(KW | {"min_new_vertices": cut}))
+    assert np.array_equal(r.F, liepa.F)
+    for h, rec in zip(fill.holes, r.holes):
+        idx = np.asarray(h["vertices"])
+        if len(idx) < cut:
+            assert not rec["deformed"] and "min_new_vertices" in rec["reason"]
+            assert np.array_equal(r.V[idx], liepa.V[idx])  # Liepa's positions, bit for bit
+    assert any(rec["deformed"] for rec in r.holes)        # the larger ones still deform
+    assert np.array_equal(r.V[: len(p.V)], p.V)
 
 
 def test_closed_mesh_passes_through_unchanged():

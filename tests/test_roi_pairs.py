@@ -124,3 +124,25 @@ def test_resampling_keeps_a_closed_manifold_surface():
         resample(V, F, 2)
     with pytest.raises(ResampleError, match="more than"):
         resample(V, F, 4, max_faces=len(F))
+
+
+def test_hole_set_weights_rebalance_the_training_stream(selected_dir, tmp_path):
+    cfg = load_params(REPO / "params.yaml", [
+        "patches.image_size=32", "roi_pairs.perforations=2", "perforate.n_holes=3",
+        "perforate.min_fraction=0.03", "perforate.max_fraction=0.06",
+        "roi_pairs.hole_sets=[{}, {n_holes: 12, min_fraction: 0.01, max_fraction: 0.03}]"])
+    roi_pairs_dataset(selected_dir, tmp_path / "p", seed=0, cfg=cfg, workers=1)
+
+    def sets(w, epoch=0):
+        ds = ShardDataset(tmp_path / "p", "train", seed=3, encoding="scalar", hole_set_weights=w)
+        ds.set_epoch(epoch)
+        return [it["meta"]["hole_set"] for it in ds]
+
+    full = sets(None)
+    assert full.count(1) > 0 and full.count(0) > 0
+    assert sets([1.0, 0.0]) == [0] * full.count(0)            # weight 0: none of them
+    half = sets([1.0, 0.5])
+    assert half.count(0) == full.count(0) and 0 < half.count(1) < full.count(1)
+    assert half == sets([1.0, 0.5]) and half != sets([1.0, 0.5], epoch=1) or len(half) < 4
+    with pytest.raises(ValueError, match="hole_set_weights"):
+        ShardDataset(tmp_path / "p", "train", hole_set_weights=[0.0, 0.0])

@@ -35,6 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
+from srcurvann.core.seeding import stable_unit
+
 FORMATS = {"patches": ("curv.png", "mask.png", "valid.png", "json"),
            "pairs": ("input.png", "target.png", "mask.png", "valid.png", "json")}
 MEMBERS = FORMATS["patches"]
@@ -166,10 +168,15 @@ class ShardDataset(_Base):
         Skip (with a warning) instead of raising on a corrupt shard.
     encoding : {"rainbow", "scalar"}
         What the network reads (module notes).
+    hole_set_weights : sequence of float, optional
+        Pair shards only: a pair of ``roi_pairs`` hole set ``k`` is kept with probability
+        ``w[k] / max(w)``, the draw a function of ``(seed, epoch, key)`` (a resumed run sees the
+        same stream). Dozens of small holes per perforation outnumber the five large ones
+        several times over; this restores the balance a repair benchmark asks for.
     """
 
     def __init__(self, root, split: str, *, shuffle_buffer: int = 0, seed: int = 0,
-                 skip_corrupt: bool = False, encoding: str = "rainbow"):
+                 skip_corrupt: bool = False, encoding: str = "rainbow", hole_set_weights=None):
         self.root = Path(root)
         stats = read_stats(self.root)
         self.format = stats.get("format", "patches")
@@ -184,6 +191,10 @@ class ShardDataset(_Base):
         self.split, self.shuffle_buffer, self.seed = split, shuffle_buffer, seed
         self.skip_corrupt = skip_corrupt
         self.epoch = 0
+        w = [float(x) for x in hole_set_weights] if hole_set_weights else None
+        if w is not None and (min(w) < 0 or max(w) <= 0):
+            raise ValueError(f"hole_set_weights {w}: need non-negative weights, one positive")
+        self.keep = None if w is None else [x / max(w) for x in w]
 
     def __len__(self):
         return sum(self.shards.values())
@@ -211,12 +222,19 @@ class ShardDataset(_Base):
             return names[me::n], 1, 0, who
         return names, n, me, who
 
+    def _kept(self, key: str, sample: dict) -> bool:
+        if self.keep is None or self.format != "pairs":
+            return True
+        k = json.loads(sample["json"]).get("hole_set", 0)
+        p = self.keep[k] if k < len(self.keep) else 1.0
+        return p >= 1.0 or stable_unit(self.seed, f"{self.epoch}:{key}") < p
+
     def _raw(self, names, stride=1, offset=0):
         i = 0
         for name in names:
             try:
                 for item in iter_shard(self.root / name, self.shards[name], FORMATS[self.format]):
-                    if i % stride == offset:
+                    if i % stride == offset and self._kept(*item):
                         yield item
                     i += 1
             except CorruptShardError as exc:

@@ -168,6 +168,7 @@ class TrainConfig:
     warmup: int = MISSING               # linear warm-up steps
     ema: float = MISSING                # EMA decay of the generator's weights (0: off)
     snapshot_every: int = MISSING       # write OUT/snapshots/step-N.pt every N steps (0: off)
+    hole_set_weights: Optional[List[float]] = MISSING   # pair shards: keep probability per hole set
     lama: ArchSizeConfig = field(default_factory=ArchSizeConfig)
     aot: ArchSizeConfig = field(default_factory=ArchSizeConfig)
     comodgan: ArchSizeConfig = field(default_factory=ArchSizeConfig)
@@ -237,6 +238,7 @@ class RepairConfig:
     max_hole_diameter: Optional[float] = MISSING
     keep_border: bool = MISSING
     fill_time_limit_s: float = MISSING
+    min_new_vertices: int = MISSING
     time_limit_s: float = MISSING
     completion_budget: float = MISSING
     sal: SALConfig = field(default_factory=SALConfig)

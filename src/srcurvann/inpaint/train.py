@@ -430,7 +430,8 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
             D = DDP(D, device_ids=ids)
 
     ds = ShardDataset(shards, "train", shuffle_buffer=cfg["shuffle_buffer"], seed=seed,
-                      skip_corrupt=skip_corrupt, encoding=encoding)
+                      skip_corrupt=skip_corrupt, encoding=encoding,
+                      hole_set_weights=cfg.get("hole_set_weights"))
     batches = Batches(ds, cfg["batch_size"], cfg["workers"])
     batches.seek(epoch, index)
     live = None

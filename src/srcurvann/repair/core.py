@@ -414,7 +414,7 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                 coarse_density: float | None = None, target: str = "absolute",
                 max_hole_edges: int | None = None, max_hole_diameter: float | None = None,
                 keep_border: bool = False, fill_time_limit_s: float = 10.0,
-                progress: bool = False) -> RepairResult:
+                min_new_vertices: int = 0, progress: bool = False) -> RepairResult:
     """Repair the holes of ``(V, F)`` (see module notes).
 
     Parameters
@@ -432,6 +432,10 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
         Which holes to leave open (:func:`srcurvann.repair.holes.select_holes`).
     fill_time_limit_s : float
         A giant hole whose CGAL fill runs longer stays open (:mod:`srcurvann.repair.fill`).
+    min_new_vertices : int
+        A hole whose fill has fewer new vertices keeps Liepa's fill: its image holds too few
+        pixels of new surface to go on, and the deformation's sampling noise then outweighs
+        what a target can add (measured on the validation split; see the model card).
     progress : bool
         A progress bar over the holes (stderr).
 
@@ -486,6 +490,9 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
         for hi, hole in holes:
             rec = report[hi]
             why = why_keep_coarse(hole, n, max_hole_fraction)
+            if why is None and len(hole["vertices"]) < min_new_vertices:
+                why = (f"{len(hole['vertices'])} new vertices, fewer than "
+                       f"repair.min_new_vertices={min_new_vertices}")
             if why is not None:
                 rec["reason"] = why
                 warnings.append(f"hole {hi}: coarse fill only: {why}")
