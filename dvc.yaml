@@ -181,6 +181,7 @@ stages:
       - src/srcurvann/inpaint/learned.py
       - src/srcurvann/inpaint/ensemble.py
       - src/srcurvann/data.py
+      - src/srcurvann/core/seeding.py
       - src/srcurvann/inpaint/train.py
       - src/srcurvann/inpaint/nets
       - src/srcurvann/models/curvunet.pt
@@ -229,6 +230,7 @@ stages:
         - src/srcurvann/inpaint/learned.py
         - src/srcurvann/inpaint/ensemble.py
         - src/srcurvann/data.py
+        - src/srcurvann/core/seeding.py
         - src/srcurvann/inpaint/train.py
         - src/srcurvann/inpaint/nets
         - src/srcurvann/models/${item}.pt
@@ -270,6 +272,7 @@ stages:
       - src/srcurvann/images/raster.py
       - src/srcurvann/images/render.py
       - src/srcurvann/data.py
+      - src/srcurvann/core/seeding.py
       - src/srcurvann/inpaint
       - src/srcurvann/images/colormap.py
       - data/shards

@@ -106,6 +106,7 @@ train:                          # one model per architecture (dvc.yaml foreach),
   ema: 0                        # EMA decay of the generator's weights (0: off); model.pt then holds the EMA
   snapshot_every: 0             # model files of the run every N steps (OUT/snapshots/): learning curves
   hole_set_weights:             # pair shards: keep a pair of roi_pairs hole set k with probability w[k]/max(w)
+  resolution_weights:           # pair shards: [[ratio, weight], ...] the same per roi_pairs resolution (unlisted: 1)
   lama:                         # sizes; Big-LaMa is ngf 64, n_blocks 18
     generator: {ngf: 32, n_down: 3, n_blocks: 3}
     discriminator: {ndf: 32, n_layers: 3}
@@ -160,7 +161,7 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   max_hole_diameter:            # leave holes wider than this share of the bbox diagonal open; --max-hole-diameter
   keep_border: false            # leave the longest boundary loop (an open scan's border) open; --keep-border
   fill_time_limit_s: 10         # a giant hole whose CGAL fill runs longer stays open (holes over 500 edges)
-  min_new_vertices: 0           # holes with fewer new vertices keep Liepa's fill (too small for an image)
+  min_new_vertices: 5           # holes with fewer new vertices keep Liepa's fill (too small for an image; chosen on the val split)
   time_limit_s: 540             # per mesh and method (the paper allowed 9 minutes)
   completion_budget: 0.8        # point2mesh, sal: stop optimizing at this share of time_limit_s
   sal:                          # implicit MLP on the perforated mesh's points, then marching cubes

@@ -496,3 +496,74 @@ def test_ensemble_means_its_members_and_its_gate_falls_back_to_the_identity(tmp_
     loaded = get_inpainter("curvunet", checkpoint=tmp_path / "ens.pt")
     assert isinstance(loaded, Ensemble) and loaded.gate == (1e-6, 2e-6)
     assert np.allclose(loaded.complete_t(t, hole, valid), t)
+    # a gain scales the correction inside the hole; the known pixels stay the input's
+    pack(paths, tmp_path / "ens2.pt", gain=2.0)
+    amp = get_inpainter("curvunet", checkpoint=tmp_path / "ens2.pt")
+    assert amp.gain == 2.0 and amp.gate is None
+    got = amp.complete_t(t, hole, valid)
+    assert np.allclose(got[hole], (t + 2.0 * ((a + b) / 2 - t))[hole])
+    assert np.array_equal(got[~hole], t[~hole])
+    with pytest.raises(ValueError, match="gain"):
+        Ensemble.load(paths, gain=0.0)
+
+
+def test_self_check_gate_keeps_a_correction_above_the_nets_noise_on_the_known_ring():
+    from srcurvann.inpaint.base import Inpainter
+    from srcurvann.inpaint.ensemble import Ensemble
+
+    class Fixed(Inpainter):                     # returns t + bump in the hole, + noise outside
+        scalar, name = True, "fixed"
+
+        def __init__(self, bump, noise):
+            self.bump, self.noise = bump, noise
+
+        def _fill_t(self, t, hole, valid):
+            return t + np.where(hole, self.bump, self.noise)
+
+    t = np.full((1, 32, 32), 0.5)
+    hole = np.zeros((1, 32, 32), bool)
+    hole[:, 10:20, 10:20] = True
+    valid = np.ones_like(hole)
+    sure = Ensemble([Fixed(0.1, 0.001)], gate=(0.1, 0.2), check="self")      # r = 0.01
+    assert np.allclose(sure.complete_t(t, hole, valid)[hole], 0.6)
+    assert sure.last == [{"noise": 0.01, "weight": 1.0}]
+    unsure = Ensemble([Fixed(0.01, 0.003)], gate=(0.1, 0.2), check="self")   # r = 0.3
+    assert np.allclose(unsure.complete_t(t, hole, valid), t)                 # the identity
+    half = Ensemble([Fixed(0.02, 0.003)], gate=(0.1, 0.2), check="self")     # r = 0.15
+    assert np.allclose(half.complete_t(t, hole, valid)[hole], 0.51)
+    with pytest.raises(ValueError, match="two members"):
+        Ensemble([Fixed(0.1, 0.0)], gate=(0.1, 0.2))
+    with pytest.raises(ValueError, match="unknown ensemble check"):
+        Ensemble([Fixed(0.1, 0.0)], check="tta")
+
+
+def test_an_ensemble_file_routes_small_holes_to_its_small_members(tmp_path):
+    from types import SimpleNamespace
+
+    from srcurvann.inpaint.ensemble import Ensemble, pack
+    from srcurvann.inpaint.learned import LearnedInpainter
+    from srcurvann.repair.core import ImageInpainting
+
+    paths = []
+    for seed in (0, 1):
+        torch.manual_seed(seed)
+        G, _, _, gkw = build("curvunet", {"ch": 4, "max_ch": 8, "levels": 2})
+        torch.nn.init.normal_(G.head.weight, std=0.5)
+        p = tmp_path / f"m{seed}.pt"
+        torch.save({"arch": "curvunet", "generator": gkw, "state_dict": G.state_dict()}, p)
+        paths.append(p)
+    pack([paths[0]], tmp_path / "r.pt", small=[paths[1]], small_edges=40, small_gain=1.5)
+    r = get_inpainter("curvunet", checkpoint=tmp_path / "r.pt")
+    assert isinstance(r, Ensemble) and r.small_edges == 40 and r.small.gain == 1.5
+    assert r.for_edges(40) is r.small and r.for_edges(41) is r
+    rng = np.random.default_rng(0)
+    t = rng.random((32, 32))
+    hole = np.zeros((32, 32), bool)
+    hole[8:20, 8:20] = True
+    valid = np.ones_like(hole)
+    big, small = (LearnedInpainter.load(p).complete_t(t, hole, valid) for p in paths)
+    src = ImageInpainting(r)
+    for edges, want in ((30, t + 1.5 * (small - t)), (200, big)):
+        img = SimpleNamespace(t=t, mask=hole, valid=valid, rgb=None,
+                              roi=SimpleNamespace(loops=[np.arange(edges)]))
+        assert np.allclose(src(img)[hole], want[hole])

@@ -146,3 +146,24 @@ def test_hole_set_weights_rebalance_the_training_stream(selected_dir, tmp_path):
     assert half == sets([1.0, 0.5]) and half != sets([1.0, 0.5], epoch=1) or len(half) < 4
     with pytest.raises(ValueError, match="hole_set_weights"):
         ShardDataset(tmp_path / "p", "train", hole_set_weights=[0.0, 0.0])
+
+
+def test_resolution_weights_keep_only_the_chosen_variants(selected_dir, tmp_path):
+    cfg = load_params(REPO / "params.yaml", [
+        "patches.image_size=32", "roi_pairs.perforations=2", "perforate.n_holes=3",
+        "perforate.min_fraction=0.03", "perforate.max_fraction=0.06",
+        "roi_pairs.resolutions=[1.0, 0.5]"])
+    roi_pairs_dataset(selected_dir, tmp_path / "p", seed=0, cfg=cfg, workers=1)
+
+    def res(rw, hw=None):
+        ds = ShardDataset(tmp_path / "p", "train", seed=3, encoding="scalar",
+                          resolution_weights=rw, hole_set_weights=hw)
+        return [it["meta"]["resolution"] for it in ds]
+
+    full = res(None)
+    assert full.count(1.0) > 0 and full.count(0.5) > 0
+    assert res([[1.0, 1.0], [0.5, 0.0]]) == [1.0] * full.count(1.0)
+    assert res([[0.5, 2.0]]) == full                           # unlisted ratios weigh as much
+    assert res([[1.0, 1.0], [0.5, 0.0]], hw=[0.0, 1.0]) == []  # the two weights multiply
+    with pytest.raises(ValueError, match="resolution_weights"):
+        ShardDataset(tmp_path / "p", "train", resolution_weights=[[1.0, 0.0]])

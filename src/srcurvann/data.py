@@ -173,10 +173,15 @@ class ShardDataset(_Base):
         ``w[k] / max(w)``, the draw a function of ``(seed, epoch, key)`` (a resumed run sees the
         same stream). Dozens of small holes per perforation outnumber the five large ones
         several times over; this restores the balance a repair benchmark asks for.
+    resolution_weights : sequence of (ratio, weight), optional
+        Pair shards only, the same for the ``roi_pairs`` resolution variants: a pair of face-count
+        ratio ``ratio`` is kept with probability ``weight / max(weights)`` (a ratio not listed:
+        1); multiplied with the hole set's.
     """
 
     def __init__(self, root, split: str, *, shuffle_buffer: int = 0, seed: int = 0,
-                 skip_corrupt: bool = False, encoding: str = "rainbow", hole_set_weights=None):
+                 skip_corrupt: bool = False, encoding: str = "rainbow", hole_set_weights=None,
+                 resolution_weights=None):
         self.root = Path(root)
         stats = read_stats(self.root)
         self.format = stats.get("format", "patches")
@@ -195,6 +200,11 @@ class ShardDataset(_Base):
         if w is not None and (min(w) < 0 or max(w) <= 0):
             raise ValueError(f"hole_set_weights {w}: need non-negative weights, one positive")
         self.keep = None if w is None else [x / max(w) for x in w]
+        rw = {float(r): float(x) for r, x in resolution_weights} if resolution_weights else None
+        if rw is not None and (min(rw.values()) < 0 or max(rw.values()) <= 0):
+            raise ValueError(f"resolution_weights {resolution_weights}: need non-negative "
+                             "weights, one positive")
+        self.keep_res = None if rw is None else {r: x / max(rw.values()) for r, x in rw.items()}
 
     def __len__(self):
         return sum(self.shards.values())
@@ -223,10 +233,14 @@ class ShardDataset(_Base):
         return names, n, me, who
 
     def _kept(self, key: str, sample: dict) -> bool:
-        if self.keep is None or self.format != "pairs":
+        if (self.keep is None and self.keep_res is None) or self.format != "pairs":
             return True
-        k = json.loads(sample["json"]).get("hole_set", 0)
-        p = self.keep[k] if k < len(self.keep) else 1.0
+        meta = json.loads(sample["json"])
+        k, p = meta.get("hole_set", 0), 1.0
+        if self.keep is not None and k < len(self.keep):
+            p = self.keep[k]
+        if self.keep_res is not None:
+            p *= self.keep_res.get(float(meta.get("resolution", 1.0)), 1.0)
         return p >= 1.0 or stable_unit(self.seed, f"{self.epoch}:{key}") < p
 
     def _raw(self, names, stride=1, offset=0):

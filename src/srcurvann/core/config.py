@@ -169,6 +169,7 @@ class TrainConfig:
     ema: float = MISSING                # EMA decay of the generator's weights (0: off)
     snapshot_every: int = MISSING       # write OUT/snapshots/step-N.pt every N steps (0: off)
     hole_set_weights: Optional[List[float]] = MISSING   # pair shards: keep probability per hole set
+    resolution_weights: Optional[List[List[float]]] = MISSING   # [[ratio, weight], ...]
     lama: ArchSizeConfig = field(default_factory=ArchSizeConfig)
     aot: ArchSizeConfig = field(default_factory=ArchSizeConfig)
     comodgan: ArchSizeConfig = field(default_factory=ArchSizeConfig)

@@ -13,7 +13,24 @@ put it up to the fairing (never worse than Liepa on the dev set). ``gate = None`
 mean. The last call's figures are kept in :attr:`Ensemble.last` (per image: ``agreement`` r and
 ``weight`` w) for the repair's per-hole record.
 
-An ensemble ships as one model file: ``{"arch", "generator", "members": [state dicts], "gate":
+**Self-check gate** (``check="self"``; one member is enough). Where the truth is known, on the
+ring of known pixels around the hole (``band`` pixels wide), a residual network should return its
+input; its error there, ``e = mean|p - t|`` over that ring, is its noise level on this image.
+A hole correction that is not well above it is not to be trusted: the gate's statistic is then
+``r = e / mean|p - t|`` over the hole, with the same ``lo``/``hi`` ramp. On the train-real
+validation split the holes where the shipped prior made things worse (a dimpled golf ball, a
+plum: smooth scans that Liepa already fills well) are the ones whose corrections are small
+against that noise (r 0.1 to 0.24, against 0.02 to 0.08 on most holes).
+
+**Routing by hole size.** ``small`` (another :class:`Ensemble`) serves the holes of at most
+``small_edges`` boundary edges (:meth:`for_edges`; the repair's image source asks with the ROI's
+boundary). A prior trained on many small holes is better there and worse on large ones.
+
+**Gain.** ``gain`` g scales the (gated) correction: ``t + g w (p - t)``. A network trained on
+the L1 of the image regresses toward the median of what it cannot tell apart and so shrinks its
+corrections; the repair's deformation rewards their full size. ``gain = 1`` is the plain mean.
+
+An ensemble ships as one model file: ``{"arch", "generator", "members": [state dicts], "gain", "gate":
 [lo, hi] or None}`` (:func:`pack`), which :func:`srcurvann.inpaint.factory.get_inpainter` and
 ``srcurvann repair --checkpoint`` load like any model file.
 """
@@ -26,10 +43,15 @@ import numpy as np
 from srcurvann.inpaint.base import Inpainter
 
 
+CHECKS = ("agreement", "self")
+
+
 class Ensemble(Inpainter):
     scalar = True
 
-    def __init__(self, members, *, gate=None, name: str | None = None):
+    def __init__(self, members, *, gate=None, gain: float = 1.0, check: str = "agreement",
+                 band: int = 6, small: "Ensemble | None" = None, small_edges: int = 0,
+                 name: str | None = None):
         if not members:
             raise ValueError("an ensemble needs at least one member")
         if any(not getattr(m, "scalar", False) for m in members):
@@ -38,45 +60,72 @@ class Ensemble(Inpainter):
         self.gate = None if gate is None else (float(gate[0]), float(gate[1]))
         if self.gate is not None and not self.gate[0] < self.gate[1]:
             raise ValueError(f"ensemble gate {gate}: need lo < hi")
+        if check not in CHECKS:
+            raise ValueError(f"unknown ensemble check '{check}' (expected one of {CHECKS})")
+        if check == "agreement" and gate is not None and len(members) < 2:
+            raise ValueError("an agreement gate needs at least two members")
+        self.check, self.band = check, int(band)
+        self.stat = "agreement" if check == "agreement" else "noise"   # the record's key
+        self.gain = float(gain)
+        self.small, self.small_edges = small, int(small_edges)
+        if not self.gain > 0:
+            raise ValueError(f"ensemble gain {gain}: need a positive gain")
         self.name = name or members[0].name
         self.last = []
 
     @classmethod
-    def load(cls, paths, *, expect_arch: str | None = None, gate=None, device=None):
+    def load(cls, paths, *, expect_arch: str | None = None, gate=None, gain: float = 1.0,
+             check: str = "agreement", device=None):
         """An ensemble of the model files ``paths`` (each loaded with ``weights_only=True``)."""
         from srcurvann.inpaint.learned import LearnedInpainter
 
         members = [LearnedInpainter.load(p, expect_arch=expect_arch, device=device)
                    for p in paths]
-        return cls(members, gate=gate)
+        return cls(members, gate=gate, gain=gain, check=check)
+
+    def for_edges(self, edges: int) -> "Ensemble":
+        """The ensemble that serves a hole of ``edges`` boundary edges."""
+        if self.small is not None and edges <= self.small_edges:
+            return self.small
+        return self
 
     def _fill_t(self, t, hole, valid):
         preds = np.stack([np.asarray(m._fill_t(t, hole, valid), np.float64)
                           for m in self.members])                       # (k, B, H, W)
         mean = preds.mean(0)
         self.last = []
-        if self.gate is None and len(self.members) == 1:
+        if self.gate is None and len(self.members) == 1 and self.gain == 1.0:
             return mean
         out = mean.copy()
         for b in range(len(t)):
             h = hole[b] & valid[b]
             if not h.any():
-                self.last.append({"agreement": 0.0, "weight": 1.0})
+                self.last.append({self.stat: 0.0, "weight": 1.0})
                 continue
-            spread = float(np.abs(preds[:, b][:, h] - mean[b][h]).mean())
             corr = float(np.abs(mean[b][h] - t[b][h]).mean())
+            if self.check == "self":
+                from scipy import ndimage
+
+                ring = ndimage.binary_dilation(h, iterations=self.band) & valid[b] & ~h
+                spread = float(np.abs(mean[b][ring] - t[b][ring]).mean()) if ring.any() else 0.0
+            else:
+                spread = float(np.abs(preds[:, b][:, h] - mean[b][h]).mean())
             r = spread / max(corr, 1e-9)
             w = 1.0
             if self.gate is not None:
                 lo, hi = self.gate
                 w = float(np.clip((hi - r) / (hi - lo), 0.0, 1.0))
-                out[b] = t[b] + w * (mean[b] - t[b])
-            self.last.append({"agreement": round(r, 4), "weight": round(w, 4)})
+            if self.gate is not None or self.gain != 1.0:
+                out[b] = t[b] + self.gain * w * (mean[b] - t[b])
+            self.last.append({self.stat: round(r, 4), "weight": round(w, 4)})
         return out
 
 
-def pack(paths, out, *, gate=None) -> None:
-    """Write the model files ``paths`` (one architecture, the same sizes) as one ensemble file."""
+def pack(paths, out, *, gate=None, gain: float = 1.0, check: str = "agreement",
+         small=None, small_edges: int = 0, small_gain: float = 1.0) -> None:
+    """Write the model files ``paths`` (one architecture, the same sizes) as one ensemble file;
+    ``small`` (model files) serve holes of at most ``small_edges`` boundary edges, with
+    ``small_gain``."""
     import io
 
     import torch
@@ -85,13 +134,18 @@ def pack(paths, out, *, gate=None) -> None:
 
     cks = [torch.load(p, map_location="cpu", weights_only=True) for p in paths]
     arch, gen = cks[0]["arch"], cks[0].get("generator")
-    for p, ck in zip(paths, cks):
+    scks = [torch.load(p, map_location="cpu", weights_only=True) for p in small or []]
+    for p, ck in zip([*paths, *(small or [])], cks + scks):
         if ck["arch"] != arch or ck.get("generator") != gen:
             raise ValueError(f"{p}: another architecture or size than {paths[0]}")
     obj = {"arch": arch, "generator": gen, "members": [ck["state_dict"] for ck in cks],
-           "state_dict": cks[0]["state_dict"], "gate": list(gate) if gate is not None else None,
+           "state_dict": cks[0]["state_dict"], "gate": list(gate) if gate is not None else None, "gain": float(gain), "check": check,
            "discriminator": cks[0].get("discriminator"), "D": cks[0].get("D", {}),
            "sources": [Path(p).name for p in paths], "step": cks[0].get("step")}
+    if scks:
+        obj["small"] = {"members": [ck["state_dict"] for ck in scks], "gain": float(small_gain),
+                        "sources": [Path(p).name for p in small]}
+        obj["small_edges"] = int(small_edges)
     buf = io.BytesIO()
     torch.save(obj, buf)
     write_bytes(out, buf.getvalue())

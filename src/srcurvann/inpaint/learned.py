@@ -51,7 +51,17 @@ class LearnedInpainter(Inpainter):
             return members[0]
         from srcurvann.inpaint.ensemble import Ensemble       # an ensemble file (ensemble.pack)
 
-        return Ensemble(members, gate=ck.get("gate"))
+        small = None
+        if ck.get("small"):                   # the members that serve small holes
+            sm = []
+            for i, state in enumerate(ck["small"]["members"]):
+                G, _, _, _ = build(ck["arch"], ck.get("generator"))
+                load_state(G, state, path, f"small member {i}")
+                sm.append(cls(ck["arch"], G.to(dev), dev))
+            small = Ensemble(sm, gain=ck["small"].get("gain", 1.0))
+        return Ensemble(members, gate=ck.get("gate"), gain=ck.get("gain", 1.0),
+                        check=ck.get("check", "agreement"), small=small,
+                        small_edges=ck.get("small_edges", 0))
 
     @torch.no_grad()
     def _run(self, x, hole, valid):

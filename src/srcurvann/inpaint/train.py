@@ -366,6 +366,10 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         D = torch.nn.Module()
     D.to(dev)
     use_amp = bool(cfg["amp"]) and dev.type == "cuda"
+    if dev.type == "cpu":
+        # subnormal floats (tiny gradients and activations of a trained net) run the CPU's slow
+        # path: flushing them to zero made a CurvUNet step 1.7x faster, deterministic either way
+        torch.set_flush_denormal(True)
     lr, lr_d, schedule, lr_min, warmup, ema_decay = (
         sizes.get(k) if sizes.get(k) is not None else cfg.get(k, default) for k, default in
         (("lr", None), ("lr_d", None), ("schedule", "constant"), ("lr_min", 0.0),
@@ -431,7 +435,8 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
 
     ds = ShardDataset(shards, "train", shuffle_buffer=cfg["shuffle_buffer"], seed=seed,
                       skip_corrupt=skip_corrupt, encoding=encoding,
-                      hole_set_weights=cfg.get("hole_set_weights"))
+                      hole_set_weights=cfg.get("hole_set_weights"),
+                      resolution_weights=cfg.get("resolution_weights"))
     batches = Batches(ds, cfg["batch_size"], cfg["workers"])
     batches.seek(epoch, index)
     live = None

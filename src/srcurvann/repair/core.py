@@ -125,11 +125,14 @@ class ImageInpainting:
         self.last = None
 
     def __call__(self, img: RoiImage):
-        if getattr(self.inpainter, "scalar", False) and img.t is not None:
-            out = self.inpainter.complete_t(img.t, img.mask, img.valid)
+        inp = self.inpainter
+        if hasattr(inp, "for_edges"):                    # an ensemble routing by hole size
+            inp = inp.for_edges(sum(len(lp) for lp in img.roi.loops))
+        if getattr(inp, "scalar", False) and img.t is not None:
+            out = inp.complete_t(img.t, img.mask, img.valid)
         else:
-            out = self.inpainter(img.rgb, img.mask, img.valid)
-        last = getattr(self.inpainter, "last", None)     # an ensemble's gate, for the record
+            out = inp(img.rgb, img.mask, img.valid)
+        last = getattr(inp, "last", None)                # an ensemble's gate, for the record
         self.last = last[0] if last else None
         return out
 
