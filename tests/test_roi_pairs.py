@@ -126,12 +126,17 @@ def test_resampling_keeps_a_closed_manifold_surface():
         resample(V, F, 4, max_faces=len(F))
 
 
-def test_hole_set_weights_rebalance_the_training_stream(selected_dir, tmp_path):
+def small_pairs(selected_dir, out, *overrides):
+    """Pairs of two small perforations per model (3 holes each), with ``overrides``."""
     cfg = load_params(REPO / "params.yaml", [
         "patches.image_size=32", "roi_pairs.perforations=2", "perforate.n_holes=3",
-        "perforate.min_fraction=0.03", "perforate.max_fraction=0.06",
-        "roi_pairs.hole_sets=[{}, {n_holes: 12, min_fraction: 0.01, max_fraction: 0.03}]"])
-    roi_pairs_dataset(selected_dir, tmp_path / "p", seed=0, cfg=cfg, workers=1)
+        "perforate.min_fraction=0.03", "perforate.max_fraction=0.06", *overrides])
+    roi_pairs_dataset(selected_dir, out, seed=0, cfg=cfg, workers=1)
+
+
+def test_hole_set_weights_rebalance_the_training_stream(selected_dir, tmp_path):
+    small_pairs(selected_dir, tmp_path / "p",
+                "roi_pairs.hole_sets=[{}, {n_holes: 12, min_fraction: 0.01, max_fraction: 0.03}]")
 
     def sets(w, epoch=0):
         ds = ShardDataset(tmp_path / "p", "train", seed=3, encoding="scalar", hole_set_weights=w)
@@ -149,11 +154,7 @@ def test_hole_set_weights_rebalance_the_training_stream(selected_dir, tmp_path):
 
 
 def test_resolution_weights_keep_only_the_chosen_variants(selected_dir, tmp_path):
-    cfg = load_params(REPO / "params.yaml", [
-        "patches.image_size=32", "roi_pairs.perforations=2", "perforate.n_holes=3",
-        "perforate.min_fraction=0.03", "perforate.max_fraction=0.06",
-        "roi_pairs.resolutions=[1.0, 0.5]"])
-    roi_pairs_dataset(selected_dir, tmp_path / "p", seed=0, cfg=cfg, workers=1)
+    small_pairs(selected_dir, tmp_path / "p", "roi_pairs.resolutions=[1.0, 0.5]")
 
     def res(rw, hw=None):
         ds = ShardDataset(tmp_path / "p", "train", seed=3, encoding="scalar",
