@@ -153,6 +153,17 @@ except ImportError:  # the data stages run without torch; only the loader needs 
     _Base = object
 
 
+def _keep_probabilities(name: str, weights: dict) -> dict | None:
+    """``{key: weight / max(weights)}``, or None for no weights (every sample kept)."""
+    if not weights:
+        return None
+    w = {k: float(x) for k, x in weights.items()}
+    if min(w.values()) < 0 or max(w.values()) <= 0:
+        raise ValueError(f"{name} {list(weights.values())}: need non-negative weights, one "
+                         "positive")
+    return {k: x / max(w.values()) for k, x in w.items()}
+
+
 class ShardDataset(_Base):
     """The samples of one split of a shard set (see module notes).
 
@@ -196,15 +207,10 @@ class ShardDataset(_Base):
         self.split, self.shuffle_buffer, self.seed = split, shuffle_buffer, seed
         self.skip_corrupt = skip_corrupt
         self.epoch = 0
-        w = [float(x) for x in hole_set_weights] if hole_set_weights else None
-        if w is not None and (min(w) < 0 or max(w) <= 0):
-            raise ValueError(f"hole_set_weights {w}: need non-negative weights, one positive")
-        self.keep = None if w is None else [x / max(w) for x in w]
-        rw = {float(r): float(x) for r, x in resolution_weights} if resolution_weights else None
-        if rw is not None and (min(rw.values()) < 0 or max(rw.values()) <= 0):
-            raise ValueError(f"resolution_weights {resolution_weights}: need non-negative "
-                             "weights, one positive")
-        self.keep_res = None if rw is None else {r: x / max(rw.values()) for r, x in rw.items()}
+        self.keep = _keep_probabilities(
+            "hole_set_weights", dict(enumerate(hole_set_weights or [])))
+        self.keep_res = _keep_probabilities(
+            "resolution_weights", {float(r): x for r, x in resolution_weights or []})
 
     def __len__(self):
         return sum(self.shards.values())
@@ -236,11 +242,8 @@ class ShardDataset(_Base):
         if (self.keep is None and self.keep_res is None) or self.format != "pairs":
             return True
         meta = json.loads(sample["json"])
-        k, p = meta.get("hole_set", 0), 1.0
-        if self.keep is not None and k < len(self.keep):
-            p = self.keep[k]
-        if self.keep_res is not None:
-            p *= self.keep_res.get(float(meta.get("resolution", 1.0)), 1.0)
+        p = (self.keep or {}).get(meta.get("hole_set", 0), 1.0) * \
+            (self.keep_res or {}).get(float(meta.get("resolution", 1.0)), 1.0)
         return p >= 1.0 or stable_unit(self.seed, f"{self.epoch}:{key}") < p
 
     def _raw(self, names, stride=1, offset=0):

@@ -30,8 +30,8 @@ boundary). A prior trained on many small holes is better there and worse on larg
 the L1 of the image regresses toward the median of what it cannot tell apart and so shrinks its
 corrections; the repair's deformation rewards their full size. ``gain = 1`` is the plain mean.
 
-An ensemble ships as one model file: ``{"arch", "generator", "members": [state dicts], "gain", "gate":
-[lo, hi] or None}`` (:func:`pack`), which :func:`srcurvann.inpaint.factory.get_inpainter` and
+An ensemble ships as one model file: ``{"arch", "generator", "members": [state dicts], "gain",
+"check", "gate": [lo, hi] or None}`` (and ``"small"``, ``"small_edges"`` when it routes) (:func:`pack`), which :func:`srcurvann.inpaint.factory.get_inpainter` and
 ``srcurvann repair --checkpoint`` load like any model file.
 """
 from __future__ import annotations
@@ -39,6 +39,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from scipy import ndimage
 
 from srcurvann.inpaint.base import Inpainter
 
@@ -104,8 +105,6 @@ class Ensemble(Inpainter):
                 continue
             corr = float(np.abs(mean[b][h] - t[b][h]).mean())
             if self.check == "self":
-                from scipy import ndimage
-
                 ring = ndimage.binary_dilation(h, iterations=self.band) & valid[b] & ~h
                 spread = float(np.abs(mean[b][ring] - t[b][ring]).mean()) if ring.any() else 0.0
             else:
@@ -139,7 +138,8 @@ def pack(paths, out, *, gate=None, gain: float = 1.0, check: str = "agreement",
         if ck["arch"] != arch or ck.get("generator") != gen:
             raise ValueError(f"{p}: another architecture or size than {paths[0]}")
     obj = {"arch": arch, "generator": gen, "members": [ck["state_dict"] for ck in cks],
-           "state_dict": cks[0]["state_dict"], "gate": list(gate) if gate is not None else None, "gain": float(gain), "check": check,
+           "state_dict": cks[0]["state_dict"], "gate": list(gate) if gate is not None else None,
+           "gain": float(gain), "check": check,
            "discriminator": cks[0].get("discriminator"), "D": cks[0].get("D", {}),
            "sources": [Path(p).name for p in paths], "step": cks[0].get("step")}
     if scks:

@@ -42,26 +42,26 @@ class LearnedInpainter(Inpainter):
         if expect_arch is not None and ck["arch"] != expect_arch:
             raise CheckpointError(f"{path}: holds a '{ck['arch']}' model, '{expect_arch}' requested")
         dev = torch.device(device or ("cuda" if torch.cuda.is_available() else "cpu"))
-        members = []
-        for i, state in enumerate(ck.get("members") or [ck["state_dict"]]):
-            G, _, _, _ = build(ck["arch"], ck.get("generator"))
-            load_state(G, state, path, "generator" if "members" not in ck else f"member {i}")
-            members.append(cls(ck["arch"], G.to(dev), dev))
+
+        def nets(states, label):
+            out = []
+            for i, state in enumerate(states):
+                G, _, _, _ = build(ck["arch"], ck.get("generator"))
+                load_state(G, state, path, label.format(i=i))
+                out.append(cls(ck["arch"], G.to(dev), dev))
+            return out
+
         if "members" not in ck:
-            return members[0]
+            return nets([ck["state_dict"]], "generator")[0]
         from srcurvann.inpaint.ensemble import Ensemble       # an ensemble file (ensemble.pack)
 
         small = None
         if ck.get("small"):                   # the members that serve small holes
-            sm = []
-            for i, state in enumerate(ck["small"]["members"]):
-                G, _, _, _ = build(ck["arch"], ck.get("generator"))
-                load_state(G, state, path, f"small member {i}")
-                sm.append(cls(ck["arch"], G.to(dev), dev))
-            small = Ensemble(sm, gain=ck["small"].get("gain", 1.0))
-        return Ensemble(members, gate=ck.get("gate"), gain=ck.get("gain", 1.0),
-                        check=ck.get("check", "agreement"), small=small,
-                        small_edges=ck.get("small_edges", 0))
+            small = Ensemble(nets(ck["small"]["members"], "small member {i}"),
+                             gain=ck["small"].get("gain", 1.0))
+        return Ensemble(nets(ck["members"], "member {i}"), gate=ck.get("gate"),
+                        gain=ck.get("gain", 1.0), check=ck.get("check", "agreement"),
+                        small=small, small_edges=ck.get("small_edges", 0))
 
     @torch.no_grad()
     def _run(self, x, hole, valid):
