@@ -7,8 +7,8 @@ face indices, truncated binary PLY and OFF, pinched vertices, zero-area and dupl
 flipped patches, unreferenced vertices, a lone triangle, non-manifold edges, holes, garbage and
 empty files, a directory as input, bad output paths, the input as output) and of the CLI's
 surfaces (:data:`SURFACES`: a folder of meshes repaired into an output folder, the hole-selection
-flags ``--max-hole-edges``, ``--max-hole-diameter`` and ``--keep-border``, a PLY with vertex
-colors) on a small sphere, writes the file, then runs ``select`` on it (``select_file``) and
+flags ``--max-hole-edges``, ``--max-hole-diameter`` and ``--keep-border``, the probe gate's
+``--probes`` (including a negative count, a usage error), a PLY with vertex colors) on a small sphere, writes the file, then runs ``select`` on it (``select_file``) and
 ``srcurvann repair`` (the CLI's ``main``, in this process). ``--seed`` picks hypothesis's draw,
 so a run with another seed tries cases the last one did not. It counts, and prints with the
 case that caused it:
@@ -42,7 +42,7 @@ import numpy as np
 DEFECTS = ("nan", "inf", "huge_index", "truncated_ply", "truncated_off", "pinch", "zero_area",
            "duplicate_faces", "flip_patch", "unreferenced", "lone_triangle", "nonmanifold_edge",
            "hole", "garbage", "empty", "directory", "bad_output", "same_output", "huge_coords")
-SURFACES = ("folder", "max_edges", "max_diameter", "keep_border", "colored")
+SURFACES = ("folder", "max_edges", "max_diameter", "keep_border", "colored", "probes")
 
 
 def sphere(subdiv=2):
@@ -144,6 +144,8 @@ def make_case(defects, seed, folder: Path):
         flags += ["--max-hole-diameter", f"{rng.uniform(-0.1, 1.2):.3g}"]
     if "keep_border" in defects:
         flags += ["--keep-border"]
+    if "probes" in defects:
+        flags += ["--probes", str(int(rng.integers(-1, 3)))]
     if "folder" in defects:
         return folder / "inputs", folder / rng.choice(["outdir", "outdir/nested", "x.ply"]), \
             flags, color

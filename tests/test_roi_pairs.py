@@ -48,7 +48,8 @@ def test_pairs_are_what_the_repair_renders_and_the_target_differs_only_in_the_ho
         return img.t
 
     p = perforate(V, F, rng=rng_for(0, "roi_pairs", "m", 0), **PERF)
-    repair_mesh(p.V, p.F, record, **(kw | {"coarse_density": None, "target": "residual"}))
+    repair_mesh(p.V, p.F, record, **(kw | {"coarse_density": None, "target": "residual",
+                                          "probe": 0}))      # (probes show it their own holes)
     fine = [t_in for _, d, _, t_in, *_ in pairs if d is None]
     assert len(fine) == len(seen)
     for a, b in zip(fine, seen):

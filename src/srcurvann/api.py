@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 OPTIONS = ("inpainter", "checkpoint", "deform", "max_hole_edges", "max_hole_diameter",
-           "keep_border", "params", "overrides", "models", "metrics", "progress")
+           "keep_border", "probes", "params", "overrides", "models", "metrics", "progress")
 # Without a model of the user's: the shipped learned prior (CurvUNet, srcurvann/models/; its model
 # card has the dev-set table: it beats the identity source there), else the identity source, the
 # best classical one that measured no worse than Liepa on the dev set.
@@ -115,12 +115,13 @@ def image_source(cfg, *, inpainter=None, checkpoint=None, models=None, metrics=N
 
 
 def _repair_kwargs(cfg, *, deform=None, max_hole_edges=None, max_hole_diameter=None,
-                   keep_border=None, progress=False) -> dict:
+                   keep_border=None, probes=None, progress=False) -> dict:
     from srcurvann.repair.run import repair_kwargs
 
     kw = repair_kwargs(cfg)
     for key, val in (("deform", deform), ("max_hole_edges", max_hole_edges),
-                     ("max_hole_diameter", max_hole_diameter), ("keep_border", keep_border)):
+                     ("max_hole_diameter", max_hole_diameter), ("keep_border", keep_border),
+                     ("probe", probes)):
         if val is not None:
             kw[key] = val
     kw["progress"] = progress
@@ -199,6 +200,9 @@ def repair(mesh, **options):
         Leave holes wider than this fraction of the bounding-box diagonal open.
     keep_border : bool
         Leave the longest boundary loop (an open scan's border) open.
+    probes : int, optional
+        Self-check probes per probed hole (``repair.probe``; 0 turns the probe gate off):
+        :mod:`srcurvann.repair.probe`.
     params : path, optional
         A params file instead of the package's defaults; ``overrides``: ``key=value`` strings.
     models, metrics : path, optional

@@ -33,6 +33,19 @@ class UsageError(Exception):
     """A one-line error for the user (exit code 2)."""
 
 
+def _count(text: str) -> int:
+    """An argparse type: a whole number of at least 0."""
+    import argparse
+
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got '{text}'") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"expected 0 or more, got {n}")
+    return n
+
+
 def _config(args, what: str):
     """The params of ``repair``, ``holes`` and ``check`` (``--params`` or the package's), or
     None after printing why they do not load (exit code 2)."""
@@ -240,7 +253,8 @@ def _repair(args) -> int:
         return 2
     opts = dict(inpainter=args.inpainter, checkpoint=args.checkpoint, deform=args.deform,
                 max_hole_edges=args.max_hole_edges, max_hole_diameter=args.max_hole_diameter,
-                keep_border=True if args.keep_border else None, models=args.models,
+                keep_border=True if args.keep_border else None, probes=args.probes,
+                models=args.models,
                 metrics=args.metrics)
     try:                     # the image source once here: a bad name or checkpoint is exit 2
         src = image_source(cfg, inpainter=args.inpainter, checkpoint=args.checkpoint,
@@ -339,6 +353,8 @@ def main(argv=None) -> int:
                     help="leave holes wider than D times the bounding-box diagonal open")
     rp.add_argument("--keep-border", action="store_true",
                     help="leave the longest boundary loop (an open scan's border) open")
+    rp.add_argument("--probes", type=_count, default=None, metavar="N",
+                    help="self-check probes per probed hole (repair.probe; 0: no probe gate)")
     rp.add_argument("--models", type=Path, default=Path("models"))
     rp.add_argument("--metrics", type=Path, default=Path("metrics/inpainting.json"))
     rp.add_argument("--params", type=Path, default=None,

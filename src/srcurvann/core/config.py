@@ -240,6 +240,11 @@ class RepairConfig:
     keep_border: bool = MISSING
     fill_time_limit_s: float = MISSING
     min_new_vertices: int = MISSING
+    probe: int = MISSING
+    probe_gains: List[float] = MISSING
+    probe_threshold: float = MISSING
+    probe_distance: float = MISSING
+    probe_holes: int = MISSING
     time_limit_s: float = MISSING
     completion_budget: float = MISSING
     sal: SALConfig = field(default_factory=SALConfig)

@@ -122,6 +122,7 @@ class ImageInpainting:
     def __init__(self, inpainter):
         self.inpainter = inpainter
         self.name = getattr(inpainter, "name", "?")
+        self.probe_ok = self.name != "identity"          # nothing to gate (repair_mesh's probe)
         self.last = None
 
     def __call__(self, img: RoiImage):
@@ -135,6 +136,32 @@ class ImageInpainting:
         last = getattr(inp, "last", None)                # an ensemble's gate, for the record
         self.last = last[0] if last else None
         return out
+
+
+class Scaled:
+    """An image source whose correction is scaled by ``gain``: ``t + gain (p - t)``, with ``p``
+    the source's completion and ``t`` the rendering (an RGB completion is decoded to ``t``
+    first, against the decoded rendering). ``gain = 0`` is the identity source and never calls
+    the source; ``gain = 1`` returns the source's own image."""
+
+    def __init__(self, source, gain: float):
+        self.source, self.gain = source, float(gain)
+        self.name = f"{getattr(source, 'name', '?')}x{self.gain:g}"
+        self.last = None
+
+    def __call__(self, img: RoiImage):
+        if self.gain == 0.0:
+            return img.t if img.t is not None else img.rgb
+        out = self.source(img)
+        self.last = getattr(self.source, "last", None)
+        if self.gain == 1.0:
+            return out
+        out = np.asarray(out)
+        if out.ndim == 3:
+            out, ref = color_to_t(out), color_to_t(img.rgb)
+        else:
+            ref = img.t
+        return ref + self.gain * (out - ref)
 
 
 def hole_context(fill, Vc, hole: dict, vf, rings: int) -> HoleContext:
@@ -217,6 +244,7 @@ class RepairResult:
     seconds: dict
     skipped: list = field(default_factory=list)     # holes left open: loop_index, edges, reason
     table: list = field(default_factory=list)       # every hole's size (repair.holes.hole_table)
+    probe: dict | None = None                       # the probe gate's record (probe_gain)
 
 
 TARGETS = ("residual", "absolute")
@@ -408,6 +436,23 @@ def repair_hole(fine: HoleContext, coarse: HoleContext | None, source, rec: dict
     return out[fine.free]
 
 
+def probe_gain(fill, vf, holes, source, *, count, gains, threshold, distance, max_holes,
+               **kw) -> dict:
+    """The gain the probes give ``source`` on this mesh (``repair_mesh``'s ``probe``): the one
+    of ``gains`` whose pooled probe ratio to Liepa is lowest, or 0 (the identity source) when
+    even that is above ``threshold``; 1 when no probe could be made. Returns the
+    :func:`~srcurvann.repair.probe.probe_mesh` record with ``gain`` added."""
+    from srcurvann.repair.probe import probe_mesh
+
+    res = probe_mesh(fill, vf, holes, {float(g): Scaled(source, g) for g in gains},
+                     max_holes=max_holes, distance=distance, count=count, **kw)
+    known = {g: r for g, r in res["ratios"].items() if r is not None}
+    if not known:
+        return {**res, "gain": 1.0}
+    g, r = min(known.items(), key=lambda kv: (kv[1], kv[0]))
+    return {**res, "gain": g if r <= threshold else 0.0}
+
+
 def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int = 128,
                 margin: int = 4, param: str = "harmonic", transform: str = "arctan",
                 scale: float = 8.0, context: float = 1.0, max_rings: int = 8,
@@ -417,7 +462,9 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                 coarse_density: float | None = None, target: str = "absolute",
                 max_hole_edges: int | None = None, max_hole_diameter: float | None = None,
                 keep_border: bool = False, fill_time_limit_s: float = 10.0,
-                min_new_vertices: int = 0, progress: bool = False) -> RepairResult:
+                min_new_vertices: int = 0, probe: int = 0, probe_gains=(1.0,),
+                probe_threshold: float = 1.0, probe_distance: float = 2.5,
+                probe_holes: int = 10, progress: bool = False) -> RepairResult:
     """Repair the holes of ``(V, F)`` (see module notes).
 
     Parameters
@@ -439,6 +486,18 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
         A hole whose fill has fewer new vertices keeps Liepa's fill: its image holds too few
         pixels of new surface to go on, and the deformation's sampling noise then outweighs
         what a target can add (measured on the validation split; see the model card).
+    probe : int
+        Probes per probed hole (:mod:`srcurvann.repair.probe`; 0: none): a hole of the same
+        size cut from the known surface next to it, repaired with the source at each of
+        ``probe_gains`` (:class:`Scaled`) and measured against what was cut, for up to
+        ``probe_holes`` holes spread over the sizes. Every hole is then repaired at the gain
+        whose median probe ratio to Liepa is lowest, or with the identity source (gain 0)
+        when even that median is above ``probe_threshold``: a safety gate that needs no
+        ground truth (:func:`probe_gain`). The decision is the mesh's, not each hole's: one
+        hole's probes predict its own outcome poorly (next to a hole the surface differs
+        from the hole's), their median over the mesh predicts the mesh's (see the model
+        card). ``probe_distance``: probe centres at this many hole radii from the hole.
+        Sources that read the ground truth (the oracle) are never probed.
     progress : bool
         A progress bar over the holes (stderr).
 
@@ -447,12 +506,16 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
     RepairResult, in the input's frame; ``V[:n_original]`` equals the input exactly. ``holes``
     has one record per filled hole (``hole``, ``loop_index``, ``edges``, ``new_vertices``,
     ``new_faces``, ``deformed`` and, when not deformed, ``reason``), ``skipped`` every hole
-    left open and why, ``table`` every hole's size.
+    left open and why, ``table`` every hole's size, ``probe`` the probe gate's record
+    (:func:`probe_gain`) when it ran.
     """
     if deform not in ("fairing", "paper"):
         raise ValueError(f"unknown deformation '{deform}' (expected paper or fairing)")
     if target not in TARGETS:
         raise ValueError(f"unknown curvature target '{target}' (expected one of {TARGETS})")
+    if probe < 0 or probe_holes < 1:
+        raise ValueError(f"repair.probe must be 0 or more and repair.probe_holes 1 or more "
+                         f"(got {probe}, {probe_holes})")
     V0 = np.asarray(V, dtype=np.float64)
     F0 = np.asarray(F, dtype=np.int64)
     t0 = time.perf_counter()
@@ -475,6 +538,7 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                band_smooth_iters=band_smooth_iters, target=target)
     Vc = fill.V.copy()
     report = [_record(hi, h) for hi, h in enumerate(fill.holes)]
+    probed = None
     if source is not None and fill.holes:
         coarse, vfc = None, None
         if coarse_density is not None:
@@ -484,6 +548,19 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
             by_loop = {h["loop_index"]: h for h in coarse.holes}
         vf = topo.vertex_faces(fill.F, len(fill.V))
         rings = max_rings + CURVATURE_RINGS
+        src = source
+        if probe > 0 and getattr(source, "probe_ok", True):
+            eligible = [h for h in fill.holes if why_keep_coarse(h, n, max_hole_fraction) is None
+                        and len(h["vertices"]) >= min_new_vertices]
+            probed = probe_gain(fill, vf, eligible, source, count=probe, gains=probe_gains,
+                                threshold=probe_threshold, distance=probe_distance,
+                                max_holes=probe_holes, coarse_density=coarse_density,
+                                rings=rings, fill_kw={"time_limit_s": fill_time_limit_s},
+                                repair_kw=dkw)
+            if probed["gain"] != 1.0:
+                src = Scaled(source, probed["gain"])
+                warnings.append(f"probe gate: gain {probed['gain']:g} (probe ratios "
+                                f"{probed['ratios']})")
         holes = enumerate(fill.holes)
         if progress:
             from tqdm import tqdm
@@ -506,7 +583,7 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                 ch = by_loop[hole["loop_index"]]
                 if why_keep_coarse(ch, n, max_hole_fraction) is None:
                     cctx = hole_context(coarse, coarse.V, ch, vfc, rings)
-            pos = repair_hole(ctx, cctx, source, rec, **dkw)
+            pos = repair_hole(ctx, cctx, src, rec, **dkw)
             if pos is not None:
                 Vc[ctx.vid[ctx.free]] = pos
             if not rec["deformed"]:
@@ -515,7 +592,7 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
     out[:n] = V0                                  # the original vertices, exactly
     return RepairResult(out, fill.F, n, report, warnings,
                         {"fill": t_fill, "total": time.perf_counter() - t0},
-                        skipped=fill.skipped, table=table)
+                        skipped=fill.skipped, table=table, probe=probed)
 
 
 class Oracle:
@@ -534,6 +611,7 @@ class Oracle:
     """
 
     name = "oracle"
+    probe_ok = False                  # it reads the ground truth of the real holes only
 
     def __init__(self, Vg, Fg, kept, removed_faces, *, image_size, margin, param, transform, scale):
         self.Vg_in, self.Fg = np.asarray(Vg, np.float64), np.asarray(Fg, np.int64)

@@ -24,7 +24,10 @@ def repair_kwargs(cfg) -> dict:
                 band_smooth_iters=r.band_smooth_iters, max_hole_fraction=r.max_hole_fraction,
                 coarse_density=r.coarse_density, target=r.target, max_hole_edges=r.max_hole_edges,
                 max_hole_diameter=r.max_hole_diameter, keep_border=r.keep_border,
-                fill_time_limit_s=float(r.fill_time_limit_s), min_new_vertices=r.min_new_vertices)
+                fill_time_limit_s=float(r.fill_time_limit_s), min_new_vertices=r.min_new_vertices,
+                probe=r.probe, probe_gains=[float(g) for g in r.probe_gains],
+                probe_threshold=float(r.probe_threshold), probe_distance=float(r.probe_distance),
+                probe_holes=r.probe_holes)
 
 
 def make_source(name: str, cfg, *, gt=None, checkpoint=None, models="models"):

@@ -1,0 +1,225 @@
+"""A self-check of an image source that needs no ground truth: the *probe*.
+
+Next to each hole the surface is known. A probe cuts a hole of the same size out of it, fills it
+with Liepa exactly as the repair fills the real one, repairs it with the image source (the same
+passes and settings, coarse to fine included) and measures the result against the surface it
+removed. The probe's error over Liepa's is the source's track record *on this surface, at this
+hole size*, which is what decides whether its correction of the real hole can be trusted: on a
+dimpled golf ball or a plum (smooth scans Liepa already fills well) a prior that sharpens what it
+sees makes every hole worse, and its probes say so.
+
+**Where.** The hole's radius ``r`` is that of a disk of its fill's area, around the centroid of
+its new vertices. Probe seeds are original vertices at ``distance`` times ``r`` from that
+centroid (within ``r / 2``), reached by growing rings of faces from the hole over the fill; the
+first is the one of lowest vertex id, the next ones farthest from those chosen (so the choice is
+deterministic and spreads round the hole). At 2.5 r the probe's own region of interest (about
+1.4 r around it, at ``repair.context`` 1) ends about where the real hole begins.
+
+**What.** A probe removes as many original vertices as the real hole's fill has new ones, grown
+ring by ring from its seed (:func:`srcurvann.mesh.grow.grow_holes`, as the benchmark's holes
+are), on the faces within the probe's reach: its own rings, the ROI's ``max_rings`` and the
+curvature's two, so that everything the repair reads of the probe lies inside the cut. A probe
+that would touch the real hole's fill or its loop, split the cut, or leave a hole that is not one
+simple loop is dropped and the next seed tried.
+
+**Error.** Points on the removed faces (their vertices and centroids), distance to the probe's
+new faces: the benchmark's hole error (``evaluate.metrics.hole_distance``) restricted to one
+hole. The ratio is that error after the source's repair over the error of Liepa's fill.
+
+Everything is local to the hole: the cut is gathered from the fill's vertex-to-face index, so a
+probe costs the same in a 10 k- and a 10 M-face mesh (its fills and repairs are about one more
+repair of the hole per candidate source).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from srcurvann.mesh import topology as topo
+from srcurvann.mesh.grow import grow_holes
+
+
+@dataclass
+class Probe:
+    fine: object               # HoleContext of the probe's fine fill (repair.core)
+    coarse: object | None      # HoleContext of its coarse fill (coarse to fine), else None
+    truth: np.ndarray          # (k,3) points on the removed surface
+    liepa_error: float         # their mean distance to Liepa's fill of the probe
+
+
+def _disk(V, F, faces):
+    """Area of a face set and the radius of a disk of that area."""
+    area = float(topo.face_areas(V, F[faces]).sum()) if len(faces) else 0.0
+    return area, np.sqrt(area / np.pi)
+
+
+def probe_seeds(fill, vf, hole: dict, *, distance: float, count: int, max_rings: int = 64):
+    """Up to ``count`` original vertices at about ``distance`` hole radii from the hole (module
+    notes), or an empty array. Work proportional to the rings grown."""
+    F, V = fill.F, fill.V
+    faces = np.asarray(hole["faces"], np.int64)
+    if len(hole["vertices"]) == 0 or len(faces) == 0:
+        return np.zeros(0, np.int64)
+    _, r = _disk(V, F, faces)
+    c = V[np.asarray(hole["vertices"], np.int64)].mean(0)
+    cur = np.unique(faces)
+    for _ in range(max_rings):
+        cur = np.unique(topo.gather_rows(*vf, np.unique(F[cur])))
+        verts = np.unique(F[cur])
+        d = np.linalg.norm(V[verts] - c, axis=1)
+        if d.max() >= (distance + 0.5) * r:
+            break
+    cand = verts[(np.abs(d - distance * r) <= 0.5 * r) & (verts < fill.n_original)]
+    if len(cand) == 0:
+        return np.zeros(0, np.int64)
+    chosen = [int(cand.min())]
+    dmin = np.linalg.norm(V[cand] - V[chosen[0]], axis=1)
+    while len(chosen) < min(count, len(cand)):
+        k = int(np.argmax(dmin))
+        if dmin[k] <= 0:
+            break
+        chosen.append(int(cand[k]))
+        dmin = np.minimum(dmin, np.linalg.norm(V[cand] - V[cand[k]], axis=1))
+    return np.asarray(chosen, np.int64)
+
+
+def _cut(fill, vf, seed: int, size: int, reach: int):
+    """The faces within reach of a probe grown from ``seed`` to ``size`` vertices: grow rings
+    until they hold ``size`` vertices, then ``reach`` rings more."""
+    cur = np.unique(topo.gather_rows(*vf, [seed]))
+    for _ in range(256):
+        if len(np.unique(fill.F[cur])) >= 2 * size:
+            break
+        nxt = np.unique(topo.gather_rows(*vf, np.unique(fill.F[cur])))
+        if len(nxt) == len(cur):
+            break
+        cur = nxt
+    return topo.grow_faces(fill.F, vf, cur, reach)[-1]
+
+
+def make_probe(fill, vf, hole: dict, seed: int, *, coarse_density, rings: int,
+               fill_kw: dict):
+    """One probe of ``hole`` grown from the original vertex ``seed`` (module notes): its fills'
+    contexts and truth, or ``(None, reason)``."""
+    from srcurvann.repair.core import hole_context, why_keep_coarse
+    from srcurvann.repair.fill import liepa_fill
+
+    size = max(int(len(hole["vertices"])), 1)
+    faces = _cut(fill, vf, seed, size, rings + 3)
+    Vs, Fs, vid = topo.submesh(fill.V, fill.F, faces)
+    A = topo.vertex_adjacency(Fs, len(Vs))
+    s_loc = int(np.searchsorted(vid, seed))
+    gone = grow_holes(Vs, A, np.array([s_loc]), size) >= 0
+    hole_v = np.concatenate([np.asarray(hole["vertices"], np.int64),
+                             *[np.asarray(lp, np.int64) for lp in hole["loops"]]])
+    border = np.zeros(len(Vs), dtype=bool)
+    bl = topo.boundary_halfedges(Fs)
+    border[np.unique(bl)] = True
+    if np.isin(vid[gone], hole_v).any() or (vid[gone] >= fill.n_original).any():
+        return None, "probe reaches the hole"
+    ring = (A @ gone.astype(np.float64)) > 0
+    if (border & (gone | ring)).any():
+        return None, "probe reaches the edge of its cut"
+    drop = gone[Fs].any(1)
+    V2, F2, kept = topo.remove_unreferenced(Vs, Fs[~drop])
+    if topo.face_components(F2)[0] != 1:
+        return None, "probe splits its cut"
+    try:
+        loops = topo.boundary_loops(F2)
+    except topo.LoopError as exc:
+        return None, f"probe loop: {exc}"
+    on_border = np.zeros(len(V2), dtype=bool)
+    on_border[np.flatnonzero(border[kept])] = True
+    inner = [i for i, lp in enumerate(loops) if not on_border[lp].any()]
+    if len(inner) != 1:
+        return None, f"probe leaves {len(inner)} inner loops"
+    truth = np.vstack([Vs[gone], Vs[Fs[drop]].mean(1)])
+    ctxs = []
+    for density in ([None] if coarse_density is None else [coarse_density, None]):
+        kw = {} if density is None else {"density": density}
+        pf = liepa_fill(V2, F2, holes=inner, loops=loops, **fill_kw, **kw)
+        if not pf.holes or why_keep_coarse(pf.holes[0], len(pf.V), 1.0) is not None:
+            if density is not None:           # no coarse pass, as for a real hole
+                ctxs.append(None)
+                continue
+            return None, "probe not filled"
+        pvf = topo.vertex_faces(pf.F, len(pf.V))
+        ctxs.append(hole_context(pf, pf.V, pf.holes[0], pvf, rings))
+    fine = ctxs[-1]
+    coarse = ctxs[0] if coarse_density is not None else None
+    err = probe_error(fine, fine.V[fine.free], truth)
+    if not err > 0:
+        return None, "Liepa fills the probe exactly"
+    return Probe(fine, coarse, truth, err), None
+
+
+def probe_error(ctx, free_positions, truth) -> float:
+    """Mean distance of ``truth`` to the probe's new faces with its new vertices at
+    ``free_positions``."""
+    import trimesh
+
+    V = ctx.V.copy()
+    V[ctx.free] = free_positions
+    m = trimesh.Trimesh(V, ctx.F[ctx.hole_faces], process=False)
+    _, d, _ = trimesh.proximity.closest_point(m, truth)
+    return float(np.mean(d))
+
+
+def probe_hole(fill, vf, hole: dict, sources: dict, *, coarse_density, rings: int,
+               fill_kw: dict, repair_kw: dict, distance: float = 2.5, count: int = 1,
+               tries: int = 4) -> dict:
+    """Probe ratios of every source in ``sources`` (name -> image source) for one hole.
+
+    Returns
+    -------
+    dict with ``ratios`` (name -> list of error / Liepa's error, one per probe; empty lists
+    when no probe could be made) and ``reason`` when there is none.
+    """
+    from srcurvann.repair.core import repair_hole
+
+    seeds = probe_seeds(fill, vf, hole, distance=distance, count=count + tries)
+    ratios = {k: [] for k in sources}
+    why = "no original vertex at the probe distance"
+    made = 0
+    for s in seeds:
+        if made == count:
+            break
+        p, why = make_probe(fill, vf, hole, int(s), coarse_density=coarse_density, rings=rings,
+                            fill_kw=fill_kw)
+        if p is None:
+            continue
+        made += 1
+        for name, src in sources.items():
+            pos = repair_hole(p.fine, p.coarse, src, {"deformed": False}, **repair_kw)
+            err = p.liepa_error if pos is None else probe_error(p.fine, pos, p.truth)
+            ratios[name].append(err / p.liepa_error)
+    return {"ratios": ratios} if made else {"ratios": ratios, "reason": why}
+
+
+def spread(n: int, k: int) -> np.ndarray:
+    """``k`` indices spread evenly over ``range(n)`` (all of them when ``k >= n``)."""
+    if k >= n:
+        return np.arange(n)
+    return np.unique(np.round(np.linspace(0, n - 1, k)).astype(np.int64))
+
+
+def probe_mesh(fill, vf, holes: list, sources: dict, *, max_holes: int, **kw) -> dict:
+    """Pooled probe ratios of ``sources`` over up to ``max_holes`` of ``holes`` (spread over
+    them from the largest fill to the smallest): the probe gate's statistic (module notes).
+
+    Returns
+    -------
+    dict with ``ratios`` (name -> median over every probe, or None when there was none),
+    ``probes`` (how many), ``holes`` (the probed holes' indices into ``holes``).
+    """
+    order = np.argsort([-len(h["vertices"]) for h in holes], kind="stable")
+    picked = [int(order[i]) for i in spread(len(order), max_holes)]
+    pooled = {k: [] for k in sources}
+    for i in picked:
+        r = probe_hole(fill, vf, holes[i], sources, **kw)
+        for k, v in r["ratios"].items():
+            pooled[k] += v
+    n = len(next(iter(pooled.values()))) if pooled else 0
+    return {"ratios": {k: (float(np.median(v)) if v else None) for k, v in pooled.items()},
+            "probes": n, "holes": picked}

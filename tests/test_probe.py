@@ -1,0 +1,114 @@
+"""The probe gate: holes cut from the known surface next to a hole, repaired and measured."""
+import numpy as np
+import trimesh
+
+from srcurvann.inpaint import get_inpainter
+from srcurvann.mesh import topology as topo
+from srcurvann.repair.core import (CURVATURE_RINGS, ImageInpainting, Oracle, RoiImage, Scaled,
+                                   repair_mesh)
+from srcurvann.repair.fill import liepa_fill
+from srcurvann.repair.probe import make_probe, probe_error, probe_seeds, spread
+from test_repair import KW, bumpy_sphere, perforated
+
+
+class Bumper:
+    """A harmful scalar source: it raises the curvature image by 0.3 over every hole."""
+    scalar = True
+    name = "bumper"
+
+    def __init__(self):
+        self.calls = 0
+
+    def __call__(self, img):
+        self.calls += 1
+        return np.where(img.mask, np.clip(img.t + 0.3, 0.0, 1.0), img.t)
+
+
+def _img():
+    t = np.linspace(0.2, 0.6, 16).reshape(4, 4)
+    mask = np.zeros((4, 4), bool)
+    mask[1:3, 1:3] = True
+    return RoiImage(rgb=np.zeros((4, 4, 3), np.uint8), mask=mask, valid=np.ones((4, 4), bool),
+                    uv=np.zeros((0, 2)), roi=None, t=t)
+
+
+def test_scaled_source_scales_the_correction_and_gain_zero_is_the_identity():
+    img, src = _img(), Bumper()
+    assert Scaled(src, 0.0)(img) is img.t and src.calls == 0        # never calls the source
+    one = Scaled(src, 1.0)(img)
+    assert np.array_equal(one, src(img))
+    two = Scaled(src, 2.0)(img)
+    assert np.allclose(two - img.t, 2.0 * (one - img.t))
+    assert np.array_equal(two[~img.mask], img.t[~img.mask])
+
+
+def _one_hole():
+    V, F = bumpy_sphere(subdiv=5, bumps=6, seed=1)
+    p = perforated(V, F, seed=4, n_holes=1)
+    fill = liepa_fill(p.V, p.F)
+    return V, F, p, fill, topo.vertex_faces(fill.F, len(fill.V))
+
+
+def test_probe_seeds_lie_on_the_known_surface_at_the_probe_distance():
+    _, _, p, fill, vf = _one_hole()
+    hole = fill.holes[0]
+    seeds = probe_seeds(fill, vf, hole, distance=2.5, count=4)
+    assert len(seeds) == 4 and len(np.unique(seeds)) == 4
+    assert (seeds < fill.n_original).all()                          # original vertices only
+    r = np.sqrt(topo.face_areas(fill.V, fill.F[hole["faces"]]).sum() / np.pi)
+    d = np.linalg.norm(fill.V[seeds] - fill.V[hole["vertices"]].mean(0), axis=1)
+    assert (np.abs(d - 2.5 * r) <= 0.5 * r + 1e-12).all()
+    assert np.array_equal(seeds, probe_seeds(fill, vf, hole, distance=2.5, count=4))
+
+
+def test_probe_is_a_local_hole_of_the_same_size_cut_from_the_original_surface():
+    V, F, p, fill, vf = _one_hole()
+    hole = fill.holes[0]
+    rings = KW["max_rings"] + CURVATURE_RINGS
+    for seed in probe_seeds(fill, vf, hole, distance=2.5, count=3):
+        pr, why = make_probe(fill, vf, hole, int(seed), coarse_density=0.8, rings=rings,
+                             fill_kw={})
+        assert pr is not None, why
+        # the truth is the original surface, away from the real hole's fill
+        gt = trimesh.Trimesh(p.V, p.F, process=False)
+        _, d, _ = trimesh.proximity.closest_point(gt, pr.truth)
+        assert d.max() < 1e-9
+        near = np.linalg.norm(pr.truth[:, None] - fill.V[hole["vertices"]][None], axis=2)
+        assert near.min() > 0
+        # about as many new vertices as the hole's, on a cut much smaller than the mesh
+        n_truth = len(pr.truth)
+        assert 0.3 * len(hole["vertices"]) < len(pr.fine.free) < 3 * len(hole["vertices"])
+        assert len(pr.fine.V) < 0.5 * len(fill.V) and n_truth > 0
+        assert pr.coarse is not None and len(pr.coarse.free) < len(pr.fine.free)
+        # Liepa's own positions give Liepa's error: the ratio's denominator
+        assert probe_error(pr.fine, pr.fine.V[pr.fine.free], pr.truth) == pr.liepa_error > 0
+
+
+def test_spread_picks_evenly_and_all_when_few():
+    assert spread(3, 10).tolist() == [0, 1, 2]
+    assert spread(10, 3).tolist() == [0, 4, 9]
+
+
+def test_probe_gate_gives_a_harmful_source_the_identity_and_never_moves_originals():
+    V, F = bumpy_sphere(subdiv=5, bumps=6, seed=1)
+    p = perforated(V, F, seed=4, n_holes=3)
+    kw = KW | {"coarse_density": 0.8}
+    gated = repair_mesh(p.V, p.F, Bumper(), probe=2, probe_holes=3, **kw)
+    assert gated.probe["gain"] == 0.0 and gated.probe["probes"] >= 2
+    assert gated.probe["ratios"][1.0] > 1.0
+    assert np.array_equal(gated.V[: len(p.V)], p.V)
+    ident = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")), **kw)
+    assert np.array_equal(gated.V, ident.V) and np.array_equal(gated.F, ident.F)
+    # with no threshold the gain is the probes' choice, and the record holds every gain's ratio
+    free = repair_mesh(p.V, p.F, Bumper(), probe=1, probe_holes=2,
+                       probe_gains=[0.5, 1.0], probe_threshold=99.0, **kw)
+    r = free.probe["ratios"]
+    assert set(r) == {0.5, 1.0} and free.probe["gain"] == min(r, key=r.get)
+
+
+def test_sources_that_read_the_truth_are_never_probed():
+    V, F = bumpy_sphere(subdiv=4, bumps=4, seed=3)
+    p = perforated(V, F, seed=2, n_holes=2)
+    oracle = Oracle(V, F, p.kept, p.removed_faces, image_size=64, margin=3, param="harmonic",
+                    transform="arctan", scale=8.0)
+    assert repair_mesh(p.V, p.F, oracle, probe=2, **KW).probe is None
