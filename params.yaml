@@ -167,6 +167,7 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   probe_threshold: 1.0          # ...or the identity source for the whole mesh, when the best median probe ratio to Liepa is above this
   probe_distance: 2.5           # probe centres at this many hole radii from the hole
   probe_holes: 10               # probe at most this many holes per mesh (spread over the sizes)
+  probe_match: 1.0              # probe where the surroundings' curvature is closest to the hole's: this share of the candidates (1: anywhere)
   time_limit_s: 540             # per mesh and method (the paper allowed 9 minutes)
   completion_budget: 0.8        # point2mesh, sal: stop optimizing at this share of time_limit_s
   sal:                          # implicit MLP on the perforated mesh's points, then marching cubes

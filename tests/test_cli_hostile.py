@@ -182,3 +182,13 @@ def test_truncated_binary_off_is_a_plain_error(capsys, tmp_path, cut):
                       max_faces=10 ** 6, keep_largest_component=False, repair_winding=True,
                       merge_tolerance=1e-9, min_face_area=1e-14)
     assert not row["accepted"] and "truncated" in row["reason"]
+
+
+def test_a_negative_probe_count_is_a_usage_error(capsys, mesh, tmp_path):
+    out = tmp_path / "o.ply"
+    with pytest.raises(SystemExit) as e:
+        cli_main(["repair", str(mesh), "-o", str(out), "--probes", "-1"])
+    assert e.value.code == 2 and "expected 0 or more, got -1" in capsys.readouterr().err
+    assert not out.exists()
+    rc, err = run(capsys, "repair", mesh, "-o", out, "--probes", "0")
+    assert rc == 0 and out.exists()

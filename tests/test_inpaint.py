@@ -163,6 +163,23 @@ def test_resume_equals_an_uninterrupted_run(arch, shard_dir, tmp_path):
     assert all(torch.equal(a[k], v) for k, v in _state(tmp_path / "a" / "model.pt").items())
 
 
+def test_a_finished_run_on_other_data_trains_again(shard_dir, tmp_path, capsys):
+    import shutil
+
+    cfg = tiny_cfg(steps=2, eval_every=0)
+    train("aot", shard_dir, tmp_path / "a", cfg=cfg, seed=3)
+    other = tmp_path / "shards"
+    shutil.copytree(shard_dir, other)
+    first = sorted(p for p in other.rglob("*.tar"))[0]
+    first.write_bytes(first.read_bytes() + b"\0" * 1024)        # other bytes, same samples
+    capsys.readouterr()
+    s = train("aot", other, tmp_path / "a", cfg=cfg, seed=3)
+    assert "another config" in capsys.readouterr().err and s["step"] == 2
+    # the same data resumes (nothing to do)
+    train("aot", other, tmp_path / "a", cfg=cfg, seed=3)
+    assert "another config" not in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("arch", sorted(ARCHS))
 def test_init_from_round_trip_and_mismatch(arch, shard_dir, tmp_path):
     cfg = tiny_cfg(steps=2, eval_every=0)

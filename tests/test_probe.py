@@ -112,3 +112,23 @@ def test_sources_that_read_the_truth_are_never_probed():
     oracle = Oracle(V, F, p.kept, p.removed_faces, image_size=64, margin=3, param="harmonic",
                     transform="arctan", scale=8.0)
     assert repair_mesh(p.V, p.F, oracle, probe=2, **KW).probe is None
+
+
+def test_matched_probe_seeds_sit_on_surface_curved_like_the_holes_surroundings():
+    from srcurvann.images.curvature import mean_curvature
+
+    _, _, p, fill, vf = _one_hole()
+    hole = fill.holes[0]
+    anywhere = probe_seeds(fill, vf, hole, distance=2.5, count=40)
+    matched = probe_seeds(fill, vf, hole, distance=2.5, count=4, match=0.25)
+    assert len(matched) == 4 and (matched < fill.n_original).all()
+    assert np.array_equal(matched, probe_seeds(fill, vf, hole, distance=2.5, count=4, match=0.25))
+    H = np.abs(mean_curvature(fill.V, fill.F))
+    loop = np.asarray(hole["loops"][0])
+    A = topo.vertex_adjacency(fill.F, len(fill.V))
+    on = np.zeros(len(fill.V), bool)
+    on[loop] = True
+    near = ((A @ on.astype(float)) > 0) & ~on
+    near[fill.n_original:] = False
+    ref = np.log(np.median(H[near]))
+    assert np.median(np.abs(np.log(H[matched]) - ref)) <= np.median(np.abs(np.log(H[anywhere]) - ref))

@@ -45,7 +45,8 @@ class RepairReport:
     ``hole``, ``edges``, ``perimeter``, ``diameter``, ``area`` (and their ``_rel`` versions,
     see :mod:`srcurvann.repair.holes`), ``status`` (``deformed``: filled and shaped by the
     image source; ``filled``: the coarse fill kept; ``skipped``: left open), ``reason`` and
-    ``new_vertices``."""
+    ``new_vertices``. ``probe``: the probe gate's record (the probes' median ratio to Liepa per
+    gain, how many, the gain used: 0 is the identity source), None when it did not run."""
 
     holes: list = field(default_factory=list)
     source: str = ""
@@ -53,6 +54,7 @@ class RepairReport:
     notes: list = field(default_factory=list)
     seconds: float = 0.0
     new_vertices: int = 0
+    probe: dict | None = None
 
     def count(self, status: str) -> int:
         return sum(1 for h in self.holes if h["status"] == status)
@@ -164,7 +166,7 @@ def repair_arrays(V, F, attributes=None, *, cfg, source, desc: str = "", name: s
         raise RepairError(f"{name}: {exc}") from exc
     attrs2 = extend_attributes(attrs, r.V, r.F, r.n_original)
     report = RepairReport(source=desc, warnings=list(r.warnings), notes=notes,
-                          new_vertices=int(len(r.V) - r.n_original))
+                          new_vertices=int(len(r.V) - r.n_original), probe=r.probe)
     by_loop = {h["loop_index"]: h for h in r.holes}
     skipped = {s["loop_index"]: s["reason"] for s in r.skipped}
     for row in r.table:

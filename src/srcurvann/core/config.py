@@ -245,6 +245,7 @@ class RepairConfig:
     probe_threshold: float = MISSING
     probe_distance: float = MISSING
     probe_holes: int = MISSING
+    probe_match: float = MISSING
     time_limit_s: float = MISSING
     completion_budget: float = MISSING
     sal: SALConfig = field(default_factory=SALConfig)

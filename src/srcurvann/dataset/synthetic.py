@@ -18,6 +18,7 @@ face count implies, then decimated (quadric edge collapse, topology preserved) t
 """
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -97,7 +98,7 @@ def implicit_field(rng, grid: int):
         ridge = np.abs(_noise(rng, f.shape, grid / 16))
         disp += 0.02 * amp * (ridge - ridge.mean())
         features["ridged"] = True
-    f = f - disp
+    f = quantize(f - disp, FIELD_QUANTUM)
     f[[0, -1], :, :] = f[:, [0, -1], :] = f[:, :, [0, -1]] = 1.0   # the border is outside
     return f, 2.0 * BOX / (grid - 1), features
 
@@ -107,8 +108,8 @@ def _remesh(V, F, faces: int):
 
     ms = pymeshlab.MeshSet()
     ms.add_mesh(pymeshlab.Mesh(vertex_matrix=V, face_matrix=F.astype(np.int32)))
-    area = float(topo.face_areas(V, F).sum())
-    edge = np.sqrt(4.0 * area / (np.sqrt(3.0) * faces)) * 0.9
+    area = math.fsum(topo.face_areas(V, F))              # exact: no summation-order noise
+    edge = float(f"{np.sqrt(4.0 * area / (np.sqrt(3.0) * faces)) * 0.9:.9g}")
     ms.meshing_isotropic_explicit_remeshing(iterations=6, targetlen=pymeshlab.PureValue(edge))
     if ms.current_mesh().face_number() > faces:
         ms.meshing_decimation_quadric_edge_collapse(targetfacenum=faces, preservetopology=True,
@@ -157,6 +158,12 @@ def synthetic_shape(rng, *, faces: int, grid: int, max_tries: int = 8):
 
 
 QUANTUM = 2.0 ** -24      # stored coordinates are multiples of this (shapes span about +-1.4)
+# The implicit field is rounded to multiples of this before marching cubes. Its matrix products
+# (BLAS) and means and deviations (numpy's SIMD sums) may differ by an ULP from run to run, with
+# the memory alignment of their arrays or the BLAS kernel, and the remeshing's discrete choices
+# (edge flips, collapses) then turn an ULP into another mesh. Rounded, the field is the same
+# bytes unless a value lies within an ULP of a rounding boundary (about once in 1e10 values).
+FIELD_QUANTUM = 2.0 ** -20
 
 
 def quantize(V, quantum: float = QUANTUM):

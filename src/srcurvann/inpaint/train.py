@@ -30,8 +30,8 @@ ema}`` win over the section's values.
 
 Checkpoints (``OUT/checkpoint.pt``, atomic): both networks, both optimizers, the scaler, the
 EMA, the step, the data position (epoch, batch in epoch) and the RNG states, with a fingerprint of
-the training config. ``resume`` continues from it when the fingerprint matches (a changed config starts over,
-saying so); the data stream is fast-forwarded to the saved position, so a resumed run reproduces an
+the training config and of the training data (:func:`data_fingerprint`). ``resume`` continues
+from it when the fingerprint matches (a changed config or data starts over, saying so); the data stream is fast-forwarded to the saved position, so a resumed run reproduces an
 uninterrupted one. ``init_from`` loads generator (and, when present, discriminator) weights with
 strict keys before step 0: fine-tuning from a user's checkpoint. The model file
 ``OUT/model.pt`` holds the architecture name, both networks' kwargs and the final generator state
@@ -82,6 +82,20 @@ def fingerprint(cfg: dict) -> str:
     keep = {k: v for k, v in cfg.items()
             if k not in ("resume", "steps", "log_every", "eval_every", "eval_batches", "ckpt_every")}
     return hashlib.sha256(json.dumps(keep, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def data_fingerprint(shards) -> str:
+    """A digest of every file under ``shards`` (names and bytes): a checkpoint resumes only on
+    the data it was trained on, so a ``dvc repro`` after the data changed trains again rather
+    than returning the finished run of the old data (the stage's checkpoint persists)."""
+    h = hashlib.sha256()
+    root = Path(shards)
+    for f in sorted(p for p in root.rglob("*") if p.is_file()):
+        h.update(f.relative_to(root).as_posix().encode() + b"\0")
+        with open(f, "rb") as fh:
+            for chunk in iter(lambda: fh.read(1 << 22), b""):
+                h.update(chunk)
+    return h.hexdigest()[:16]
 
 
 def load_state(module, state: dict, path, what: str) -> None:
@@ -385,7 +399,8 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     elif rank == 0 and cfg["loss"]["perceptual"] > 0:
         print(f"train {arch}: no train.perceptual_weights given, perceptual loss off",
               file=sys.stderr)
-    fp = fingerprint(cfg | {"arch": arch, "seed": seed, "gkw": gkw})
+    fp = fingerprint(cfg | {"arch": arch, "seed": seed, "gkw": gkw,
+                            "data": data_fingerprint(shards)})
     ckpt_path = out / "checkpoint.pt"
     step, epoch, index = 0, 0, 0
     ema = None
@@ -393,8 +408,8 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         ck = torch.load(ckpt_path, map_location=dev, weights_only=True)
         if ck.get("fingerprint") != fp:
             if rank == 0:
-                print(f"train {arch}: {ckpt_path} was made with another config; starting over",
-                      file=sys.stderr)
+                print(f"train {arch}: {ckpt_path} was made with another config or other "
+                      f"data; starting over", file=sys.stderr)
         else:
             load_state(G, ck["G"], ckpt_path, "generator")
             load_state(D, ck["D"], ckpt_path, "discriminator")

@@ -464,7 +464,7 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                 keep_border: bool = False, fill_time_limit_s: float = 10.0,
                 min_new_vertices: int = 0, probe: int = 0, probe_gains=(1.0,),
                 probe_threshold: float = 1.0, probe_distance: float = 2.5,
-                probe_holes: int = 10, progress: bool = False) -> RepairResult:
+                probe_holes: int = 10, probe_match: float = 1.0, progress: bool = False) -> RepairResult:
     """Repair the holes of ``(V, F)`` (see module notes).
 
     Parameters
@@ -554,7 +554,8 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                         and len(h["vertices"]) >= min_new_vertices]
             probed = probe_gain(fill, vf, eligible, source, count=probe, gains=probe_gains,
                                 threshold=probe_threshold, distance=probe_distance,
-                                max_holes=probe_holes, coarse_density=coarse_density,
+                                max_holes=probe_holes, match=probe_match,
+                                coarse_density=coarse_density,
                                 rings=rings, fill_kw={"time_limit_s": fill_time_limit_s},
                                 repair_kw=dkw)
             if probed["gain"] != 1.0:

@@ -54,9 +54,16 @@ def _disk(V, F, faces):
     return area, np.sqrt(area / np.pi)
 
 
-def probe_seeds(fill, vf, hole: dict, *, distance: float, count: int, max_rings: int = 64):
+def probe_seeds(fill, vf, hole: dict, *, distance: float, count: int, match: float = 1.0,
+                max_rings: int = 64):
     """Up to ``count`` original vertices at about ``distance`` hole radii from the hole (module
-    notes), or an empty array. Work proportional to the rings grown."""
+    notes), or an empty array. ``match`` < 1 keeps that share of the candidates whose
+    surroundings' curvature (|mean curvature|, averaged over the one ring) is closest, on a log
+    scale, to that of the hole's surroundings (the original vertices next to its loop), so that
+    a hole on a tip is probed on tips and one on a flat on flats. Work proportional to the rings
+    grown."""
+    from srcurvann.images.curvature import mean_curvature
+
     F, V = fill.F, fill.V
     faces = np.asarray(hole["faces"], np.int64)
     if len(hole["vertices"]) == 0 or len(faces) == 0:
@@ -70,11 +77,27 @@ def probe_seeds(fill, vf, hole: dict, *, distance: float, count: int, max_rings:
         d = np.linalg.norm(V[verts] - c, axis=1)
         if d.max() >= (distance + 0.5) * r:
             break
-    cand = verts[(np.abs(d - distance * r) <= 0.5 * r) & (verts < fill.n_original)]
+    ok = (np.abs(d - distance * r) <= 0.5 * r) & (verts < fill.n_original)
+    cand = verts[ok]
     if len(cand) == 0:
         return np.zeros(0, np.int64)
-    chosen = [int(cand.min())]
-    dmin = np.linalg.norm(V[cand] - V[chosen[0]], axis=1)
+    first = int(cand.min())
+    if match < 1.0:
+        Vs, Fs, vid = topo.submesh(V, F, cur)          # vid == verts
+        A = topo.vertex_adjacency(Fs, len(Vs))
+        H = np.abs(mean_curvature(Vs, Fs))
+        Hs = (A @ H + H) / (np.asarray(A.sum(1)).ravel() + 1.0)
+        loop = np.isin(vid, np.concatenate([np.asarray(lp, np.int64) for lp in hole["loops"]]))
+        near = ((A @ loop.astype(np.float64)) > 0) & ~loop & (vid < fill.n_original)
+        if near.any():
+            eps = 1e-3 * float(np.median(Hs)) + 1e-12
+            score = np.abs(np.log(Hs[ok] + eps) - np.log(float(np.median(Hs[near])) + eps))
+            keep = max(int(np.ceil(match * len(cand))), min(len(cand), 4 * count))
+            order = np.lexsort((cand, score))[:keep]
+            cand = cand[order]
+            first = int(cand[0])
+    chosen = [first]
+    dmin = np.linalg.norm(V[cand] - V[first], axis=1)
     while len(chosen) < min(count, len(cand)):
         k = int(np.argmax(dmin))
         if dmin[k] <= 0:
@@ -168,7 +191,7 @@ def probe_error(ctx, free_positions, truth) -> float:
 
 def probe_hole(fill, vf, hole: dict, sources: dict, *, coarse_density, rings: int,
                fill_kw: dict, repair_kw: dict, distance: float = 2.5, count: int = 1,
-               tries: int = 4) -> dict:
+               match: float = 1.0, tries: int = 4) -> dict:
     """Probe ratios of every source in ``sources`` (name -> image source) for one hole.
 
     Returns
@@ -178,7 +201,7 @@ def probe_hole(fill, vf, hole: dict, sources: dict, *, coarse_density, rings: in
     """
     from srcurvann.repair.core import repair_hole
 
-    seeds = probe_seeds(fill, vf, hole, distance=distance, count=count + tries)
+    seeds = probe_seeds(fill, vf, hole, distance=distance, count=count + tries, match=match)
     ratios = {k: [] for k in sources}
     why = "no original vertex at the probe distance"
     made = 0
