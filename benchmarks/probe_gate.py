@@ -127,16 +127,16 @@ def main():
               + " ".join(f"{x:9.3f}" if x is not None else f"{'-':>9}" for x in pr))
     print(f"\n{len(ok)} meshes from {args.data}; median, better than Liepa, worst")
     for g in gains:
-        print(f"  gain {g:g}, no gate:          {summary([v['real'][g] for v in ok.values()])}")
         gated = [v["real"][0.0] if (v["probe"].get(g) or 0) > tau else v["real"][g]
                  for v in ok.values()]
-        print(f"  gain {g:g}, gate at {tau:g}:     {summary(gated)}")
+        print(f"  {f'gain {g:g}, no gate':<32} {summary([v['real'][g] for v in ok.values()])}")
+        print(f"  {f'gain {g:g}, gate at {tau:g}':<32} {summary(gated)}")
     chosen = []
     for v in ok.values():
         known = {g: r for g, r in v["probe"].items() if r is not None}
         g = min(known, key=lambda k: (known[k], k)) if known else 1.0
         chosen.append(v["real"][0.0] if known and known[g] > tau else v["real"][g])
-    print(f"  the probes' gain, gate at {tau:g}: {summary(chosen)}")
+    print(f"  {f'the probes gain, gate at {tau:g}':<32} {summary(chosen)}")
     if args.check:
         pairs = [x for v in ok.values() for x in v.get("check", [])]
         if pairs:
