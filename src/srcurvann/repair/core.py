@@ -295,9 +295,9 @@ def _deform_roi(roi, img, source, rec, *, deform, transform, scale, color_thresh
     return Vr
 
 
-def why_keep_coarse(hole: dict, n: int, max_hole_fraction: float):
+def why_keep_coarse(hole: dict, n: int, max_hole_fraction: float, min_new_vertices: int = 0):
     """Why a filled hole keeps its coarse fill before any ROI is cut (several loops, too large,
-    nothing to move), or None."""
+    nothing to move, fewer new vertices than ``min_new_vertices``), or None."""
     n_b = sum(len(lp) for lp in hole["loops"])
     if len(hole["loops"]) != 1:
         return f"{len(hole['loops'])} boundary loops"
@@ -306,6 +306,9 @@ def why_keep_coarse(hole: dict, n: int, max_hole_fraction: float):
                 f"{max_hole_fraction} of {n}")
     if len(hole["vertices"]) == 0:
         return "no new vertex to move"
+    if len(hole["vertices"]) < min_new_vertices:
+        return (f"{len(hole['vertices'])} new vertices, fewer than "
+                f"repair.min_new_vertices={min_new_vertices}")
     return None
 
 
@@ -550,8 +553,8 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
         rings = max_rings + CURVATURE_RINGS
         src = source
         if probe > 0 and getattr(source, "probe_ok", True):
-            eligible = [h for h in fill.holes if why_keep_coarse(h, n, max_hole_fraction) is None
-                        and len(h["vertices"]) >= min_new_vertices]
+            eligible = [h for h in fill.holes
+                        if why_keep_coarse(h, n, max_hole_fraction, min_new_vertices) is None]
             probed = probe_gain(fill, vf, eligible, source, count=probe, gains=probe_gains,
                                 threshold=probe_threshold, distance=probe_distance,
                                 max_holes=probe_holes, match=probe_match,
@@ -570,10 +573,7 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                          mininterval=1.0, disable=None)      # (None: off when not a terminal)
         for hi, hole in holes:
             rec = report[hi]
-            why = why_keep_coarse(hole, n, max_hole_fraction)
-            if why is None and len(hole["vertices"]) < min_new_vertices:
-                why = (f"{len(hole['vertices'])} new vertices, fewer than "
-                       f"repair.min_new_vertices={min_new_vertices}")
+            why = why_keep_coarse(hole, n, max_hole_fraction, min_new_vertices)
             if why is not None:
                 rec["reason"] = why
                 warnings.append(f"hole {hi}: coarse fill only: {why}")

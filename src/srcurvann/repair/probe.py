@@ -48,10 +48,9 @@ class Probe:
     liepa_error: float         # their mean distance to Liepa's fill of the probe
 
 
-def _disk(V, F, faces):
-    """Area of a face set and the radius of a disk of that area."""
-    area = float(topo.face_areas(V, F[faces]).sum()) if len(faces) else 0.0
-    return area, np.sqrt(area / np.pi)
+def _radius(V, F, faces) -> float:
+    """The radius of a disk of the faces' area."""
+    return float(np.sqrt(topo.face_areas(V, F[faces]).sum() / np.pi))
 
 
 def probe_seeds(fill, vf, hole: dict, *, distance: float, count: int, match: float = 1.0,
@@ -68,7 +67,7 @@ def probe_seeds(fill, vf, hole: dict, *, distance: float, count: int, match: flo
     faces = np.asarray(hole["faces"], np.int64)
     if len(hole["vertices"]) == 0 or len(faces) == 0:
         return np.zeros(0, np.int64)
-    _, r = _disk(V, F, faces)
+    r = _radius(V, F, faces)
     c = V[np.asarray(hole["vertices"], np.int64)].mean(0)
     cur = np.unique(faces)
     for _ in range(max_rings):
@@ -110,7 +109,7 @@ def probe_seeds(fill, vf, hole: dict, *, distance: float, count: int, match: flo
 def _cut(fill, vf, seed: int, size: int, reach: int):
     """The faces within reach of a probe grown from ``seed`` to ``size`` vertices: grow rings
     until they hold ``size`` vertices, then ``reach`` rings more."""
-    cur = np.unique(topo.gather_rows(*vf, [seed]))
+    cur = topo.vertex_ring_faces(fill.F, vf, [seed])
     for _ in range(256):
         if len(np.unique(fill.F[cur])) >= 2 * size:
             break
@@ -134,13 +133,13 @@ def make_probe(fill, vf, hole: dict, seed: int, *, coarse_density, rings: int,
     A = topo.vertex_adjacency(Fs, len(Vs))
     s_loc = int(np.searchsorted(vid, seed))
     gone = grow_holes(Vs, A, np.array([s_loc]), size) >= 0
-    hole_v = np.concatenate([np.asarray(hole["vertices"], np.int64),
+    loop_v = np.concatenate([np.zeros(0, np.int64),
                              *[np.asarray(lp, np.int64) for lp in hole["loops"]]])
     border = np.zeros(len(Vs), dtype=bool)
     bl = topo.boundary_halfedges(Fs)
     border[np.unique(bl)] = True
-    if np.isin(vid[gone], hole_v).any() or (vid[gone] >= fill.n_original).any():
-        return None, "probe reaches the hole"
+    if (vid[gone] >= fill.n_original).any() or np.isin(vid[gone], loop_v).any():
+        return None, "probe reaches a hole's fill or this hole's loop"
     ring = (A @ gone.astype(np.float64)) > 0
     if (border & (gone | ring)).any():
         return None, "probe reaches the edge of its cut"
