@@ -72,7 +72,7 @@ def at_holes(Vp, Fp, Vg, Fg, rec, src, kw):
     rl, rs = repair_mesh(Vp, Fp, None, **base), repair_mesh(Vp, Fp, src, **base)
     dkw = {k: kw[k] for k in ("deform", "image_size", "margin", "param", "transform", "scale",
                               "context", "max_rings", "color_threshold", "max_iters", "step",
-                              "fair_iters", "damping", "normal_only", "band_smooth_iters",
+                              "fair_iters", "coarse_fair_iters", "damping", "normal_only", "band_smooth_iters",
                               "target")}
     out = []
     for k, seed in enumerate(seeds):

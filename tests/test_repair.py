@@ -254,6 +254,26 @@ def test_liepa_fill_is_byte_reproducible():
     assert np.array_equal(a.V, b.V)
 
 
+def test_the_coarse_pass_takes_its_own_fairing_steps():
+    """``coarse_fair_iters`` sets the coarse pass's steps and ``fair_iters`` the fine pass's;
+    None gives the coarse pass the fine pass's count, the same repair as naming it. Either
+    way the originals stay put and the coarse steps change where the new vertices land."""
+    V, F = bumpy_sphere()
+    p = perforated(V, F)
+    src = ImageInpainting(get_inpainter("biharmonic"))
+    kw = KW | {"coarse_density": 0.8, "fair_iters": 6}
+    a = repair_mesh(p.V, p.F, src, coarse_fair_iters=2, **kw)
+    deformed = [h for h in a.holes if h["deformed"]]
+    assert deformed and all(h["iterations"] == 6 and h["coarse"]["iterations"] == 2
+                            for h in deformed)
+    b = repair_mesh(p.V, p.F, src, coarse_fair_iters=None, **kw)
+    c = repair_mesh(p.V, p.F, src, coarse_fair_iters=6, **kw)
+    assert all(h["coarse"]["iterations"] == 6 for h in b.holes if h["deformed"])
+    assert np.array_equal(b.V, c.V)
+    n = len(p.V)
+    assert np.array_equal(a.V[:n], p.V) and np.array_equal(b.V[:n], p.V)
+    assert np.abs(a.V[n:] - b.V[n:]).max() > 1e-6
+
 def test_per_hole_work_is_local_and_exact():
     """No whole-mesh pass inside the loop over holes: every curvature, parametrization and solve
     of a repair reads one hole's surroundings; and the curvature a ROI is rendered with on its

@@ -229,6 +229,7 @@ class RepairConfig:
     max_iters: int = MISSING
     step: float = MISSING
     fair_iters: int = MISSING
+    coarse_fair_iters: Optional[int] = MISSING
     damping: float = MISSING
     normal_only: bool = MISSING
     band_smooth_iters: int = MISSING

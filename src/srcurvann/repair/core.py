@@ -421,15 +421,19 @@ def transfer(coarse, Vk, fine):
     return V
 
 
-def repair_hole(fine: HoleContext, coarse: HoleContext | None, source, rec: dict, **kw):
+def repair_hole(fine: HoleContext, coarse: HoleContext | None, source, rec: dict, *,
+                coarse_fair_iters: int | None = None, **kw):
     """One hole's repair on its contexts: the coarse pass (when ``coarse`` is given) deformed
-    and carried over to the fine fill, then the fine pass. Returns the fine context's new
-    positions of its ``free`` vertices, or None (``rec["reason"]`` says why)."""
+    and carried over to the fine fill, then the fine pass. ``coarse_fair_iters``: the coarse
+    pass's fairing iterations (None: ``fair_iters``, as the fine pass). Returns the fine
+    context's new positions of its ``free`` vertices, or None (``rec["reason"]`` says why)."""
     V = fine.V
     if coarse is not None:
         crec = {"deformed": False}
-        Vk = deform_hole(coarse, source, crec, **kw)
-        rec["coarse"] = {k: crec[k] for k in ("deformed", "reason", "gate") if k in crec}
+        ckw = kw if coarse_fair_iters is None else {**kw, "fair_iters": int(coarse_fair_iters)}
+        Vk = deform_hole(coarse, source, crec, **ckw)
+        rec["coarse"] = {k: crec[k] for k in ("deformed", "reason", "gate", "iterations")
+                         if k in crec}
         if Vk is not None:
             V = _carry_coarse(coarse, Vk, fine)
     start = HoleContext(**{**fine.__dict__, "V": V})
@@ -460,7 +464,8 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                 margin: int = 4, param: str = "harmonic", transform: str = "arctan",
                 scale: float = 8.0, context: float = 1.0, max_rings: int = 8,
                 color_threshold: float = 30.0, max_iters: int = 20, step: float = 1.0,
-                fair_iters: int = 4, damping: float = 0.1, normal_only: bool = True,
+                fair_iters: int = 8, coarse_fair_iters: int | None = 4,
+                damping: float = 0.1, normal_only: bool = True,
                 band_smooth_iters: int = 1, max_hole_fraction: float = 0.25,
                 coarse_density: float | None = None, target: str = "absolute",
                 max_hole_edges: int | None = None, max_hole_diameter: float | None = None,
@@ -479,6 +484,12 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
         Coarse to fine: fill with this CGAL density first (coarser than the default sqrt(2)),
         render, inpaint and deform that coarse fill, carry its displacement over to the fine fill
         (:func:`transfer`), then render, inpaint and deform the fine fill. ``None``: fine only.
+    fair_iters, coarse_fair_iters : int
+        The fairing's damped Gauss-Newton steps in the fine pass and in the coarse pass
+        (``coarse_fair_iters`` None: the same). Chosen on the validation split (model card):
+        4 steps stop short of the least-squares fit on large holes, so the fine pass takes 8;
+        the coarse pass keeps 4, because 8 coarse steps fit a wrong target too closely on
+        dense meshes with many medium holes (worse than Liepa on the 1.4 M-face scale input).
     target : {"residual", "absolute"}
         How the decoded image becomes the target curvature (module notes, step 4).
     max_hole_edges, max_hole_diameter, keep_border
@@ -537,8 +548,8 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
     dkw = dict(deform=deform, image_size=image_size, margin=margin, param=param,
                transform=transform, scale=scale, context=context, max_rings=max_rings,
                color_threshold=color_threshold, max_iters=max_iters, step=step,
-               fair_iters=fair_iters, damping=damping, normal_only=normal_only,
-               band_smooth_iters=band_smooth_iters, target=target)
+               fair_iters=fair_iters, coarse_fair_iters=coarse_fair_iters, damping=damping,
+               normal_only=normal_only, band_smooth_iters=band_smooth_iters, target=target)
     Vc = fill.V.copy()
     report = [_record(hi, h) for hi, h in enumerate(fill.holes)]
     probed = None

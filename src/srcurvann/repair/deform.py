@@ -49,7 +49,7 @@ def _operators(V, F):
     return sp.csr_matrix(L), A, N
 
 
-def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 4, damping: float = 0.1,
+def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 8, damping: float = 0.1,
                       normal_only: bool = True, residual: bool = False):
     """Least-squares curvature fairing (see module notes).
 
