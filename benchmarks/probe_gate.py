@@ -59,7 +59,7 @@ def at_holes(Vp, Fp, Vg, Fg, rec, src, kw):
     from srcurvann.mesh import topology as topo
     from srcurvann.mesh.grow import grow_holes
     from srcurvann.mesh.normalize import normalize
-    from srcurvann.repair.core import CURVATURE_RINGS, repair_hole, repair_mesh
+    from srcurvann.repair.core import CURVATURE_RINGS, hole_kwargs, repair_hole, repair_mesh
     from srcurvann.repair.fill import Fill
     from srcurvann.repair.probe import make_probe, probe_error
 
@@ -70,10 +70,7 @@ def at_holes(Vp, Fp, Vg, Fg, rec, src, kw):
     label = grow_holes(Vg, topo.vertex_adjacency(Fg, len(Vg)), seeds, rec["target_vertices"])
     base = kw | {"probe": 0}
     rl, rs = repair_mesh(Vp, Fp, None, **base), repair_mesh(Vp, Fp, src, **base)
-    dkw = {k: kw[k] for k in ("deform", "image_size", "margin", "param", "transform", "scale",
-                              "context", "max_rings", "color_threshold", "max_iters", "step",
-                              "fair_iters", "coarse_fair_iters", "damping", "normal_only", "band_smooth_iters",
-                              "target")}
+    dkw = hole_kwargs(kw)
     out = []
     for k, seed in enumerate(seeds):
         size = int((label == k).sum())

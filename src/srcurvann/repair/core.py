@@ -421,6 +421,17 @@ def transfer(coarse, Vk, fine):
     return V
 
 
+# the keywords of repair_mesh that one hole's repair (repair_hole) takes
+HOLE_KEYS = ("deform", "image_size", "margin", "param", "transform", "scale", "context",
+             "max_rings", "color_threshold", "max_iters", "step", "fair_iters",
+             "coarse_fair_iters", "damping", "normal_only", "band_smooth_iters", "target")
+
+
+def hole_kwargs(kw: dict) -> dict:
+    """The :data:`HOLE_KEYS` of a ``repair_mesh`` keyword dict."""
+    return {k: kw[k] for k in HOLE_KEYS}
+
+
 def repair_hole(fine: HoleContext, coarse: HoleContext | None, source, rec: dict, *,
                 coarse_fair_iters: int | None = None, **kw):
     """One hole's repair on its contexts: the coarse pass (when ``coarse`` is given) deformed
@@ -523,6 +534,7 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
     left open and why, ``table`` every hole's size, ``probe`` the probe gate's record
     (:func:`probe_gain`) when it ran.
     """
+    args = dict(locals())                         # the keywords, before any other local
     if deform not in ("fairing", "paper"):
         raise ValueError(f"unknown deformation '{deform}' (expected paper or fairing)")
     if target not in TARGETS:
@@ -545,11 +557,7 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
     t_fill = time.perf_counter() - t0
     warnings = list(fill.warnings)
     n = len(V0)
-    dkw = dict(deform=deform, image_size=image_size, margin=margin, param=param,
-               transform=transform, scale=scale, context=context, max_rings=max_rings,
-               color_threshold=color_threshold, max_iters=max_iters, step=step,
-               fair_iters=fair_iters, coarse_fair_iters=coarse_fair_iters, damping=damping,
-               normal_only=normal_only, band_smooth_iters=band_smooth_iters, target=target)
+    dkw = hole_kwargs(args)
     Vc = fill.V.copy()
     report = [_record(hi, h) for hi, h in enumerate(fill.holes)]
     probed = None
