@@ -21,6 +21,10 @@ not bit-reproducible from call to call (its new positions move by about one ULP:
 an order that follows memory addresses), so new vertices are rounded to multiples of
 ``FILL_QUANTUM`` times the bounding-box diagonal (1.5e-8 of it): the same input then gives the
 same bytes except when noise straddles a rounding boundary, about once in 1e5 meshes.
+Not covered: CGAL's refinement can also make a different *choice* from call to call. On
+``dev/bumpy-cube`` (perforated by the benchmark rule) one hole gets 221 or 224 new vertices on
+alternate calls in one process, which the rounding cannot undo (the hole error then moves by
+about 1 %); the procedural default run does not hit it (its ``dvc.lock`` reproduces). Left open.
 
 **Hole selection.** ``holes`` names the loops to fill (indices into
 :func:`srcurvann.mesh.topology.boundary_loops`, longest first); the rest stay open and are listed
