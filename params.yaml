@@ -150,7 +150,7 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   color_threshold: 30           # paper: control vertex where a channel differs by more than this
   max_iters: 20                 # paper scheme iterations
   step: 1.0                     # paper scheme step, times the curvature-to-offset estimate
-  fair_iters: 8                 # fairing: damped Gauss-Newton steps of the fine pass (chosen on the val split: 4 stopped short)
+  fair_iters: 8                 # fairing: damped Gauss-Newton steps of the fine pass (4 stopped short; 16 makes spikes: model card)
   coarse_fair_iters: 4          # ...and of the coarse pass (null: fair_iters; 8 overfits the coarse fill on dense scans)
   damping: 0.01                 # fairing: Levenberg damping, times the mean normal-matrix diagonal
   normal_only: true             # fairing: new vertices move along their normals only

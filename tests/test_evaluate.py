@@ -93,6 +93,30 @@ def test_every_method_appears_in_the_tables_and_failures_are_counted(tmp_path):
     assert (tmp_path / "rp" / "hausdorff_box.png").is_file()
 
 
+def test_a_new_vertex_shot_out_of_the_surface_is_the_spike_the_hole_error_misses():
+    """The hole error runs from the truth to the repair: one new vertex pushed out along its
+    normal barely moves it, and the spike (new vertex to truth, in diagonals) is that offset."""
+    from srcurvann.evaluate.metrics import hole_distance, new_vertex_spike
+
+    V, F = icosphere(3)
+    Vp, Fp, removed = punch(V, F, np.array([0, 0, 1.0]), 0.5)
+    r = repair_mesh(Vp, Fp, None)
+    n = r.n_original
+    assert len(r.V) > n + 3
+    diag = float(np.linalg.norm(V.max(0) - V.min(0)))
+    base = new_vertex_spike(V, F, r.V, n)
+    assert 0 < base < 0.05                              # Liepa's flat fill of a sphere's cap
+    Vs = r.V.copy()
+    i = n + int(np.argmin(np.linalg.norm(r.V[n:] - [0, 0, 1.0], axis=1)))   # the fill's middle
+    Vs[i] *= 1.0 + 0.5 / np.linalg.norm(Vs[i])          # 0.5 out along the sphere's normal
+    spike = new_vertex_spike(V, F, Vs, n)
+    assert abs(spike * diag - (np.linalg.norm(Vs[i]) - 1.0)) < 1e-2     # its offset (facets: 1e-2)
+    e0 = hole_distance(V, F, removed, r.V, r.F)["mean"]
+    e1 = hole_distance(V, F, removed, Vs, r.F)["mean"]
+    assert spike > 5 * base and e1 < 1.5 * e0           # the hole error barely sees it
+    assert new_vertex_spike(V, F, V, len(V)) == 0.0     # no new vertices
+
+
 def test_learning_curve_judges_checkpoints_by_repair_quality_and_picks_one(tmp_path, capsys):
     """`srcurvann curve`: each checkpoint's median ratio to Liepa on perforated meshes, and the
     best one copied out; an untrained CurvUNet (zero head) is exactly the identity source."""
@@ -128,4 +152,7 @@ def test_learning_curve_judges_checkpoints_by_repair_quality_and_picks_one(tmp_p
     assert res["names"] == ["m0", "m1"] and len(res["curve"]) == 1
     ident = res["per_mesh"]["m0"]["err"]["identity/fine"]
     assert res["per_mesh"]["m0"]["err"][f"curvunet@{snaps / 'step-000001.pt'}/fine"] == ident
+    spikes = res["per_mesh"]["m0"]["spike"]
+    assert 0 < spikes["liepa"] < 0.2 and spikes[f"curvunet@{snaps / 'step-000001.pt'}/fine"] == \
+        spikes["identity/fine"]
     assert (tmp_path / "best.pt").read_bytes() == (snaps / "step-000001.pt").read_bytes()

@@ -569,10 +569,13 @@ def test_an_ensemble_file_routes_small_holes_to_its_small_members(tmp_path):
         p = tmp_path / f"m{seed}.pt"
         torch.save({"arch": "curvunet", "generator": gkw, "state_dict": G.state_dict()}, p)
         paths.append(p)
-    pack([paths[0]], tmp_path / "r.pt", small=[paths[1]], small_edges=40, small_gain=1.5)
+    pack([paths[0]], tmp_path / "r.pt", small=[paths[1]], small_edges=40, small_diameter=0.1,
+         small_gain=1.5)
     r = get_inpainter("curvunet", checkpoint=tmp_path / "r.pt")
     assert isinstance(r, Ensemble) and r.small_edges == 40 and r.small.gain == 1.5
-    assert r.for_edges(40) is r.small and r.for_edges(41) is r
+    assert r.small_diameter == 0.1
+    assert r.for_hole(40, 0.5) is r.small and r.for_hole(41, 0.5) is r
+    assert r.for_hole(400, 0.1) is r.small and r.for_hole(41) is r       # small on the surface
     rng = np.random.default_rng(0)
     t = rng.random((32, 32))
     hole = np.zeros((32, 32), bool)
@@ -580,7 +583,11 @@ def test_an_ensemble_file_routes_small_holes_to_its_small_members(tmp_path):
     valid = np.ones_like(hole)
     big, small = (LearnedInpainter.load(p).complete_t(t, hole, valid) for p in paths)
     src = ImageInpainting(r)
-    for edges, want in ((30, t + 1.5 * (small - t)), (200, big)):
+    for edges, diameter, want in ((30, 0.5, t + 1.5 * (small - t)), (200, 0.5, big),
+                                  (200, 0.08, t + 1.5 * (small - t))):
+        a = np.linspace(0, 2 * np.pi, edges, endpoint=False)      # the boundary, a circle
+        ring = np.c_[np.cos(a), np.sin(a), 0 * a] * diameter / 2
         img = SimpleNamespace(t=t, mask=hole, valid=valid, rgb=None,
-                              roi=SimpleNamespace(loops=[np.arange(edges)]))
+                              roi=SimpleNamespace(loops=[np.arange(edges)], V=ring,
+                                                  ring=np.arange(edges)))
         assert np.allclose(src(img)[hole], want[hole])

@@ -38,3 +38,18 @@ def hole_distance(Vg, Fg, removed_faces, V, F, *, n: int = 3000, seed: int = 0) 
     pts = sample_faces(Vg, Fg, removed_faces, n, seed)
     d = surface_distance(pts, V, F)
     return {"mean": float(d.mean()), "max": float(d.max())}
+
+
+def new_vertex_spike(Vg, Fg, V, n_original: int) -> float:
+    """The largest distance from a repair's new vertices (``V[n_original:]``) to the ground
+    truth ``(Vg, Fg)``, in bounding-box diagonals of the truth; 0 without new vertices.
+
+    The hole error (:func:`hole_distance`) runs from the truth to the repair, so a new vertex
+    shot out of the surface barely moves it; this is the other direction's worst case."""
+    new = np.asarray(V, np.float64)[n_original:]
+    if len(new) == 0:
+        return 0.0
+    Vg = np.asarray(Vg, np.float64)
+    diag = float(np.linalg.norm(Vg.max(0) - Vg.min(0))) or 1.0
+    return float(surface_distance(new, Vg, Fg).max() / diag)
+

@@ -12,7 +12,10 @@ null``) and ``c2f`` (coarse to fine at the params' density, or 0.8 when they say
 The error of a repair is the mean distance from points sampled on the ground truth's hole faces
 to the repaired surface (:func:`srcurvann.evaluate.metrics.hole_distance`); per method the
 figures are the median over meshes of the per-mesh ratio to Liepa's error, how many meshes are
-better than Liepa, and the worst ratio. The identity rows are the floor (the machinery around
+better than Liepa, and the worst ratio. That distance is one-sided: a new vertex shot out of the
+surface (a spike) barely moves it. So each repair also records its *spike*: the largest
+distance from a new vertex to the ground truth, in bounding-box diagonals of the ground truth
+(``spike`` per mesh; the table prints the worst over meshes). The identity rows are the floor (the machinery around
 the network must cost nothing), the oracle rows the ceiling.
 
 :func:`learning_curve` evaluates a training run's snapshots this way and picks the one with the
@@ -51,9 +54,10 @@ def _source(spec: str, cfg, gt, models):
 
 
 def mesh_errors(name, *, data, rows, params, overrides, models, c2f_density):
-    """Hole error and seconds of every row on one mesh: ``{"err", "secs", "faces"}``."""
+    """Hole error, spike and seconds of every row on one mesh: ``{"err", "spike", "secs",
+    "faces"}``."""
     from srcurvann.core.config import load_params
-    from srcurvann.evaluate.metrics import hole_distance
+    from srcurvann.evaluate.metrics import hole_distance, new_vertex_spike
     from srcurvann.mesh.io import load_mesh
     from srcurvann.repair.core import repair_mesh
     from srcurvann.repair.run import repair_kwargs
@@ -62,7 +66,7 @@ def mesh_errors(name, *, data, rows, params, overrides, models, c2f_density):
     Vp, Fp = load_mesh(Path(data) / "perforated" / "meshes" / f"{name}.ply")
     Vg, Fg = load_mesh(Path(data) / "selected" / "meshes" / f"{name}.ply")
     rec = json.loads((Path(data) / "perforated" / "holes" / f"{name}.json").read_text())
-    err, secs = {}, {}
+    err, secs, spike = {}, {}, {}
     for row in rows:
         m, mode = (row, "") if row == "liepa" else row.rsplit("/", 1)
         spec, _, deform = m.partition(":")
@@ -73,7 +77,8 @@ def mesh_errors(name, *, data, rows, params, overrides, models, c2f_density):
         r = repair_mesh(Vp, Fp, source, **kw)
         secs[row] = time.perf_counter() - t0
         err[row] = hole_distance(Vg, Fg, rec["removed_faces"], r.V, r.F)["mean"]
-    return {"err": err, "secs": secs, "faces": len(Fp)}
+        spike[row] = new_vertex_spike(Vg, Fg, r.V, r.n_original)
+    return {"err": err, "secs": secs, "spike": spike, "faces": len(Fp)}
 
 
 def summarize(err, names, rows):
@@ -119,14 +124,15 @@ def ratio_table(data, methods, *, modes=("fine", "c2f"), params="params.yaml", o
 def format_table(t: dict) -> str:
     """The per-row summary as text (median ratio, better on, worst, seconds)."""
     lines = [f"{'method':>40} {'median ratio':>12} {'better on':>9} {'worst':>6} "
-             f"{'median s':>9} {'max s':>7}"]
+             f"{'median s':>9} {'max s':>7} {'spike':>7}"]
     n = len(t["names"])
     for row in t["rows"]:
         med, better, worst = t["summary"][row]
         s = [t["per_mesh"][m]["secs"][row] for m in t["names"]]
+        spike = max(t["per_mesh"][m].get("spike", {}).get(row, 0.0) for m in t["names"])
         label = row if len(row) <= 40 else "..." + row[-37:]
         lines.append(f"{label:>40} {med:>12.3f} {better:>5}/{n:<3} {worst:>6.3f} "
-                     f"{np.median(s):>9.2f} {max(s):>7.2f}")
+                     f"{np.median(s):>9.2f} {max(s):>7.2f} {spike:>7.4f}")
     return "\n".join(lines)
 
 

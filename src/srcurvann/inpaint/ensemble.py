@@ -23,8 +23,13 @@ plum: smooth scans that Liepa already fills well) are the ones whose corrections
 against that noise (r 0.1 to 0.24, against 0.02 to 0.08 on most holes).
 
 **Routing by hole size.** ``small`` (another :class:`Ensemble`) serves the holes of at most
-``small_edges`` boundary edges (:meth:`for_edges`; the repair's image source asks with the ROI's
-boundary). A prior trained on many small holes is better there and worse on large ones.
+``small_edges`` boundary edges, and the holes whose boundary's diameter is at most
+``small_diameter`` of the mesh's bounding-box diagonal however many edges they have
+(:meth:`for_hole`; the repair's image source asks with the ROI's boundary). A prior trained on
+many small holes is better there and worse on large ones. The edge count alone depends on the
+mesh's density: the same small hole in a scan subdivided once has twice the edges (on
+`dev/armadillo` at 1.4 M faces the 100 small holes have 32 to 64), so the diameter keeps a small
+hole small at every resolution (model card).
 
 **Gain.** ``gain`` g scales the (gated) correction: ``t + g w (p - t)``. A network trained on
 the L1 of the image regresses toward the median of what it cannot tell apart and so shrinks its
@@ -52,7 +57,7 @@ class Ensemble(Inpainter):
 
     def __init__(self, members, *, gate=None, gain: float = 1.0, check: str = "agreement",
                  band: int = 6, small: "Ensemble | None" = None, small_edges: int = 0,
-                 name: str | None = None):
+                 small_diameter: float = 0.0, name: str | None = None):
         if not members:
             raise ValueError("an ensemble needs at least one member")
         if any(not getattr(m, "scalar", False) for m in members):
@@ -69,6 +74,7 @@ class Ensemble(Inpainter):
         self.stat = "agreement" if check == "agreement" else "noise"   # the record's key
         self.gain = float(gain)
         self.small, self.small_edges = small, int(small_edges)
+        self.small_diameter = float(small_diameter)
         if not self.gain > 0:
             raise ValueError(f"ensemble gain {gain}: need a positive gain")
         self.name = name or members[0].name
@@ -84,9 +90,11 @@ class Ensemble(Inpainter):
                    for p in paths]
         return cls(members, gate=gate, gain=gain, check=check)
 
-    def for_edges(self, edges: int) -> "Ensemble":
-        """The ensemble that serves a hole of ``edges`` boundary edges."""
-        if self.small is not None and edges <= self.small_edges:
+    def for_hole(self, edges: int, diameter: float | None = None) -> "Ensemble":
+        """The ensemble that serves a hole of ``edges`` boundary edges whose boundary's diameter
+        is ``diameter`` (a fraction of the mesh's bounding-box diagonal; None: unknown)."""
+        if self.small is not None and (edges <= self.small_edges or (
+                diameter is not None and diameter <= self.small_diameter)):
             return self.small
         return self
 
@@ -121,10 +129,11 @@ class Ensemble(Inpainter):
 
 
 def pack(paths, out, *, gate=None, gain: float = 1.0, check: str = "agreement",
-         small=None, small_edges: int = 0, small_gain: float = 1.0) -> None:
+         small=None, small_edges: int = 0, small_diameter: float = 0.0,
+         small_gain: float = 1.0) -> None:
     """Write the model files ``paths`` (one architecture, the same sizes) as one ensemble file;
-    ``small`` (model files) serve holes of at most ``small_edges`` boundary edges, with
-    ``small_gain``."""
+    ``small`` (model files) serve holes of at most ``small_edges`` boundary edges or at most
+    ``small_diameter`` across (:meth:`Ensemble.for_hole`), with ``small_gain``."""
     import io
 
     import torch
@@ -146,6 +155,7 @@ def pack(paths, out, *, gate=None, gain: float = 1.0, check: str = "agreement",
         obj["small"] = {"members": [ck["state_dict"] for ck in scks], "gain": float(small_gain),
                         "sources": [Path(p).name for p in small]}
         obj["small_edges"] = int(small_edges)
+        obj["small_diameter"] = float(small_diameter)
     buf = io.BytesIO()
     torch.save(obj, buf)
     write_bytes(out, buf.getvalue())

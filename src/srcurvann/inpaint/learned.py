@@ -61,7 +61,8 @@ class LearnedInpainter(Inpainter):
                              gain=ck["small"].get("gain", 1.0))
         return Ensemble(nets(ck["members"], "member {i}"), gate=ck.get("gate"),
                         gain=ck.get("gain", 1.0), check=ck.get("check", "agreement"),
-                        small=small, small_edges=ck.get("small_edges", 0))
+                        small=small, small_edges=ck.get("small_edges", 0),
+                        small_diameter=ck.get("small_diameter", 0.0))
 
     @torch.no_grad()
     def _run(self, x, hole, valid):

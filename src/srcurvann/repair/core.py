@@ -66,7 +66,7 @@ from srcurvann.mesh import topology as topo
 from srcurvann.mesh.normalize import normalize
 from srcurvann.repair import deform as dfm
 from srcurvann.repair.fill import liepa_fill
-from srcurvann.repair.holes import hole_table, select_holes
+from srcurvann.repair.holes import hole_table, point_diameter, select_holes
 
 # rings of faces a hole's context holds beyond the ROI's largest growth: the mean curvature of a
 # vertex reads its one ring, and a boundary vertex's reads its neighbours' (curvature.py), so two
@@ -127,8 +127,9 @@ class ImageInpainting:
 
     def __call__(self, img: RoiImage):
         inp = self.inpainter
-        if hasattr(inp, "for_edges"):                    # an ensemble routing by hole size
-            inp = inp.for_edges(sum(len(lp) for lp in img.roi.loops))
+        if hasattr(inp, "for_hole"):                     # an ensemble routing by hole size
+            roi = img.roi                                # (the frame's diagonal is 1)
+            inp = inp.for_hole(sum(len(lp) for lp in roi.loops), point_diameter(roi.V[roi.ring]))
         if getattr(inp, "scalar", False) and img.t is not None:
             out = inp.complete_t(img.t, img.mask, img.valid)
         else:
@@ -498,9 +499,12 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
     fair_iters, coarse_fair_iters : int
         The fairing's damped Gauss-Newton steps in the fine pass and in the coarse pass
         (``coarse_fair_iters`` None: the same). Chosen on the validation split (model card):
-        4 steps stop short of the least-squares fit on large holes, so the fine pass takes 8;
-        the coarse pass keeps 4, because 8 coarse steps fit a wrong target too closely on
-        dense meshes with many medium holes (worse than Liepa on the 1.4 M-face scale input).
+        4 steps stop short of the least-squares fit on large holes, so the fine pass takes 8.
+        16 lower the val median further but shoot single new vertices out of the surface
+        (spikes 2 to 3 times Liepa's largest deviation, which the one-sided hole error does not
+        see; the fit has no step acceptance). The coarse pass keeps 4, because more coarse
+        steps fit a wrong target too closely on dense meshes with many medium holes (worse than
+        Liepa on the 1.4 M-face scale input).
     target : {"residual", "absolute"}
         How the decoded image becomes the target curvature (module notes, step 4).
     max_hole_edges, max_hole_diameter, keep_border

@@ -26,7 +26,8 @@ import numpy as np
 COLUMNS = ("hole", "edges", "perimeter", "diameter", "area", "diameter_rel", "area_rel")
 
 
-def _diameter(P) -> float:
+def point_diameter(P) -> float:
+    """The largest distance between two of the points ``P`` (module notes)."""
     if len(P) <= 4000:
         best = 0.0
         for i in range(0, len(P), 512):            # chunks: at most 512 x 4000 distances
@@ -59,7 +60,7 @@ def hole_table(V, loops) -> list:
         Q = np.roll(P, -1, axis=0)
         perimeter = float(np.linalg.norm(Q - P, axis=1).sum())
         area = 0.5 * float(np.linalg.norm(np.cross(P - P.mean(0), Q - P.mean(0)).sum(0)))
-        diameter = _diameter(P)
+        diameter = point_diameter(P)
         rows.append({"hole": i, "edges": int(len(lp)), "perimeter": perimeter,
                      "diameter": diameter, "area": area, "diameter_rel": diameter / diag,
                      "area_rel": area / diag ** 2})
