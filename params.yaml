@@ -152,6 +152,7 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   step: 1.0                     # paper scheme step, times the curvature-to-offset estimate
   fair_iters: 8                 # fairing: damped Gauss-Newton steps of the fine pass (4 stopped short; 16 makes spikes: model card)
   coarse_fair_iters: 4          # ...and of the coarse pass (null: fair_iters; 8 overfits the coarse fill on dense scans)
+  fair_accept: false           # fairing: keep a step only if it lowers the fit's residual (Levenberg-Marquardt; off until measured at scale)
   damping: 0.01                 # fairing: Levenberg damping, times the mean normal-matrix diagonal
   normal_only: true             # fairing: new vertices move along their normals only
   band_smooth_iters: 0          # Laplacian smoothing of the new vertices next to the original ones

@@ -316,3 +316,34 @@ def test_per_hole_work_is_local_and_exact():
         core.mean_curvature, par.parametrize, core.parametrize = old
     assert sum(h["deformed"] for h in r.holes) >= 15
     assert len(sizes) >= 2 * 15 and max(sizes) < 0.05 * len(p.V), (max(sizes), len(p.V))
+
+
+def test_the_fairings_acceptance_test_never_lets_the_fit_get_worse():
+    """``accept``: each step is kept only if the curvature fit's residual falls, so the residual
+    after k steps never rises with k (the plain steps carry no such guarantee), and the vertices
+    that are not free never move."""
+    from srcurvann.repair import deform as dfm
+
+    V, F = icosphere(3)
+    cap = F[V[F].mean(1)[:, 2] > 0.4]                        # a disk-shaped cap of the sphere
+    Vc, Fc, _ = topo.remove_unreferenced(V, cap)
+    ring = np.unique(np.concatenate(topo.boundary_loops(Fc)))
+    free = np.setdiff1d(np.arange(len(Vc)), ring)
+    rows = np.arange(len(Vc))
+    rng = np.random.default_rng(0)
+    V0 = Vc.copy()
+    V0[free] += rng.normal(0, 0.02, (len(free), 3))         # a rough start
+    H = np.full(len(rows), 6.0)                             # more curved than the sphere (1)
+
+    def cost(X):
+        L, A, N = dfm._operators(X, Fc)
+        r = L[rows] @ X + 2.0 * H[:, None] * A[rows, None] * N[rows]
+        return float((r * r).sum())
+
+    costs = [cost(dfm.fair_to_curvature(V0, Fc, free, rows, H, iters=k, damping=0.01,
+                                        accept=True)) for k in range(9)]
+    assert all(b <= a for a, b in zip(costs, costs[1:])) and costs[-1] < costs[0]
+    out = dfm.fair_to_curvature(V0, Fc, free, rows, H, iters=8, damping=0.01, accept=True)
+    assert np.array_equal(out[ring], V0[ring])
+    plain = dfm.fair_to_curvature(V0, Fc, free, rows, H, iters=8, damping=0.01)
+    assert np.array_equal(plain[ring], V0[ring]) and np.isfinite(plain).all()

@@ -230,6 +230,7 @@ class RepairConfig:
     step: float = MISSING
     fair_iters: int = MISSING
     coarse_fair_iters: Optional[int] = MISSING
+    fair_accept: bool = MISSING
     damping: float = MISSING
     normal_only: bool = MISSING
     band_smooth_iters: int = MISSING

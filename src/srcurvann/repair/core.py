@@ -277,7 +277,7 @@ def roi_image(roi, Vc, F, *, image_size, margin, param, transform, scale, H=None
 
 
 def _deform_roi(roi, img, source, rec, *, deform, transform, scale, color_threshold, max_iters,
-                step, fair_iters, damping, normal_only, target):
+                step, fair_iters, damping, normal_only, target, fair_accept=False):
     """Inpaint one rendered region of interest and deform it; returns its new local positions."""
     done = source(img)
     if getattr(source, "last", None):
@@ -288,7 +288,7 @@ def _deform_roi(roi, img, source, rec, *, deform, transform, scale, color_thresh
         rec["iterations"] = fair_iters
         return dfm.fair_to_curvature(roi.V, roi.F, roi.free, rows, Hs[rows], iters=fair_iters,
                                      damping=damping, normal_only=normal_only,
-                                     residual=target == "residual")
+                                     residual=target == "residual", accept=fair_accept)
     Vr, its, counts = dfm.paper_deform(roi.V, roi.F, roi.free, Hs[roi.free], transform=transform,
                                        scale=scale, color_threshold=color_threshold,
                                        max_iters=max_iters, step=step)
@@ -340,7 +340,7 @@ def hole_rois(fill, Vc, n, *, context, max_rings, max_hole_fraction):
 
 def deform_hole(ctx: HoleContext, source, rec: dict, *, deform, image_size, margin, param,
                 transform, scale, context, max_rings, color_threshold, max_iters, step,
-                fair_iters, damping, normal_only, band_smooth_iters, target):
+                fair_iters, damping, normal_only, band_smooth_iters, target, fair_accept=False):
     """Render, inpaint and deform one hole on its context (one pass).
 
     Returns
@@ -359,7 +359,7 @@ def deform_hole(ctx: HoleContext, source, rec: dict, *, deform, image_size, marg
         Vr = _deform_roi(roi, img, source, rec, deform=deform, transform=transform, scale=scale,
                          color_threshold=color_threshold, max_iters=max_iters, step=step,
                          fair_iters=fair_iters, damping=damping, normal_only=normal_only,
-                         target=target)
+                         target=target, fair_accept=fair_accept)
     except (ValueError, np.linalg.LinAlgError, RuntimeError) as exc:
         rec["reason"] = f"{type(exc).__name__}: {exc}; kept the coarse fill"
         return None
@@ -425,7 +425,8 @@ def transfer(coarse, Vk, fine):
 # the keywords of repair_mesh that one hole's repair (repair_hole) takes
 HOLE_KEYS = ("deform", "image_size", "margin", "param", "transform", "scale", "context",
              "max_rings", "color_threshold", "max_iters", "step", "fair_iters",
-             "coarse_fair_iters", "damping", "normal_only", "band_smooth_iters", "target")
+             "coarse_fair_iters", "fair_accept", "damping", "normal_only", "band_smooth_iters",
+             "target")
 
 
 def hole_kwargs(kw: dict) -> dict:
@@ -477,7 +478,7 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                 scale: float = 8.0, context: float = 1.0, max_rings: int = 8,
                 color_threshold: float = 30.0, max_iters: int = 20, step: float = 1.0,
                 fair_iters: int = 8, coarse_fair_iters: int | None = 4,
-                damping: float = 0.1, normal_only: bool = True,
+                fair_accept: bool = False, damping: float = 0.1, normal_only: bool = True,
                 band_smooth_iters: int = 1, max_hole_fraction: float = 0.25,
                 coarse_density: float | None = None, target: str = "absolute",
                 max_hole_edges: int | None = None, max_hole_diameter: float | None = None,
@@ -505,6 +506,11 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
         see; the fit has no step acceptance). The coarse pass keeps 4, because more coarse
         steps fit a wrong target too closely on dense meshes with many medium holes (worse than
         Liepa on the 1.4 M-face scale input).
+    fair_accept : bool
+        The fairing keeps a step only when it lowers the fit's residual (Levenberg-Marquardt;
+        :func:`srcurvann.repair.deform.fair_to_curvature`). Off by default: with 16 fine steps
+        it removes the spikes and keeps part of their gain on the val split, but the scale,
+        small-hole and timing checks have not been run with it (model card).
     target : {"residual", "absolute"}
         How the decoded image becomes the target curvature (module notes, step 4).
     max_hole_edges, max_hole_diameter, keep_border

@@ -21,7 +21,12 @@ of the positions to the target mean-curvature normals, ``L x = -2 H* A n`` (``A`
 one unknown, its offset along its normal, which keeps curvature values from sliding tangentially.
 The operators and normals are re-linearized ``iters`` times, each step scaled down to move no
 vertex more than half the mean edge length (a trust region). With ``H* = 0`` this is Liepa-style
-fairing again, so the target can only add information.
+fairing again, so the target can only add information. Every step is taken: more steps can run
+away and shoot a new vertex out of the surface (16 steps do on real meshes; model card).
+``accept`` adds the Levenberg-Marquardt test: a step is kept only if the fit's residual (at the
+re-linearized operators) falls; otherwise the damping grows 4 times and the step is tried
+again from the same point, and after an accepted step it halves back towards ``damping``.
+It costs no more operator evaluations. With ``accept`` off the steps are the plain ones.
 
 ``residual``: the fitted right-hand side is the ROI's current Laplacian ``L0 x0`` plus the
 *change* of the mean-curvature normal, ``-2 (H* - H0) A0 n0`` (``H0`` the current curvature), fixed
@@ -50,7 +55,7 @@ def _operators(V, F):
 
 
 def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 8, damping: float = 0.1,
-                      normal_only: bool = True, residual: bool = False):
+                      normal_only: bool = True, residual: bool = False, accept: bool = False):
     """Least-squares curvature fairing (see module notes).
 
     Parameters
@@ -65,6 +70,8 @@ def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 8, damping: fl
         Target mean curvature at ``rows``.
     residual : bool
         Fit the change from the current curvature (module notes).
+    accept : bool
+        Keep a step only when it lowers the fit's residual (module notes).
 
     Returns
     -------
@@ -86,11 +93,16 @@ def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 8, damping: fl
         if not dH.any():
             return V
         b_fixed = (L0 @ V)[rows] - 2.0 * dH[:, None] * A0[rows, None] * N0[rows]
-    for it in range(iters):
-        L, A, N = ops if it == 0 else _operators(V, F)
-        LR = L[rows]
+    def fit_residual(Vx, o):                       # (r, 3)
+        L, A, N = o
         b = b_fixed if residual else -2.0 * H_target[:, None] * A[rows, None] * N[rows]
-        r = LR @ V - b                                             # (r, 3)
+        return L[rows] @ Vx - b
+
+    r = fit_residual(V, ops)
+    cost, lam = float((r * r).sum()), 1.0
+    for it in range(iters):
+        L, A, N = ops
+        LR = L[rows]
         LRf = LR[:, free]
         if normal_only:
             Nf = N[free]
@@ -99,16 +111,30 @@ def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 8, damping: fl
             J = sp.block_diag([LRf] * 3).tocsr()
         rr = r.T.reshape(-1)
         JtJ = (J.T @ J).tocsc()
-        mu = damping * float(JtJ.diagonal().mean() or 1.0)
+        mu = lam * damping * float(JtJ.diagonal().mean() or 1.0)
         delta = spsolve(JtJ + mu * sp.identity(JtJ.shape[0], format="csc"), -(J.T @ rr))
         delta = np.nan_to_num(delta)
         step = np.abs(delta).max() if len(delta) else 0.0
         if step > cap:                                   # trust region: half an edge per step
             delta *= cap / step
+        Vt = V.copy()
         if normal_only:
-            V[free] += delta[:, None] * N[free]
+            Vt[free] += delta[:, None] * N[free]
         else:
-            V[free] += delta.reshape(3, -1).T
+            Vt[free] += delta.reshape(3, -1).T
+        if not accept:
+            V = Vt
+            if it + 1 < iters:
+                ops = _operators(V, F)
+                r = fit_residual(V, ops)
+            continue
+        ot = _operators(Vt, F)
+        rt = fit_residual(Vt, ot)
+        ct = float((rt * rt).sum())
+        if np.isfinite(ct) and ct < cost:                # the step lowered the fit: keep it
+            V, ops, r, cost, lam = Vt, ot, rt, ct, max(lam / 2.0, 1.0)
+        else:                                            # retry from here, damped harder
+            lam *= 4.0
     return V
 
 

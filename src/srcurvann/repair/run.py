@@ -21,6 +21,7 @@ def repair_kwargs(cfg) -> dict:
                 scale=float(cfg.curvature.scale), context=r.context, max_rings=r.max_rings,
                 color_threshold=r.color_threshold, max_iters=r.max_iters, step=r.step,
                 fair_iters=r.fair_iters, coarse_fair_iters=r.coarse_fair_iters,
+                fair_accept=bool(r.fair_accept),
                 damping=r.damping, normal_only=r.normal_only,
                 band_smooth_iters=r.band_smooth_iters, max_hole_fraction=r.max_hole_fraction,
                 coarse_density=r.coarse_density, target=r.target, max_hole_edges=r.max_hole_edges,
