@@ -24,9 +24,8 @@ import numpy as np
 def main(argv=None) -> int:
     import trimesh
 
-    from srcurvann.core.atomic import write_json
     from srcurvann.core.seeding import rng_for
-    from srcurvann.dataset.perforate import perforate
+    from srcurvann.dataset.perforate import perforate, write_perforation
     from srcurvann.mesh.io import load_mesh, save_ply
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -55,10 +54,7 @@ def main(argv=None) -> int:
             print(f"{name}: left out: {type(exc).__name__}: {exc}")
             continue
         save_ply(args.out / "selected" / "meshes" / f"{name}.ply", V, F)
-        save_ply(args.out / "perforated" / "meshes" / f"{name}.ply", p.V, p.F)
-        write_json(args.out / "perforated" / "holes" / f"{name}.json",
-                   {"removed_vertices": p.removed_vertices.tolist(),
-                    "removed_faces": p.removed_faces.tolist()})
+        write_perforation(args.out / "perforated", name, V, F, p, seed=args.seed)
         done += 1
         print(f"{name}: {len(F)} faces, {args.holes} holes", flush=True)
     print(f"{done} of {len(names)} {args.split} meshes in {args.out}")

@@ -274,6 +274,7 @@ def test_the_coarse_pass_takes_its_own_fairing_steps():
     assert np.array_equal(a.V[:n], p.V) and np.array_equal(b.V[:n], p.V)
     assert np.abs(a.V[n:] - b.V[n:]).max() > 1e-6
 
+
 def test_per_hole_work_is_local_and_exact():
     """No whole-mesh pass inside the loop over holes: every curvature, parametrization and solve
     of a repair reads one hole's surroundings; and the curvature a ROI is rendered with on its

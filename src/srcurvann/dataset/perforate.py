@@ -174,17 +174,9 @@ HOLES_COLUMNS = ("name", "ok", "holes", "loops", "removed_vertices", "fraction",
                  "reason")
 
 
-def perforate_file(item, *, out_dir, seed, n_holes, min_fraction, max_fraction,
-                   max_retries) -> dict:
-    """Perforate one selected mesh; write ``meshes/NAME.ply`` and ``holes/NAME.json``.
-
-    The random stream is ``rng_for(seed, "perforate", name)``: independent of other models,
-    of the executor, and of the training-mask stream.
-    """
-    name, path = item
-    V, F = load_mesh(path)
-    p = perforate(V, F, rng=rng_for(seed, "perforate", name), n_holes=n_holes,
-                  min_fraction=min_fraction, max_fraction=max_fraction, max_retries=max_retries)
+def write_perforation(out_dir, name, V, F, p: Perforation, *, seed) -> None:
+    """Write ``p`` (a perforation of the ground truth ``(V, F)``) as ``meshes/NAME.ply`` and its
+    record ``holes/NAME.json`` under ``out_dir``, atomically."""
     out_dir = Path(out_dir)
     save_ply(out_dir / "meshes" / f"{name}.ply", p.V, p.F)
     record = {
@@ -196,6 +188,20 @@ def perforate_file(item, *, out_dir, seed, n_holes, min_fraction, max_fraction,
                     "complement of removed_vertices; faces and loops_gt use ground-truth ids",
     }
     write_json(out_dir / "holes" / f"{name}.json", record)
+
+
+def perforate_file(item, *, out_dir, seed, n_holes, min_fraction, max_fraction,
+                   max_retries) -> dict:
+    """Perforate one selected mesh; write ``meshes/NAME.ply`` and ``holes/NAME.json``.
+
+    The random stream is ``rng_for(seed, "perforate", name)``: independent of other models,
+    of the executor, and of the training-mask stream.
+    """
+    name, path = item
+    V, F = load_mesh(path)
+    p = perforate(V, F, rng=rng_for(seed, "perforate", name), n_holes=n_holes,
+                  min_fraction=min_fraction, max_fraction=max_fraction, max_retries=max_retries)
+    write_perforation(out_dir, name, V, F, p, seed=seed)
     return {"name": name, "ok": True, "holes": len(p.holes),
             "loops": sum(len(h["loops"]) for h in p.holes),
             "removed_vertices": len(p.removed_vertices), "fraction": round(p.fraction, 6),

@@ -52,4 +52,3 @@ def new_vertex_spike(Vg, Fg, V, n_original: int) -> float:
     Vg = np.asarray(Vg, np.float64)
     diag = float(np.linalg.norm(Vg.max(0) - Vg.min(0))) or 1.0
     return float(surface_distance(new, Vg, Fg).max() / diag)
-

@@ -129,7 +129,7 @@ def format_table(t: dict) -> str:
     for row in t["rows"]:
         med, better, worst = t["summary"][row]
         s = [t["per_mesh"][m]["secs"][row] for m in t["names"]]
-        spike = max(t["per_mesh"][m].get("spike", {}).get(row, 0.0) for m in t["names"])
+        spike = max(t["per_mesh"][m]["spike"][row] for m in t["names"])
         label = row if len(row) <= 40 else "..." + row[-37:]
         lines.append(f"{label:>40} {med:>12.3f} {better:>5}/{n:<3} {worst:>6.3f} "
                      f"{np.median(s):>9.2f} {max(s):>7.2f} {spike:>7.4f}")

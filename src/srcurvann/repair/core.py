@@ -277,7 +277,7 @@ def roi_image(roi, Vc, F, *, image_size, margin, param, transform, scale, H=None
 
 
 def _deform_roi(roi, img, source, rec, *, deform, transform, scale, color_threshold, max_iters,
-                step, fair_iters, damping, normal_only, target, fair_accept=False):
+                step, fair_iters, damping, normal_only, target, fair_accept):
     """Inpaint one rendered region of interest and deform it; returns its new local positions."""
     done = source(img)
     if getattr(source, "last", None):
@@ -340,7 +340,7 @@ def hole_rois(fill, Vc, n, *, context, max_rings, max_hole_fraction):
 
 def deform_hole(ctx: HoleContext, source, rec: dict, *, deform, image_size, margin, param,
                 transform, scale, context, max_rings, color_threshold, max_iters, step,
-                fair_iters, damping, normal_only, band_smooth_iters, target, fair_accept=False):
+                fair_iters, damping, normal_only, band_smooth_iters, target, fair_accept):
     """Render, inpaint and deform one hole on its context (one pass).
 
     Returns
