@@ -93,16 +93,16 @@ def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 8, damping: fl
         if not dH.any():
             return V
         b_fixed = (L0 @ V)[rows] - 2.0 * dH[:, None] * A0[rows, None] * N0[rows]
-    def fit_residual(Vx, o):                       # (r, 3)
+    def linearize(Vx, o):
+        """The fitted rows of the Laplacian, the normals and the fit's residual at ``Vx``."""
         L, A, N = o
-        b = b_fixed if residual else -2.0 * H_target[:, None] * A[rows, None] * N[rows]
-        return L[rows] @ Vx - b
-
-    r = fit_residual(V, ops)
-    cost, lam = float((r * r).sum()), 1.0
-    for it in range(iters):
-        L, A, N = ops
         LR = L[rows]
+        b = b_fixed if residual else -2.0 * H_target[:, None] * A[rows, None] * N[rows]
+        return LR, N, LR @ Vx - b                                  # residual (r, 3)
+
+    LR, N, r = linearize(V, ops)
+    cost, lam = (float((r * r).sum()) if accept else 0.0), 1.0
+    for it in range(iters):
         LRf = LR[:, free]
         if normal_only:
             Nf = N[free]
@@ -125,14 +125,12 @@ def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 8, damping: fl
         if not accept:
             V = Vt
             if it + 1 < iters:
-                ops = _operators(V, F)
-                r = fit_residual(V, ops)
+                LR, N, r = linearize(V, _operators(V, F))
             continue
-        ot = _operators(Vt, F)
-        rt = fit_residual(Vt, ot)
+        LRt, Nt, rt = linearize(Vt, _operators(Vt, F))
         ct = float((rt * rt).sum())
         if np.isfinite(ct) and ct < cost:                # the step lowered the fit: keep it
-            V, ops, r, cost, lam = Vt, ot, rt, ct, max(lam / 2.0, 1.0)
+            V, LR, N, r, cost, lam = Vt, LRt, Nt, rt, ct, max(lam / 2.0, 1.0)
         else:                                            # retry from here, damped harder
             lam *= 4.0
     return V
