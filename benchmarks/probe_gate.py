@@ -46,7 +46,8 @@ def mesh_study(name, *, data, checkpoint, gains, params, check):
     real = {g: err(repair_mesh(Vp, Fp, Scaled(src, g), **base)) / el for g in [0.0, *gains]}
     rp = repair_mesh(Vp, Fp, src, **(kw | dict(probe=probes, probe_gains=list(gains),
                                                probe_threshold=float("inf"))))
-    out = {"real": real, "probe": rp.probe["ratios"], "probes": rp.probe["probes"]}
+    out = {"real": real, "probe": rp.probe["ratios"], "probes": rp.probe["probes"],
+           "each": rp.probe["each"]}
     if check:
         out["check"] = at_holes(Vp, Fp, Vg, Fg, rec, src, kw)
     return out

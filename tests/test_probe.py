@@ -7,7 +7,7 @@ from srcurvann.mesh import topology as topo
 from srcurvann.repair.core import (CURVATURE_RINGS, ImageInpainting, Oracle, RoiImage, Scaled,
                                    repair_mesh)
 from srcurvann.repair.fill import liepa_fill
-from srcurvann.repair.probe import make_probe, probe_error, probe_seeds, spread
+from srcurvann.repair.probe import make_probe, pool_ratios, probe_error, probe_seeds, spread
 from test_repair import KW, bumpy_sphere, perforated
 
 
@@ -132,3 +132,39 @@ def test_matched_probe_seeds_sit_on_surface_curved_like_the_holes_surroundings()
     near[fill.n_original:] = False
     ref = np.log(np.median(H[near]))
     assert np.median(np.abs(np.log(H[matched]) - ref)) <= np.median(np.abs(np.log(H[anywhere]) - ref))
+
+
+def test_the_total_pool_is_the_probes_error_over_liepas_as_the_benchmark_pools_holes():
+    import pytest
+
+    # two probes: a large one the source halves, a nearly exact planar one it makes 10^4 worse
+    ratios, liepa, points = [0.5, 1.0e4], [2.0e-3, 1.0e-9], [400, 30]
+    total = pool_ratios(ratios, liepa, points, "total")
+    err = np.asarray(ratios) * liepa                    # each probe's error with the source
+    n = np.asarray(points)
+    assert total == pytest.approx((n * err).sum() / (n * np.asarray(liepa)).sum())
+    assert 0.5 < total < 0.51                           # the planar probe barely counts
+    assert pool_ratios(ratios, liepa, points, "median") == pytest.approx(5000.25)
+    assert pool_ratios([], [], [], "total") is None
+    with pytest.raises(ValueError, match="probe pooling"):
+        pool_ratios(ratios, liepa, points, "mean")
+
+
+def test_the_probe_record_pools_every_probe_it_lists():
+    V, F = bumpy_sphere(subdiv=5, bumps=6, seed=1)
+    p = perforated(V, F, seed=4, n_holes=3)
+    kw = KW | {"coarse_density": 0.8}
+    for pool in ("total", "median"):
+        res = repair_mesh(p.V, p.F, Bumper(), probe=2, probe_holes=3, probe_pool=pool, **kw)
+        each = res.probe["each"]
+        assert len(each) == res.probe["probes"] >= 2
+        assert {e["hole"] for e in each} <= set(res.probe["holes"])
+        assert all(e["liepa"] > 0 and e["points"] > 0 and e["radius"] > 0 for e in each)
+        r = [e["ratios"][1.0] for e in each]
+        assert res.probe["ratios"][1.0] == pool_ratios(
+            r, [e["liepa"] for e in each], [e["points"] for e in each], pool)
+        assert res.probe["gain"] == 0.0                 # harmful by either pool
+    import pytest
+
+    with pytest.raises(ValueError, match="probe_pool"):
+        repair_mesh(p.V, p.F, Bumper(), probe=2, probe_pool="mean", **kw)

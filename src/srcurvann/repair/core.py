@@ -485,7 +485,8 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                 keep_border: bool = False, fill_time_limit_s: float = 10.0,
                 min_new_vertices: int = 0, probe: int = 0, probe_gains=(1.0,),
                 probe_threshold: float = 1.0, probe_distance: float = 2.5,
-                probe_holes: int = 10, probe_match: float = 1.0, progress: bool = False) -> RepairResult:
+                probe_holes: int = 10, probe_match: float = 1.0, probe_pool: str = "total",
+                progress: bool = False) -> RepairResult:
     """Repair the holes of ``(V, F)`` (see module notes).
 
     Parameters
@@ -526,13 +527,16 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
         size cut from the known surface next to it, repaired with the source at each of
         ``probe_gains`` (:class:`Scaled`) and measured against what was cut, for up to
         ``probe_holes`` holes spread over the sizes. Every hole is then repaired at the gain
-        whose median probe ratio to Liepa is lowest, or with the identity source (gain 0)
-        when even that median is above ``probe_threshold``: a safety gate that needs no
-        ground truth (:func:`probe_gain`). The decision is the mesh's, not each hole's: one
-        hole's probes predict its own outcome poorly (next to a hole the surface differs
-        from the hole's), their median over the mesh predicts the mesh's (see the model
-        card). ``probe_distance``: probe centres at this many hole radii from the hole.
-        Sources that read the ground truth (the oracle) are never probed.
+        whose pooled probe ratio to Liepa is lowest, or with the identity source (gain 0)
+        when even that is above ``probe_threshold``: a safety gate that needs no ground
+        truth (:func:`probe_gain`). The decision is the mesh's, not each hole's: one hole's
+        probes predict its own outcome poorly (next to a hole the surface differs from the
+        hole's), their pool over the mesh predicts the mesh's (see the model card).
+        ``probe_pool``: ``total``, the probes' total error over Liepa's, as the benchmark
+        pools a mesh's holes, or ``median``, their median ratio
+        (:func:`srcurvann.repair.probe.pool_ratios`). ``probe_distance``: probe centres at
+        this many hole radii from the hole. Sources that read the ground truth (the oracle)
+        are never probed.
     progress : bool
         A progress bar over the holes (stderr).
 
@@ -549,6 +553,10 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
         raise ValueError(f"unknown deformation '{deform}' (expected paper or fairing)")
     if target not in TARGETS:
         raise ValueError(f"unknown curvature target '{target}' (expected one of {TARGETS})")
+    from srcurvann.repair.probe import POOLS
+
+    if probe_pool not in POOLS:
+        raise ValueError(f"repair.probe_pool must be one of {POOLS} (got '{probe_pool}')")
     if probe < 0 or probe_holes < 1:
         raise ValueError(f"repair.probe must be 0 or more and repair.probe_holes 1 or more "
                          f"(got {probe}, {probe_holes})")
@@ -586,7 +594,7 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                         if why_keep_coarse(h, n, max_hole_fraction, min_new_vertices) is None]
             probed = probe_gain(fill, vf, eligible, source, count=probe, gains=probe_gains,
                                 threshold=probe_threshold, distance=probe_distance,
-                                max_holes=probe_holes, match=probe_match,
+                                max_holes=probe_holes, match=probe_match, pool=probe_pool,
                                 coarse_density=coarse_density,
                                 rings=rings, fill_kw={"time_limit_s": fill_time_limit_s},
                                 repair_kw=dkw)

@@ -196,12 +196,15 @@ def probe_hole(fill, vf, hole: dict, sources: dict, *, coarse_density, rings: in
     Returns
     -------
     dict with ``ratios`` (name -> list of error / Liepa's error, one per probe; empty lists
-    when no probe could be made) and ``reason`` when there is none.
+    when no probe could be made), ``probes`` (per probe: Liepa's error ``liepa``, the number of
+    truth points ``points`` and the hole radius ``radius``, for other ways of pooling them) and
+    ``reason`` when there is none.
     """
     from srcurvann.repair.core import repair_hole
 
     seeds = probe_seeds(fill, vf, hole, distance=distance, count=count + tries, match=match)
     ratios = {k: [] for k in sources}
+    info = []
     why = "no original vertex at the probe distance"
     made = 0
     for s in seeds:
@@ -212,11 +215,14 @@ def probe_hole(fill, vf, hole: dict, sources: dict, *, coarse_density, rings: in
         if p is None:
             continue
         made += 1
+        info.append({"liepa": p.liepa_error, "points": len(p.truth),
+                     "radius": _radius(fill.V, fill.F, np.asarray(hole["faces"], np.int64))})
         for name, src in sources.items():
             pos = repair_hole(p.fine, p.coarse, src, {"deformed": False}, **repair_kw)
             err = p.liepa_error if pos is None else probe_error(p.fine, pos, p.truth)
             ratios[name].append(err / p.liepa_error)
-    return {"ratios": ratios} if made else {"ratios": ratios, "reason": why}
+    out = {"ratios": ratios, "probes": info}
+    return out if made else {**out, "reason": why}
 
 
 def spread(n: int, k: int) -> np.ndarray:
@@ -226,22 +232,55 @@ def spread(n: int, k: int) -> np.ndarray:
     return np.unique(np.round(np.linspace(0, n - 1, k)).astype(np.int64))
 
 
-def probe_mesh(fill, vf, holes: list, sources: dict, *, max_holes: int, **kw) -> dict:
+POOLS = ("total", "median")
+
+
+def pool_ratios(ratios, liepa, points, how: str = "total") -> float | None:
+    """One figure for several probes' ratios to Liepa (None for none).
+
+    ``total``: the probes' total error over Liepa's total, each probe's error the mean over its
+    ``points`` truth points, i.e. ``sum(n e) / sum(n e_liepa)``: the benchmark's hole error
+    (the mean over every removed point of a mesh) applied to the probes. A large probe counts
+    as much as its points, and one whose Liepa fill is nearly exact (a flat of a CAD part) as
+    little as its error, so a ratio of 10^4 on a planar probe does not decide the mesh.
+    ``median``: the median ratio (every probe counts the same). On the val split's 48
+    perforations the total caught the golf ball on all three draws, where the median let one
+    through (probes 0.90 against a real 1.26; model card, "The probe gate's pooling")."""
+    if len(ratios) == 0:
+        return None
+    r = np.asarray(ratios, np.float64)
+    if how == "median":
+        return float(np.median(r))
+    if how != "total":
+        raise ValueError(f"unknown probe pooling '{how}' (expected one of {POOLS})")
+    w = np.asarray(liepa, np.float64) * np.asarray(points, np.float64)
+    return float((w * r).sum() / w.sum())
+
+
+def probe_mesh(fill, vf, holes: list, sources: dict, *, max_holes: int, pool: str = "total",
+               **kw) -> dict:
     """Pooled probe ratios of ``sources`` over up to ``max_holes`` of ``holes`` (spread over
-    them from the largest fill to the smallest): the probe gate's statistic (module notes).
+    them from the largest fill to the smallest): the probe gate's statistic (module notes),
+    pooled by ``pool`` (:func:`pool_ratios`).
 
     Returns
     -------
-    dict with ``ratios`` (name -> median over every probe, or None when there was none),
-    ``probes`` (how many), ``holes`` (the probed holes' indices into ``holes``).
+    dict with ``ratios`` (name -> the pooled ratio over every probe, or None when there was none),
+    ``probes`` (how many), ``holes`` (the probed holes' indices into ``holes``), ``each``
+    (per probe: the probed hole, Liepa's error, truth points, hole radius and every source's
+    ratio).
     """
     order = np.argsort([-len(h["vertices"]) for h in holes], kind="stable")
     picked = [int(order[i]) for i in spread(len(order), max_holes)]
     pooled = {k: [] for k in sources}
+    each = []
     for i in picked:
         r = probe_hole(fill, vf, holes[i], sources, **kw)
         for k, v in r["ratios"].items():
             pooled[k] += v
+        each += [{"hole": i, **d, "ratios": {k: v[j] for k, v in r["ratios"].items()}}
+                 for j, d in enumerate(r["probes"])]
     n = len(next(iter(pooled.values()))) if pooled else 0
-    return {"ratios": {k: (float(np.median(v)) if v else None) for k, v in pooled.items()},
-            "probes": n, "holes": picked}
+    liepa, points = [e["liepa"] for e in each], [e["points"] for e in each]
+    return {"ratios": {k: pool_ratios(v, liepa, points, pool) for k, v in pooled.items()},
+            "probes": n, "holes": picked, "each": each}
