@@ -150,9 +150,9 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   color_threshold: 30           # paper: control vertex where a channel differs by more than this
   max_iters: 20                 # paper scheme iterations
   step: 1.0                     # paper scheme step, times the curvature-to-offset estimate
-  fair_iters: 8                 # fairing: damped Gauss-Newton steps of the fine pass (4 stopped short; 16 makes spikes: model card)
-  coarse_fair_iters: 4          # ...and of the coarse pass (null: fair_iters; 8 overfits the coarse fill on dense scans)
-  fair_accept: false           # fairing: keep a step only if it lowers the fit's residual (Levenberg-Marquardt; off until measured at scale)
+  fair_iters: 16                # fairing: damped Gauss-Newton steps of the fine pass (chosen on val with fair_accept; without it 16 shoot spikes: model card)
+  coarse_fair_iters: 16         # ...and of the coarse pass (null: fair_iters)
+  fair_accept: true             # fairing: keep a step only if it lowers the fit's residual (Levenberg-Marquardt); false: every step, as before
   damping: 0.01                 # fairing: Levenberg damping, times the mean normal-matrix diagonal
   normal_only: true             # fairing: new vertices move along their normals only
   band_smooth_iters: 0          # Laplacian smoothing of the new vertices next to the original ones
