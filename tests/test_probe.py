@@ -1,5 +1,6 @@
 """The probe gate: holes cut from the known surface next to a hole, repaired and measured."""
 import numpy as np
+import pytest
 import trimesh
 
 from srcurvann.inpaint import get_inpainter
@@ -135,8 +136,6 @@ def test_matched_probe_seeds_sit_on_surface_curved_like_the_holes_surroundings()
 
 
 def test_the_total_pool_is_the_probes_error_over_liepas_as_the_benchmark_pools_holes():
-    import pytest
-
     # two probes: a large one the source halves, a nearly exact planar one it makes 10^4 worse
     ratios, liepa, points = [0.5, 1.0e4], [2.0e-3, 1.0e-9], [400, 30]
     total = pool_ratios(ratios, liepa, points, "total")
@@ -164,7 +163,5 @@ def test_the_probe_record_pools_every_probe_it_lists():
         assert res.probe["ratios"][1.0] == pool_ratios(
             r, [e["liepa"] for e in each], [e["points"] for e in each], pool)
         assert res.probe["gain"] == 0.0                 # harmful by either pool
-    import pytest
-
     with pytest.raises(ValueError, match="probe_pool"):
         repair_mesh(p.V, p.F, Bumper(), probe=2, probe_pool="mean", **kw)

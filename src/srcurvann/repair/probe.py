@@ -205,6 +205,7 @@ def probe_hole(fill, vf, hole: dict, sources: dict, *, coarse_density, rings: in
     seeds = probe_seeds(fill, vf, hole, distance=distance, count=count + tries, match=match)
     ratios = {k: [] for k in sources}
     info = []
+    radius = _radius(fill.V, fill.F, np.asarray(hole["faces"], np.int64))
     why = "no original vertex at the probe distance"
     made = 0
     for s in seeds:
@@ -215,8 +216,7 @@ def probe_hole(fill, vf, hole: dict, sources: dict, *, coarse_density, rings: in
         if p is None:
             continue
         made += 1
-        info.append({"liepa": p.liepa_error, "points": len(p.truth),
-                     "radius": _radius(fill.V, fill.F, np.asarray(hole["faces"], np.int64))})
+        info.append({"liepa": p.liepa_error, "points": len(p.truth), "radius": radius})
         for name, src in sources.items():
             pos = repair_hole(p.fine, p.coarse, src, {"deformed": False}, **repair_kw)
             err = p.liepa_error if pos is None else probe_error(p.fine, pos, p.truth)
@@ -245,7 +245,7 @@ def pool_ratios(ratios, liepa, points, how: str = "total") -> float | None:
     little as its error, so a ratio of 10^4 on a planar probe does not decide the mesh.
     ``median``: the median ratio (every probe counts the same). On the val split's 48
     perforations the total caught the golf ball on all three draws, where the median let one
-    through (probes 0.90 against a real 1.26; model card, "The probe gate's pooling")."""
+    through (probes 0.90 against a real 1.26; the model card's "This release")."""
     if len(ratios) == 0:
         return None
     r = np.asarray(ratios, np.float64)
@@ -272,15 +272,12 @@ def probe_mesh(fill, vf, holes: list, sources: dict, *, max_holes: int, pool: st
     """
     order = np.argsort([-len(h["vertices"]) for h in holes], kind="stable")
     picked = [int(order[i]) for i in spread(len(order), max_holes)]
-    pooled = {k: [] for k in sources}
     each = []
     for i in picked:
         r = probe_hole(fill, vf, holes[i], sources, **kw)
-        for k, v in r["ratios"].items():
-            pooled[k] += v
         each += [{"hole": i, **d, "ratios": {k: v[j] for k, v in r["ratios"].items()}}
                  for j, d in enumerate(r["probes"])]
-    n = len(next(iter(pooled.values()))) if pooled else 0
     liepa, points = [e["liepa"] for e in each], [e["points"] for e in each]
-    return {"ratios": {k: pool_ratios(v, liepa, points, pool) for k, v in pooled.items()},
-            "probes": n, "holes": picked, "each": each}
+    return {"ratios": {k: pool_ratios([e["ratios"][k] for e in each], liepa, points, pool)
+                       for k in sources},
+            "probes": len(each), "holes": picked, "each": each}
