@@ -348,3 +348,43 @@ def test_the_fairings_acceptance_test_never_lets_the_fit_get_worse():
     assert np.array_equal(out[ring], V0[ring])
     plain = dfm.fair_to_curvature(V0, Fc, free, rows, H, iters=8, damping=0.01)
     assert np.array_equal(plain[ring], V0[ring]) and np.isfinite(plain).all()
+
+
+def test_library_fairing_defaults_are_the_shipped_params():
+    """``repair_mesh`` called from Python without the params takes the fairing the params ship
+    (chosen on the val split; the model card): its keyword defaults must not drift from them."""
+    import inspect
+
+    from srcurvann.core.config import load_params
+    r = load_params("params.yaml").repair
+    d = {k: v.default for k, v in inspect.signature(repair_mesh).parameters.items()}
+    for key in ("fair_iters", "coarse_fair_iters", "fair_accept", "probe_pool", "probe_threshold",
+                "probe_distance", "probe_holes", "probe_match", "target", "normal_only"):
+        assert d[key] == r[key], (key, d[key], r[key])
+
+
+def test_smoothed_correction_keeps_a_constant_and_damps_pixel_noise():
+    """``Smoothed`` low-passes the correction inside the hole only: a constant correction over
+    the surface stays that constant up to the image's empty border (the filter is normalized over
+    valid pixels), pixel noise loses most of its spread, pixels outside the hole are the source's,
+    and sigma 0 is the source itself."""
+    from types import SimpleNamespace
+
+    from srcurvann.repair.core import Smoothed
+
+    rng = np.random.default_rng(0)
+    t = rng.uniform(0.3, 0.7, (64, 64))
+    valid = np.zeros((64, 64), bool)
+    valid[4:60, 4:60] = True
+    mask = np.zeros((64, 64), bool)
+    mask[20:44, 4:44] = True                     # touches the empty border on the left
+    img = SimpleNamespace(t=t, rgb=None, mask=mask, valid=valid)
+    const = lambda im: im.t + 0.1                                      # noqa: E731
+    out = Smoothed(const, 2.0)(img)
+    assert np.allclose(out[mask & valid], t[mask & valid] + 0.1)
+    noise = rng.normal(0.0, 0.05, t.shape)
+    noisy = lambda im: im.t + noise                                     # noqa: E731
+    out = Smoothed(noisy, 2.0)(img)
+    assert np.std((out - t)[mask & valid]) < 0.3 * np.std(noise[mask & valid])
+    assert np.array_equal(out[~mask], (t + noise)[~mask])
+    assert np.array_equal(Smoothed(noisy, 0.0)(img), t + noise)

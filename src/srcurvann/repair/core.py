@@ -165,6 +165,37 @@ class Scaled:
         return ref + self.gain * (out - ref)
 
 
+class Smoothed:
+    """An image source whose correction ``p - t`` is low-passed before it becomes the target:
+    a Gaussian of ``sigma`` pixels, normalized over the image's surface pixels (``valid``), so
+    the rendering's empty border does not pull the correction toward zero. ``sigma = 0`` returns
+    the source's image. A scalar network's hole error is spatially noisy at the pixel scale,
+    and the fairing fits that noise as bumps; the low-pass keeps the correction's shape."""
+
+    def __init__(self, source, sigma: float):
+        self.source, self.sigma = source, float(sigma)
+        self.name = f"{getattr(source, 'name', '?')}~{self.sigma:g}"
+        self.probe_ok = getattr(source, "probe_ok", True)
+        self.last = None
+
+    def __call__(self, img: RoiImage):
+        out = self.source(img)
+        self.last = getattr(self.source, "last", None)
+        if self.sigma <= 0.0:
+            return out
+        from scipy.ndimage import gaussian_filter
+
+        out = np.asarray(out)
+        rgb = out.ndim == 3
+        p, ref = (color_to_t(out), color_to_t(img.rgb)) if rgb else (out, img.t)
+        w = np.asarray(img.valid, np.float64)
+        c = gaussian_filter((p - ref) * w, self.sigma, mode="constant")
+        n = gaussian_filter(w, self.sigma, mode="constant")
+        c = np.where(n > 1e-6, c / np.maximum(n, 1e-6), 0.0)
+        mask = np.asarray(img.mask, bool)
+        return np.where(mask, ref + c, p)
+
+
 def hole_context(fill, Vc, hole: dict, vf, rings: int) -> HoleContext:
     """The faces of ``fill`` within ``rings`` rings of ``hole``'s new faces, at positions ``Vc``;
     ``vf`` is :func:`~srcurvann.mesh.topology.vertex_faces` of ``fill.F`` (built once per fill).
@@ -477,8 +508,8 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                 margin: int = 4, param: str = "harmonic", transform: str = "arctan",
                 scale: float = 8.0, context: float = 1.0, max_rings: int = 8,
                 color_threshold: float = 30.0, max_iters: int = 20, step: float = 1.0,
-                fair_iters: int = 8, coarse_fair_iters: int | None = 4,
-                fair_accept: bool = False, damping: float = 0.1, normal_only: bool = True,
+                fair_iters: int = 16, coarse_fair_iters: int | None = 16,
+                fair_accept: bool = True, damping: float = 0.1, normal_only: bool = True,
                 band_smooth_iters: int = 1, max_hole_fraction: float = 0.25,
                 coarse_density: float | None = None, target: str = "absolute",
                 max_hole_edges: int | None = None, max_hole_diameter: float | None = None,
@@ -486,7 +517,7 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                 min_new_vertices: int = 0, probe: int = 0, probe_gains=(1.0,),
                 probe_threshold: float = 1.0, probe_distance: float = 2.5,
                 probe_holes: int = 10, probe_match: float = 1.0, probe_pool: str = "total",
-                progress: bool = False) -> RepairResult:
+                correction_sigma: float = 0.0, progress: bool = False) -> RepairResult:
     """Repair the holes of ``(V, F)`` (see module notes).
 
     Parameters
@@ -500,18 +531,17 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
         (:func:`transfer`), then render, inpaint and deform the fine fill. ``None``: fine only.
     fair_iters, coarse_fair_iters : int
         The fairing's damped Gauss-Newton steps in the fine pass and in the coarse pass
-        (``coarse_fair_iters`` None: the same). Chosen on the validation split (model card):
-        4 steps stop short of the least-squares fit on large holes, so the fine pass takes 8.
-        16 lower the val median further but shoot single new vertices out of the surface
-        (spikes 2 to 3 times Liepa's largest deviation, which the one-sided hole error does not
-        see; the fit has no step acceptance). The coarse pass keeps 4, because more coarse
-        steps fit a wrong target too closely on dense meshes with many medium holes (worse than
-        Liepa on the 1.4 M-face scale input).
+        (``coarse_fair_iters`` None: the same). The defaults are the shipped ones
+        (``repair.fair_iters``, ``repair.coarse_fair_iters``: 16 and 16, with ``fair_accept``),
+        chosen on the validation split's 48 perforations (model card, "This release"): 4 steps
+        stop short of the least-squares fit on large holes, and without the acceptance test 12
+        or more fine steps shoot single new vertices out of the surface (spikes above Liepa's
+        largest deviation, which the one-sided hole error does not see). The previous release
+        took 8 and 4 untested steps.
     fair_accept : bool
         The fairing keeps a step only when it lowers the fit's residual (Levenberg-Marquardt;
-        :func:`srcurvann.repair.deform.fair_to_curvature`). Off by default: with 16 fine steps
-        it removes the spikes and keeps part of their gain on the val split, but the scale,
-        small-hole and timing checks have not been run with it (model card).
+        :func:`srcurvann.repair.deform.fair_to_curvature`); False takes every step, as the
+        previous release did.
     target : {"residual", "absolute"}
         How the decoded image becomes the target curvature (module notes, step 4).
     max_hole_edges, max_hole_diameter, keep_border
@@ -588,6 +618,8 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
             by_loop = {h["loop_index"]: h for h in coarse.holes}
         vf = topo.vertex_faces(fill.F, len(fill.V))
         rings = max_rings + CURVATURE_RINGS
+        if correction_sigma > 0:
+            source = Smoothed(source, correction_sigma)
         src = source
         if probe > 0 and getattr(source, "probe_ok", True):
             eligible = [h for h in fill.holes
