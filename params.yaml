@@ -171,7 +171,6 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   probe_holes: 10               # probe at most this many holes per mesh (spread over the sizes)
   probe_match: 1.0              # probe where the surroundings' curvature is closest to the hole's: this share of the candidates (1: anywhere)
   probe_pool: total             # the probes' total error over Liepa's (total: as the benchmark pools a mesh's holes) or their median ratio (median)
-  correction_sigma: 0.0         # low-pass the source's correction (output - rendering) by a Gaussian of this many pixels (0: off)
   time_limit_s: 540             # per mesh and method (the paper allowed 9 minutes)
   completion_budget: 0.8        # point2mesh, sal: stop optimizing at this share of time_limit_s
   sal:                          # implicit MLP on the perforated mesh's points, then marching cubes

@@ -361,30 +361,3 @@ def test_library_fairing_defaults_are_the_shipped_params():
     for key in ("fair_iters", "coarse_fair_iters", "fair_accept", "probe_pool", "probe_threshold",
                 "probe_distance", "probe_holes", "probe_match", "target", "normal_only"):
         assert d[key] == r[key], (key, d[key], r[key])
-
-
-def test_smoothed_correction_keeps_a_constant_and_damps_pixel_noise():
-    """``Smoothed`` low-passes the correction inside the hole only: a constant correction over
-    the surface stays that constant up to the image's empty border (the filter is normalized over
-    valid pixels), pixel noise loses most of its spread, pixels outside the hole are the source's,
-    and sigma 0 is the source itself."""
-    from types import SimpleNamespace
-
-    from srcurvann.repair.core import Smoothed
-
-    rng = np.random.default_rng(0)
-    t = rng.uniform(0.3, 0.7, (64, 64))
-    valid = np.zeros((64, 64), bool)
-    valid[4:60, 4:60] = True
-    mask = np.zeros((64, 64), bool)
-    mask[20:44, 4:44] = True                     # touches the empty border on the left
-    img = SimpleNamespace(t=t, rgb=None, mask=mask, valid=valid)
-    const = lambda im: im.t + 0.1                                      # noqa: E731
-    out = Smoothed(const, 2.0)(img)
-    assert np.allclose(out[mask & valid], t[mask & valid] + 0.1)
-    noise = rng.normal(0.0, 0.05, t.shape)
-    noisy = lambda im: im.t + noise                                     # noqa: E731
-    out = Smoothed(noisy, 2.0)(img)
-    assert np.std((out - t)[mask & valid]) < 0.3 * np.std(noise[mask & valid])
-    assert np.array_equal(out[~mask], (t + noise)[~mask])
-    assert np.array_equal(Smoothed(noisy, 0.0)(img), t + noise)

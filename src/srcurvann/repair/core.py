@@ -165,37 +165,6 @@ class Scaled:
         return ref + self.gain * (out - ref)
 
 
-class Smoothed:
-    """An image source whose correction ``p - t`` is low-passed before it becomes the target:
-    a Gaussian of ``sigma`` pixels, normalized over the image's surface pixels (``valid``), so
-    the rendering's empty border does not pull the correction toward zero. ``sigma = 0`` returns
-    the source's image. A scalar network's hole error is spatially noisy at the pixel scale,
-    and the fairing fits that noise as bumps; the low-pass keeps the correction's shape."""
-
-    def __init__(self, source, sigma: float):
-        self.source, self.sigma = source, float(sigma)
-        self.name = f"{getattr(source, 'name', '?')}~{self.sigma:g}"
-        self.probe_ok = getattr(source, "probe_ok", True)
-        self.last = None
-
-    def __call__(self, img: RoiImage):
-        out = self.source(img)
-        self.last = getattr(self.source, "last", None)
-        if self.sigma <= 0.0:
-            return out
-        from scipy.ndimage import gaussian_filter
-
-        out = np.asarray(out)
-        rgb = out.ndim == 3
-        p, ref = (color_to_t(out), color_to_t(img.rgb)) if rgb else (out, img.t)
-        w = np.asarray(img.valid, np.float64)
-        c = gaussian_filter((p - ref) * w, self.sigma, mode="constant")
-        n = gaussian_filter(w, self.sigma, mode="constant")
-        c = np.where(n > 1e-6, c / np.maximum(n, 1e-6), 0.0)
-        mask = np.asarray(img.mask, bool)
-        return np.where(mask, ref + c, p)
-
-
 def hole_context(fill, Vc, hole: dict, vf, rings: int) -> HoleContext:
     """The faces of ``fill`` within ``rings`` rings of ``hole``'s new faces, at positions ``Vc``;
     ``vf`` is :func:`~srcurvann.mesh.topology.vertex_faces` of ``fill.F`` (built once per fill).
@@ -517,7 +486,7 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                 min_new_vertices: int = 0, probe: int = 0, probe_gains=(1.0,),
                 probe_threshold: float = 1.0, probe_distance: float = 2.5,
                 probe_holes: int = 10, probe_match: float = 1.0, probe_pool: str = "total",
-                correction_sigma: float = 0.0, progress: bool = False) -> RepairResult:
+                progress: bool = False) -> RepairResult:
     """Repair the holes of ``(V, F)`` (see module notes).
 
     Parameters
@@ -618,8 +587,6 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
             by_loop = {h["loop_index"]: h for h in coarse.holes}
         vf = topo.vertex_faces(fill.F, len(fill.V))
         rings = max_rings + CURVATURE_RINGS
-        if correction_sigma > 0:
-            source = Smoothed(source, correction_sigma)
         src = source
         if probe > 0 and getattr(source, "probe_ok", True):
             eligible = [h for h in fill.holes
