@@ -1,6 +1,7 @@
 """Inpainting architectures, the Inpainter interface, training, resumption, DDP and metrics."""
 import os
 import socket
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -552,6 +553,50 @@ def test_self_check_gate_keeps_a_correction_above_the_nets_noise_on_the_known_ri
         Ensemble([Fixed(0.1, 0.0)], gate=(0.1, 0.2))
     with pytest.raises(ValueError, match="unknown ensemble check"):
         Ensemble([Fixed(0.1, 0.0)], check="tta")
+
+
+def test_unpack_inverts_pack_so_a_member_can_be_swapped(tmp_path):
+    """``benchmarks/swap_member.py``: ``unpack`` writes every member as its own model file;
+    packing them again with the file's routing gives the same members, each loads as a plain
+    model, and ``swap_large`` replaces the large-hole member only."""
+    import importlib.util
+
+    from srcurvann.inpaint.ensemble import pack
+
+    spec = importlib.util.spec_from_file_location(
+        "swap_member", Path(__file__).resolve().parents[1] / "benchmarks" / "swap_member.py")
+    sm = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(sm)
+    unpack = sm.unpack
+
+    paths = []
+    for seed in (0, 1, 2):
+        torch.manual_seed(seed)
+        G, _, _, gkw = build("curvunet", {"ch": 4, "max_ch": 8, "levels": 2})
+        p = tmp_path / f"m{seed}.pt"
+        torch.save({"arch": "curvunet", "generator": gkw, "state_dict": G.state_dict()}, p)
+        paths.append(p)
+    pack([paths[0]], tmp_path / "r.pt", small=paths[1:], small_edges=30, small_diameter=0.05)
+    got = unpack(tmp_path / "r.pt", tmp_path / "out")
+    assert len(got["members"]) == 1 and len(got["small"]) == 2
+    assert got["small_edges"] == 30 and got["small_diameter"] == 0.05
+    for a, b in zip(paths, [*got["members"], *got["small"]]):
+        sa, sb = (torch.load(x, weights_only=True)["state_dict"] for x in (a, b))
+        assert sa.keys() == sb.keys() and all(torch.equal(sa[k], sb[k]) for k in sa)
+        assert get_inpainter("curvunet", checkpoint=b) is not None
+    pack(got["members"], tmp_path / "r2.pt", small=got["small"], small_edges=30,
+         small_diameter=0.05)
+    a, b = (torch.load(tmp_path / f, weights_only=True) for f in ("r.pt", "r2.pt"))
+    assert all(torch.equal(a["small"]["members"][i][k], b["small"]["members"][i][k])
+               for i in range(2) for k in a["small"]["members"][i])
+    with pytest.raises(ValueError, match="not an ensemble file"):
+        unpack(paths[0], tmp_path / "x")
+    sm.swap_large(tmp_path / "r.pt", [paths[2]], tmp_path / "r3.pt")
+    c = torch.load(tmp_path / "r3.pt", weights_only=True)
+    new = torch.load(paths[2], weights_only=True)["state_dict"]
+    assert all(torch.equal(c["state_dict"][k], new[k]) for k in new)
+    kept, was = c["small"]["members"][1], a["small"]["members"][1]
+    assert c["small_edges"] == 30 and all(torch.equal(kept[k], was[k]) for k in was)
 
 
 def test_an_ensemble_file_routes_small_holes_to_its_small_members(tmp_path):
