@@ -17,18 +17,34 @@ from pathlib import Path
 import numpy as np
 
 
-def pair_metrics(nets: dict, shards, *, batches: int = 16, batch_size: int = 16) -> dict:
-    """``{name: {"l1": ..., "correction": ..., "share": ...}}`` over the first ``batches``
-    validation batches (``"identity"`` first); ``nets`` maps names to scalar generators."""
+def pair_metrics(nets: dict, shards, *, batches: int = 16, batch_size: int = 16,
+                 transform: str = "arctan", scale: float = 8.0, resolution=None) -> dict:
+    """``{name: {"l1", "correction", "share", "h_l1", "known_l1"}}`` over the first ``batches`` validation
+    batches (``"identity"`` first); ``nets`` maps names to scalar generators; ``resolution``
+    keeps only the pairs of that ``roi_pairs`` resolution variant (1.0: the meshes as they are,
+    as the val split's benchmark repairs them). ``h_l1`` is the
+    hole L1 of the decoded mean curvature (``curvature.transform``, ``curvature.scale``), the
+    quantity the fairing fits: the colormap's arctan makes a small ``t`` error near either end a
+    large curvature error. ``known_l1``: the L1 on the known pixels (the ring around the hole),
+    which a residual network should return unchanged."""
     import torch
+
+    def decode(t):
+        t = t.float().clamp(0.5 / 255.0, 1 - 0.5 / 255.0)
+        if transform == "arctan":
+            return scale * torch.tan(np.pi * (t - 0.5))
+        return (2.0 * t - 1.0) * scale
 
     from srcurvann.data import ShardDataset, collate
     from srcurvann.inpaint.nets import generator_input
 
-    dl = torch.utils.data.DataLoader(ShardDataset(shards, "val", encoding="scalar"),
+    rw = None if resolution is None else [[r, 1.0 if r == resolution else 0.0]
+                                          for r in (0.25, 0.5, 1.0, 2.0, 4.0)]
+    dl = torch.utils.data.DataLoader(ShardDataset(shards, "val", encoding="scalar",
+                                                  resolution_weights=rw),
                                      batch_size=batch_size, collate_fn=collate)
-    sums = {k: np.zeros(4) for k in ["identity", *nets]}
-    n = 0.0
+    sums = {k: np.zeros(6) for k in ["identity", *nets]}
+    n = nk = 0.0
     with torch.no_grad():
         for i, b in enumerate(dl):
             if i >= batches:
@@ -36,16 +52,22 @@ def pair_metrics(nets: dict, shards, *, batches: int = 16, batch_size: int = 16)
             img, inp, mask, valid = (b[k] for k in ("image", "input", "mask", "valid"))
             hole = mask * valid
             true = img - inp
+            known = (1 - mask) * valid
             n += float(hole.sum())
+            nk += float(known.sum())
             for k in sums:
                 p = inp if k == "identity" else nets[k](generator_input("scalar", inp, mask, valid))
                 c = p.float() - inp
                 sums[k] += [float((hole * (p - img).abs()).sum()), float((hole * c.abs()).sum()),
-                            float((hole * c * true).sum()), float((hole * true * true).sum())]
+                            float((hole * c * true).sum()), float((hole * true * true).sum()),
+                            float((hole * (decode(p) - decode(img)).abs()).sum()),
+                            float((known * (p - img).abs()).sum())]
     # the share: the least-squares projection of all corrections on the true ones, pooled over
     # pixels (per image it is unstable where an image's true correction is near zero)
     return {k: {"l1": s[0] / max(n, 1.0), "correction": s[1] / max(n, 1.0),
-                "share": s[2] / max(s[3], 1e-12)} for k, s in sums.items()}
+                "share": s[2] / max(s[3], 1e-12), "h_l1": s[4] / max(n, 1.0),
+                "known_l1": s[5] / max(nk, 1.0)}
+            for k, s in sums.items()}
 
 
 def load_generator(path):
@@ -65,12 +87,16 @@ def main() -> None:
     ap.add_argument("checkpoints", nargs="+", type=Path)
     ap.add_argument("--batches", type=int, default=16)
     ap.add_argument("--batch-size", type=int, default=16)
+    ap.add_argument("--resolution", type=float, default=None,
+                    help="only the pairs of this roi_pairs resolution variant (1.0: as they are)")
     args = ap.parse_args()
     nets = {str(p): load_generator(p) for p in args.checkpoints}
-    res = pair_metrics(nets, args.shards, batches=args.batches, batch_size=args.batch_size)
-    print(f"{'source':>60} {'hole L1':>8} {'|p - t|':>8} {'share':>6}")
+    res = pair_metrics(nets, args.shards, batches=args.batches, batch_size=args.batch_size,
+                       resolution=args.resolution)
+    print(f"{'source':>50} {'hole L1':>8} {'|p - t|':>8} {'share':>6} {'H L1':>7} {'known L1':>9}")
     for k, v in res.items():
-        print(f"{k[-60:]:>60} {v['l1']:8.4f} {v['correction']:8.4f} {v['share']:6.3f}")
+        print(f"{k[-50:]:>50} {v['l1']:8.4f} {v['correction']:8.4f} {v['share']:6.3f} "
+              f"{v['h_l1']:7.3f} {v['known_l1']:9.4f}")
 
 
 if __name__ == "__main__":
