@@ -19,8 +19,8 @@ import numpy as np
 
 def pair_metrics(nets: dict, shards, *, batches: int = 16, batch_size: int = 16,
                  transform: str = "arctan", scale: float = 8.0, resolution=None) -> dict:
-    """``{name: {"l1", "correction", "share", "h_l1", "known_l1"}}`` over the first ``batches`` validation
-    batches (``"identity"`` first); ``nets`` maps names to scalar generators; ``resolution``
+    """``{name: {"l1", "correction", "share", "h_l1", "known_l1"}}`` over the first ``batches``
+    validation batches (``"identity"`` first); ``nets`` maps names to scalar generators; ``resolution``
     keeps only the pairs of that ``roi_pairs`` resolution variant (1.0: the meshes as they are,
     as the val split's benchmark repairs them). ``h_l1`` is the
     hole L1 of the decoded mean curvature (``curvature.transform``, ``curvature.scale``), the
