@@ -261,7 +261,8 @@ def test_the_coarse_pass_takes_its_own_fairing_steps():
     V, F = bumpy_sphere()
     p = perforated(V, F)
     src = ImageInpainting(get_inpainter("biharmonic"))
-    kw = KW | {"coarse_density": 0.8, "fair_iters": 6}
+    # every step taken (the acceptance test may refuse the later ones on this target)
+    kw = KW | {"coarse_density": 0.8, "fair_iters": 6, "fair_accept": False}
     a = repair_mesh(p.V, p.F, src, coarse_fair_iters=2, **kw)
     deformed = [h for h in a.holes if h["deformed"]]
     assert deformed and all(h["iterations"] == 6 and h["coarse"]["iterations"] == 2
