@@ -12,6 +12,7 @@ A checkpoint is a model file or an ensemble file (its ``state_dict``, the large-
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 import numpy as np
@@ -31,17 +32,17 @@ def pair_metrics(nets: dict, shards, *, batches: int = 16, batch_size: int = 16,
     fairing integrates into a bulge or a dent over the whole hole)."""
     import torch
 
-    def decode(t):
-        t = t.float().clamp(0.5 / 255.0, 1 - 0.5 / 255.0)
-        if transform == "arctan":
-            return scale * torch.tan(np.pi * (t - 0.5))
-        return (2.0 * t - 1.0) * scale
-
     from srcurvann.data import ShardDataset, collate
+    from srcurvann.images.colormap import unsquash
     from srcurvann.inpaint.nets import generator_input
 
-    rw = None if resolution is None else [[r, 1.0 if r == resolution else 0.0]
-                                          for r in (0.25, 0.5, 1.0, 2.0, 4.0)]
+    def decode(t):
+        return torch.from_numpy(unsquash(t.double().numpy(), transform=transform, scale=scale))
+
+    rw = None
+    if resolution is not None:          # every variant the shard set holds, all but one at 0
+        made = json.loads((Path(shards) / "stats.json").read_text())["resolutions"]
+        rw = [[float(r), 1.0 if float(r) == resolution else 0.0] for r in set(made)]
     dl = torch.utils.data.DataLoader(ShardDataset(shards, "val", encoding="scalar",
                                                   resolution_weights=rw),
                                      batch_size=batch_size, collate_fn=collate)
@@ -80,14 +81,11 @@ def pair_metrics(nets: dict, shards, *, batches: int = 16, batch_size: int = 16,
 
 
 def load_generator(path):
-    import torch
+    """The generator of a model file, or of an ensemble file's large-hole member (its first)."""
+    from srcurvann.inpaint.learned import LearnedInpainter
 
-    from srcurvann.inpaint.nets import build
-
-    ck = torch.load(path, map_location="cpu", weights_only=True)
-    G = build(ck["arch"], ck.get("generator"))[0]
-    G.load_state_dict(ck["state_dict"])
-    return G.eval()
+    net = LearnedInpainter.load(path)
+    return (net.members[0] if hasattr(net, "members") else net).G
 
 
 def main() -> None:
