@@ -166,12 +166,11 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   min_new_vertices: 5           # holes with fewer new vertices keep Liepa's fill (too small for an image; chosen on the val split)
   probe: 3                      # self-check probes per probed hole: a same-size hole cut next to it, repaired and measured (0: off)
   probe_gains: [1.0]            # the source's correction scaled by each; the mesh gets the gain its probes liked best
-  probe_threshold: 1.0          # ...or the fallback for the whole mesh, when the best pooled probe ratio to Liepa (probe_pool) is above this
+  probe_threshold: 1.0          # ...or the identity source for the whole mesh, when the best pooled probe ratio to Liepa (probe_pool) is above this
   probe_distance: 2.5           # probe centres at this many hole radii from the hole
   probe_holes: 10               # probe at most this many holes per mesh (spread over the sizes)
   probe_match: 1.0              # probe where the surroundings' curvature is closest to the hole's: this share of the candidates (1: anywhere)
-  probe_pool: holes             # each probed hole's total error over Liepa's, geometric mean over the holes (holes); the probes' total (total: as the benchmark pools a mesh's holes); their median ratio (median)
-  probe_fallback: probed        # a gated mesh gets the identity (identity), or with probed the identity only where its own probes are no worse than Liepa, else Liepa's fill
+  probe_pool: total             # the probes' total error over Liepa's (total: as the benchmark pools a mesh's holes) or their median ratio (median)
   time_limit_s: 540             # per mesh and method (the paper allowed 9 minutes)
   completion_budget: 0.8        # point2mesh, sal: stop optimizing at this share of time_limit_s
   sal:                          # implicit MLP on the perforated mesh's points, then marching cubes

@@ -153,7 +153,7 @@ def test_the_probe_record_pools_every_probe_it_lists():
     V, F = bumpy_sphere(subdiv=5, bumps=6, seed=1)
     p = perforated(V, F, seed=4, n_holes=3)
     kw = KW | {"coarse_density": 0.8}
-    for pool in ("total", "median", "holes"):
+    for pool in ("total", "median"):
         res = repair_mesh(p.V, p.F, Bumper(), probe=2, probe_holes=3, probe_pool=pool, **kw)
         each = res.probe["each"]
         assert len(each) == res.probe["probes"] >= 2
@@ -161,55 +161,7 @@ def test_the_probe_record_pools_every_probe_it_lists():
         assert all(e["liepa"] > 0 and e["points"] > 0 and e["radius"] > 0 for e in each)
         r = [e["ratios"][1.0] for e in each]
         assert res.probe["ratios"][1.0] == pool_ratios(
-            r, [e["liepa"] for e in each], [e["points"] for e in each], pool,
-            [e["hole"] for e in each])
+            r, [e["liepa"] for e in each], [e["points"] for e in each], pool)
         assert res.probe["gain"] == 0.0                 # harmful by either pool
     with pytest.raises(ValueError, match="probe_pool"):
         repair_mesh(p.V, p.F, Bumper(), probe=2, probe_pool="mean", **kw)
-
-
-def test_the_holes_pool_lets_no_single_probe_site_carry_the_mesh():
-    # hole 0: one probe where Liepa errs ten times more and the source halves it;
-    # holes 1 and 2: probes the source makes 1.5 times worse
-    ratios, liepa, points, holes = [0.5, 1.5, 1.5], [1.0e-2, 1.0e-3, 1.0e-3], [100] * 3, [0, 1, 2]
-    assert pool_ratios(ratios, liepa, points, "total") < 0.7           # the large probe wins
-    got = pool_ratios(ratios, liepa, points, "holes", holes)
-    assert got == pytest.approx((0.5 * 1.5 * 1.5) ** (1 / 3)) and got > 1.0
-    # within a hole its probes pool by their total, as the benchmark pools points
-    two = pool_ratios([0.5, 2.0, 1.5], [3e-3, 1e-3, 1e-3], [100] * 3, "holes", [0, 0, 1])
-    assert two == pytest.approx(np.sqrt((0.5 * 3 + 2.0) / 4 * 1.5))
-    with pytest.raises(ValueError, match="hole of every probe"):
-        pool_ratios(ratios, liepa, points, "holes")
-
-
-def test_a_gated_mesh_keeps_liepas_fill_when_the_identitys_probes_lose_too(monkeypatch):
-    import srcurvann.repair.probe as probe_mod
-
-    V, F = bumpy_sphere(subdiv=4, bumps=4, seed=3)
-    p = perforated(V, F, seed=2, n_holes=2)
-    kw = KW | {"coarse_density": 0.8}
-    liepa = repair_mesh(p.V, p.F, None, **kw)
-    ident = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")), **kw)
-    real = probe_mod.probe_mesh
-
-    def fake(identity_ratio):
-        def probe_mesh(fill, vf, holes, sources, **pkw):
-            res = real(fill, vf, holes, sources, **pkw)      # real probes, forced ratios
-            r = {g: (identity_ratio if g == 0.0 else 1.3) for g in sources}
-            return {**res, "ratios": r}
-        return probe_mesh
-
-    monkeypatch.setattr(probe_mod, "probe_mesh", fake(1.1))
-    kept = repair_mesh(p.V, p.F, Bumper(), probe=1, probe_holes=2, probe_fallback="probed", **kw)
-    assert kept.probe["gain"] is None and kept.probe["identity"] == 1.1
-    assert np.array_equal(kept.V, liepa.V) and np.array_equal(kept.F, liepa.F)
-    assert all(not h["deformed"] and "probe gate" in h["reason"] for h in kept.holes)
-    monkeypatch.setattr(probe_mod, "probe_mesh", fake(0.9))
-    got = repair_mesh(p.V, p.F, Bumper(), probe=1, probe_holes=2, probe_fallback="probed", **kw)
-    assert got.probe["gain"] == 0.0 and np.array_equal(got.V, ident.V)
-    monkeypatch.setattr(probe_mod, "probe_mesh", fake(1.1))
-    old = repair_mesh(p.V, p.F, Bumper(), probe=1, probe_holes=2, probe_fallback="identity", **kw)
-    assert old.probe["gain"] == 0.0 and "identity" not in old.probe
-    assert np.array_equal(old.V, ident.V)
-    with pytest.raises(ValueError, match="probe_fallback"):
-        repair_mesh(p.V, p.F, Bumper(), probe=1, probe_fallback="liepa", **kw)

@@ -456,36 +456,21 @@ def repair_hole(fine: HoleContext, coarse: HoleContext | None, source, rec: dict
     return out[fine.free]
 
 
-FALLBACKS = ("identity", "probed")
-
-
 def probe_gain(fill, vf, holes, source, *, count, gains, threshold, distance, max_holes,
-               fallback: str = "identity", **kw) -> dict:
+               **kw) -> dict:
     """The gain the probes give ``source`` on this mesh (``repair_mesh``'s ``probe``): the one
-    of ``gains`` whose pooled probe ratio to Liepa is lowest; 1 when no probe could be made.
-    When even that ratio is above ``threshold`` the mesh falls back: ``fallback="identity"``
-    gives gain 0 (the identity source); ``"probed"`` probes the identity source too, on the same
-    probes, and gives gain 0 when its pooled ratio is at most 1, else None (Liepa's fill is
-    kept: on a smooth scan that Liepa fills almost exactly, the fairing toward the identity's
-    own curvature can cost a few per cent). Returns the
-    :func:`~srcurvann.repair.probe.probe_mesh` record with ``gain`` (and ``identity``, the
-    identity's pooled ratio, when it was probed) added."""
+    of ``gains`` whose pooled probe ratio to Liepa is lowest, or 0 (the identity source) when
+    even that is above ``threshold``; 1 when no probe could be made. Returns the
+    :func:`~srcurvann.repair.probe.probe_mesh` record with ``gain`` added."""
     from srcurvann.repair.probe import probe_mesh
 
-    if fallback not in FALLBACKS:
-        raise ValueError(f"repair.probe_fallback must be one of {FALLBACKS} (got '{fallback}')")
-    pkw = dict(max_holes=max_holes, distance=distance, count=count, **kw)
-    res = probe_mesh(fill, vf, holes, {float(g): Scaled(source, g) for g in gains}, **pkw)
+    res = probe_mesh(fill, vf, holes, {float(g): Scaled(source, g) for g in gains},
+                     max_holes=max_holes, distance=distance, count=count, **kw)
     known = {g: r for g, r in res["ratios"].items() if r is not None}
     if not known:
         return {**res, "gain": 1.0}
     g, r = min(known.items(), key=lambda kv: (kv[1], kv[0]))
-    if r <= threshold:
-        return {**res, "gain": g}
-    if fallback == "identity":
-        return {**res, "gain": 0.0}
-    ident = probe_mesh(fill, vf, holes, {0.0: Scaled(source, 0.0)}, **pkw)["ratios"][0.0]
-    return {**res, "identity": ident, "gain": 0.0 if ident is None or ident <= 1.0 else None}
+    return {**res, "gain": g if r <= threshold else 0.0}
 
 
 def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int = 128,
@@ -500,8 +485,8 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                 keep_border: bool = False, fill_time_limit_s: float = 10.0,
                 min_new_vertices: int = 0, probe: int = 0, probe_gains=(1.0,),
                 probe_threshold: float = 1.0, probe_distance: float = 2.5,
-                probe_holes: int = 10, probe_match: float = 1.0, probe_pool: str = "holes",
-                probe_fallback: str = "probed", progress: bool = False) -> RepairResult:
+                probe_holes: int = 10, probe_match: float = 1.0, probe_pool: str = "total",
+                progress: bool = False) -> RepairResult:
     """Repair the holes of ``(V, F)`` (see module notes).
 
     Parameters
@@ -547,11 +532,8 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
         probes predict its own outcome poorly (next to a hole the surface differs from the
         hole's), their pool over the mesh predicts the mesh's (see the model card).
         ``probe_pool``: ``total``, the probes' total error over Liepa's, as the benchmark
-        pools a mesh's holes, ``median``, their median ratio, or ``holes``, each hole's total
-        and their geometric mean (:func:`srcurvann.repair.probe.pool_ratios`).
-        ``probe_fallback``: what a gated mesh gets, the identity source (``identity``) or,
-        with ``probed``, the identity when its own probes are no worse than Liepa and Liepa's
-        fill otherwise (:func:`probe_gain`). ``probe_distance``: probe centres at
+        pools a mesh's holes, or ``median``, their median ratio
+        (:func:`srcurvann.repair.probe.pool_ratios`). ``probe_distance``: probe centres at
         this many hole radii from the hole. Sources that read the ground truth (the oracle)
         are never probed.
     progress : bool
@@ -574,9 +556,6 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
 
     if probe_pool not in POOLS:
         raise ValueError(f"repair.probe_pool must be one of {POOLS} (got '{probe_pool}')")
-    if probe_fallback not in FALLBACKS:
-        raise ValueError(f"repair.probe_fallback must be one of {FALLBACKS} "
-                         f"(got '{probe_fallback}')")
     if probe < 0 or probe_holes < 1:
         raise ValueError(f"repair.probe must be 0 or more and repair.probe_holes 1 or more "
                          f"(got {probe}, {probe_holes})")
@@ -615,14 +594,10 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
             probed = probe_gain(fill, vf, eligible, source, count=probe, gains=probe_gains,
                                 threshold=probe_threshold, distance=probe_distance,
                                 max_holes=probe_holes, match=probe_match, pool=probe_pool,
-                                fallback=probe_fallback, coarse_density=coarse_density,
+                                coarse_density=coarse_density,
                                 rings=rings, fill_kw={"time_limit_s": fill_time_limit_s},
                                 repair_kw=dkw)
-            if probed["gain"] is None:
-                src = None
-                warnings.append(f"probe gate: Liepa's fill kept (probe ratios "
-                                f"{probed['ratios']}, identity {probed['identity']})")
-            elif probed["gain"] != 1.0:
+            if probed["gain"] != 1.0:
                 src = Scaled(source, probed["gain"])
                 warnings.append(f"probe gate: gain {probed['gain']:g} (probe ratios "
                                 f"{probed['ratios']})")
@@ -635,9 +610,6 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
         for hi, hole in holes:
             rec = report[hi]
             why = why_keep_coarse(hole, n, max_hole_fraction, min_new_vertices)
-            if why is None and src is None:
-                rec["reason"] = "probe gate: the prior and the identity both worse than Liepa"
-                continue
             if why is not None:
                 rec["reason"] = why
                 warnings.append(f"hole {hi}: coarse fill only: {why}")

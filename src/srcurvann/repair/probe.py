@@ -232,10 +232,10 @@ def spread(n: int, k: int) -> np.ndarray:
     return np.unique(np.round(np.linspace(0, n - 1, k)).astype(np.int64))
 
 
-POOLS = ("total", "median", "holes")
+POOLS = ("total", "median")
 
 
-def pool_ratios(ratios, liepa, points, how: str = "total", holes=None) -> float | None:
+def pool_ratios(ratios, liepa, points, how: str = "total") -> float | None:
     """One figure for several probes' ratios to Liepa (None for none).
 
     ``total``: the probes' total error over Liepa's total, each probe's error the mean over its
@@ -245,29 +245,16 @@ def pool_ratios(ratios, liepa, points, how: str = "total", holes=None) -> float 
     little as its error, so a ratio of 10^4 on a planar probe does not decide the mesh.
     ``median``: the median ratio (every probe counts the same). On the val split's 48
     perforations the total caught the golf ball on all three draws, where the median let one
-    through (probes 0.90 against a real 1.26; the model card's "The previous release").
-    ``holes``: each probed hole's probes pooled by ``total`` (``holes`` gives the hole of every
-    probe), then the geometric mean over the probed holes. Every hole's surroundings count the
-    same, so one probe on a scan artefact or a crease, where Liepa's error is ten times the
-    others', cannot carry the mesh: on the plum of val draw 2, two probes of 15 had five to six times
-    the median probe's Liepa error and took the total to 0.87, while the prior made the mesh
-    1.19 times Liepa's error; the hole pool reads 0.95 (model card, "The gate's pool and
-    fallback")."""
+    through (probes 0.90 against a real 1.26; the model card's "This release")."""
     if len(ratios) == 0:
         return None
     r = np.asarray(ratios, np.float64)
     if how == "median":
         return float(np.median(r))
-    if how not in ("total", "holes"):
+    if how != "total":
         raise ValueError(f"unknown probe pooling '{how}' (expected one of {POOLS})")
     w = np.asarray(liepa, np.float64) * np.asarray(points, np.float64)
-    if how == "total":
-        return float((w * r).sum() / w.sum())
-    if holes is None or len(holes) != len(r):
-        raise ValueError("the 'holes' probe pooling needs the hole of every probe")
-    ids, inv = np.unique(np.asarray(holes), return_inverse=True)
-    per = np.bincount(inv, w * r, len(ids)) / np.bincount(inv, w, len(ids))
-    return float(np.exp(np.log(np.maximum(per, 1e-12)).mean()))
+    return float((w * r).sum() / w.sum())
 
 
 def probe_mesh(fill, vf, holes: list, sources: dict, *, max_holes: int, pool: str = "total",
@@ -291,7 +278,6 @@ def probe_mesh(fill, vf, holes: list, sources: dict, *, max_holes: int, pool: st
         each += [{"hole": i, **d, "ratios": {k: v[j] for k, v in r["ratios"].items()}}
                  for j, d in enumerate(r["probes"])]
     liepa, points = [e["liepa"] for e in each], [e["points"] for e in each]
-    where = [e["hole"] for e in each]
-    return {"ratios": {k: pool_ratios([e["ratios"][k] for e in each], liepa, points, pool, where)
+    return {"ratios": {k: pool_ratios([e["ratios"][k] for e in each], liepa, points, pool)
                        for k in sources},
             "probes": len(each), "holes": picked, "each": each}
