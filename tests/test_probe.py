@@ -165,3 +165,55 @@ def test_the_probe_record_pools_every_probe_it_lists():
         assert res.probe["gain"] == 0.0                 # harmful by either pool
     with pytest.raises(ValueError, match="probe_pool"):
         repair_mesh(p.V, p.F, Bumper(), probe=2, probe_pool="mean", **kw)
+
+
+def _benchmark(name):
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location(
+        name, Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_the_perturbed_oracle_interpolates_to_the_oracle_and_its_noise_has_the_asked_size():
+    tn = _benchmark("target_noise")
+    assert tn.parse_spec("oracle") == (1.0, 0.0, 0.0)
+    assert tn.parse_spec("share:0.5+noise:4:0.02") == (0.5, 4.0, 0.02)
+    with pytest.raises(ValueError, match="bad spec"):
+        tn.parse_spec("noise:4")
+    img = _img()
+    truth = np.where(img.mask, 0.9, img.t)
+    oracle = lambda im: truth                                        # noqa: E731
+    assert np.array_equal(tn.PerturbedOracle(oracle, 1.0, 0, 0, seed=1)(img), truth)
+    assert np.array_equal(tn.PerturbedOracle(oracle, 0.0, 0, 0, seed=1)(img), img.t)
+    half = tn.PerturbedOracle(oracle, 0.5, 0, 0, seed=1)(img)
+    assert np.allclose(half, (img.t + truth) / 2)
+    big = RoiImage(rgb=None, mask=np.pad(img.mask, 14), valid=np.ones((32, 32), bool), uv=None,
+                   roi=None, t=np.full((32, 32), 0.5))
+    noisy = tn.PerturbedOracle(lambda im: big.t, 1.0, 2.0, 0.02, seed=3)
+    a, b = noisy(big), tn.PerturbedOracle(lambda im: big.t, 1.0, 2.0, 0.02, seed=3)(big)
+    assert np.array_equal(a, b)                                      # seeded
+    assert np.abs(a - big.t)[big.mask].mean() == pytest.approx(0.02)
+    assert np.array_equal(a[~big.mask], big.t[~big.mask])           # the hole only
+
+
+def test_the_gate_replay_picks_the_repair_each_policy_would_have_made():
+    gr = _benchmark("gate_replay")
+    probe = lambda h, li, r0, r1: {"hole": h, "liepa": li, "points": 100,   # noqa: E731
+                                   "ratios": {"0.0": r0, "1.0": r1}}
+    # the source's probes lose (1.2) and so do the identity's (1.05): fall back accordingly
+    case = {"real": {"0.0": 0.97, "1.0": 1.3}, "each": [probe(0, 1e-3, 1.05, 1.2)] * 3}
+    assert gr.replay(case, "total", 1.0, "identity") == 0.97
+    assert gr.replay(case, "total", 1.0, "probed") == 1.0                  # Liepa's fill
+    assert gr.replay(case, "total", 1.3, "identity") == 1.3                # passes at 1.3
+    # one hole's large-error probe carries the total, not the per-hole geometric mean
+    case = {"real": {"0.0": 0.97, "1.0": 1.3},
+            "each": [probe(0, 1e-2, 1.0, 0.5), probe(1, 1e-3, 1.0, 1.5), probe(2, 1e-3, 1.0, 1.5)]}
+    assert gr.pooled(case["each"], "1.0", "total") < 0.7
+    assert gr.pooled(case["each"], "1.0", "holes") == pytest.approx(1.125 ** (1 / 3))
+    assert gr.replay(case, "total", 1.0, "identity") == 1.3
+    assert gr.replay(case, "holes", 1.0, "identity") == 0.97
+    assert len(gr.first_probes(case["each"] + case["each"], 1)) == 3

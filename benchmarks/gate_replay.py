@@ -1,0 +1,126 @@
+"""Replay gate policies on stored probes: what other pools, thresholds and fallbacks would have
+given, without repairing anything again.
+
+    python benchmarks/probe_gate.py --data /tmp/real/val --gains 0 1 --json /tmp/pg/val.json
+    python benchmarks/gate_replay.py --set "draws 0-2" /tmp/pg/val.json /tmp/pg/val_s1.json ... \
+                                     [--set NAME FILE ...] [--probes 3]
+
+``probe_gate.py --gains 0 1`` stores, per mesh, the real hole ratio to Liepa of the identity
+(gain 0) and of the source (gain 1), and every probe (its hole, Liepa's error, its truth points,
+and each gain's ratio). A gate only chooses among those repairs, so a policy's figure per mesh
+is the source's real ratio where the pooled probes pass, else the fallback's: the identity's,
+or, with the ``probed`` fallback, the identity's where its own pooled probes are at most 1 and
+Liepa's (1) where they are above. The end-to-end benchmark reproduces these figures (the model
+card: "The gate's pool and fallback").
+
+Pools: ``total`` and ``median`` (:func:`srcurvann.repair.probe.pool_ratios`, the repair's);
+candidates not in the library: ``holes`` (each probed hole's probes pooled by ``total``, then
+the geometric mean over the holes) and ``robust`` (each hole's median ratio, weighted by its
+probes' median Liepa error times points). ``--probes K`` keeps the first K probes of each hole
+(files stored with more probes per hole: ``repair.probe`` in ``--params`` of probe_gate).
+Choose on the val split, never on dev.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+POLICIES = [("total", 1.0, "identity"), ("total", 0.95, "identity"), ("total", 1.0, "probed"),
+            ("median", 1.0, "identity"), ("holes", 1.0, "identity"), ("holes", 1.0, "probed"),
+            ("holes", 0.95, "probed"), ("robust", 1.0, "identity")]
+
+
+def _by_hole(each):
+    holes = {}
+    for e in each:
+        holes.setdefault(e["hole"], []).append(e)
+    return holes.values()
+
+
+def pooled(each, gain: str, how: str):
+    """One figure of the probes ``each`` at ``gain`` (module notes), or None for no probe."""
+    from srcurvann.repair.probe import pool_ratios
+
+    if not each:
+        return None
+    if how in ("total", "median"):
+        return pool_ratios([e["ratios"][gain] for e in each], [e["liepa"] for e in each],
+                           [e["points"] for e in each], how)
+    per, wts = [], []
+    for ee in _by_hole(each):
+        r = np.array([e["ratios"][gain] for e in ee])
+        w = np.array([e["liepa"] * e["points"] for e in ee])
+        if how == "holes":
+            per.append((w * r).sum() / w.sum())
+        elif how == "robust":
+            per.append(np.median(r))
+            wts.append(np.median(w))
+        else:
+            raise ValueError(f"unknown pool '{how}'")
+    if how == "holes":
+        return float(np.exp(np.log(np.maximum(per, 1e-12)).mean()))
+    return float(np.dot(per, wts) / np.sum(wts))
+
+
+def first_probes(each, k: int | None):
+    """The first ``k`` probes of every hole (all for None)."""
+    if k is None:
+        return each
+    seen, out = {}, []
+    for e in each:
+        seen[e["hole"]] = seen.get(e["hole"], 0) + 1
+        if seen[e["hole"]] <= k:
+            out.append(e)
+    return out
+
+
+def replay(case: dict, how: str, threshold: float, fallback: str, k=None) -> float:
+    """A mesh's ratio to Liepa under one gate policy (module notes)."""
+    each = first_probes(case["each"], k)
+    p = pooled(each, "1.0", how)
+    if p is None or p <= threshold:
+        return case["real"]["1.0"]
+    if fallback == "identity":
+        return case["real"]["0.0"]
+    return case["real"]["0.0"] if pooled(each, "0.0", how) <= 1.0 else 1.0
+
+
+def summary(v) -> str:
+    v = np.asarray(v)
+    return (f"{np.median(v):.3f}, {int((v < 1 - 1e-9).sum())}/{len(v)}, {int((v > 1.02).sum())} "
+            f"above 1.02, worst {v.max():.3f}; {np.exp(np.log(v).mean()):.3f}")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--set", nargs="+", action="append", required=True, metavar="NAME FILE",
+                    help="a name and the probe_gate.py --json files of one set of cases")
+    ap.add_argument("--probes", type=int, default=None)
+    args = ap.parse_args()
+    sets = {}
+    for name, *files in args.set:
+        cases = {}
+        for f in files:
+            for mesh, v in json.loads(Path(f).read_text()).items():
+                if "0.0" not in v["real"] or "1.0" not in v["real"]:
+                    raise SystemExit(f"{f}: stored without gains 0 and 1 (probe_gate --gains 0 1)")
+                cases[f"{f}:{mesh}"] = v
+        sets[name] = cases
+    print("| gate (pool, threshold, fallback) | " + " | ".join(
+        f"{n} ({len(c)})" for n, c in sets.items()) + " |")
+    print("|---" * (len(sets) + 1) + "|")
+    print("| no gate | " + " | ".join(summary([v["real"]["1.0"] for v in c.values()])
+                                     for c in sets.values()) + " |")
+    print("| identity | " + " | ".join(summary([v["real"]["0.0"] for v in c.values()])
+                                      for c in sets.values()) + " |")
+    for how, tau, fb in POLICIES:
+        print(f"| {how}, {tau:g}, {fb} | " + " | ".join(
+            summary([replay(v, how, tau, fb, args.probes) for v in c.values()])
+            for c in sets.values()) + " |")
+
+
+if __name__ == "__main__":
+    main()
