@@ -217,3 +217,12 @@ def test_the_gate_replay_picks_the_repair_each_policy_would_have_made():
     assert gr.replay(case, "total", 1.0, "identity") == 1.3
     assert gr.replay(case, "holes", 1.0, "identity") == 0.97
     assert len(gr.first_probes(case["each"] + case["each"], 1)) == 3
+
+
+def test_the_conservative_loss_charges_only_what_leaves_the_input_target_interval():
+    import torch
+
+    cl = _benchmark("conservative_loss")
+    inp, target = torch.tensor([0.2, 0.2, 0.2, 0.6]), torch.tensor([0.6, 0.6, 0.6, 0.2])
+    pred = torch.tensor([0.4, 0.7, 0.1, 0.3])       # short of it, beyond it, the wrong way, short
+    assert torch.allclose(cl.outside(pred, inp, target), torch.tensor([0.0, 0.1, 0.1, 0.0]))
