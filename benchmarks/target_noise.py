@@ -12,7 +12,8 @@ identity, 1 the oracle), ``noise:SIGMA:AMP`` (the oracle plus Gaussian-smoothed 
 of each ROI image is seeded by the mesh's name and the image's order, so a run is reproducible.
 Every repair takes the params' settings (coarse to fine by default; sources that read the
 ground truth are never probed). Prints, per spec, the median ratio to Liepa over the meshes, the
-meshes better, the worst and the geometric mean. For scale: the shipped prior's hole L1 on the
+meshes better, the worst and the geometric mean (``--json``: each mesh's hole errors, Liepa's
+under ``liepa``). For scale: the shipped prior's hole L1 on the
 native-resolution val pairs is 0.046 (``benchmarks/pair_metrics.py``). Use the val split, never
 dev.
 """
@@ -73,7 +74,8 @@ class PerturbedOracle:
 
 
 def mesh_case(item, *, specs, params):
-    """Hole error over Liepa's of every spec on one perforated mesh ``(data, name)``."""
+    """Hole error of Liepa's fill (``liepa``) and of every spec on one perforated mesh
+    ``(data, name)``."""
     from srcurvann.core.config import load_params
     from srcurvann.evaluate.metrics import hole_distance
     from srcurvann.mesh.io import load_mesh
@@ -91,12 +93,10 @@ def mesh_case(item, *, specs, params):
         r = repair_mesh(Vp, Fp, source, **kw)
         return hole_distance(Vg, Fg, rec["removed_faces"], r.V, r.F)["mean"]
 
-    liepa = err(None)
-    out = {}
+    out = {"liepa": err(None)}
     for spec in specs:
         oracle = make_source("oracle", cfg, gt=(Vg, Fg, rec))
         out[spec] = err(PerturbedOracle(oracle, *parse_spec(spec), seed=zlib.crc32(name.encode())))
-        out[spec] /= liepa
     return out
 
 
@@ -120,11 +120,12 @@ def main():
     for (d, n), r in zip(items, res):
         if not r.ok:
             print(f"FAILED {d}/{n}: {r.error}")
+    from srcurvann.evaluate.ratios import summarize
+
     print(f"{len(got)} meshes; per spec: median ratio to Liepa, better, worst, geometric mean")
-    for s in args.specs:
-        v = np.array([g[s] for g in got.values()])
-        print(f"  {s:<28} {np.median(v):.3f}, {int((v < 1 - 1e-9).sum())}/{len(v)}, worst "
-              f"{v.max():.3f}, {np.exp(np.log(v).mean()):.3f}")
+    for s, (med, better, worst) in summarize(got, list(got), args.specs).items():
+        gmean = np.exp(np.mean([np.log(g[s] / g["liepa"]) for g in got.values()]))
+        print(f"  {s:<28} {med:.3f}, {better}/{len(got)}, worst {worst:.3f}, {gmean:.3f}")
     if args.json:
         from srcurvann.core.atomic import write_json
 

@@ -559,14 +559,10 @@ def test_unpack_inverts_pack_so_a_member_can_be_swapped(tmp_path):
     """``benchmarks/swap_member.py``: ``unpack`` writes every member as its own model file;
     packing them again with the file's routing gives the same members, each loads as a plain
     model, and ``swap_large`` replaces the large-hole member only."""
-    import importlib.util
-
+    from conftest import load_benchmark
     from srcurvann.inpaint.ensemble import pack
 
-    spec = importlib.util.spec_from_file_location(
-        "swap_member", Path(__file__).resolve().parents[1] / "benchmarks" / "swap_member.py")
-    sm = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(sm)
+    sm = load_benchmark("swap_member")
     unpack = sm.unpack
 
     paths = []

@@ -9,6 +9,7 @@ from srcurvann.repair.core import (CURVATURE_RINGS, ImageInpainting, Oracle, Roi
                                    repair_mesh)
 from srcurvann.repair.fill import liepa_fill
 from srcurvann.repair.probe import make_probe, pool_ratios, probe_error, probe_seeds, spread
+from conftest import load_benchmark
 from test_repair import KW, bumpy_sphere, perforated
 
 
@@ -167,19 +168,8 @@ def test_the_probe_record_pools_every_probe_it_lists():
         repair_mesh(p.V, p.F, Bumper(), probe=2, probe_pool="mean", **kw)
 
 
-def _benchmark(name):
-    import importlib.util
-    from pathlib import Path
-
-    spec = importlib.util.spec_from_file_location(
-        name, Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def test_the_perturbed_oracle_interpolates_to_the_oracle_and_its_noise_has_the_asked_size():
-    tn = _benchmark("target_noise")
+    tn = load_benchmark("target_noise")
     assert tn.parse_spec("oracle") == (1.0, 0.0, 0.0)
     assert tn.parse_spec("share:0.5+noise:4:0.02") == (0.5, 4.0, 0.02)
     with pytest.raises(ValueError, match="bad spec"):
@@ -201,7 +191,7 @@ def test_the_perturbed_oracle_interpolates_to_the_oracle_and_its_noise_has_the_a
 
 
 def test_the_gate_replay_picks_the_repair_each_policy_would_have_made():
-    gr = _benchmark("gate_replay")
+    gr = load_benchmark("gate_replay")
     probe = lambda h, li, r0, r1: {"hole": h, "liepa": li, "points": 100,   # noqa: E731
                                    "ratios": {"0.0": r0, "1.0": r1}}
     # the source's probes lose (1.2) and so do the identity's (1.05): fall back accordingly
@@ -222,7 +212,7 @@ def test_the_gate_replay_picks_the_repair_each_policy_would_have_made():
 def test_the_conservative_loss_charges_only_what_leaves_the_input_target_interval():
     import torch
 
-    cl = _benchmark("conservative_loss")
+    cl = load_benchmark("conservative_loss")
     inp, target = torch.tensor([0.2, 0.2, 0.2, 0.6]), torch.tensor([0.6, 0.6, 0.6, 0.2])
     pred = torch.tensor([0.4, 0.7, 0.1, 0.3])       # short of it, beyond it, the wrong way, short
     assert torch.allclose(cl.outside(pred, inp, target), torch.tensor([0.0, 0.1, 0.1, 0.0]))
