@@ -9,7 +9,7 @@ from srcurvann.repair.core import (CURVATURE_RINGS, ImageInpainting, Oracle, Roi
                                    repair_mesh)
 from srcurvann.repair.fill import liepa_fill
 from srcurvann.repair.probe import make_probe, pool_ratios, probe_error, probe_seeds, spread
-from conftest import load_benchmark
+from conftest import REPO, load_benchmark
 from test_repair import KW, bumpy_sphere, perforated
 
 
@@ -216,3 +216,77 @@ def test_the_conservative_loss_charges_only_what_leaves_the_input_target_interva
     inp, target = torch.tensor([0.2, 0.2, 0.2, 0.6]), torch.tensor([0.6, 0.6, 0.6, 0.2])
     pred = torch.tensor([0.4, 0.7, 0.1, 0.3])       # short of it, beyond it, the wrong way, short
     assert torch.allclose(cl.outside(pred, inp, target), torch.tensor([0.0, 0.1, 0.1, 0.0]))
+
+
+def _recorded_rois(fair_iters=0):
+    """The ROI records of a perforated bumpy sphere (benchmarks/fairing_loss.py ``collect``)."""
+    fl = load_benchmark("fairing_loss")
+    V, F = bumpy_sphere(subdiv=4, bumps=5, seed=5)
+    p = perforated(V, F, seed=3, n_holes=2)
+    oracle = Oracle(V, F, p.kept, p.removed_faces, image_size=64, margin=3, param="harmonic",
+                    transform="arctan", scale=8.0)
+    rec = fl.Recorder(oracle)
+    repair_mesh(p.V, p.F, rec, **{**KW, "fair_iters": fair_iters})
+    gt = trimesh.Trimesh(oracle.Vg, oracle.Fg, process=False)
+    return fl, [fl.roi_record(img, ot, gt, damping=KW["damping"]) for img, ot in rec.images]
+
+
+def test_the_linear_fairing_step_is_the_repairs_first_step_and_the_decoding_its_sampling():
+    import torch
+
+    from srcurvann.repair.core import sample_curvature
+    from srcurvann.repair.deform import _operators, fair_to_curvature
+
+    fl, recs = _recorded_rois()
+    assert len(recs) == 2
+    for r in recs:
+        V, F = r["V"].numpy().astype(np.float64), r["F"].numpy()
+        free, ring = r["free"].numpy(), r["ring"].numpy()
+        rows = np.concatenate([free, ring])
+        t = np.where(r["hole"].numpy(), r["oracle"].numpy(), r["t"].numpy()).astype(np.float64)
+        H = sample_curvature(t, r["uv"].numpy().astype(np.float64), transform="arctan", scale=8.0)
+        Ht = fl.decode_rows(torch.from_numpy(t).float(), r["uv"], scale=8.0).double().numpy()
+        assert np.allclose(Ht, H, rtol=1e-3, atol=1e-3 * np.abs(H).max())
+        # a target near the current curvature keeps the step inside the trust region
+        from srcurvann.images.curvature import mean_curvature
+
+        H0 = mean_curvature(V, F)[rows]
+        Hs = H0 + 0.05 * (H - H0)
+        V1 = fair_to_curvature(V, F, free, rows, Hs, iters=1, damping=KW["damping"])
+        N = _operators(V, F)[2][free]
+        step = ((V1[free] - V[free]) * N).sum(1)
+        lin = r["delta0"].double().numpy() + r["M"].double().numpy() @ Hs
+        assert np.abs(lin - step).max() < 1e-2 * np.abs(step).max()    # (float32 storage)
+        # the truth's offsets: a vertex moved by d along its normal lands on the true surface
+        assert np.abs(r["d"].numpy()).max() > 0 and _liepa_scores_its_own_offsets(fl, r)
+
+
+def _liepa_scores_its_own_offsets(fl, r):
+    """Liepa's fill (no offset) scores its own |d| in the proxy."""
+    import torch
+
+    zero = fl.proxy_error({**r, "delta0": torch.zeros_like(r["delta0"]),
+                           "M": torch.zeros_like(r["M"])}, r["t"], scale=8.0)
+    return abs(float(zero) - fl.liepa_error(r)) < 1e-6
+
+
+def test_the_fitted_loss_is_the_fairings_error_and_its_gradient_lowers_it():
+    import torch
+
+    from srcurvann.core.config import load_params
+
+    fl, recs = _recorded_rois()
+    cfg = load_params(REPO / "params.yaml", [])
+    gained = 0
+    for r in recs:
+        p = r["t"].clone().requires_grad_(True)                      # start from the identity
+        e = fl.fitted_error(r, p, scale=8.0, cfg=cfg)
+        assert abs(float(e.detach()) - fl.exact_error(r, p.detach(), scale=8.0, cfg=cfg)) < 1e-6
+        e.backward()
+        g = p.grad
+        assert g[~r["hole"]].abs().max() == 0                        # known pixels do not count
+        assert g.abs().max() > 0
+        step = 0.002 / float(g.abs().max())
+        after = fl.exact_error(r, (p - step * g).detach().clamp(0, 1), scale=8.0, cfg=cfg)
+        gained += after < float(e)
+    assert gained == len(recs)
