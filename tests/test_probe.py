@@ -288,5 +288,5 @@ def test_the_fitted_loss_is_the_fairings_error_and_its_gradient_lowers_it():
         assert g.abs().max() > 0
         step = 0.002 / float(g.abs().max())
         after = fl.exact_error(r, (p - step * g).detach().clamp(0, 1), scale=8.0, cfg=cfg)
-        gained += after < float(e)
+        gained += after < float(e.detach())
     assert gained == len(recs)
