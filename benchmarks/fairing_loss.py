@@ -1,5 +1,6 @@
-"""A loss on what the fairing makes of a predicted curvature image: one linearized fairing step on
-each hole's region of interest, scored against the ground truth, and a fine-tuning loop on it.
+"""A loss on what the fairing makes of a predicted curvature image: the repair's fairing of each
+hole's region of interest (or its first linearized step), scored against the ground truth, and a
+fine-tuning loop on it.
 
 The repair deforms a hole's new vertices with a damped least-squares fit of the cotangent
 Laplacian to the target mean-curvature normals (:func:`srcurvann.repair.deform.fair_to_curvature`,
@@ -22,7 +23,7 @@ operation, so the proxy is a training loss.
     python benchmarks/fairing_loss.py collect --data /tmp/real/val [...] --out VAL.pt
     python benchmarks/fairing_loss.py score --rois VAL.pt --models PRIOR.pt S1.pt [--exact]
     python benchmarks/fairing_loss.py train --rois TRAIN.pt --val VAL.pt --init PRIOR.pt \
-        --out DIR --steps 400 --lr 1e-4 [--l1 2.0] [--eps 2e-5]
+        --out DIR --steps 600 --lr 5e-5 --l1 0.5 --clip 1.0 --cosine [--loss fitted|linear]
 
 ``collect`` repairs each perforated mesh fine only with the params' settings and records each
 hole's ROI as the repair renders it (the network's input), the oracle's image, the linear
@@ -30,8 +31,9 @@ operator and ``d``. ``score`` prints, per source, the per-mesh proxy ratio to Li
 mesh's holes pooled by their summed error, as the benchmark pools them): median, better,
 worst, geometric mean, and with ``--exact`` the same for the repair's own nonlinear fairing
 run on each ROI with that target (the check of the linearization). ``train`` fine-tunes one
-model file (a large-hole member) on ``log((e + eps) / (e_liepa + eps))`` per ROI plus ``--l1``
-times the hole-pixel L1 to the oracle's image, and writes ``DIR/step-N.pt`` snapshots (model
+model file (a large-hole member) on ``log((e + eps) / (e_liepa + eps))`` per ROI, ``e`` the
+error after the fairing (``--loss fitted``, the default: :func:`fitted_error`) or after its
+first linear step (``linear``), plus ``--l1`` times the hole-pixel L1 to the oracle's image, and writes ``DIR/step-N.pt`` snapshots (model
 files). Use train-real's train split for ``train`` and its val split to choose, never dev.
 """
 from __future__ import annotations
@@ -74,14 +76,12 @@ def linear_step(V, F, free, rows, *, damping: float):
     LRf = LR[:, free]
     J = sp.vstack([LRf @ sp.diags(Nf[:, c]) for c in range(3)]).tocsr()      # (3r, k)
     r0 = (LR @ V).T.reshape(-1)                                              # (3r,)
-    nr = len(rows)
     B = sp.vstack([sp.diags(2.0 * A[rows] * N[rows, c]) for c in range(3)]).tocsr()   # (3r, r)
     JtJ = (J.T @ J).toarray()
     mu = damping * float(np.diag(JtJ).mean() or 1.0)
     K = JtJ + mu * np.eye(len(free))
     rhs = np.concatenate([(J.T @ r0)[:, None], (J.T @ B).toarray()], 1)      # (k, 1 + r)
     X = np.linalg.solve(K, rhs)
-    assert X.shape[1] == nr + 1
     return -X[:, 0], -X[:, 1:], N
 
 
@@ -162,14 +162,26 @@ def decode_rows(tc, uv, *, scale: float):
     return -scale * torch.tan(np.pi * (ts.clamp(eps, 1 - eps) - 0.5))
 
 
-def proxy_error(r, pred_t, *, scale: float):
-    """Area-weighted mean ``|delta - d|`` of one ROI for a predicted ``t`` image (torch)."""
+def target_rows(r, pred_t, *, scale: float):
+    """The target curvature at a ROI record's rows from a predicted ``t`` image, composited into
+    the hole as the repair does (torch)."""
     import torch
 
-    tc = torch.where(r["hole"], pred_t, r["t"])
-    H = decode_rows(tc, r["uv"], scale=scale)
-    delta = r["delta0"] + r["M"] @ H
-    return (r["w"] * (delta - r["d"]).abs()).sum() / r["w"].sum()
+    return decode_rows(torch.where(r["hole"], pred_t, r["t"]), r["uv"], scale=scale)
+
+
+def offset_error(r, delta):
+    """Area-weighted mean ``|delta - d|`` over a ROI record's new vertices (torch or numpy)."""
+    w, d = r["w"], r["d"]
+    if isinstance(delta, np.ndarray):
+        w, d = w.numpy(), d.numpy()
+    return (w * abs(delta - d)).sum() / w.sum()
+
+
+def proxy_error(r, pred_t, *, scale: float):
+    """:func:`offset_error` of one ROI after the first linear step to a predicted ``t`` image
+    (torch)."""
+    return offset_error(r, r["delta0"] + r["M"] @ target_rows(r, pred_t, scale=scale))
 
 
 def fitted_error(r, pred_t, *, scale: float, cfg):
@@ -179,14 +191,13 @@ def fitted_error(r, pred_t, *, scale: float, cfg):
     faired positions), so a training loss sees the whole fairing, not its first step (torch)."""
     import torch
 
-    tc = torch.where(r["hole"], pred_t, r["t"])
-    H = decode_rows(tc, r["uv"], scale=scale)
+    H = target_rows(r, pred_t, scale=scale)
     Vr, delta = fair_rows(r, H.detach().double().numpy(), cfg)
     rows = np.concatenate([r["free"].numpy(), r["ring"].numpy()])
     _, M, _ = linear_step(Vr, r["F"].numpy(), r["free"].numpy(), rows,
                           damping=float(cfg.repair.damping))
     dl = torch.from_numpy(delta).float() + torch.from_numpy(M).float() @ (H - H.detach())
-    return (r["w"] * (dl - r["d"]).abs()).sum() / r["w"].sum()
+    return offset_error(r, dl)
 
 
 def fair_rows(r, H, cfg):
@@ -204,7 +215,8 @@ def fair_rows(r, H, cfg):
 
 
 def liepa_error(r):
-    return float((r["w"] * r["d"].abs()).sum() / r["w"].sum())
+    """:func:`offset_error` of Liepa's fill itself (no offset)."""
+    return float(offset_error(r, 0.0 * r["d"]))
 
 
 def exact_error(r, pred_t, *, scale: float, cfg) -> float:
@@ -212,11 +224,9 @@ def exact_error(r, pred_t, *, scale: float, cfg) -> float:
     import torch
 
     with torch.no_grad():
-        tc = torch.where(r["hole"], torch.as_tensor(pred_t, dtype=torch.float32), r["t"])
-        H = decode_rows(tc, r["uv"], scale=scale).double().numpy()
-    _, delta = fair_rows(r, H, cfg)
-    w, d = r["w"].numpy(), r["d"].numpy()
-    return float((w * np.abs(delta - d)).sum() / w.sum())
+        H = target_rows(r, torch.as_tensor(pred_t, dtype=torch.float32), scale=scale)
+    _, delta = fair_rows(r, H.double().numpy(), cfg)
+    return float(offset_error(r, delta))
 
 
 def load_net(path):
@@ -346,14 +356,14 @@ def cmd_train(args):
 
     def val_score():
         G.eval()
-        out = []
+        parts = []
         with torch.no_grad():
             for name, val in vals:
                 e = [exact_error(r, p, scale=scale, cfg=cfg) for i in range(0, len(val), 16)
                      for r, p in zip(val[i:i + 16], predict(G, val[i:i + 16]))]
-                out.append(f"{name} {summary(per_mesh(val, e))}")
+                parts.append(f"{name} {summary(per_mesh(val, e))}")
         G.train()
-        return "; ".join(out)
+        return "; ".join(parts)
 
     if vals:
         print(f"step 0: val {val_score()}", flush=True)
