@@ -207,6 +207,40 @@ def test_init_from_round_trip_and_mismatch(arch, shard_dir, tmp_path):
               init_from=str(tmp_path / "src" / "model.pt")), seed=0)
 
 
+def test_new_init_weights_under_the_same_name_train_again_from_them(shard_dir, tmp_path, capsys):
+    """A new release of the shipped weights keeps its file name, so the checkpoint's fingerprint
+    holds the init file's bytes: a finished run fine-tuned from the old file is not resumed, and
+    the new run starts from the new file (a zero learning rate: its weights exactly), not from
+    scratch. A changed config that starts over starts from ``init_from`` as well."""
+    import shutil
+
+    for seed, name in ((0, "old"), (5, "new")):
+        train("curvunet", shard_dir, tmp_path / name, cfg=tiny_cfg(steps=2, eval_every=0),
+              seed=seed)
+    init = tmp_path / "shipped.pt"
+    shutil.copy(tmp_path / "old" / "model.pt", init)
+    cfg = tiny_cfg(steps=2, eval_every=0, init_from=str(init),
+                   curvunet={**TINY_SIZES["curvunet"], "lr": 0.0})
+    train("curvunet", shard_dir, tmp_path / "ft", cfg=cfg, seed=1)
+    assert (tmp_path / "ft" / "checkpoint.pt").is_file()
+    old, new = _state(tmp_path / "old" / "model.pt"), _state(tmp_path / "new" / "model.pt")
+    assert all(torch.equal(old[k], v) for k, v in _state(tmp_path / "ft" / "model.pt").items())
+    shutil.copy(tmp_path / "new" / "model.pt", init)              # the release, same name
+    capsys.readouterr()
+    train("curvunet", shard_dir, tmp_path / "ft", cfg=cfg, seed=1)
+    assert "other init_from weights; starting over" in capsys.readouterr().err
+    got = _state(tmp_path / "ft" / "model.pt")
+    assert all(torch.equal(new[k], v) for k, v in got.items())
+    assert any(not torch.equal(old[k], v) for k, v in got.items() if v.is_floating_point())
+    train("curvunet", shard_dir, tmp_path / "ft", cfg=cfg, seed=1)  # unchanged: resumes
+    assert "starting over" not in capsys.readouterr().err
+    # another config starts over from init_from too, not from the seed's random weights
+    train("curvunet", shard_dir, tmp_path / "ft", seed=1,
+          cfg=cfg | {"loss": cfg["loss"] | {"l1_known": 0.2}})
+    assert "starting over" in capsys.readouterr().err
+    assert all(torch.equal(new[k], v) for k, v in _state(tmp_path / "ft" / "model.pt").items())
+
+
 def test_per_architecture_learning_rates_win(shard_dir, tmp_path):
     """``train.ARCH.lr`` / ``lr_d`` override the section's: a zero generator rate leaves the
     generator exactly at its initialization while the critic still learns, and vice versa."""

@@ -30,8 +30,9 @@ ema}`` win over the section's values.
 
 Checkpoints (``OUT/checkpoint.pt``, atomic): both networks, both optimizers, the scaler, the
 EMA, the step, the data position (epoch, batch in epoch) and the RNG states, with a fingerprint of
-the training config and of the training data (:func:`data_fingerprint`). ``resume`` continues
-from it when the fingerprint matches (a changed config or data starts over, saying so); the data stream is fast-forwarded to the saved position, so a resumed run reproduces an
+the training config, of the training data (:func:`data_fingerprint`) and of the ``init_from``
+weights' bytes (:func:`file_digest`). ``resume`` continues from it when the fingerprint matches;
+a changed config, data or init file starts over from ``init_from``, saying so. The data stream is fast-forwarded to the saved position, so a resumed run reproduces an
 uninterrupted one. ``init_from`` loads generator (and, when present, discriminator) weights with
 strict keys before step 0: fine-tuning from a user's checkpoint. The model file
 ``OUT/model.pt`` holds the architecture name, both networks' kwargs and the final generator state
@@ -84,6 +85,21 @@ def fingerprint(cfg: dict) -> str:
     return hashlib.sha256(json.dumps(keep, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
+def file_digest(path) -> str:
+    """A digest of one file's bytes: the ``init_from`` weights enter the checkpoint's fingerprint
+    by content, so replacing the shipped file under the same name (a new release) trains again
+    from it instead of resuming the run fine-tuned from the old one."""
+    h = hashlib.sha256()
+    _hash_bytes(h, path)
+    return h.hexdigest()[:16]
+
+
+def _hash_bytes(h, path) -> None:
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 22), b""):
+            h.update(chunk)
+
+
 def data_fingerprint(shards) -> str:
     """A digest of every file under ``shards`` (names and bytes): a checkpoint resumes only on
     the data it was trained on, so a ``dvc repro`` after the data changed trains again rather
@@ -92,9 +108,7 @@ def data_fingerprint(shards) -> str:
     root = Path(shards)
     for f in sorted(p for p in root.rglob("*") if p.is_file()):
         h.update(f.relative_to(root).as_posix().encode() + b"\0")
-        with open(f, "rb") as fh:
-            for chunk in iter(lambda: fh.read(1 << 22), b""):
-                h.update(chunk)
+        _hash_bytes(h, f)
     return h.hexdigest()[:16]
 
 
@@ -399,18 +413,25 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     elif rank == 0 and cfg["loss"]["perceptual"] > 0:
         print(f"train {arch}: no train.perceptual_weights given, perceptual loss off",
               file=sys.stderr)
+    init_from = sizes.get("init_from") or cfg.get("init_from")   # the architecture's own wins
+    if init_from and not Path(init_from).is_file():
+        raise CheckpointError(f"{init_from}: train.init_from (or train.{arch}.init_from) names "
+                              f"no file")
     fp = fingerprint(cfg | {"arch": arch, "seed": seed, "gkw": gkw,
-                            "data": data_fingerprint(shards)})
+                            "data": data_fingerprint(shards),
+                            "init": file_digest(init_from) if init_from else None})
     ckpt_path = out / "checkpoint.pt"
     step, epoch, index = 0, 0, 0
     ema = None
+    resumed = False
     if cfg["resume"] and ckpt_path.is_file():
         ck = torch.load(ckpt_path, map_location=dev, weights_only=True)
         if ck.get("fingerprint") != fp:
             if rank == 0:
-                print(f"train {arch}: {ckpt_path} was made with another config or other "
-                      f"data; starting over", file=sys.stderr)
+                print(f"train {arch}: {ckpt_path} was made with another config, other data or "
+                      f"other init_from weights; starting over", file=sys.stderr)
         else:
+            resumed = True
             load_state(G, ck["G"], ckpt_path, "generator")
             load_state(D, ck["D"], ckpt_path, "discriminator")
             optG.load_state_dict(ck["optG"])
@@ -423,11 +444,8 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
             _set_rng_state(ck["rng"])
             if rank == 0:
                 print(f"train {arch}: resumed from {ckpt_path} at step {step}", file=sys.stderr)
-    elif sizes.get("init_from") or cfg.get("init_from"):   # the architecture's own wins
-        src = Path(sizes.get("init_from") or cfg.get("init_from"))
-        if not src.is_file():
-            raise CheckpointError(f"{src}: train.init_from (or train.{arch}.init_from) names no "
-                                  f"file")
+    if not resumed and init_from:      # a fresh run, or one whose checkpoint no longer fits
+        src = Path(init_from)
         ck = torch.load(src, map_location=dev, weights_only=True)
         if "G" in ck or "state_dict" in ck:
             load_state(G, ck.get("G", ck.get("state_dict")), src, "generator")
