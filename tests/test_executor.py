@@ -59,3 +59,30 @@ def test_local_workers_share_the_cores_instead_of_oversubscribing(monkeypatch):
     monkeypatch.setenv("OMP_NUM_THREADS", "1")             # the user's setting wins
     res = map_items(torch_threads, [0, 1], workers=2)
     assert all(r.ok and r.value == ("1", 1) for r in res), res
+
+
+def tensors(x, *, n=8):
+    import torch
+
+    return [torch.full((4,), float(x)) + i for i in range(n)]
+
+
+def test_results_holding_tensors_do_not_exhaust_the_parents_file_descriptors():
+    """torch ships a tensor through multiprocessing as a shared-memory file descriptor that the
+    receiver keeps open while the tensor lives. Collected results that hold thousands of tensors
+    then exhaust the parent's descriptors, and every later result, and every retry in a fresh
+    pool, failed as a 'worker process died'. Results travel as plain pickled bytes instead."""
+    import resource
+
+    import torch
+
+    soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+    resource.setrlimit(resource.RLIMIT_NOFILE, (min(256, hard), hard))
+    try:
+        res = map_items(tensors, list(range(60)), workers=2, n=8)   # 480 tensors > 256
+    finally:
+        resource.setrlimit(resource.RLIMIT_NOFILE, (soft, hard))
+    assert all(r.ok for r in res), [r.error for r in res if not r.ok][:3]
+    for x, r in enumerate(res):
+        assert len(r.value) == 8 and all(torch.equal(t, torch.full((4,), float(x)) + i)
+                                         for i, t in enumerate(r.value))

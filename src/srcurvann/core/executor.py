@@ -5,6 +5,8 @@ so moving to another machine re-runs nothing. Results come back in input order w
 completion order, so outputs do not depend on the executor. A failing item is recorded with its
 name and reason and never stops the others; a worker process that dies (a segfault inside a
 native library) costs only the items it held, which are retried one at a time in a fresh pool.
+Results travel back as plain pickled bytes (:func:`_call_packed`), so a long map whose results
+hold tensors cannot run the parent out of file descriptors.
 Each local worker gets ``cpu_count // workers`` OpenMP/BLAS threads (unless the environment sets
 them): several processes whose libraries each start a thread per core oversubscribe the machine,
 and spinning OpenMP teams then run many times slower than one thread each.
@@ -14,6 +16,7 @@ from __future__ import annotations
 import logging
 import multiprocessing as mp
 import os
+import pickle
 import sys
 import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -42,6 +45,26 @@ def _call(fn, item, kwargs):
         tail = traceback.extract_tb(exc.__traceback__)[-1:]
         where = f" ({tail[0].name}:{tail[0].lineno})" if tail and not str(exc).strip() else ""
         return False, f"{type(exc).__name__}: {msg}{where}"
+
+
+def _call_packed(fn, item, kwargs):
+    """``_call`` in a worker, its value sent back as plain pickled bytes. Multiprocessing pickles
+    results with the reducers libraries register: torch sends each tensor as a shared-memory file
+    descriptor that the parent holds open while the tensor lives, so results with thousands of
+    tensors exhausted the parent's descriptors, and every later result (and every retry) then
+    failed as a dead worker. Plain pickle copies the bytes and holds nothing."""
+    ok, value = _call(fn, item, kwargs)
+    if ok:
+        try:
+            return ok, pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL)
+        except Exception as exc:
+            return False, f"result cannot be sent back: {type(exc).__name__}: {exc}"
+    return ok, value
+
+
+def _unpack(result):
+    ok, value = result
+    return (ok, pickle.loads(value)) if ok else (ok, value)
 
 
 def _bar(total, desc):
@@ -82,10 +105,11 @@ def _run_pool(fn, items, kwargs, workers, bar):
     ctx = mp.get_context("spawn")
     died = []
     with _pool(min(workers, len(items)), ctx) as pool:
-        futures = {pool.submit(_call, fn, item, kwargs): i for i, item in enumerate(items)}
+        futures = {pool.submit(_call_packed, fn, item, kwargs): i
+                   for i, item in enumerate(items)}
         for fut in as_completed(futures):
             try:
-                out[futures[fut]] = fut.result()
+                out[futures[fut]] = _unpack(fut.result())
                 bar.update()
             except BrokenProcessPool:
                 died.append(futures[fut])
@@ -98,7 +122,7 @@ def _run_pool(fn, items, kwargs, workers, bar):
 def _isolated(fn, item, kwargs, ctx):
     with _pool(1, ctx) as pool:
         try:
-            return pool.submit(_call, fn, item, kwargs).result()
+            return _unpack(pool.submit(_call_packed, fn, item, kwargs).result())
         except BrokenProcessPool:
             return False, "worker process died (crash in native code?)"
 
