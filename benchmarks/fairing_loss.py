@@ -20,14 +20,18 @@ area-weighted mean ``|delta - d|`` over the new vertices; Liepa's own (``delta =
 the hole, bilinear at the rows' image positions, the colormap's inverse. Every step is a torch
 operation, so the proxy is a training loss.
 
-    python benchmarks/fairing_loss.py collect --data /tmp/real/val [...] --out VAL.pt
+    python benchmarks/fairing_loss.py collect --data /tmp/real/val [...] --out VAL.pt \
+        [--density 0.8 | --coarse-model CURVUNET.pt]
     python benchmarks/fairing_loss.py score --rois VAL.pt --models PRIOR.pt S1.pt [--exact]
     python benchmarks/fairing_loss.py train --rois TRAIN.pt --val VAL.pt --init PRIOR.pt \
         --out DIR --steps 600 --lr 5e-5 --l1 0.5 --clip 1.0 --cosine [--loss fitted|linear]
 
 ``collect`` repairs each perforated mesh fine only with the params' settings and records each
 hole's ROI as the repair renders it (the network's input), the oracle's image, the linear
-operator and ``d``. ``score`` prints, per source, the per-mesh proxy ratio to Liepa (each
+operator and ``d``. With ``--coarse-model FILE`` it runs the params' coarse-to-fine repair
+instead, that file's model on the coarse pass, and records the fine pass as the network sees
+it there (on-policy; the start, and so ``d`` and the reference error, are the carried coarse
+result's rather than Liepa's). ``score`` prints, per source, the per-mesh proxy ratio to Liepa (each
 mesh's holes pooled by their summed error, as the benchmark pools them): median, better,
 worst, geometric mean, and with ``--exact`` the same for the repair's own nonlinear fairing
 run on each ROI with that target (the check of the linearization). ``train`` fine-tunes one
@@ -62,6 +66,46 @@ class Recorder:
     def __call__(self, img):
         self.images.append((img, np.asarray(self.oracle(img), np.float64)))
         return img.t
+
+
+class ByPass:
+    """An image source that sends the coarse pass's ROIs to ``coarse`` and the fine pass's to
+    ``fine``: with a model as ``coarse`` and a :class:`Recorder` as ``fine``, the fine ROIs are
+    recorded as a coarse-to-fine repair with that model shows them to the network (on-policy).
+    The pass is told by :func:`on_policy_deform`, patched into the repair in this process."""
+
+    probe_ok = False
+
+    def __init__(self, coarse, fine):
+        self.coarse, self.fine, self.fine_F, self.in_fine = coarse, fine, None, True
+        self.name, self.last = "bypass", None
+
+    def set_frame(self, center, s):
+        for src in (self.coarse, self.fine):
+            if hasattr(src, "set_frame"):
+                src.set_frame(center, s)
+
+    def __call__(self, img):
+        return (self.fine if self.in_fine else self.coarse)(img)
+
+
+def _patch_on_policy(core):
+    """Route :class:`ByPass` by pass: ``repair_hole`` names the fine context, whose faces the
+    fine pass's context shares (it differs in positions only) and the coarse one does not."""
+    repair_hole, deform_hole = core.repair_hole, core.deform_hole
+
+    def hole(fine, coarse, source, rec, **kw):
+        if isinstance(source, ByPass):
+            source.fine_F = fine.F
+        return repair_hole(fine, coarse, source, rec, **kw)
+
+    def deform(ctx, source, rec, **kw):
+        if isinstance(source, ByPass):
+            source.in_fine = ctx.F is source.fine_F
+        return deform_hole(ctx, source, rec, **kw)
+
+    deform.on_policy = True
+    core.repair_hole, core.deform_hole = hole, deform
 
 
 def linear_step(V, F, free, rows, *, damping: float):
@@ -109,10 +153,13 @@ def roi_record(img, oracle_t, Vg_mesh, *, damping: float) -> dict:
             "ring": torch.from_numpy(roi.ring.astype(np.int64))}
 
 
-def collect_mesh(item, *, params, density=None):
+def collect_mesh(item, *, params, density=None, coarse_model=None):
     """The ROI records of one perforated mesh ``(data, name)``, its fine pass from Liepa's fill;
     with ``density``, from a Liepa fill of that CGAL density instead (0.8: the ROIs the
-    coarse-to-fine repair's coarse pass sees; patched into this process only)."""
+    coarse-to-fine repair's coarse pass sees; patched into this process only); with
+    ``coarse_model`` (a CurvUNet model file), the fine pass of the params' coarse-to-fine repair
+    after that model's coarse pass (on-policy: the fine pass starts from the carried coarse
+    result, so ``d`` and the reference error are the start's, not Liepa's)."""
     import functools
 
     import trimesh
@@ -120,8 +167,12 @@ def collect_mesh(item, *, params, density=None):
     import srcurvann.repair.core as core
     from srcurvann.repair.fill import liepa_fill
 
+    if density is not None and coarse_model is not None:
+        raise ValueError("collect: --density and --coarse-model exclude each other")
     core.liepa_fill = liepa_fill if density is None else functools.partial(liepa_fill,
                                                                           density=density)
+    if coarse_model is not None and not getattr(core.deform_hole, "on_policy", False):
+        _patch_on_policy(core)
     from srcurvann.core.config import load_params
     from srcurvann.mesh.io import load_mesh
     from srcurvann.repair.core import repair_mesh
@@ -132,16 +183,23 @@ def collect_mesh(item, *, params, density=None):
     Vp, Fp = load_mesh(data / "perforated" / "meshes" / f"{name}.ply")
     Vg, Fg = load_mesh(data / "selected" / "meshes" / f"{name}.ply")
     rec = json.loads((data / "perforated" / "holes" / f"{name}.json").read_text())
-    kw = repair_kwargs(cfg) | {"coarse_density": None, "probe": 0, "fair_iters": 0}
+    kw = repair_kwargs(cfg) | {"probe": 0, "fair_iters": 0}
     oracle = make_source("oracle", cfg, gt=(Vg, Fg, rec))
-    src = Recorder(oracle)
+    src = rec_src = Recorder(oracle)
+    if coarse_model is None:
+        kw["coarse_density"] = None
+    else:
+        if kw.get("coarse_density") is None:
+            raise ValueError("collect --coarse-model: the params' repair.coarse_density is null")
+        src = ByPass(make_source("curvunet", cfg, checkpoint=coarse_model), rec_src)
     repair_mesh(Vp, Fp, src, **kw)
     gt = trimesh.Trimesh(oracle.Vg, oracle.Fg, process=False)
     out = []
-    for img, ot in src.images:
+    for img, ot in rec_src.images:
         r = roi_record(img, ot, gt, damping=float(cfg.repair.damping))
         r["mesh"] = f"{data.name}/{name}"
         r["density"] = float(density or 0.0)
+        r["on_policy"] = coarse_model is not None
         r["edges"] = int(sum(len(lp) for lp in img.roi.loops))
         out.append(r)
     return out
@@ -282,7 +340,8 @@ def cmd_collect(args):
     t0 = time.time()
     res = map_items(collect_mesh, items, names=[f"{d}/{n}" for d, n in items],
                     workers=args.workers, desc="collect", params=str(args.params),
-                    density=args.density)
+                    density=args.density,
+                    coarse_model=None if args.coarse_model is None else str(args.coarse_model))
     recs = []
     for (d, n), r in zip(items, res):
         if r.ok:
@@ -409,6 +468,8 @@ def main():
     c.add_argument("--limit", type=int, default=None)
     c.add_argument("--density", type=float, default=None,
                    help="fill at this CGAL density (0.8: the coarse pass's ROIs)")
+    c.add_argument("--coarse-model", type=Path, default=None,
+                   help="record the fine pass after this CurvUNet file's coarse pass (on-policy)")
     s = sub.add_parser("score")
     s.add_argument("--rois", type=Path, required=True)
     s.add_argument("--models", nargs="*", default=[])

@@ -290,3 +290,41 @@ def test_the_fitted_loss_is_the_fairings_error_and_its_gradient_lowers_it():
         after = fl.exact_error(r, (p - step * g).detach().clamp(0, 1), scale=8.0, cfg=cfg)
         gained += after < float(e.detach())
     assert gained == len(recs)
+
+
+def test_on_policy_collect_shows_the_coarse_pass_to_the_model_and_records_the_fine_pass():
+    """``collect --coarse-model``: each hole's coarse ROI goes to the model, its fine ROI (one
+    per hole, at the fine density, starting where the carried coarse pass left it) to the
+    recorder; the repair's own functions are restored to their behaviour for other sources."""
+    import srcurvann.repair.core as core
+
+    fl = load_benchmark("fairing_loss")
+    V, F = bumpy_sphere(subdiv=4, bumps=5, seed=5)
+    p = perforated(V, F, seed=3, n_holes=2)
+    oracle = Oracle(V, F, p.kept, p.removed_faces, image_size=64, margin=3, param="harmonic",
+                    transform="arctan", scale=8.0)
+
+    class Counting:
+        def __init__(self):
+            self.images = []
+
+        def __call__(self, img):
+            self.images.append(img)
+            return oracle(img)                           # a coarse pass that moves the fill
+
+    saved = core.repair_hole, core.deform_hole
+    try:
+        fl._patch_on_policy(core)
+        coarse, rec = Counting(), fl.Recorder(oracle)
+        repair_mesh(p.V, p.F, fl.ByPass(coarse, rec), **{**KW, "coarse_density": 0.8,
+                                                          "fair_iters": 0})
+        liepa = fl.Recorder(oracle)
+        repair_mesh(p.V, p.F, liepa, **{**KW, "fair_iters": 0})   # fine only, from Liepa
+    finally:
+        core.repair_hole, core.deform_hole = saved
+    assert len(coarse.images) == len(rec.images) == len(liepa.images) == 2
+    for c, (f, _), (l, _) in zip(coarse.images, rec.images, liepa.images):
+        assert len(c.roi.free) < len(f.roi.free) == len(l.roi.free)      # coarse, then fine
+        moved = np.linalg.norm(f.roi.V[f.roi.free] - l.roi.V[l.roi.free], axis=1)
+        assert moved.max() > 1e-4                    # the fine pass starts from the coarse one
+        assert np.allclose(f.roi.V[f.roi.ring], l.roi.V[l.roi.ring])   # the ring is original
