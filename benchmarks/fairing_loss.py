@@ -72,7 +72,7 @@ class ByPass:
     """An image source that sends the coarse pass's ROIs to ``coarse`` and the fine pass's to
     ``fine``: with a model as ``coarse`` and a :class:`Recorder` as ``fine``, the fine ROIs are
     recorded as a coarse-to-fine repair with that model shows them to the network (on-policy).
-    The pass is told by :func:`on_policy_deform`, patched into the repair in this process."""
+    The pass is told by :func:`_patch_on_policy`, patched into the repair in this process."""
 
     probe_ok = False
 

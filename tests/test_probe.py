@@ -295,7 +295,7 @@ def test_the_fitted_loss_is_the_fairings_error_and_its_gradient_lowers_it():
 def test_on_policy_collect_shows_the_coarse_pass_to_the_model_and_records_the_fine_pass():
     """``collect --coarse-model``: each hole's coarse ROI goes to the model, its fine ROI (one
     per hole, at the fine density, starting where the carried coarse pass left it) to the
-    recorder; the repair's own functions are restored to their behaviour for other sources."""
+    recorder. The patched functions pass any other source through (the fine-only run beside it)."""
     import srcurvann.repair.core as core
 
     fl = load_benchmark("fairing_loss")
