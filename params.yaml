@@ -171,6 +171,7 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   probe_holes: 10               # probe at most this many holes per mesh (spread over the sizes)
   probe_match: 1.0              # probe where the surroundings' curvature is closest to the hole's: this share of the candidates (1: anywhere)
   probe_pool: total             # the probes' total error over Liepa's (total: as the benchmark pools a mesh's holes) or their median ratio (median)
+  probe_fallback: liepa         # a mesh the gate fails keeps Liepa's fill (liepa), gets the identity source (identity), or the identity if its own probes pass, else Liepa's (probed)
   time_limit_s: 540             # per mesh and method (the paper allowed 9 minutes)
   completion_budget: 0.8        # point2mesh, sal: stop optimizing at this share of time_limit_s
   sal:                          # implicit MLP on the perforated mesh's points, then marching cubes

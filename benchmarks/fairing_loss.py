@@ -37,7 +37,8 @@ worst, geometric mean, and with ``--exact`` the same for the repair's own nonlin
 run on each ROI with that target (the check of the linearization). ``train`` fine-tunes one
 model file (a large-hole member) on ``log((e + eps) / (e_liepa + eps))`` per ROI, ``e`` the
 error after the fairing (``--loss fitted``, the default: :func:`fitted_error`) or after its
-first linear step (``linear``), plus ``--l1`` times the hole-pixel L1 to the oracle's image, and writes ``DIR/step-N.pt`` snapshots (model
+first linear step (``linear``), a log ratio above 0 (worse than Liepa) weighted ``1 + --asym``,
+plus ``--l1`` times the hole-pixel L1 to the oracle's image, and writes ``DIR/step-N.pt`` snapshots (model
 files). Use train-real's train split for ``train`` and its val split to choose, never dev.
 """
 from __future__ import annotations
@@ -435,7 +436,8 @@ def cmd_train(args):
         for r, p in zip(batch, pred):
             e = (fitted_error(r, p, scale=scale, cfg=cfg) if args.loss == "fitted"
                  else proxy_error(r, p, scale=scale))
-            terms.append(torch.log((e + args.eps) / (liepa_error(r) + args.eps)))
+            lr = torch.log((e + args.eps) / (liepa_error(r) + args.eps))
+            terms.append(lr + args.asym * torch.relu(lr))
         geo = torch.stack(terms).mean()
         fine = torch.tensor([not r.get("density") for r in batch])[:, None, None]
         hole = torch.stack([r["hole"] for r in batch]) & fine     # L1 on fine-density ROIs only
@@ -491,6 +493,8 @@ def main():
     t.add_argument("--loss", choices=["fitted", "linear"], default="fitted",
                    help="fitted: the fairing's result, gradient at its end; linear: its first step")
     t.add_argument("--clip", type=float, default=1.0, help="gradient norm clip")
+    t.add_argument("--asym", type=float, default=0.0,
+                   help="a ROI worse than Liepa's costs (1 + this) times its log ratio")
     t.add_argument("--cosine", action="store_true", help="cosine decay of the lr to 0")
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--snapshot-every", type=int, default=100)

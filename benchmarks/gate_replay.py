@@ -10,7 +10,9 @@ given, without repairing anything again.
 and each gain's ratio). A gate only chooses among those repairs, so a policy's figure per mesh
 is the source's real ratio where the pooled probes pass, else the fallback's: the identity's,
 or, with the ``probed`` fallback, the identity's where its own pooled probes are at most 1 and
-Liepa's (1) where they are above. The end-to-end benchmark reproduces these figures (the model
+Liepa's (1) where they are above; with ``liepa``, Liepa's (1). ``--gains 0.5 1.0`` lets the
+probes choose the gain among those (``repair.probe_gains``). The end-to-end benchmark
+reproduces these figures (the model
 card: "The gate's pool and fallback").
 
 Pools: ``total`` and ``median`` (:func:`srcurvann.repair.probe.pool_ratios`, the repair's);
@@ -29,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 POLICIES = [("total", 1.0, "identity"), ("total", 0.95, "identity"), ("total", 1.0, "probed"),
+            ("total", 1.0, "liepa"), ("total", 0.95, "liepa"),
             ("median", 1.0, "identity"), ("holes", 1.0, "identity"), ("holes", 1.0, "probed"),
             ("holes", 0.95, "probed"), ("robust", 1.0, "identity")]
 
@@ -77,15 +80,24 @@ def first_probes(each, k: int | None):
     return out
 
 
-def replay(case: dict, how: str, threshold: float, fallback: str, k=None) -> float:
-    """A mesh's ratio to Liepa under one gate policy (module notes)."""
+def replay(case: dict, how: str, threshold: float, fallback: str, k=None,
+           gains=("1.0",)) -> float:
+    """A mesh's ratio to Liepa under one gate policy (module notes): the real ratio of the
+    gain of ``gains`` whose pooled probes are lowest, when at most ``threshold``, else the
+    fallback's (``identity``, ``liepa`` or ``probed``, as ``repair.probe_fallback``)."""
     each = first_probes(case["each"], k)
-    p = pooled(each, "1.0", how)
-    if p is None or p <= threshold:
+    known = [(pooled(each, g, how), float(g), g) for g in gains]
+    known = [x for x in known if x[0] is not None]
+    if not known:
         return case["real"]["1.0"]
+    p, _, g = min(known)
+    if p <= threshold:
+        return case["real"][g]
     if fallback == "identity":
         return case["real"]["0.0"]
-    return case["real"]["0.0"] if pooled(each, "0.0", how) <= 1.0 else 1.0
+    if fallback == "liepa":
+        return 1.0
+    return case["real"]["0.0"] if pooled(each, "0.0", how) <= threshold else 1.0
 
 
 def summary(v) -> str:
@@ -99,14 +111,18 @@ def main():
     ap.add_argument("--set", nargs="+", action="append", required=True, metavar="NAME FILE",
                     help="a name and the probe_gate.py --json files of one set of cases")
     ap.add_argument("--probes", type=int, default=None)
+    ap.add_argument("--gains", nargs="+", default=["1.0"],
+                    help="the gains the probes choose among (stored by probe_gate --gains)")
     args = ap.parse_args()
     sets = {}
     for name, *files in args.set:
         cases = {}
         for f in files:
             for mesh, v in json.loads(Path(f).read_text()).items():
-                if "0.0" not in v["real"] or "1.0" not in v["real"]:
-                    raise SystemExit(f"{f}: stored without gains 0 and 1 (probe_gate --gains 0 1)")
+                need = {"0.0", "1.0", *args.gains}
+                if not need <= set(v["real"]):
+                    raise SystemExit(f"{f}: stored without gains {sorted(need)} "
+                                     f"(probe_gate --gains 0 ...)")
                 cases[f"{f}:{mesh}"] = v
         sets[name] = cases
     print("| gate (pool, threshold, fallback) | " + " | ".join(
@@ -118,7 +134,7 @@ def main():
                                       for c in sets.values()) + " |")
     for how, tau, fb in POLICIES:
         print(f"| {how}, {tau:g}, {fb} | " + " | ".join(
-            summary([replay(v, how, tau, fb, args.probes) for v in c.values()])
+            summary([replay(v, how, tau, fb, args.probes, args.gains) for v in c.values()])
             for c in sets.values()) + " |")
 
 

@@ -51,7 +51,7 @@ def test_repair_arrays_with_options_and_a_report_per_hole():
         srcurvann.repair((p.V, p.F), max_edges=3)
     # the probe gate runs by default with the shipped prior and reports; probes=0 turns it off
     assert report.probe is not None and report.probe["probes"] > 0
-    assert report.probe["gain"] in (0.0, 1.0)
+    assert report.probe["gain"] in (None, 0.0, 1.0)
     (V3, _), off = srcurvann.repair((p.V, p.F), max_hole_edges=limit, probes=0)
     assert off.probe is None and np.array_equal(V3[: len(p.V)], p.V)
 

@@ -95,7 +95,8 @@ def test_probe_gate_gives_a_harmful_source_the_identity_and_never_moves_original
     V, F = bumpy_sphere(subdiv=5, bumps=6, seed=1)
     p = perforated(V, F, seed=4, n_holes=3)
     kw = KW | {"coarse_density": 0.8}
-    gated = repair_mesh(p.V, p.F, Bumper(), probe=2, probe_holes=3, **kw)
+    gated = repair_mesh(p.V, p.F, Bumper(), probe=2, probe_holes=3, probe_fallback="identity",
+                        **kw)
     assert gated.probe["gain"] == 0.0 and gated.probe["probes"] >= 2
     assert gated.probe["ratios"][1.0] > 1.0
     assert np.array_equal(gated.V[: len(p.V)], p.V)
@@ -106,6 +107,33 @@ def test_probe_gate_gives_a_harmful_source_the_identity_and_never_moves_original
                        probe_gains=[0.5, 1.0], probe_threshold=99.0, **kw)
     r = free.probe["ratios"]
     assert set(r) == {0.5, 1.0} and free.probe["gain"] == min(r, key=r.get)
+
+
+def test_the_liepa_fallback_keeps_liepas_fill_of_every_hole_the_gate_fails():
+    V, F = bumpy_sphere(subdiv=5, bumps=6, seed=1)
+    p = perforated(V, F, seed=4, n_holes=3)
+    kw = KW | {"coarse_density": 0.8}
+    liepa = repair_mesh(p.V, p.F, None, **kw)
+    src = Bumper()
+    gated = repair_mesh(p.V, p.F, src, probe=2, probe_holes=3, **kw)     # the default: liepa
+    calls = src.calls                                # the probes' only: no real hole is shown
+    assert gated.probe["gain"] is None and gated.probe["ratios"][1.0] > 1.0
+    assert np.array_equal(gated.V, liepa.V) and np.array_equal(gated.F, liepa.F)
+    assert not any(h["deformed"] for h in gated.holes)
+    assert all("probe gate" in h["reason"] for h in gated.holes if h["new_vertices"] >= 5)
+    assert calls == gated.probe["probes"] * 2        # one coarse, one fine image per probe
+    # probed: the identity is probed too; it keeps the identity where those probes pass
+    both = repair_mesh(p.V, p.F, Bumper(), probe=2, probe_holes=3, probe_fallback="probed", **kw)
+    r0 = both.probe["ratios"][0.0]
+    ident = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")), **kw)
+    assert both.probe["gain"] == (0.0 if r0 <= 1.0 else None)
+    assert np.array_equal(both.V, ident.V if r0 <= 1.0 else liepa.V)
+    # a threshold the source passes: the fallback does not matter
+    free = repair_mesh(p.V, p.F, Bumper(), probe=1, probe_holes=2, probe_threshold=99.0,
+                       probe_fallback="liepa", **kw)
+    assert free.probe["gain"] == 1.0 and any(h["deformed"] for h in free.holes)
+    with pytest.raises(ValueError, match="probe_fallback"):
+        repair_mesh(p.V, p.F, Bumper(), probe=2, probe_fallback="blend", **kw)
 
 
 def test_sources_that_read_the_truth_are_never_probed():
@@ -163,7 +191,7 @@ def test_the_probe_record_pools_every_probe_it_lists():
         r = [e["ratios"][1.0] for e in each]
         assert res.probe["ratios"][1.0] == pool_ratios(
             r, [e["liepa"] for e in each], [e["points"] for e in each], pool)
-        assert res.probe["gain"] == 0.0                 # harmful by either pool
+        assert res.probe["gain"] is None                # harmful by either pool: Liepa's fill
     with pytest.raises(ValueError, match="probe_pool"):
         repair_mesh(p.V, p.F, Bumper(), probe=2, probe_pool="mean", **kw)
 

@@ -249,6 +249,7 @@ class RepairConfig:
     probe_holes: int = MISSING
     probe_match: float = MISSING
     probe_pool: str = MISSING
+    probe_fallback: str = MISSING
     time_limit_s: float = MISSING
     completion_budget: float = MISSING
     sal: SALConfig = field(default_factory=SALConfig)

@@ -456,21 +456,38 @@ def repair_hole(fine: HoleContext, coarse: HoleContext | None, source, rec: dict
     return out[fine.free]
 
 
+FALLBACKS = ("identity", "liepa", "probed")
+
+
 def probe_gain(fill, vf, holes, source, *, count, gains, threshold, distance, max_holes,
-               **kw) -> dict:
+               fallback: str = "liepa", **kw) -> dict:
     """The gain the probes give ``source`` on this mesh (``repair_mesh``'s ``probe``): the one
-    of ``gains`` whose pooled probe ratio to Liepa is lowest, or 0 (the identity source) when
-    even that is above ``threshold``; 1 when no probe could be made. Returns the
-    :func:`~srcurvann.repair.probe.probe_mesh` record with ``gain`` added."""
+    of ``gains`` whose pooled probe ratio to Liepa is lowest, or, when even that is above
+    ``threshold``, the ``fallback``'s: 0 (the identity source) for ``identity``, None (Liepa's
+    fill, no deformation) for ``liepa``, and for ``probed`` 0 where the identity's own pooled
+    probes are at most ``threshold`` (it is probed too), else None; 1 when no probe could be
+    made. Returns the :func:`~srcurvann.repair.probe.probe_mesh` record with ``gain`` added."""
     from srcurvann.repair.probe import probe_mesh
 
-    res = probe_mesh(fill, vf, holes, {float(g): Scaled(source, g) for g in gains},
+    if fallback not in FALLBACKS:
+        raise ValueError(f"repair.probe_fallback must be one of {FALLBACKS} (got '{fallback}')")
+    probed = [float(g) for g in gains]
+    if fallback == "probed" and 0.0 not in probed:
+        probed.append(0.0)
+    res = probe_mesh(fill, vf, holes, {g: Scaled(source, g) for g in probed},
                      max_holes=max_holes, distance=distance, count=count, **kw)
-    known = {g: r for g, r in res["ratios"].items() if r is not None}
+    known = {g: r for g, r in res["ratios"].items()
+             if r is not None and g in {float(x) for x in gains}}
     if not known:
         return {**res, "gain": 1.0}
     g, r = min(known.items(), key=lambda kv: (kv[1], kv[0]))
-    return {**res, "gain": g if r <= threshold else 0.0}
+    if r <= threshold:
+        return {**res, "gain": g}
+    if fallback == "identity":
+        return {**res, "gain": 0.0}
+    r0 = res["ratios"].get(0.0)
+    return {**res, "gain": 0.0 if fallback == "probed" and r0 is not None and r0 <= threshold
+            else None}
 
 
 def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int = 128,
@@ -486,7 +503,7 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                 min_new_vertices: int = 0, probe: int = 0, probe_gains=(1.0,),
                 probe_threshold: float = 1.0, probe_distance: float = 2.5,
                 probe_holes: int = 10, probe_match: float = 1.0, probe_pool: str = "total",
-                progress: bool = False) -> RepairResult:
+                probe_fallback: str = "liepa", progress: bool = False) -> RepairResult:
     """Repair the holes of ``(V, F)`` (see module notes).
 
     Parameters
@@ -526,8 +543,10 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
         size cut from the known surface next to it, repaired with the source at each of
         ``probe_gains`` (:class:`Scaled`) and measured against what was cut, for up to
         ``probe_holes`` holes spread over the sizes. Every hole is then repaired at the gain
-        whose pooled probe ratio to Liepa is lowest, or with the identity source (gain 0)
-        when even that is above ``probe_threshold``: a safety gate that needs no ground
+        whose pooled probe ratio to Liepa is lowest, or, when even that is above
+        ``probe_threshold``, by ``probe_fallback``: ``identity`` (the identity source, gain 0),
+        ``liepa`` (every hole keeps Liepa's fill) or ``probed`` (the identity where its own
+        probes pass the threshold, else Liepa's fill): a safety gate that needs no ground
         truth (:func:`probe_gain`). The decision is the mesh's, not each hole's: one hole's
         probes predict its own outcome poorly (next to a hole the surface differs from the
         hole's), their pool over the mesh predicts the mesh's (see the model card).
@@ -556,6 +575,9 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
 
     if probe_pool not in POOLS:
         raise ValueError(f"repair.probe_pool must be one of {POOLS} (got '{probe_pool}')")
+    if probe_fallback not in FALLBACKS:
+        raise ValueError(f"repair.probe_fallback must be one of {FALLBACKS} "
+                         f"(got '{probe_fallback}')")
     if probe < 0 or probe_holes < 1:
         raise ValueError(f"repair.probe must be 0 or more and repair.probe_holes 1 or more "
                          f"(got {probe}, {probe_holes})")
@@ -594,10 +616,14 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
             probed = probe_gain(fill, vf, eligible, source, count=probe, gains=probe_gains,
                                 threshold=probe_threshold, distance=probe_distance,
                                 max_holes=probe_holes, match=probe_match, pool=probe_pool,
-                                coarse_density=coarse_density,
+                                fallback=probe_fallback, coarse_density=coarse_density,
                                 rings=rings, fill_kw={"time_limit_s": fill_time_limit_s},
                                 repair_kw=dkw)
-            if probed["gain"] != 1.0:
+            if probed["gain"] is None:
+                src = None
+                warnings.append(f"probe gate: Liepa's fill for every hole (probe ratios "
+                                f"{probed['ratios']})")
+            elif probed["gain"] != 1.0:
                 src = Scaled(source, probed["gain"])
                 warnings.append(f"probe gate: gain {probed['gain']:g} (probe ratios "
                                 f"{probed['ratios']})")
@@ -610,6 +636,9 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
         for hi, hole in holes:
             rec = report[hi]
             why = why_keep_coarse(hole, n, max_hole_fraction, min_new_vertices)
+            if why is None and src is None:             # (one warning for the mesh, above)
+                rec["reason"] = "the probe gate keeps Liepa's fill"
+                continue
             if why is not None:
                 rec["reason"] = why
                 warnings.append(f"hole {hi}: coarse fill only: {why}")
