@@ -601,12 +601,6 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
     report = [_record(hi, h) for hi, h in enumerate(fill.holes)]
     probed = None
     if source is not None and fill.holes:
-        coarse, vfc = None, None
-        if coarse_density is not None:
-            coarse = liepa_fill(Vn, F0, density=coarse_density,
-                                holes=[h["loop_index"] for h in fill.holes], **fkw)
-            vfc = topo.vertex_faces(coarse.F, len(coarse.V))
-            by_loop = {h["loop_index"]: h for h in coarse.holes}
         vf = topo.vertex_faces(fill.F, len(fill.V))
         rings = max_rings + CURVATURE_RINGS
         src = source
@@ -627,6 +621,12 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                 src = Scaled(source, probed["gain"])
                 warnings.append(f"probe gate: gain {probed['gain']:g} (probe ratios "
                                 f"{probed['ratios']})")
+        coarse, vfc = None, None
+        if coarse_density is not None and src is not None:
+            coarse = liepa_fill(Vn, F0, density=coarse_density,
+                                holes=[h["loop_index"] for h in fill.holes], **fkw)
+            vfc = topo.vertex_faces(coarse.F, len(coarse.V))
+            by_loop = {h["loop_index"]: h for h in coarse.holes}
         holes = enumerate(fill.holes)
         if progress:
             from tqdm import tqdm
