@@ -459,6 +459,11 @@ def repair_hole(fine: HoleContext, coarse: HoleContext | None, source, rec: dict
 FALLBACKS = ("identity", "liepa", "probed")
 
 
+def _check_fallback(fallback: str) -> None:
+    if fallback not in FALLBACKS:
+        raise ValueError(f"repair.probe_fallback must be one of {FALLBACKS} (got '{fallback}')")
+
+
 def probe_gain(fill, vf, holes, source, *, count, gains, threshold, distance, max_holes,
                fallback: str = "liepa", **kw) -> dict:
     """The gain the probes give ``source`` on this mesh (``repair_mesh``'s ``probe``): the one
@@ -469,8 +474,7 @@ def probe_gain(fill, vf, holes, source, *, count, gains, threshold, distance, ma
     made. Returns the :func:`~srcurvann.repair.probe.probe_mesh` record with ``gain`` added."""
     from srcurvann.repair.probe import probe_mesh
 
-    if fallback not in FALLBACKS:
-        raise ValueError(f"repair.probe_fallback must be one of {FALLBACKS} (got '{fallback}')")
+    _check_fallback(fallback)
     probed = [float(g) for g in gains]
     if fallback == "probed" and 0.0 not in probed:
         probed.append(0.0)
@@ -575,9 +579,7 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
 
     if probe_pool not in POOLS:
         raise ValueError(f"repair.probe_pool must be one of {POOLS} (got '{probe_pool}')")
-    if probe_fallback not in FALLBACKS:
-        raise ValueError(f"repair.probe_fallback must be one of {FALLBACKS} "
-                         f"(got '{probe_fallback}')")
+    _check_fallback(probe_fallback)
     if probe < 0 or probe_holes < 1:
         raise ValueError(f"repair.probe must be 0 or more and repair.probe_holes 1 or more "
                          f"(got {probe}, {probe_holes})")
