@@ -166,12 +166,13 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   min_new_vertices: 5           # holes with fewer new vertices keep Liepa's fill (too small for an image; chosen on the val split)
   probe: 3                      # self-check probes per probed hole: a same-size hole cut next to it, repaired and measured (0: off)
   probe_gains: [1.0]            # the source's correction scaled by each; the mesh gets the gain its probes liked best
-  probe_threshold: 1.0          # ...or the identity source for the whole mesh, when the best pooled probe ratio to Liepa (probe_pool) is above this
+  probe_threshold: 1.0          # ...or probe_fallback for the whole mesh, when the best pooled probe ratio to Liepa (probe_pool) is above this, less probe_margin
   probe_distance: 2.5           # probe centres at this many hole radii from the hole
   probe_holes: 10               # probe at most this many holes per mesh (spread over the sizes)
   probe_match: 1.0              # probe where the surroundings' curvature is closest to the hole's: this share of the candidates (1: anywhere)
   probe_pool: total             # the probes' total error over Liepa's (total: as the benchmark pools a mesh's holes) or their median ratio (median)
   probe_fallback: liepa         # a mesh the gate fails keeps Liepa's fill (liepa), gets the identity source (identity), or the identity if its own probes pass, else Liepa's (probed)
+  probe_margin: 0.02            # the source's probe error must be below Liepa's by this times R^2 per point (R the hole's radius, bbox diagonal 1): a gain a small curvature bias would give does not count (chosen on the val split)
   time_limit_s: 540             # per mesh and method (the paper allowed 9 minutes)
   completion_budget: 0.8        # point2mesh, sal: stop optimizing at this share of time_limit_s
   sal:                          # implicit MLP on the perforated mesh's points, then marching cubes

@@ -15,6 +15,10 @@ probes choose the gain among those (``repair.probe_gains``). The end-to-end benc
 reproduces these figures (the model
 card: "The gate's pool and fallback").
 
+A policy's ``margin`` (``repair.probe_margin``) lowers its threshold by that many R^2 of error
+per probe point over Liepa's (R the probed hole's radius;
+:func:`srcurvann.repair.probe.gate_threshold`), from the stored probes alone.
+
 Pools: ``total`` and ``median`` (:func:`srcurvann.repair.probe.pool_ratios`, the repair's);
 candidates not in the library: ``holes`` (each probed hole's probes pooled by ``total``, then
 the geometric mean over the holes) and ``robust`` (each hole's median ratio, weighted by its
@@ -30,10 +34,15 @@ from pathlib import Path
 
 import numpy as np
 
-POLICIES = [("total", 1.0, "identity"), ("total", 0.95, "identity"), ("total", 1.0, "probed"),
-            ("total", 1.0, "liepa"), ("total", 0.95, "liepa"),
-            ("median", 1.0, "identity"), ("holes", 1.0, "identity"), ("holes", 1.0, "probed"),
-            ("holes", 0.95, "probed"), ("robust", 1.0, "identity")]
+POLICIES = [("total", 1.0, "identity", 0.0), ("total", 0.95, "identity", 0.0),
+            ("total", 1.0, "probed", 0.0), ("total", 1.0, "liepa", 0.0),
+            ("total", 0.95, "liepa", 0.0), ("total", 0.85, "liepa", 0.0),
+            ("total", 1.0, "liepa", 0.01), ("total", 1.0, "liepa", 0.015),
+            ("total", 1.0, "liepa", 0.02), ("total", 1.0, "liepa", 0.03),
+            ("total", 1.0, "liepa", 0.04), ("total", 1.0, "identity", 0.02),
+            ("median", 1.0, "identity", 0.0), ("holes", 1.0, "identity", 0.0),
+            ("holes", 1.0, "probed", 0.0), ("holes", 0.95, "probed", 0.0),
+            ("robust", 1.0, "identity", 0.0)]
 
 
 def _by_hole(each):
@@ -81,15 +90,21 @@ def first_probes(each, k: int | None):
 
 
 def replay(case: dict, how: str, threshold: float, fallback: str, k=None,
-           gains=("1.0",)) -> float:
+           gains=("1.0",), margin: float = 0.0) -> float:
     """A mesh's ratio to Liepa under one gate policy (module notes): the real ratio of the
-    gain of ``gains`` whose pooled probes are lowest, when at most ``threshold``, else the
-    fallback's (``identity``, ``liepa`` or ``probed``, as ``repair.probe_fallback``)."""
+    gain of ``gains`` whose pooled probes are lowest, when at most the threshold (``threshold``
+    less the ``margin``), else the fallback's (``identity``, ``liepa`` or ``probed``, as
+    ``repair.probe_fallback``)."""
+    from srcurvann.repair.probe import gate_threshold, pooled_scale
+
     each = first_probes(case["each"], k)
     known = [(pooled(each, g, how), float(g), g) for g in gains]
     known = [x for x in known if x[0] is not None]
     if not known:
         return case["real"]["1.0"]
+    if margin > 0:
+        sc = pooled_scale(each)
+        threshold = gate_threshold(threshold, margin, sc["radius2"], sc["liepa"])
     p, _, g = min(known)
     if p <= threshold:
         return case["real"][g]
@@ -132,10 +147,11 @@ def main():
                                      for c in sets.values()) + " |")
     print("| identity | " + " | ".join(summary([v["real"]["0.0"] for v in c.values()])
                                       for c in sets.values()) + " |")
-    for how, tau, fb in POLICIES:
-        print(f"| {how}, {tau:g}, {fb} | " + " | ".join(
-            summary([replay(v, how, tau, fb, args.probes, args.gains) for v in c.values()])
-            for c in sets.values()) + " |")
+    for how, tau, fb, margin in POLICIES:
+        name = f"{how}, {tau:g}, {fb}" + (f", margin {margin:g}" if margin else "")
+        print(f"| {name} | " + " | ".join(
+            summary([replay(v, how, tau, fb, args.probes, args.gains, margin)
+                     for v in c.values()]) for c in sets.values()) + " |")
 
 
 if __name__ == "__main__":

@@ -119,7 +119,8 @@ def test_a_new_vertex_shot_out_of_the_surface_is_the_spike_the_hole_error_misses
 
 def test_learning_curve_judges_checkpoints_by_repair_quality_and_picks_one(tmp_path, capsys):
     """`srcurvann curve`: each checkpoint's median ratio to Liepa on perforated meshes, and the
-    best one copied out; an untrained CurvUNet (zero head) is exactly the identity source."""
+    best one copied out; an untrained CurvUNet (zero head) is exactly the identity source (with
+    the probe gate off: the gate's margin rejects a source no better than the identity)."""
     import json
 
     import torch
@@ -146,7 +147,8 @@ def test_learning_curve_judges_checkpoints_by_repair_quality_and_picks_one(tmp_p
                snaps / "step-000001.pt")
     rc = cli_main(["curve", str(snaps), "--data", str(data), "--workers", "1", "--modes", "fine",
                    "--mode", "fine", "--json", str(tmp_path / "curve.json"),
-                   "--pick", str(tmp_path / "best.pt"), "--set", "patches.image_size=48"])
+                   "--pick", str(tmp_path / "best.pt"), "--set", "patches.image_size=48",
+                   "--set", "repair.probe=0"])
     assert rc == 0, capsys.readouterr().err
     res = json.loads((tmp_path / "curve.json").read_text())
     assert res["names"] == ["m0", "m1"] and len(res["curve"]) == 1

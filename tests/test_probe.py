@@ -8,7 +8,8 @@ from srcurvann.mesh import topology as topo
 from srcurvann.repair.core import (CURVATURE_RINGS, ImageInpainting, Oracle, RoiImage, Scaled,
                                    repair_mesh)
 from srcurvann.repair.fill import liepa_fill
-from srcurvann.repair.probe import make_probe, pool_ratios, probe_error, probe_seeds, spread
+from srcurvann.repair.probe import (gate_threshold, make_probe, pool_ratios, pooled_scale,
+                                    probe_error, probe_seeds, spread)
 from conftest import REPO, load_benchmark
 from test_repair import KW, bumpy_sphere, perforated
 
@@ -126,14 +127,61 @@ def test_the_liepa_fallback_keeps_liepas_fill_of_every_hole_the_gate_fails():
     both = repair_mesh(p.V, p.F, Bumper(), probe=2, probe_holes=3, probe_fallback="probed", **kw)
     r0 = both.probe["ratios"][0.0]
     ident = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")), **kw)
-    assert both.probe["gain"] == (0.0 if r0 <= 1.0 else None)
-    assert np.array_equal(both.V, ident.V if r0 <= 1.0 else liepa.V)
+    tau = both.probe["threshold"]
+    assert both.probe["gain"] == (0.0 if r0 <= tau else None)
+    assert np.array_equal(both.V, ident.V if r0 <= tau else liepa.V)
     # a threshold the source passes: the fallback does not matter
     free = repair_mesh(p.V, p.F, Bumper(), probe=1, probe_holes=2, probe_threshold=99.0,
                        probe_fallback="liepa", **kw)
     assert free.probe["gain"] == 1.0 and any(h["deformed"] for h in free.holes)
     with pytest.raises(ValueError, match="probe_fallback"):
         repair_mesh(p.V, p.F, Bumper(), probe=2, probe_fallback="blend", **kw)
+
+
+def test_the_gate_margin_is_counted_in_squared_hole_radii_of_error_over_liepas():
+    # two probes: 300 points of a hole of radius 0.1, 100 of one of radius 0.2
+    each = [{"points": 300, "liepa": 1e-3, "radius": 0.1}, {"points": 100, "liepa": 3e-3,
+                                                              "radius": 0.2}]
+    sc = pooled_scale(each)
+    assert sc["liepa"] == pytest.approx((300 * 1e-3 + 100 * 3e-3) / 400)
+    assert sc["radius2"] == pytest.approx((300 * 0.01 + 100 * 0.04) / 400)
+    assert pooled_scale([]) == {"liepa": None, "radius2": None}
+    # Liepa's probe error of 0.1 R^2: a margin of 0.02 R^2 asks for a ratio of 0.8
+    assert gate_threshold(1.0, 0.02, 0.01, 1e-3) == pytest.approx(0.8)
+    assert gate_threshold(1.0, 0.02, 0.01, 1e-2) == pytest.approx(0.98)   # 1 R^2: about 1
+    assert gate_threshold(0.95, 0.0, 0.01, 1e-3) == 0.95
+    assert gate_threshold(1.0, 0.02, None, None) == 1.0                   # no probe
+    # in errors: the source's total must be below Liepa's by margin R^2 per truth point
+    tau = gate_threshold(1.0, 0.02, sc["radius2"], sc["liepa"])
+    liepa_total = 300 * 1e-3 + 100 * 3e-3
+    assert tau * liepa_total == pytest.approx(liepa_total - 0.02 * (300 * 0.01 + 100 * 0.04))
+
+
+def test_a_source_whose_probe_gain_is_inside_the_margin_keeps_liepas_fill():
+    V, F = bumpy_sphere(subdiv=5, bumps=6, seed=1)
+    p = perforated(V, F, seed=4, n_holes=3)
+    kw = KW | {"coarse_density": 0.8}
+    liepa = repair_mesh(p.V, p.F, None, **kw)
+    # a threshold of 99 passes the source without a margin ...
+    free = repair_mesh(p.V, p.F, Bumper(), probe=1, probe_holes=2, probe_threshold=99.0,
+                       probe_margin=0.0, **kw)
+    assert free.probe["gain"] == 1.0 and free.probe["threshold"] == 99.0
+    # ... and the threshold it is held to drops by margin * radius2 / liepa
+    rec = free.probe
+    assert {k: rec[k] for k in ("liepa", "radius2")} == pooled_scale(rec["each"])
+    assert 0 < rec["liepa"] < rec["radius2"] < 0.25    # the normalized frame's holes
+    m = 50.0 * rec["liepa"] / rec["radius2"]           # a margin of 50 Liepa errors: threshold 49
+    half = repair_mesh(p.V, p.F, Bumper(), probe=1, probe_holes=2, probe_threshold=99.0,
+                       probe_margin=m, **kw)
+    assert half.probe["threshold"] == pytest.approx(49.0) and half.probe["gain"] == 1.0
+    # a margin beyond what the source's probes show: rejected, and the result is Liepa's exactly
+    big = repair_mesh(p.V, p.F, Bumper(), probe=1, probe_holes=2, probe_threshold=99.0,
+                      probe_margin=1.0e4 * m, **kw)
+    assert big.probe["threshold"] < big.probe["ratios"][1.0] and big.probe["gain"] is None
+    assert np.array_equal(big.V, liepa.V) and np.array_equal(big.F, liepa.F)
+    assert np.array_equal(big.V[: len(p.V)], p.V)
+    with pytest.raises(ValueError, match="probe_margin"):
+        repair_mesh(p.V, p.F, Bumper(), probe=1, probe_margin=-0.1, **kw)
 
 
 def test_sources_that_read_the_truth_are_never_probed():
@@ -235,6 +283,12 @@ def test_the_gate_replay_picks_the_repair_each_policy_would_have_made():
     assert gr.replay(case, "total", 1.0, "identity") == 1.3
     assert gr.replay(case, "holes", 1.0, "identity") == 0.97
     assert len(gr.first_probes(case["each"] + case["each"], 1)) == 3
+    # a margin of 0.02 R^2 over Liepa's probe error of 0.1 R^2 asks for 0.8: 0.85 fails
+    case = {"real": {"0.0": 0.97, "1.0": 0.9},
+            "each": [{**probe(0, 1e-3, 1.0, 0.85), "radius": 0.1}] * 3}
+    assert gr.replay(case, "total", 1.0, "liepa") == 0.9
+    assert gr.replay(case, "total", 1.0, "liepa", margin=0.02) == 1.0
+    assert gr.replay(case, "total", 1.0, "liepa", margin=0.01) == 0.9     # asks for 0.9
 
 
 def test_the_conservative_loss_charges_only_what_leaves_the_input_target_interval():

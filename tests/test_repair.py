@@ -360,6 +360,6 @@ def test_library_fairing_defaults_are_the_shipped_params():
     r = load_params("params.yaml").repair
     d = {k: v.default for k, v in inspect.signature(repair_mesh).parameters.items()}
     for key in ("fair_iters", "coarse_fair_iters", "fair_accept", "probe_pool", "probe_threshold",
-                "probe_fallback",
+                "probe_fallback", "probe_margin",
                 "probe_distance", "probe_holes", "probe_match", "target", "normal_only"):
         assert d[key] == r[key], (key, d[key], r[key])

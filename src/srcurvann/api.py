@@ -46,8 +46,10 @@ class RepairReport:
     see :mod:`srcurvann.repair.holes`), ``status`` (``deformed``: filled and shaped by the
     image source; ``filled``: the coarse fill kept; ``skipped``: left open), ``reason`` and
     ``new_vertices``. ``probe``: the probe gate's record (the probes' pooled ratio to Liepa per
-    gain, how many, each probe's figures, the gain used: 0 is the identity source, None Liepa's
-    fill, ``repair.probe_fallback``), None when it did not run."""
+    gain, how many, each probe's figures, Liepa's pooled probe error ``liepa`` and the probed
+    holes' mean squared radius ``radius2``, the ``threshold`` the probes were held to after
+    ``repair.probe_margin``, the gain used: 0 is the identity source, None Liepa's fill,
+    ``repair.probe_fallback``), None when it did not run."""
 
     holes: list = field(default_factory=list)
     source: str = ""

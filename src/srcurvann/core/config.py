@@ -250,6 +250,7 @@ class RepairConfig:
     probe_match: float = MISSING
     probe_pool: str = MISSING
     probe_fallback: str = MISSING
+    probe_margin: float = MISSING
     time_limit_s: float = MISSING
     completion_budget: float = MISSING
     sal: SALConfig = field(default_factory=SALConfig)

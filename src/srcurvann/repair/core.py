@@ -465,16 +465,21 @@ def _check_fallback(fallback: str) -> None:
 
 
 def probe_gain(fill, vf, holes, source, *, count, gains, threshold, distance, max_holes,
-               fallback: str = "liepa", **kw) -> dict:
+               fallback: str = "liepa", margin: float = 0.0, **kw) -> dict:
     """The gain the probes give ``source`` on this mesh (``repair_mesh``'s ``probe``): the one
-    of ``gains`` whose pooled probe ratio to Liepa is lowest, or, when even that is above
-    ``threshold``, the ``fallback``'s: 0 (the identity source) for ``identity``, None (Liepa's
-    fill, no deformation) for ``liepa``, and for ``probed`` 0 where the identity's own pooled
-    probes are at most ``threshold`` (it is probed too), else None; 1 when no probe could be
-    made. Returns the :func:`~srcurvann.repair.probe.probe_mesh` record with ``gain`` added."""
-    from srcurvann.repair.probe import probe_mesh
+    of ``gains`` whose pooled probe ratio to Liepa is lowest, or, when even that is above the
+    gate's threshold (``threshold`` less the ``margin``,
+    :func:`~srcurvann.repair.probe.gate_threshold`), the ``fallback``'s: 0 (the identity source)
+    for ``identity``, None (Liepa's fill, no deformation) for ``liepa``, and for ``probed`` 0
+    where the identity's own pooled probes pass the same threshold (it is probed too), else
+    None; 1 when no probe could be made. Returns the
+    :func:`~srcurvann.repair.probe.probe_mesh` record with ``gain`` and the ``threshold`` the
+    probes were held to added."""
+    from srcurvann.repair.probe import gate_threshold, probe_mesh
 
     _check_fallback(fallback)
+    if margin < 0:
+        raise ValueError(f"repair.probe_margin must be 0 or more (got {margin})")
     probed = [float(g) for g in gains]
     if fallback == "probed" and 0.0 not in probed:
         probed.append(0.0)
@@ -484,6 +489,8 @@ def probe_gain(fill, vf, holes, source, *, count, gains, threshold, distance, ma
              if r is not None and g in {float(x) for x in gains}}
     if not known:
         return {**res, "gain": 1.0}
+    threshold = gate_threshold(threshold, margin, res["radius2"], res["liepa"])
+    res["threshold"] = threshold
     g, r = min(known.items(), key=lambda kv: (kv[1], kv[0]))
     if r <= threshold:
         return {**res, "gain": g}
@@ -507,7 +514,8 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
                 min_new_vertices: int = 0, probe: int = 0, probe_gains=(1.0,),
                 probe_threshold: float = 1.0, probe_distance: float = 2.5,
                 probe_holes: int = 10, probe_match: float = 1.0, probe_pool: str = "total",
-                probe_fallback: str = "liepa", progress: bool = False) -> RepairResult:
+                probe_fallback: str = "liepa", probe_margin: float = 0.02,
+                progress: bool = False) -> RepairResult:
     """Repair the holes of ``(V, F)`` (see module notes).
 
     Parameters
@@ -548,7 +556,10 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
         ``probe_gains`` (:class:`Scaled`) and measured against what was cut, for up to
         ``probe_holes`` holes spread over the sizes. Every hole is then repaired at the gain
         whose pooled probe ratio to Liepa is lowest, or, when even that is above
-        ``probe_threshold``, by ``probe_fallback``: ``identity`` (the identity source, gain 0),
+        ``probe_threshold`` less ``probe_margin`` R^2 of error per probe point over Liepa's
+        (R the hole's radius; :func:`srcurvann.repair.probe.gate_threshold`: a gain a small
+        curvature bias would give does not count), by ``probe_fallback``: ``identity``
+        (the identity source, gain 0),
         ``liepa`` (every hole keeps Liepa's fill) or ``probed`` (the identity where its own
         probes pass the threshold, else Liepa's fill): a safety gate that needs no ground
         truth (:func:`probe_gain`). The decision is the mesh's, not each hole's: one hole's
@@ -612,7 +623,8 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
             probed = probe_gain(fill, vf, eligible, source, count=probe, gains=probe_gains,
                                 threshold=probe_threshold, distance=probe_distance,
                                 max_holes=probe_holes, match=probe_match, pool=probe_pool,
-                                fallback=probe_fallback, coarse_density=coarse_density,
+                                fallback=probe_fallback, margin=probe_margin,
+                                coarse_density=coarse_density,
                                 rings=rings, fill_kw={"time_limit_s": fill_time_limit_s},
                                 repair_kw=dkw)
             if probed["gain"] is None:

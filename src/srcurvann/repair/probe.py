@@ -268,7 +268,8 @@ def probe_mesh(fill, vf, holes: list, sources: dict, *, max_holes: int, pool: st
     dict with ``ratios`` (name -> the pooled ratio over every probe, or None when there was none),
     ``probes`` (how many), ``holes`` (the probed holes' indices into ``holes``), ``each``
     (per probe: the probed hole, Liepa's error, truth points, hole radius and every source's
-    ratio).
+    ratio), and ``liepa`` and ``radius2`` (:func:`pooled_scale`: what the gate's margin is
+    measured against).
     """
     order = np.argsort([-len(h["vertices"]) for h in holes], kind="stable")
     picked = [int(order[i]) for i in spread(len(order), max_holes)]
@@ -280,4 +281,39 @@ def probe_mesh(fill, vf, holes: list, sources: dict, *, max_holes: int, pool: st
     liepa, points = [e["liepa"] for e in each], [e["points"] for e in each]
     return {"ratios": {k: pool_ratios([e["ratios"][k] for e in each], liepa, points, pool)
                        for k in sources},
-            "probes": len(each), "holes": picked, "each": each}
+            "probes": len(each), "holes": picked, "each": each, **pooled_scale(each)}
+
+
+def pooled_scale(each) -> dict:
+    """Liepa's mean error over the probes' truth points, ``liepa``, and the points-weighted mean
+    squared radius of the probed holes, ``radius2`` (both None for no probe): what the gate's
+    margin is measured against (:func:`gate_threshold`)."""
+    if not each:
+        return {"liepa": None, "radius2": None}
+    w = np.asarray([e["points"] for e in each], np.float64)
+    return {"liepa": float(np.dot(w, [e["liepa"] for e in each]) / w.sum()),
+            "radius2": float(np.dot(w, [e["radius"] ** 2 for e in each]) / w.sum())}
+
+
+def gate_threshold(threshold: float, margin: float, radius2: float | None,
+                   liepa: float | None) -> float:
+    """The pooled probe ratio a source must reach to pass the gate: ``threshold`` less the
+    ``margin`` in curvature units, ``threshold - margin * radius2 / liepa`` (``liepa`` and
+    ``radius2`` from :func:`pooled_scale`). In errors: the source's total probe error must be
+    below ``threshold`` times Liepa's by ``margin`` R^2 per truth point, R the probed hole's
+    radius in the repair's frame (bounding-box diagonal 1).
+
+    Why: a bias dH of the target mean curvature over a hole of radius R moves its fill by about
+    dH R^2 / 2 (a spherical cap's rise), so a probe gain below ``margin`` R^2 per point is what
+    a curvature bias of about ``2 margin`` would give: no evidence that the source knows the
+    surface better than Liepa. The four train-real val cases above 1.02 that the plain gate
+    passed (a dimpled golf ball twice, a plum, a low-poly bottle: smooth scans Liepa already
+    fills well) had probes 4 to 11 % better than Liepa and Liepa probe errors of 0.10 to 0.26
+    R^2; the margin of 0.02 asks them for 0.80 to 0.92. Where the prior helps a lot at the same
+    scale (a cup, 0.10 to 0.24 R^2, probes 0.35 to 0.70) it passes, and a detailed scan at 1 R^2
+    is asked for 0.98 (model card, "This release's gate margin"). Counted in R^2 the margin
+    shrinks with the hole, so many small holes keep their gains; counted in edge lengths it
+    asked them for ratios of 0.4 to 0.7 and gave those gains up."""
+    if margin <= 0 or liepa is None or radius2 is None or not liepa > 0:
+        return float(threshold)
+    return float(threshold) - float(margin) * float(radius2) / float(liepa)

@@ -30,7 +30,8 @@ def repair_kwargs(cfg) -> dict:
                 probe=r.probe, probe_gains=[float(g) for g in r.probe_gains],
                 probe_threshold=float(r.probe_threshold), probe_distance=float(r.probe_distance),
                 probe_holes=r.probe_holes, probe_match=float(r.probe_match),
-                probe_pool=str(r.probe_pool), probe_fallback=str(r.probe_fallback))
+                probe_pool=str(r.probe_pool), probe_fallback=str(r.probe_fallback),
+                probe_margin=float(r.probe_margin))
 
 
 def make_source(name: str, cfg, *, gt=None, checkpoint=None, models="models"):
