@@ -180,8 +180,10 @@ def test_a_source_whose_probe_gain_is_inside_the_margin_keeps_liepas_fill():
     assert big.probe["threshold"] < big.probe["ratios"][1.0] and big.probe["gain"] is None
     assert np.array_equal(big.V, liepa.V) and np.array_equal(big.F, liepa.F)
     assert np.array_equal(big.V[: len(p.V)], p.V)
-    with pytest.raises(ValueError, match="probe_margin"):
-        repair_mesh(p.V, p.F, Bumper(), probe=1, probe_margin=-0.1, **kw)
+    # a bad margin is an error up front, with the gate on or off (a NaN too)
+    for probe, margin in ((1, -0.1), (0, -0.1), (0, float("nan"))):
+        with pytest.raises(ValueError, match="probe_margin"):
+            repair_mesh(p.V, p.F, Bumper(), probe=probe, probe_margin=margin, **kw)
 
 
 def test_sources_that_read_the_truth_are_never_probed():

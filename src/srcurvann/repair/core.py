@@ -459,9 +459,13 @@ def repair_hole(fine: HoleContext, coarse: HoleContext | None, source, rec: dict
 FALLBACKS = ("identity", "liepa", "probed")
 
 
-def _check_fallback(fallback: str) -> None:
+def _check_gate(fallback: str, margin: float) -> None:
+    """The probe gate's own keys, checked up front (also where the gate is off, so a bad
+    value in ``params.yaml`` is an error the first time, not when ``repair.probe`` is turned on)."""
     if fallback not in FALLBACKS:
         raise ValueError(f"repair.probe_fallback must be one of {FALLBACKS} (got '{fallback}')")
+    if not margin >= 0:                                   # NaN fails too
+        raise ValueError(f"repair.probe_margin must be 0 or more (got {margin})")
 
 
 def probe_gain(fill, vf, holes, source, *, count, gains, threshold, distance, max_holes,
@@ -477,9 +481,7 @@ def probe_gain(fill, vf, holes, source, *, count, gains, threshold, distance, ma
     probes were held to added."""
     from srcurvann.repair.probe import gate_threshold, probe_mesh
 
-    _check_fallback(fallback)
-    if margin < 0:
-        raise ValueError(f"repair.probe_margin must be 0 or more (got {margin})")
+    _check_gate(fallback, margin)
     probed = [float(g) for g in gains]
     if fallback == "probed" and 0.0 not in probed:
         probed.append(0.0)
@@ -590,7 +592,7 @@ def repair_mesh(V, F, source=None, *, deform: str = "fairing", image_size: int =
 
     if probe_pool not in POOLS:
         raise ValueError(f"repair.probe_pool must be one of {POOLS} (got '{probe_pool}')")
-    _check_fallback(probe_fallback)
+    _check_gate(probe_fallback, probe_margin)
     if probe < 0 or probe_holes < 1:
         raise ValueError(f"repair.probe must be 0 or more and repair.probe_holes 1 or more "
                          f"(got {probe}, {probe_holes})")
