@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from srcurvann.cli import main as cli_main
+from srcurvann.dataset.perforate import case_names
 from srcurvann.mesh.io import load_mesh
 
 
@@ -28,12 +29,11 @@ def main():
     ap.add_argument("--inpainter", default=None)
     ap.add_argument("--set", nargs="*", default=[])
     args = ap.parse_args()
-    names = sorted((args.data / "perforated" / "meshes").glob("*.ply"))
+    names = [args.data / "perforated" / "meshes" / f"{n}.ply" for n in case_names(args.data)]
     secs = {}
     with tempfile.TemporaryDirectory() as tmp:
         for i, path in enumerate(names):
-            argv = ["repair", str(path), "-o", str(Path(tmp) / f"{path.stem}.ply"),
-                    "--models", str(Path(tmp) / "no-models")]
+            argv = ["repair", str(path), "-o", str(Path(tmp) / f"{path.stem}.ply")]
             argv += ["--inpainter", args.inpainter] if args.inpainter else []
             for s in args.set:
                 argv += ["--set", s]

@@ -61,7 +61,8 @@ def _texture_colors(m, path):
 def main():
     import trimesh
 
-    from srcurvann.api import clean, load_config
+    from srcurvann.api import load_config, settings_for
+    from srcurvann.repair.run import clean_input
     from srcurvann.core.seeding import rng_for
     from srcurvann.dataset.perforate import perforate
     from srcurvann.mesh import topology as topo
@@ -79,18 +80,17 @@ def main():
     if painted:
         P0 = np.asarray(m.vertices, np.float64)
         color = paint(P0, P0.min(0), P0.max(0))
-    V, F, attrs, notes = clean(np.asarray(m.vertices), np.asarray(m.faces), load_config(),
-                               {"color": color}, name=str(args.model))
-    color = attrs["color"]
+    c = clean_input(np.asarray(m.vertices), np.asarray(m.faces), settings_for(load_config()),
+                    name=str(args.model))
+    V, F, notes, color = c.V, c.F, c.notes, np.asarray(color)[c.source]
     lo, hi = np.asarray(m.vertices).min(0), np.asarray(m.vertices).max(0)
     print(f"{args.model.name}: {len(V)} vertices, {len(F)} faces after cleaning ({'; '.join(notes)})")
     p = perforate(V, F, rng=rng_for(0, "colored"), n_holes=5, min_fraction=0.02,
                   max_fraction=0.1, max_retries=20)
     src, dst = args.out / "perforated.ply", args.out / "repaired.ply"
     save_mesh(src, p.V, p.F, {"color": color[p.kept]})
-    r = subprocess.run([sys.executable, "-m", "srcurvann.cli", "repair", str(src), "-o", str(dst),
-                        "--models", str(args.out / "no-models")], capture_output=True, text=True,
-                       cwd=HERE)
+    r = subprocess.run([sys.executable, "-m", "srcurvann.cli", "repair", str(src), "-o", str(dst)],
+                       capture_output=True, text=True, cwd=HERE)
     print(r.stderr.strip())
     if r.returncode:
         raise SystemExit(f"repair failed: {r.returncode}")

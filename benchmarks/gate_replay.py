@@ -91,28 +91,21 @@ def first_probes(each, k: int | None):
 
 def replay(case: dict, how: str, threshold: float, fallback: str, k=None,
            gains=("1.0",), margin: float = 0.0) -> float:
-    """A mesh's ratio to Liepa under one gate policy (module notes): the real ratio of the
-    gain of ``gains`` whose pooled probes are lowest, when at most the threshold (``threshold``
-    less the ``margin``), else the fallback's (``identity``, ``liepa`` or ``probed``, as
-    ``repair.probe_fallback``)."""
-    from srcurvann.repair.probe import gate_threshold, pooled_scale
+    """A mesh's ratio to Liepa under one gate policy: the real ratio at the gain
+    :func:`srcurvann.repair.gate.decide` picks from the pooled probes (``threshold`` less the
+    ``margin``, :func:`srcurvann.repair.gate.gate_threshold`), Liepa's 1.0 for none."""
+    from srcurvann.repair.gate import decide, gate_threshold
+    from srcurvann.repair.probe import pooled_scale
 
     each = first_probes(case["each"], k)
-    known = [(pooled(each, g, how), float(g), g) for g in gains]
-    known = [x for x in known if x[0] is not None]
-    if not known:
-        return case["real"]["1.0"]
+    ratios = {float(g): pooled(each, g, how) for g in gains}
+    if fallback == "probed" and 0.0 not in ratios:
+        ratios[0.0] = pooled(each, "0.0", how)
     if margin > 0:
         sc = pooled_scale(each)
         threshold = gate_threshold(threshold, margin, sc["radius2"], sc["liepa"])
-    p, _, g = min(known)
-    if p <= threshold:
-        return case["real"][g]
-    if fallback == "identity":
-        return case["real"]["0.0"]
-    if fallback == "liepa":
-        return 1.0
-    return case["real"]["0.0"] if pooled(each, "0.0", how) <= threshold else 1.0
+    g = decide(ratios, threshold, fallback, [float(x) for x in gains])
+    return 1.0 if g is None else case["real"][next(x for x in [*gains, "0.0"] if float(x) == g)]
 
 
 def summary(v) -> str:

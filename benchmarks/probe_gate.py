@@ -23,29 +23,31 @@ import numpy as np
 
 def mesh_study(name, *, data, checkpoint, gains, params, check):
     """Real mesh ratios (gain 0 and each gain) and pooled probe ratios (each gain) of one mesh."""
-    from srcurvann.core.config import load_params
-    from srcurvann.evaluate.metrics import hole_distance
-    from srcurvann.mesh.io import load_mesh
-    from srcurvann.repair.core import Scaled, repair_mesh
-    from srcurvann.repair.run import make_source, repair_kwargs
+    import dataclasses
 
-    data = Path(data)
-    cfg = load_params(params, [])
-    src = make_source("curvunet", cfg, checkpoint=checkpoint)
-    kw = repair_kwargs(cfg)
-    probes = kw["probe"] or 3
-    Vp, Fp = load_mesh(data / "perforated" / "meshes" / f"{name}.ply")
-    Vg, Fg = load_mesh(data / "selected" / "meshes" / f"{name}.ply")
-    rec = json.loads((data / "perforated" / "holes" / f"{name}.json").read_text())
-    base = kw | {"probe": 0}
+    from srcurvann.core.config import load_params
+    from srcurvann.dataset.perforate import load_case
+    from srcurvann.evaluate.metrics import hole_distance
+    from srcurvann.repair.core import repair_mesh
+    from srcurvann.repair.run import make_source
+    from srcurvann.repair.settings import RepairSettings
+    from srcurvann.roi.source import Scaled
+
+    kw = RepairSettings.from_config(load_params(params, []))
+    src = make_source("curvunet", kw.render, checkpoint=checkpoint)
+    probes = kw.probe or 3
+    c = load_case(data, name)
+    Vp, Fp, Vg, Fg, rec = c.V, c.F, c.Vg, c.Fg, c.record
+    base = dataclasses.replace(kw, probe=0)
 
     def err(r):
         return hole_distance(Vg, Fg, rec["removed_faces"], r.V, r.F)["mean"]
 
-    el = err(repair_mesh(Vp, Fp, None, **base))
-    real = {g: err(repair_mesh(Vp, Fp, Scaled(src, g), **base)) / el for g in [0.0, *gains]}
-    rp = repair_mesh(Vp, Fp, src, **(kw | dict(probe=probes, probe_gains=list(gains),
-                                               probe_threshold=float("inf"))))
+    el = err(repair_mesh(Vp, Fp, None, base))
+    real = {g: err(repair_mesh(Vp, Fp, Scaled(src, g), base)) / el for g in [0.0, *gains]}
+    rp = repair_mesh(Vp, Fp, src, dataclasses.replace(kw, probe=probes,
+                                                      probe_gains=tuple(gains),
+                                                      probe_threshold=float("inf")))
     out = {"real": real, "probe": rp.probe["ratios"], "probes": rp.probe["probes"],
            "each": rp.probe["each"]}
     if check:
@@ -60,29 +62,30 @@ def at_holes(Vp, Fp, Vg, Fg, rec, src, kw):
     from srcurvann.mesh import topology as topo
     from srcurvann.mesh.grow import grow_holes
     from srcurvann.mesh.normalize import normalize
-    from srcurvann.repair.core import CURVATURE_RINGS, hole_kwargs, repair_hole, repair_mesh
-    from srcurvann.repair.fill import Fill
+    import dataclasses
+
+    from srcurvann.repair.core import repair_mesh
+    from srcurvann.repair.hole import repair_hole
     from srcurvann.repair.probe import make_probe, probe_error
+    from srcurvann.roi.fill import Fill
 
     _, c, s = normalize(Vp)
     fill = Fill((Vg - c) * s, Fg, len(Vg), len(Fg))
     vf = topo.vertex_faces(Fg, len(Vg))
     seeds = np.asarray(rec["seeds"], np.int64)
     label = grow_holes(Vg, topo.vertex_adjacency(Fg, len(Vg)), seeds, rec["target_vertices"])
-    base = kw | {"probe": 0}
-    rl, rs = repair_mesh(Vp, Fp, None, **base), repair_mesh(Vp, Fp, src, **base)
-    dkw = hole_kwargs(kw)
+    base = dataclasses.replace(kw, probe=0)
+    rl, rs = repair_mesh(Vp, Fp, None, base), repair_mesh(Vp, Fp, src, base)
     out = []
     for k, seed in enumerate(seeds):
         size = int((label == k).sum())
         p, _ = make_probe(fill, vf, {"vertices": -np.ones(size, np.int64), "loops": []},
-                          int(seed), coarse_density=kw["coarse_density"],
-                          rings=kw["max_rings"] + CURVATURE_RINGS,
-                          fill_kw={"time_limit_s": kw["fill_time_limit_s"]})
+                          int(seed), coarse_density=kw.coarse_density, rings=kw.rings,
+                          fill_kw={"time_limit_s": kw.fill_time_limit_s})
         hf = [h["faces"] for h in rec["holes"] if np.isin(Fg[h["faces"]], [seed]).any()]
         if p is None or not hf:
             continue
-        pos = repair_hole(p.fine, p.coarse, src, {"deformed": False}, **dkw)
+        pos = repair_hole(p.fine, p.coarse, src, {"deformed": False}, kw)
         e = p.liepa_error if pos is None else probe_error(p.fine, pos, p.truth)
         real = (hole_distance(Vg, Fg, hf[0], rs.V, rs.F)["mean"]
                 / hole_distance(Vg, Fg, hf[0], rl.V, rl.F)["mean"])
@@ -108,7 +111,9 @@ def main():
     args = ap.parse_args()
     from srcurvann.core.executor import map_items
 
-    names = sorted(p.stem for p in (args.data / "perforated" / "meshes").glob("*.ply"))
+    from srcurvann.dataset.perforate import case_names
+
+    names = case_names(args.data)
     res = map_items(mesh_study, names, workers=args.workers, desc="probe gate", data=str(args.data),
                     checkpoint=args.checkpoint, gains=args.gains, params=str(args.params),
                     check=args.check)

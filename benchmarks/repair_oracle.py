@@ -5,7 +5,7 @@
 
 ``--data`` holds ``selected/`` and ``perforated/`` (the outputs of those stages, e.g. of
 ``../shared/meshes/dev`` with ``split.test_fraction=1``). A method is ``liepa`` or
-``SOURCE[@CHECKPOINT[+CHECKPOINT...]][:DEFORM]`` (see :mod:`srcurvann.evaluate.ratios`: several
+``SOURCE[@CHECKPOINT[+CHECKPOINT...]][:DEFORM]`` (see :mod:`srcurvann.repair.ratios`: several
 snapshots of one training run give its learning curve in one call; ``a.pt+b.pt`` is their
 ensemble). Per row: the median over meshes of the per-mesh ratio to ``liepa``, how many meshes
 are better than Liepa, the worst ratio, and seconds per mesh (whole repair). The identity rows
@@ -17,7 +17,7 @@ import argparse
 import json
 from pathlib import Path
 
-from srcurvann.evaluate.ratios import format_table, ratio_table
+from srcurvann.repair.ratios import format_table, ratio_table
 
 
 def main():

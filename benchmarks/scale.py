@@ -11,7 +11,7 @@ in all: 8 to 30 boundary edges each).
 Per case and per source tree (``--tree NAME=PATH``: a checkout whose ``src/`` is put first on
 ``PYTHONPATH``; ``after`` is this checkout and always runs), two child processes:
 
-- ``liepa``: :func:`srcurvann.repair.fill.liepa_fill` alone on the loaded, normalized mesh
+- ``liepa``: :func:`srcurvann.roi.fill.liepa_fill` alone on the loaded, normalized mesh
   (the seconds of the call, measured inside the child);
 - ``repair``: the whole ``srcurvann repair IN -o OUT`` command as a user runs it (load, clean,
   fill, render, inpaint, deform, write), with the default image source of that tree.
@@ -46,8 +46,8 @@ FRACTIONS = {5: (0.02, 0.1), 100: (0.01, 0.02)}
 LIEPA = """
 import json, sys, time
 from srcurvann.mesh.io import load_mesh
-from srcurvann.repair.core import normalize
-from srcurvann.repair.fill import liepa_fill
+from srcurvann.mesh.normalize import normalize
+from srcurvann.roi.fill import liepa_fill
 V, F = load_mesh(sys.argv[1])
 Vn = normalize(V)[0]
 t0 = time.perf_counter()
@@ -60,7 +60,7 @@ print(json.dumps({"seconds": time.perf_counter() - t0, "new_vertices": int(len(f
 def make_inputs(mesh: Path, out: Path, cases, seed: int = 0) -> dict:
     """``{case: path}`` of the perforated inputs, written once (atomically) into ``out``; beside
     them, ``out/ratio/{selected,perforated}`` holds each case's ground truth and hole record in
-    the layout of :mod:`srcurvann.evaluate.ratios`, so that ``benchmarks/repair_oracle.py
+    the layout of :mod:`srcurvann.repair.ratios`, so that ``benchmarks/repair_oracle.py
     --data out/ratio`` measures the repair's quality against Liepa on these holes too."""
     from srcurvann.core.atomic import write_json
     import trimesh
@@ -124,8 +124,7 @@ def measure(tree: Path, path: Path, workdir: Path) -> dict:
         raise SystemExit(f"liepa_fill failed on {path} with {tree}: {err[-2000:]}")
     fill = json.loads(out.strip().splitlines()[-1])
     dst = workdir / f"{path.stem}-repaired.ply"
-    cmd = [sys.executable, "-m", "srcurvann.cli", "repair", str(path), "-o", str(dst),
-           "--models", str(workdir / "no-models")]
+    cmd = [sys.executable, "-m", "srcurvann.cli", "repair", str(path), "-o", str(dst)]
     wall, peak, _, err, rc = _run(cmd, env, tree)       # the tree's own params.yaml
     last = [ln for ln in err.splitlines() if " -> " in ln]
     return {"liepa_s": fill["seconds"], "repair_s": wall, "peak_mb": peak, "rc": rc,
@@ -176,8 +175,7 @@ def main():
         path = giant_hole(args.out)
         with tempfile.TemporaryDirectory() as tmp:
             wall, peak, _, err, rc = _run([sys.executable, "-m", "srcurvann.cli", "repair",
-                                           str(path), "-o", str(Path(tmp) / "out.ply"),
-                                           "--models", str(Path(tmp) / "none")],
+                                           str(path), "-o", str(Path(tmp) / "out.ply")],
                                           dict(os.environ, PYTHONPATH=str(HERE / "src")), HERE)
         said = [ln for ln in err.splitlines() if " -> " in ln or "hole 0" in ln]
         print(f"3,000-edge hole: {wall:.1f} s, rc {rc}, peak {peak:.0f} MB: {' | '.join(said)}")

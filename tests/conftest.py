@@ -14,14 +14,41 @@ REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared" / "meshes"
 
 
-def load_benchmark(name: str):
-    """The module ``benchmarks/NAME.py`` (benchmarks are scripts, not a package)."""
-    import importlib.util
+# The settings tests start from: the package's params with the probe gate off, fine only, the
+# old library damping and no minimum fill size (each test turns on what it exercises).
+TEST_REPAIR = dict(damping=0.1, probe=0, min_new_vertices=0, coarse_density=None)
+RENDER_KEYS = ("image_size", "margin", "param", "transform", "scale")
 
-    spec = importlib.util.spec_from_file_location(name, REPO / "benchmarks" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+
+class FnSource:
+    """An image source from a function of the :class:`~srcurvann.roi.image.RoiImage`."""
+
+    probe_ok, last = True, None
+
+    def __init__(self, fn, name="fn"):
+        self.fn, self.name = fn, name
+
+    def set_frame(self, center, s):
+        pass
+
+    def __call__(self, img):
+        return self.fn(img)
+
+
+def settings(**changes):
+    """A :class:`~srcurvann.repair.settings.RepairSettings` for tests: :data:`TEST_REPAIR` over
+    the package's defaults, then ``changes`` (render keys such as ``image_size`` go to
+    ``render``)."""
+    import dataclasses
+
+    from srcurvann.repair.settings import RepairSettings
+
+    base = RepairSettings.defaults()
+    kw = {**TEST_REPAIR, **changes}
+    render = {k: kw.pop(k) for k in RENDER_KEYS if k in kw}
+    if "probe_gains" in kw:
+        kw["probe_gains"] = tuple(kw["probe_gains"])
+    return dataclasses.replace(base, render=dataclasses.replace(base.render, **render), **kw)
 
 TINY = {
     "data.synthetic.n": 3,

@@ -49,10 +49,10 @@ def test_repair_arrays_with_options_and_a_report_per_hole():
     assert [len(lp) for lp in topo.boundary_loops(F2)] == big
     with pytest.raises(TypeError, match="unknown option"):
         srcurvann.repair((p.V, p.F), max_edges=3)
-    # the probe gate runs by default with the shipped prior and reports; probes=0 turns it off
+    # the probe gate runs by default with the shipped prior and reports; probe=0 turns it off
     assert report.probe is not None and report.probe["probes"] > 0
     assert report.probe["gain"] in (None, 0.0, 1.0)
-    (V3, _), off = srcurvann.repair((p.V, p.F), max_hole_edges=limit, probes=0)
+    (V3, _), off = srcurvann.repair((p.V, p.F), max_hole_edges=limit, probe=0)
     assert off.probe is None and np.array_equal(V3[: len(p.V)], p.V)
 
 
@@ -151,5 +151,5 @@ def test_the_readme_python_example_runs(tmp_path, monkeypatch, capsys):
     exec(compile(block.replace("/tmp/repaired.ply", str(tmp_path / "repaired.ply")), "README",
                  "exec"), {})
     out = capsys.readouterr().out
-    assert "1 holes filled; 0 left open; watertight: True" in out
+    assert "1 holes filled, 0 left open, watertight: True" in out
     assert (tmp_path / "repaired.ply").is_file()

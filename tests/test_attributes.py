@@ -8,7 +8,7 @@ from srcurvann.cli import main as cli_main
 from srcurvann.mesh import topology as topo
 from srcurvann.mesh.io import load_mesh_data, save_mesh
 from srcurvann.repair.attributes import extend_attributes
-from srcurvann.repair.fill import liepa_fill
+from srcurvann.roi.fill import liepa_fill
 from test_repair import bumpy_sphere, perforated
 
 

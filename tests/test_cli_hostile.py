@@ -187,7 +187,7 @@ def test_truncated_binary_off_is_a_plain_error(capsys, tmp_path, cut):
 def test_a_negative_probe_count_is_a_usage_error(capsys, mesh, tmp_path):
     out = tmp_path / "o.ply"
     with pytest.raises(SystemExit) as e:
-        cli_main(["repair", str(mesh), "-o", str(out), "--probes", "-1"])
+        cli_main(["repair", str(mesh), "-o", str(out), "--probe", "-1"])
     assert e.value.code == 2 and "expected 0 or more, got -1" in capsys.readouterr().err
     assert not out.exists()
     rc, err = run(capsys, "repair", mesh, "-o", out, "--probes", "0")

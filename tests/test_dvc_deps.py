@@ -88,6 +88,103 @@ def test_stage_deps_cover_every_library_module_it_imports(name, entry, deps):
 def test_the_walk_finds_what_a_stage_imports():
     """The check has teeth: the repair stage reaches the fill, the inpainters and the nets."""
     need = closure(stage_entry_imports("repair"))
-    assert {"srcurvann.repair.fill", "srcurvann.inpaint.learned", "srcurvann.inpaint.nets.lama",
+    assert {"srcurvann.roi.fill", "srcurvann.inpaint.learned", "srcurvann.inpaint.nets.lama",
             "srcurvann.mesh.io"} <= need
     assert uncovered("repair", ["src/srcurvann/repair"])           # a short list is caught
+
+
+# The library's layers, bottom to top (declared here once; srcurvann/__init__.py describes them).
+# A module may import its own layer and the layers below, never one above.
+LAYERS = (
+    ("core",),
+    ("mesh", "viz"),
+    ("images",),
+    ("data",),
+    ("inpaint",),
+    ("roi",),
+    ("dataset",),
+    ("evaluate",),
+    ("repair",),
+    ("prior",),
+    ("api",),
+    ("pipeline",),
+    ("cli",),
+)
+
+
+def layer_of(module: str) -> int:
+    part = module.split(".")[1] if "." in module else ""
+    for i, names in enumerate(LAYERS):
+        if part in names:
+            return i
+    return -1                       # the package's __init__: it imports nothing of its own
+
+
+def import_graph() -> dict:
+    """module -> the srcurvann modules it imports (function bodies too), parents excluded."""
+    mods = {}
+    for f in sorted((SRC / PKG).rglob("*.py")):
+        parts = list(f.relative_to(SRC).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        mods[".".join(parts)] = f
+    graph = {}
+    for m, f in mods.items():
+        graph[m] = {n for n in imports_of(ast.parse(f.read_text()), m)
+                    if n != m and not m.startswith(n + ".") and n != PKG}
+    return graph
+
+
+def cycles(graph: dict) -> list:
+    """Strongly connected components of more than one module (Tarjan)."""
+    index, low, stack, on, out, counter = {}, {}, [], set(), [], [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_every_module_has_a_layer():
+    missing = sorted(m for m in import_graph() if m != PKG and layer_of(m) < 0)
+    assert not missing, f"add these to LAYERS: {missing}"
+
+
+def test_no_import_circle():
+    found = cycles(import_graph())
+    assert not found, f"import circles: {found}"
+
+
+def test_no_import_up_the_layers():
+    up = [f"{m} -> {n}" for m, deps in import_graph().items() for n in sorted(deps)
+          if layer_of(n) > layer_of(m)]
+    assert not up, f"imports up the layers: {up}"
+
+
+def test_the_layer_checks_have_teeth():
+    """A circle and an upward import made up here are caught."""
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert layer_of("srcurvann.roi.fill") < layer_of("srcurvann.repair.core")
+    assert layer_of("srcurvann.mesh.io") < layer_of("srcurvann.dataset.roi_pairs")

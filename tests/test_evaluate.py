@@ -12,7 +12,7 @@ from srcurvann.evaluate.stage import evaluate_dataset
 from srcurvann.mesh import topology as topo
 from srcurvann.mesh.io import save_ply
 from srcurvann.repair.core import repair_mesh
-from conftest import icosphere
+from conftest import icosphere, settings
 
 EV = dict(samples=4000, hole_samples=2000)
 
@@ -47,12 +47,12 @@ def test_distance_to_itself_is_zero_and_to_a_translated_copy_is_the_translation(
 def test_coarse_fill_hole_error_is_positive_on_a_sphere_and_zero_on_a_plane():
     V, F = icosphere(4)
     Vp, Fp, removed = punch(V, F, np.array([0, 0, 1.0]), 0.35)
-    r = repair_mesh(Vp, Fp, None)
+    r = repair_mesh(Vp, Fp, None, settings())
     m = evaluate_repair(V, F, removed, Vp, r.V, r.F, **EV)
     assert m["hole_gt_mean"] > 1e-5 and m["hole_new_mean"] > 1e-5       # fairing is not a sphere
     V, F = box()
     Vp, Fp, removed = punch(V, F, np.array([0, 0, 0.5]), 0.3)
-    r = repair_mesh(Vp, Fp, None)
+    r = repair_mesh(Vp, Fp, None, settings())
     m = evaluate_repair(V, F, removed, Vp, r.V, r.F, **EV)
     assert m["hole_gt_mean"] < 1e-6 and m["hole_new_mean"] < 1e-6
     assert m["hole_normal_deg"] < 1e-3
@@ -68,7 +68,7 @@ def test_every_method_appears_in_the_tables_and_failures_are_counted(tmp_path):
         write_json(tmp_path / "perf" / "holes" / f"{name}.json",
                    {"removed_faces": removed.tolist(),
                     "removed_vertices": np.setdiff1d(np.arange(len(V)), kept).tolist()})
-    r = repair_mesh(Vp, Fp, None)
+    r = repair_mesh(Vp, Fp, None, settings())
     rows = []
     for m in ("liepa", "broken"):
         for name in ("a", "b"):
@@ -100,7 +100,7 @@ def test_a_new_vertex_shot_out_of_the_surface_is_the_spike_the_hole_error_misses
 
     V, F = icosphere(3)
     Vp, Fp, removed = punch(V, F, np.array([0, 0, 1.0]), 0.5)
-    r = repair_mesh(Vp, Fp, None)
+    r = repair_mesh(Vp, Fp, None, settings())
     n = r.n_original
     assert len(r.V) > n + 3
     diag = float(np.linalg.norm(V.max(0) - V.min(0)))

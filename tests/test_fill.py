@@ -5,7 +5,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from srcurvann.mesh import topology as topo
-from srcurvann.repair.fill import liepa_fill
+from srcurvann.roi.fill import liepa_fill
 from conftest import icosphere
 from test_repair import bumpy_sphere, perforated
 

@@ -5,7 +5,7 @@ import numpy as np
 from srcurvann.cli import main as cli_main
 from srcurvann.mesh import topology as topo
 from srcurvann.mesh.io import load_mesh, save_mesh
-from srcurvann.repair.holes import hole_table, select_holes
+from srcurvann.roi.holes import hole_table, select_holes
 from conftest import grid_mesh
 
 

@@ -18,7 +18,8 @@ from srcurvann.inpaint.nets import ARCHS, build, split_output
 from srcurvann.inpaint.nets.common import net_input
 from conftest import REPO
 from srcurvann.inpaint.nets.crfill import contextual_reconstruction
-from srcurvann.inpaint.train import CheckpointError, _d_in, train
+from srcurvann.inpaint.modelfile import CheckpointError
+from srcurvann.inpaint.train import _d_in, train
 
 TINY_SIZES = {"lama": {"generator": {"ngf": 8, "n_down": 2, "n_blocks": 1},
                        "discriminator": {"ndf": 8, "n_layers": 2}},
@@ -449,8 +450,8 @@ def test_shipped_weights_load_fit_params_and_beat_their_untrained_init(arch):
     weights fill holes with a nearly uniform color (see crfill.md), which on this smooth
     synthetic image loses to an untrained net's gray."""
     from srcurvann.core.config import load_params
-    from srcurvann.inpaint.learned import LearnedInpainter
-    from srcurvann.inpaint.train import load_state
+    from srcurvann.inpaint.factory import load_model
+    from srcurvann.inpaint.modelfile import load_state
 
     cfg = load_params(REPO / "params.yaml", [])
     path = REPO / getattr(cfg.train, arch).init_from
@@ -472,7 +473,7 @@ def test_shipped_weights_load_fit_params_and_beat_their_untrained_init(arch):
         outs = G(torch.cat([xs * (1 - ms), ms], 1))
     assert torch.isfinite(outs).all() and outs.min() >= 0 and outs.max() <= 1
     assert float(outs.std(0).mean()) > 1e-3              # the training loop's collapse threshold
-    assert LearnedInpainter.load(path, expect_arch=arch).name == arch   # the inference loader too
+    assert load_model(path, expect_arch=arch).name == arch   # the inference loader too
     if arch == "crfill":
         return
     errs = []
@@ -518,8 +519,9 @@ def test_ema_weights_are_shipped_snapshots_written_and_resume_is_exact(shard_dir
 
 
 def test_ensemble_means_its_members_and_its_gate_falls_back_to_the_identity(tmp_path):
-    from srcurvann.inpaint.ensemble import Ensemble, pack
-    from srcurvann.inpaint.learned import LearnedInpainter
+    from srcurvann.inpaint.ensemble import Ensemble
+    from srcurvann.inpaint.factory import load_ensemble, load_model
+    from srcurvann.inpaint.modelfile import pack
 
     torch.manual_seed(0)
     paths = []
@@ -535,13 +537,13 @@ def test_ensemble_means_its_members_and_its_gate_falls_back_to_the_identity(tmp_
     hole = np.zeros((2, 32, 32), bool)
     hole[:, 8:20, 8:20] = True
     valid = np.ones_like(hole)
-    a, b = (LearnedInpainter.load(p).complete_t(t, hole, valid) for p in paths)
-    same = Ensemble([LearnedInpainter.load(paths[0])] * 2, gate=(0.5, 1.0))
+    a, b = (load_model(p).complete_t(t, hole, valid) for p in paths)
+    same = Ensemble([load_model(paths[0])] * 2, gate=(0.5, 1.0))
     assert np.allclose(same.complete_t(t, hole, valid), a)               # agreement: kept
     assert all(x["weight"] == 1.0 and x["agreement"] == 0.0 for x in same.last)
-    mean = Ensemble.load(paths).complete_t(t, hole, valid)
+    mean = load_ensemble(paths).complete_t(t, hole, valid)
     assert np.allclose(mean, (a + b) / 2)
-    strict = Ensemble.load(paths, gate=(1e-6, 2e-6))                   # any spread: identity
+    strict = load_ensemble(paths, gate=(1e-6, 2e-6))                   # any spread: identity
     assert np.allclose(strict.complete_t(t, hole, valid), t)
     assert all(x["weight"] == 0.0 and x["agreement"] > 0 for x in strict.last)
     pack(paths, tmp_path / "ens.pt", gate=(1e-6, 2e-6))
@@ -556,7 +558,7 @@ def test_ensemble_means_its_members_and_its_gate_falls_back_to_the_identity(tmp_
     assert np.allclose(got[hole], (t + 2.0 * ((a + b) / 2 - t))[hole])
     assert np.array_equal(got[~hole], t[~hole])
     with pytest.raises(ValueError, match="gain"):
-        Ensemble.load(paths, gain=0.0)
+        load_ensemble(paths, gain=0.0)
 
 
 def test_self_check_gate_keeps_a_correction_above_the_nets_noise_on_the_known_ring():
@@ -590,14 +592,10 @@ def test_self_check_gate_keeps_a_correction_above_the_nets_noise_on_the_known_ri
 
 
 def test_unpack_inverts_pack_so_a_member_can_be_swapped(tmp_path):
-    """``benchmarks/swap_member.py``: ``unpack`` writes every member as its own model file;
-    packing them again with the file's routing gives the same members, each loads as a plain
-    model, and ``swap_large`` replaces the large-hole member only."""
-    from conftest import load_benchmark
-    from srcurvann.inpaint.ensemble import pack
-
-    sm = load_benchmark("swap_member")
-    unpack = sm.unpack
+    """``unpack`` writes every member as its own model file; packing them again with the file's
+    routing gives the same members, each loads as a plain model, and ``replace_members``
+    replaces the large-hole member only."""
+    from srcurvann.inpaint.modelfile import pack, replace_members, unpack
 
     paths = []
     for seed in (0, 1, 2):
@@ -621,7 +619,7 @@ def test_unpack_inverts_pack_so_a_member_can_be_swapped(tmp_path):
                for i in range(2) for k in a["small"]["members"][i])
     with pytest.raises(ValueError, match="not an ensemble file"):
         unpack(paths[0], tmp_path / "x")
-    sm.swap_large(tmp_path / "r.pt", [paths[2]], tmp_path / "r3.pt")
+    replace_members(tmp_path / "r.pt", [paths[2]], tmp_path / "r3.pt")
     c = torch.load(tmp_path / "r3.pt", weights_only=True)
     new = torch.load(paths[2], weights_only=True)["state_dict"]
     assert all(torch.equal(c["state_dict"][k], new[k]) for k in new)
@@ -632,9 +630,10 @@ def test_unpack_inverts_pack_so_a_member_can_be_swapped(tmp_path):
 def test_an_ensemble_file_routes_small_holes_to_its_small_members(tmp_path):
     from types import SimpleNamespace
 
-    from srcurvann.inpaint.ensemble import Ensemble, pack
-    from srcurvann.inpaint.learned import LearnedInpainter
-    from srcurvann.repair.core import ImageInpainting
+    from srcurvann.inpaint.ensemble import Ensemble
+    from srcurvann.inpaint.factory import load_model
+    from srcurvann.inpaint.modelfile import pack
+    from srcurvann.roi.source import ImageInpainting
 
     paths = []
     for seed in (0, 1):
@@ -656,7 +655,7 @@ def test_an_ensemble_file_routes_small_holes_to_its_small_members(tmp_path):
     hole = np.zeros((32, 32), bool)
     hole[8:20, 8:20] = True
     valid = np.ones_like(hole)
-    big, small = (LearnedInpainter.load(p).complete_t(t, hole, valid) for p in paths)
+    big, small = (load_model(p).complete_t(t, hole, valid) for p in paths)
     src = ImageInpainting(r)
     for edges, diameter, want in ((30, 0.5, t + 1.5 * (small - t)), (200, 0.5, big),
                                   (200, 0.08, t + 1.5 * (small - t))):

@@ -5,12 +5,16 @@ import trimesh
 
 from srcurvann.inpaint import get_inpainter
 from srcurvann.mesh import topology as topo
-from srcurvann.repair.core import (CURVATURE_RINGS, ImageInpainting, Oracle, RoiImage, Scaled,
-                                   repair_mesh)
-from srcurvann.repair.fill import liepa_fill
-from srcurvann.repair.probe import (gate_threshold, make_probe, pool_ratios, pooled_scale,
-                                    probe_error, probe_seeds, spread)
-from conftest import REPO, load_benchmark
+from srcurvann.prior import fairing as fl
+from srcurvann.repair.core import repair_mesh
+from srcurvann.repair.gate import decide, gate_threshold
+from srcurvann.repair.probe import (make_probe, pool_ratios, pooled_scale, probe_error,
+                                    probe_seeds, spread)
+from srcurvann.roi.context import CURVATURE_RINGS
+from srcurvann.roi.fill import liepa_fill
+from srcurvann.roi.image import RoiImage
+from srcurvann.roi.source import ImageInpainting, ImageSource, Oracle, Scaled
+from conftest import REPO, settings
 from test_repair import KW, bumpy_sphere, perforated
 
 
@@ -18,9 +22,13 @@ class Bumper:
     """A harmful scalar source: it raises the curvature image by 0.3 over every hole."""
     scalar = True
     name = "bumper"
+    probe_ok, last = True, None
 
     def __init__(self):
         self.calls = 0
+
+    def set_frame(self, center, s):
+        pass
 
     def __call__(self, img):
         self.calls += 1
@@ -96,16 +104,14 @@ def test_probe_gate_gives_a_harmful_source_the_identity_and_never_moves_original
     V, F = bumpy_sphere(subdiv=5, bumps=6, seed=1)
     p = perforated(V, F, seed=4, n_holes=3)
     kw = KW | {"coarse_density": 0.8}
-    gated = repair_mesh(p.V, p.F, Bumper(), probe=2, probe_holes=3, probe_fallback="identity",
-                        **kw)
+    gated = repair_mesh(p.V, p.F, Bumper(), settings(probe=2, probe_holes=3, probe_fallback="identity", **kw))
     assert gated.probe["gain"] == 0.0 and gated.probe["probes"] >= 2
     assert gated.probe["ratios"][1.0] > 1.0
     assert np.array_equal(gated.V[: len(p.V)], p.V)
-    ident = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")), **kw)
+    ident = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")), settings(**kw))
     assert np.array_equal(gated.V, ident.V) and np.array_equal(gated.F, ident.F)
     # with no threshold the gain is the probes' choice, and the record holds every gain's ratio
-    free = repair_mesh(p.V, p.F, Bumper(), probe=1, probe_holes=2,
-                       probe_gains=[0.5, 1.0], probe_threshold=99.0, **kw)
+    free = repair_mesh(p.V, p.F, Bumper(), settings(probe=1, probe_holes=2, probe_gains=[0.5, 1.0], probe_threshold=99.0, **kw))
     r = free.probe["ratios"]
     assert set(r) == {0.5, 1.0} and free.probe["gain"] == min(r, key=r.get)
 
@@ -114,9 +120,9 @@ def test_the_liepa_fallback_keeps_liepas_fill_of_every_hole_the_gate_fails():
     V, F = bumpy_sphere(subdiv=5, bumps=6, seed=1)
     p = perforated(V, F, seed=4, n_holes=3)
     kw = KW | {"coarse_density": 0.8}
-    liepa = repair_mesh(p.V, p.F, None, **kw)
+    liepa = repair_mesh(p.V, p.F, None, settings(**kw))
     src = Bumper()
-    gated = repair_mesh(p.V, p.F, src, probe=2, probe_holes=3, **kw)     # the default: liepa
+    gated = repair_mesh(p.V, p.F, src, settings(probe=2, probe_holes=3, **kw))     # the default: liepa
     calls = src.calls                                # the probes' only: no real hole is shown
     assert gated.probe["gain"] is None and gated.probe["ratios"][1.0] > 1.0
     assert np.array_equal(gated.V, liepa.V) and np.array_equal(gated.F, liepa.F)
@@ -124,18 +130,17 @@ def test_the_liepa_fallback_keeps_liepas_fill_of_every_hole_the_gate_fails():
     assert all("probe gate" in h["reason"] for h in gated.holes if h["new_vertices"] >= 5)
     assert calls == gated.probe["probes"] * 2        # one coarse, one fine image per probe
     # probed: the identity is probed too; it keeps the identity where those probes pass
-    both = repair_mesh(p.V, p.F, Bumper(), probe=2, probe_holes=3, probe_fallback="probed", **kw)
+    both = repair_mesh(p.V, p.F, Bumper(), settings(probe=2, probe_holes=3, probe_fallback="probed", **kw))
     r0 = both.probe["ratios"][0.0]
-    ident = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")), **kw)
+    ident = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")), settings(**kw))
     tau = both.probe["threshold"]
     assert both.probe["gain"] == (0.0 if r0 <= tau else None)
     assert np.array_equal(both.V, ident.V if r0 <= tau else liepa.V)
     # a threshold the source passes: the fallback does not matter
-    free = repair_mesh(p.V, p.F, Bumper(), probe=1, probe_holes=2, probe_threshold=99.0,
-                       probe_fallback="liepa", **kw)
+    free = repair_mesh(p.V, p.F, Bumper(), settings(probe=1, probe_holes=2, probe_threshold=99.0, probe_fallback="liepa", **kw))
     assert free.probe["gain"] == 1.0 and any(h["deformed"] for h in free.holes)
     with pytest.raises(ValueError, match="probe_fallback"):
-        repair_mesh(p.V, p.F, Bumper(), probe=2, probe_fallback="blend", **kw)
+        repair_mesh(p.V, p.F, Bumper(), settings(probe=2, probe_fallback="blend", **kw))
 
 
 def test_the_gate_margin_is_counted_in_squared_hole_radii_of_error_over_liepas():
@@ -161,37 +166,33 @@ def test_a_source_whose_probe_gain_is_inside_the_margin_keeps_liepas_fill():
     V, F = bumpy_sphere(subdiv=5, bumps=6, seed=1)
     p = perforated(V, F, seed=4, n_holes=3)
     kw = KW | {"coarse_density": 0.8}
-    liepa = repair_mesh(p.V, p.F, None, **kw)
+    liepa = repair_mesh(p.V, p.F, None, settings(**kw))
     # a threshold of 99 passes the source without a margin ...
-    free = repair_mesh(p.V, p.F, Bumper(), probe=1, probe_holes=2, probe_threshold=99.0,
-                       probe_margin=0.0, **kw)
+    free = repair_mesh(p.V, p.F, Bumper(), settings(probe=1, probe_holes=2, probe_threshold=99.0, probe_margin=0.0, **kw))
     assert free.probe["gain"] == 1.0 and free.probe["threshold"] == 99.0
     # ... and the threshold it is held to drops by margin * radius2 / liepa
     rec = free.probe
     assert {k: rec[k] for k in ("liepa", "radius2")} == pooled_scale(rec["each"])
     assert 0 < rec["liepa"] < rec["radius2"] < 0.25    # the normalized frame's holes
     m = 50.0 * rec["liepa"] / rec["radius2"]           # a margin of 50 Liepa errors: threshold 49
-    half = repair_mesh(p.V, p.F, Bumper(), probe=1, probe_holes=2, probe_threshold=99.0,
-                       probe_margin=m, **kw)
+    half = repair_mesh(p.V, p.F, Bumper(), settings(probe=1, probe_holes=2, probe_threshold=99.0, probe_margin=m, **kw))
     assert half.probe["threshold"] == pytest.approx(49.0) and half.probe["gain"] == 1.0
     # a margin beyond what the source's probes show: rejected, and the result is Liepa's exactly
-    big = repair_mesh(p.V, p.F, Bumper(), probe=1, probe_holes=2, probe_threshold=99.0,
-                      probe_margin=1.0e4 * m, **kw)
+    big = repair_mesh(p.V, p.F, Bumper(), settings(probe=1, probe_holes=2, probe_threshold=99.0, probe_margin=1.0e4 * m, **kw))
     assert big.probe["threshold"] < big.probe["ratios"][1.0] and big.probe["gain"] is None
     assert np.array_equal(big.V, liepa.V) and np.array_equal(big.F, liepa.F)
     assert np.array_equal(big.V[: len(p.V)], p.V)
     # a bad margin is an error up front, with the gate on or off (a NaN too)
     for probe, margin in ((1, -0.1), (0, -0.1), (0, float("nan"))):
         with pytest.raises(ValueError, match="probe_margin"):
-            repair_mesh(p.V, p.F, Bumper(), probe=probe, probe_margin=margin, **kw)
+            repair_mesh(p.V, p.F, Bumper(), settings(probe=probe, probe_margin=margin, **kw))
 
 
 def test_sources_that_read_the_truth_are_never_probed():
     V, F = bumpy_sphere(subdiv=4, bumps=4, seed=3)
     p = perforated(V, F, seed=2, n_holes=2)
-    oracle = Oracle(V, F, p.kept, p.removed_faces, image_size=64, margin=3, param="harmonic",
-                    transform="arctan", scale=8.0)
-    assert repair_mesh(p.V, p.F, oracle, probe=2, **KW).probe is None
+    oracle = Oracle(V, F, p.kept, p.removed_faces, settings(image_size=64, margin=3).render)
+    assert repair_mesh(p.V, p.F, oracle, settings(probe=2, **KW)).probe is None
 
 
 def test_matched_probe_seeds_sit_on_surface_curved_like_the_holes_surroundings():
@@ -233,7 +234,7 @@ def test_the_probe_record_pools_every_probe_it_lists():
     p = perforated(V, F, seed=4, n_holes=3)
     kw = KW | {"coarse_density": 0.8}
     for pool in ("total", "median"):
-        res = repair_mesh(p.V, p.F, Bumper(), probe=2, probe_holes=3, probe_pool=pool, **kw)
+        res = repair_mesh(p.V, p.F, Bumper(), settings(probe=2, probe_holes=3, probe_pool=pool, **kw))
         each = res.probe["each"]
         assert len(each) == res.probe["probes"] >= 2
         assert {e["hole"] for e in each} <= set(res.probe["holes"])
@@ -243,74 +244,35 @@ def test_the_probe_record_pools_every_probe_it_lists():
             r, [e["liepa"] for e in each], [e["points"] for e in each], pool)
         assert res.probe["gain"] is None                # harmful by either pool: Liepa's fill
     with pytest.raises(ValueError, match="probe_pool"):
-        repair_mesh(p.V, p.F, Bumper(), probe=2, probe_pool="mean", **kw)
+        repair_mesh(p.V, p.F, Bumper(), settings(probe=2, probe_pool="mean", **kw))
 
 
-def test_the_perturbed_oracle_interpolates_to_the_oracle_and_its_noise_has_the_asked_size():
-    tn = load_benchmark("target_noise")
-    assert tn.parse_spec("oracle") == (1.0, 0.0, 0.0)
-    assert tn.parse_spec("share:0.5+noise:4:0.02") == (0.5, 4.0, 0.02)
-    with pytest.raises(ValueError, match="bad spec"):
-        tn.parse_spec("noise:4")
-    img = _img()
-    truth = np.where(img.mask, 0.9, img.t)
-    oracle = lambda im: truth                                        # noqa: E731
-    assert np.array_equal(tn.PerturbedOracle(oracle, 1.0, 0, 0, seed=1)(img), truth)
-    assert np.array_equal(tn.PerturbedOracle(oracle, 0.0, 0, 0, seed=1)(img), img.t)
-    half = tn.PerturbedOracle(oracle, 0.5, 0, 0, seed=1)(img)
-    assert np.allclose(half, (img.t + truth) / 2)
-    big = RoiImage(rgb=None, mask=np.pad(img.mask, 14), valid=np.ones((32, 32), bool), uv=None,
-                   roi=None, t=np.full((32, 32), 0.5))
-    noisy = tn.PerturbedOracle(lambda im: big.t, 1.0, 2.0, 0.02, seed=3)
-    a, b = noisy(big), tn.PerturbedOracle(lambda im: big.t, 1.0, 2.0, 0.02, seed=3)(big)
-    assert np.array_equal(a, b)                                      # seeded
-    assert np.abs(a - big.t)[big.mask].mean() == pytest.approx(0.02)
-    assert np.array_equal(a[~big.mask], big.t[~big.mask])           # the hole only
+def test_the_gate_decides_from_the_pooled_ratios_alone():
+    """:func:`decide`, the policy the repair and the replay tools share."""
+    assert decide({1.0: 0.8}, 1.0, "liepa", [1.0]) == 1.0                 # passes
+    assert decide({0.5: 0.7, 1.0: 0.7}, 1.0, "liepa", [0.5, 1.0]) == 0.5  # ties: the lower gain
+    assert decide({1.0: 1.2}, 1.0, "identity", [1.0]) == 0.0
+    assert decide({1.0: 1.2}, 1.0, "liepa", [1.0]) is None
+    assert decide({1.0: 1.2, 0.0: 0.95}, 1.0, "probed", [1.0]) == 0.0     # the identity passes
+    assert decide({1.0: 1.2, 0.0: 1.05}, 1.0, "probed", [1.0]) is None
+    assert decide({1.0: None}, 1.0, "liepa", [1.0]) == 1.0                # no probe: the source
+    assert decide({1.0: 1.2}, 1.3, "liepa", [1.0]) == 1.0                 # a looser threshold
 
 
-def test_the_gate_replay_picks_the_repair_each_policy_would_have_made():
-    gr = load_benchmark("gate_replay")
-    probe = lambda h, li, r0, r1: {"hole": h, "liepa": li, "points": 100,   # noqa: E731
-                                   "ratios": {"0.0": r0, "1.0": r1}}
-    # the source's probes lose (1.2) and so do the identity's (1.05): fall back accordingly
-    case = {"real": {"0.0": 0.97, "1.0": 1.3}, "each": [probe(0, 1e-3, 1.05, 1.2)] * 3}
-    assert gr.replay(case, "total", 1.0, "identity") == 0.97
-    assert gr.replay(case, "total", 1.0, "probed") == 1.0                  # Liepa's fill
-    assert gr.replay(case, "total", 1.3, "identity") == 1.3                # passes at 1.3
-    # one hole's large-error probe carries the total, not the per-hole geometric mean
-    case = {"real": {"0.0": 0.97, "1.0": 1.3},
-            "each": [probe(0, 1e-2, 1.0, 0.5), probe(1, 1e-3, 1.0, 1.5), probe(2, 1e-3, 1.0, 1.5)]}
-    assert gr.pooled(case["each"], "1.0", "total") < 0.7
-    assert gr.pooled(case["each"], "1.0", "holes") == pytest.approx(1.125 ** (1 / 3))
-    assert gr.replay(case, "total", 1.0, "identity") == 1.3
-    assert gr.replay(case, "holes", 1.0, "identity") == 0.97
-    assert len(gr.first_probes(case["each"] + case["each"], 1)) == 3
-    # a margin of 0.02 R^2 over Liepa's probe error of 0.1 R^2 asks for 0.8: 0.85 fails
-    case = {"real": {"0.0": 0.97, "1.0": 0.9},
-            "each": [{**probe(0, 1e-3, 1.0, 0.85), "radius": 0.1}] * 3}
-    assert gr.replay(case, "total", 1.0, "liepa") == 0.9
-    assert gr.replay(case, "total", 1.0, "liepa", margin=0.02) == 1.0
-    assert gr.replay(case, "total", 1.0, "liepa", margin=0.01) == 0.9     # asks for 0.9
-
-
-def test_the_conservative_loss_charges_only_what_leaves_the_input_target_interval():
-    import torch
-
-    cl = load_benchmark("conservative_loss")
-    inp, target = torch.tensor([0.2, 0.2, 0.2, 0.6]), torch.tensor([0.6, 0.6, 0.6, 0.2])
-    pred = torch.tensor([0.4, 0.7, 0.1, 0.3])       # short of it, beyond it, the wrong way, short
-    assert torch.allclose(cl.outside(pred, inp, target), torch.tensor([0.0, 0.1, 0.1, 0.0]))
+def test_the_sources_satisfy_the_image_source_protocol():
+    img_src = ImageInpainting(get_inpainter("identity"))
+    for src in (img_src, Scaled(img_src, 0.5), Bumper(), fl.Recorder(img_src)):
+        assert isinstance(src, ImageSource), type(src).__name__
+    assert not img_src.probe_ok and Bumper().probe_ok
 
 
 def _recorded_rois(fair_iters=0):
-    """The ROI records of a perforated bumpy sphere (benchmarks/fairing_loss.py ``collect``)."""
-    fl = load_benchmark("fairing_loss")
+    """The ROI records of a perforated bumpy sphere (:func:`srcurvann.prior.fairing.collect_mesh`)."""
     V, F = bumpy_sphere(subdiv=4, bumps=5, seed=5)
     p = perforated(V, F, seed=3, n_holes=2)
-    oracle = Oracle(V, F, p.kept, p.removed_faces, image_size=64, margin=3, param="harmonic",
-                    transform="arctan", scale=8.0)
+    oracle = Oracle(V, F, p.kept, p.removed_faces, settings(image_size=64, margin=3).render)
     rec = fl.Recorder(oracle)
-    repair_mesh(p.V, p.F, rec, **{**KW, "fair_iters": fair_iters})
+    repair_mesh(p.V, p.F, rec, settings(**{**KW, "fair_iters": fair_iters}))
     gt = trimesh.Trimesh(oracle.Vg, oracle.Fg, process=False)
     return fl, [fl.roi_record(img, ot, gt, damping=KW["damping"]) for img, ot in rec.images]
 
@@ -318,7 +280,7 @@ def _recorded_rois(fair_iters=0):
 def test_the_linear_fairing_step_is_the_repairs_first_step_and_the_decoding_its_sampling():
     import torch
 
-    from srcurvann.repair.core import sample_curvature
+    from srcurvann.roi.image import sample_curvature
     from srcurvann.repair.deform import _operators, fair_to_curvature
 
     fl, recs = _recorded_rois()
@@ -328,7 +290,7 @@ def test_the_linear_fairing_step_is_the_repairs_first_step_and_the_decoding_its_
         free, ring = r["free"].numpy(), r["ring"].numpy()
         rows = np.concatenate([free, ring])
         t = np.where(r["hole"].numpy(), r["oracle"].numpy(), r["t"].numpy()).astype(np.float64)
-        H = sample_curvature(t, r["uv"].numpy().astype(np.float64), transform="arctan", scale=8.0)
+        H = sample_curvature(t, r["uv"].numpy().astype(np.float64), settings().render)
         Ht = fl.decode_rows(torch.from_numpy(t).float(), r["uv"], scale=8.0).double().numpy()
         assert np.allclose(Ht, H, rtol=1e-3, atol=1e-3 * np.abs(H).max())
         # a target near the current curvature keeps the step inside the trust region
@@ -379,33 +341,31 @@ def test_the_fitted_loss_is_the_fairings_error_and_its_gradient_lowers_it():
 def test_on_policy_collect_shows_the_coarse_pass_to_the_model_and_records_the_fine_pass():
     """``collect --coarse-model``: each hole's coarse ROI goes to the model, its fine ROI (one
     per hole, at the fine density, starting where the carried coarse pass left it) to the
-    recorder. The patched functions pass any other source through (the fine-only run beside it)."""
-    import srcurvann.repair.core as core
-
-    fl = load_benchmark("fairing_loss")
+    recorder, told apart by the pass each image says it comes from (``RoiImage.stage``)."""
     V, F = bumpy_sphere(subdiv=4, bumps=5, seed=5)
     p = perforated(V, F, seed=3, n_holes=2)
-    oracle = Oracle(V, F, p.kept, p.removed_faces, image_size=64, margin=3, param="harmonic",
-                    transform="arctan", scale=8.0)
+    oracle = Oracle(V, F, p.kept, p.removed_faces, settings(image_size=64, margin=3).render)
 
     class Counting:
+        name, probe_ok, last = "counting", False, None
+
         def __init__(self):
             self.images = []
+
+        def set_frame(self, center, s):
+            oracle.set_frame(center, s)
 
         def __call__(self, img):
             self.images.append(img)
             return oracle(img)                           # a coarse pass that moves the fill
 
-    saved = core.repair_hole, core.deform_hole
-    try:
-        fl._patch_on_policy(core)
-        coarse, rec = Counting(), fl.Recorder(oracle)
-        repair_mesh(p.V, p.F, fl.ByPass(coarse, rec), **{**KW, "coarse_density": 0.8,
-                                                          "fair_iters": 0})
-        liepa = fl.Recorder(oracle)
-        repair_mesh(p.V, p.F, liepa, **{**KW, "fair_iters": 0})   # fine only, from Liepa
-    finally:
-        core.repair_hole, core.deform_hole = saved
+    coarse, rec = Counting(), fl.Recorder(oracle)
+    repair_mesh(p.V, p.F, fl.ByPass(coarse, rec), settings(**{**KW, "coarse_density": 0.8,
+                                                              "fair_iters": 0}))
+    liepa = fl.Recorder(oracle)
+    repair_mesh(p.V, p.F, liepa, settings(**{**KW, "fair_iters": 0}))   # fine only, from Liepa
+    assert all(c.stage == "coarse" for c in coarse.images)
+    assert all(f.stage == "fine" for f, _ in rec.images)
     assert len(coarse.images) == len(rec.images) == len(liepa.images) == 2
     for c, (f, _), (l, _) in zip(coarse.images, rec.images, liepa.images):
         assert len(c.roi.free) < len(f.roi.free) == len(l.roi.free)      # coarse, then fine

@@ -10,10 +10,11 @@ from srcurvann.inpaint import get_inpainter
 from srcurvann.mesh import topology as topo
 from srcurvann.mesh.io import load_mesh, save_mesh
 from srcurvann.mesh.normalize import normalize
-from srcurvann.repair.core import ImageInpainting, Oracle, repair_mesh
-from srcurvann.repair.fill import liepa_fill
+from srcurvann.repair.core import repair_mesh
 from srcurvann.repair.run import BASELINES, run_baseline
-from conftest import SHARED, icosphere
+from srcurvann.roi.fill import liepa_fill
+from srcurvann.roi.source import ImageInpainting, Oracle
+from conftest import SHARED, FnSource, icosphere, settings
 
 KW = dict(image_size=64, margin=3, param="harmonic", transform="arctan", scale=8.0, context=1.0,
           max_rings=6, fair_iters=4, damping=0.01, normal_only=True, band_smooth_iters=0)
@@ -52,8 +53,7 @@ def test_liepa_fill_keeps_every_original_vertex_and_closes_the_mesh():
 def test_repair_never_moves_an_original_vertex_and_is_watertight(deform):
     V, F = bumpy_sphere()
     p = perforated(V, F)
-    r = repair_mesh(p.V * 3.0 + 1.0, p.F, ImageInpainting(get_inpainter("biharmonic")),
-                    deform=deform, **KW)
+    r = repair_mesh(p.V * 3.0 + 1.0, p.F, ImageInpainting(get_inpainter("biharmonic")), settings(deform=deform, **KW))
     assert np.array_equal(r.V[: len(p.V)], p.V * 3.0 + 1.0)        # exactly, in the input frame
     rep = topo.topology_report(r.F, len(r.V))
     assert rep.boundary_edges == 0 and rep.nonmanifold_edges == 0 and rep.components == 1
@@ -64,28 +64,26 @@ def test_repair_never_moves_an_original_vertex_and_is_watertight(deform):
 def test_oracle_fairing_moves_the_fill_toward_the_truth_over_a_bump():
     V, F = bumpy_sphere(subdiv=5, bumps=4, seed=3)
     p = perforated(V, F, seed=2, n_holes=3)
-    liepa = repair_mesh(p.V, p.F, None)
-    oracle = Oracle(V, F, p.kept, p.removed_faces, image_size=96, margin=3, param="harmonic",
-                    transform="arctan", scale=8.0)
-    r = repair_mesh(p.V, p.F, oracle, deform="fairing", **(KW | {"image_size": 96}))
+    liepa = repair_mesh(p.V, p.F, None, settings())
+    oracle = Oracle(V, F, p.kept, p.removed_faces, settings(image_size=96, margin=3).render)
+    r = repair_mesh(p.V, p.F, oracle, settings(deform="fairing", **KW | {"image_size": 96}))
     e0 = hole_distance(V, F, p.removed_faces, liepa.V, liepa.F)["mean"]
     e1 = hole_distance(V, F, p.removed_faces, r.V, r.F)["mean"]
     assert e1 < 0.8 * e0, (e0, e1)
     # coarse to fine: deform a coarser fill first, carry it to the fine fill, deform again
-    c2f = repair_mesh(p.V, p.F, oracle, deform="fairing",
-                      **(KW | {"image_size": 96, "coarse_density": 0.8}))
+    c2f = repair_mesh(p.V, p.F, oracle, settings(deform="fairing", **KW | {"image_size": 96, "coarse_density": 0.8}))
     assert np.array_equal(c2f.V[: len(p.V)], p.V) and np.array_equal(c2f.F, r.F)
     assert hole_distance(V, F, p.removed_faces, c2f.V, c2f.F)["mean"] < 0.8 * e0
     # a zero-curvature target is plain fairing: it cannot recover the bump
-    flat = repair_mesh(p.V, p.F, lambda img: np.full_like(img.rgb, (0, 255, 0)), **KW)
+    flat = repair_mesh(p.V, p.F, FnSource(lambda img: np.full_like(img.rgb, (0, 255, 0))),
+                       settings(**KW))
     assert hole_distance(V, F, p.removed_faces, flat.V, flat.F)["mean"] > e1
 
 
 def test_hole_too_large_or_without_interior_keeps_the_coarse_fill_with_a_warning():
     V, F = bumpy_sphere(subdiv=3)
     p = perforated(V, F)
-    r = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("biharmonic")),
-                    **(KW | {"max_hole_fraction": 0.001}))
+    r = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("biharmonic")), settings(**KW | {"max_hole_fraction": 0.001}))
     assert r.warnings and all("coarse fill only" in w for w in r.warnings)
     assert not any(h["deformed"] for h in r.holes)
     assert topo.topology_report(r.F, len(r.V)).boundary_edges == 0
@@ -98,8 +96,8 @@ def test_holes_with_few_new_vertices_keep_liepas_fill_exactly():
     fill = liepa_fill(*normalize(p.V)[:1], p.F)           # the repair's own fill (its frame)
     sizes = sorted(len(h["vertices"]) for h in fill.holes)
     cut = sizes[len(sizes) // 2]                          # the smaller holes fall under it
-    liepa = repair_mesh(p.V, p.F, None)
-    r = repair_mesh(p.V, p.F, src, **(KW | {"min_new_vertices": cut}))
+    liepa = repair_mesh(p.V, p.F, None, settings())
+    r = repair_mesh(p.V, p.F, src, settings(**KW | {"min_new_vertices": cut}))
     assert np.array_equal(r.F, liepa.F)
     for h, rec in zip(fill.holes, r.holes):
         idx = np.asarray(h["vertices"])
@@ -112,7 +110,7 @@ def test_holes_with_few_new_vertices_keep_liepas_fill_exactly():
 
 def test_closed_mesh_passes_through_unchanged():
     V, F = icosphere(2)
-    r = repair_mesh(V, F, ImageInpainting(get_inpainter("biharmonic")), **KW)
+    r = repair_mesh(V, F, ImageInpainting(get_inpainter("biharmonic")), settings(**KW))
     assert np.array_equal(r.V, V) and np.array_equal(r.F, F) and not r.holes
 
 
@@ -120,18 +118,18 @@ def test_closed_mesh_passes_through_unchanged():
 def test_baselines_close_the_holes(name):
     V, F = bumpy_sphere(subdiv=3)
     p = perforated(V, F)
-    V2, F2, _ = run_baseline(name, p.V, p.F)
+    V2, F2, _ = run_baseline(name, p.V, p.F, settings())
     assert len(topo.boundary_halfedges(F2)) == 0, name
 
 
-def _cli_round_trip(tmp_path, inpainter, src, out):
-    """A perforated bumpy sphere saved as ``src``, repaired by the CLI with ``inpainter`` and no
-    trained models into ``out``: ``(rc, perforated mesh, repaired V, F)``."""
+def _cli_round_trip(tmp_path, inpainter, src, out, *extra):
+    """A perforated bumpy sphere saved as ``src``, repaired by the CLI with ``inpainter`` into
+    ``out``: ``(rc, perforated mesh, repaired V, F)``."""
     V, F = bumpy_sphere(subdiv=3)
     p = perforated(V, F)
     save_mesh(tmp_path / src, p.V, p.F)
     rc = cli_main(["repair", str(tmp_path / src), "-o", str(tmp_path / out),
-                   "--inpainter", inpainter, "--models", str(tmp_path / "none")])
+                   "--inpainter", inpainter, *extra])
     V2, F2 = load_mesh(tmp_path / out) if rc == 0 else (None, None)
     return rc, p, V2, F2
 
@@ -147,12 +145,20 @@ def test_cli_repair_round_trip_and_clear_errors(tmp_path, capsys):
     assert not (tmp_path / "x.ply").exists()
 
 
-def test_cli_repair_with_a_named_network_falls_back_to_its_shipped_weights(tmp_path, capsys):
+def test_cli_repair_with_a_named_network_uses_its_shipped_weights(tmp_path, capsys, monkeypatch):
+    """The shipped weights, whatever the working directory holds (a ``models/aot`` there is not
+    read); a ``--models`` folder without the network is an error naming the file."""
+    (tmp_path / "models" / "aot").mkdir(parents=True)
+    (tmp_path / "models" / "aot" / "model.pt").write_bytes(b"not a model")
+    monkeypatch.chdir(tmp_path)
     rc, p, V2, F2 = _cli_round_trip(tmp_path, "aot", "in.ply", "out.ply")
     assert rc == 0
     assert "shipped weights" in capsys.readouterr().err
     assert topo.topology_report(F2, len(V2)).boundary_edges == 0
     assert np.array_equal(V2[: len(p.V)], p.V)
+    rc, *_ = _cli_round_trip(tmp_path, "aot", "in.ply", "out2.ply", "--models", "none")
+    err = capsys.readouterr().err
+    assert rc == 2 and "none/aot/model.pt" in err and not (tmp_path / "out2.ply").exists()
 
 
 @pytest.mark.shared
@@ -163,8 +169,7 @@ def test_every_bad_shared_mesh_gets_a_clear_error_or_a_valid_repair(tmp_path, ca
         pytest.skip("../shared/meshes/bad is absent")
     for path in sorted(bad.iterdir()):
         out = tmp_path / f"{path.stem}.ply"
-        rc = cli_main(["repair", str(path), "-o", str(out), "--inpainter", "telea",
-                       "--models", str(tmp_path / "none")])
+        rc = cli_main(["repair", str(path), "-o", str(out), "--inpainter", "telea"])
         err = capsys.readouterr().err
         if rc == 0:
             V, F = load_mesh(out)
@@ -182,8 +187,7 @@ def test_real_holes_are_repaired(tmp_path):
     for path in sorted(src.iterdir()):
         Vin, Fin = load_mesh(path)
         out = tmp_path / f"{path.stem}.ply"
-        assert cli_main(["repair", str(path), "-o", str(out), "--inpainter", "biharmonic",
-                         "--models", str(tmp_path / "none")]) == 0
+        assert cli_main(["repair", str(path), "-o", str(out), "--inpainter", "biharmonic"]) == 0
         V, F = load_mesh(out)
         assert topo.topology_report(F, len(V)).boundary_edges == 0
         assert np.abs(V[: len(Vin)] - Vin).max() < 1e-12
@@ -196,13 +200,13 @@ def test_identity_source_is_neutral_in_both_modes(seed):
     than Liepa, and coarse to fine (displacement transfer) adds little to the fine-only move."""
     V, F = bumpy_sphere(seed=seed)
     p = perforated(V, F, seed=seed)
-    liepa = repair_mesh(p.V, p.F, None)
+    liepa = repair_mesh(p.V, p.F, None, settings())
     src = ImageInpainting(get_inpainter("identity"))
     e0 = hole_distance(V, F, p.removed_faces, liepa.V, liepa.F)["mean"]
     moved = {}
     for target in ("residual", "absolute"):
         for density in (None, 0.8):
-            r = repair_mesh(p.V, p.F, src, target=target, coarse_density=density, **KW)
+            r = repair_mesh(p.V, p.F, src, settings(target=target, coarse_density=density, **KW))
             assert np.array_equal(r.F, liepa.F) and np.array_equal(r.V[: len(p.V)], p.V)
             assert any(h["deformed"] for h in r.holes)
             moved[target, density] = float(np.abs(r.V - liepa.V).max())
@@ -215,28 +219,39 @@ def test_identity_source_is_neutral_in_both_modes(seed):
     assert 0 < moved["absolute", 0.8] < 2.0 * moved["absolute", None], moved
 
 
-def test_transfer_adds_the_coarse_displacement_to_the_fine_fill():
-    from srcurvann.repair.core import transfer
+def test_carry_coarse_adds_the_coarse_displacement_to_the_fine_fill():
+    from srcurvann.mesh import topology as tp
+    from srcurvann.repair.hole import carry_coarse
+    from srcurvann.roi.context import hole_context
 
     V, F = bumpy_sphere()
     p = perforated(V, F)
     coarse, fine = liepa_fill(p.V, p.F, density=0.8), liepa_fill(p.V, p.F)
-    assert np.array_equal(transfer(coarse, coarse.V.copy(), fine), fine.V)     # nothing moved
-    Vk = coarse.V.copy()
-    Vk[coarse.new_vertices] += [0.0, 0.0, 0.01]            # every new coarse vertex up by 0.01
-    out = transfer(coarse, Vk, fine)
-    assert np.array_equal(out[: len(p.V)], p.V)
-    dz = out[fine.new_vertices, 2] - fine.V[fine.new_vertices, 2]
-    assert np.allclose(out[fine.new_vertices, :2], fine.V[fine.new_vertices, :2])
-    assert (dz >= -1e-12).all() and (dz <= 0.01 + 1e-12).all() and dz.max() > 0.009
+    vc, vf = tp.vertex_faces(coarse.F, len(coarse.V)), tp.vertex_faces(fine.F, len(fine.V))
+    by_loop = {h["loop_index"]: h for h in coarse.holes}
+    checked = 0
+    for h in fine.holes:
+        if h["loop_index"] not in by_loop or not len(h["vertices"]):
+            continue
+        cc = hole_context(coarse, coarse.V, by_loop[h["loop_index"]], vc, 4)
+        fc = hole_context(fine, fine.V, h, vf, 4)
+        assert np.array_equal(carry_coarse(cc, cc.V.copy(), fc), fc.V)     # nothing moved
+        Vk = cc.V.copy()
+        Vk[cc.free] += [0.0, 0.0, 0.01]                 # every new coarse vertex up by 0.01
+        out = carry_coarse(cc, Vk, fc)
+        fixed = np.setdiff1d(np.arange(len(fc.V)), fc.free)
+        assert np.array_equal(out[fixed], fc.V[fixed])
+        dz = out[fc.free, 2] - fc.V[fc.free, 2]
+        assert np.allclose(out[fc.free, :2], fc.V[fc.free, :2])
+        assert (dz >= -1e-12).all() and (dz <= 0.01 + 1e-12).all() and dz.max() > 0.009
+        checked += 1
+    assert checked >= 3
 
 
 def test_identity_is_a_repair_method_and_needs_no_model(tmp_path):
     from srcurvann.repair.run import make_source
 
-    from srcurvann.core.config import load_params
-    cfg = load_params("params.yaml")
-    src = make_source("identity", cfg, models=tmp_path)    # no models/identity/model.pt needed
+    src = make_source("identity", settings().render, models=tmp_path)    # no models/identity/model.pt needed
     assert src.name == "identity"
 
 
@@ -249,8 +264,8 @@ def test_liepa_fill_is_byte_reproducible():
     for f in fills[1:3]:
         assert np.array_equal(f.V, fills[0].V) and np.array_equal(f.F, fills[0].F)
     assert np.array_equal(fills[3].V, fills[4].V)
-    a = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")), coarse_density=0.8, **KW)
-    b = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")), coarse_density=0.8, **KW)
+    a = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")), settings(coarse_density=0.8, **KW))
+    b = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")), settings(coarse_density=0.8, **KW))
     assert np.array_equal(a.V, b.V)
 
 
@@ -263,12 +278,12 @@ def test_the_coarse_pass_takes_its_own_fairing_steps():
     src = ImageInpainting(get_inpainter("biharmonic"))
     # every step taken (the acceptance test may refuse the later ones on this target)
     kw = KW | {"coarse_density": 0.8, "fair_iters": 6, "fair_accept": False}
-    a = repair_mesh(p.V, p.F, src, coarse_fair_iters=2, **kw)
+    a = repair_mesh(p.V, p.F, src, settings(coarse_fair_iters=2, **kw))
     deformed = [h for h in a.holes if h["deformed"]]
     assert deformed and all(h["iterations"] == 6 and h["coarse"]["iterations"] == 2
                             for h in deformed)
-    b = repair_mesh(p.V, p.F, src, coarse_fair_iters=None, **kw)
-    c = repair_mesh(p.V, p.F, src, coarse_fair_iters=6, **kw)
+    b = repair_mesh(p.V, p.F, src, settings(coarse_fair_iters=None, **kw))
+    c = repair_mesh(p.V, p.F, src, settings(coarse_fair_iters=6, **kw))
     assert all(h["coarse"]["iterations"] == 6 for h in b.holes if h["deformed"])
     assert np.array_equal(b.V, c.V)
     n = len(p.V)
@@ -280,9 +295,10 @@ def test_per_hole_work_is_local_and_exact():
     """No whole-mesh pass inside the loop over holes: every curvature, parametrization and solve
     of a repair reads one hole's surroundings; and the curvature a ROI is rendered with on its
     context equals the whole mesh's (two rings of context suffice)."""
-    import srcurvann.repair.core as core
-    from srcurvann.images import parametrize as par
+    import srcurvann.repair.hole as hole_mod
+    import srcurvann.roi.image as image_mod
     from srcurvann.images.curvature import mean_curvature
+    from srcurvann.roi.context import RoiSettings, hole_rois
 
     V, F = bumpy_sphere(subdiv=5, bumps=8)
     p = perforate(V, F, rng=rng_for(0, "local"), n_holes=20, min_fraction=0.01,
@@ -297,25 +313,23 @@ def test_per_hole_work_is_local_and_exact():
 
     fill = liepa_fill(p.V, p.F)
     H = mean_curvature(fill.V, fill.F)                      # once, the whole mesh
-    img_kw = dict(image_size=48, margin=3, param="harmonic", transform="arctan", scale=8.0)
+    render = settings(image_size=48, margin=3).render
     n_roi = 0
-    for rec, roi in core.hole_rois(fill, fill.V, len(p.V), context=1.0, max_rings=6,
-                                   max_hole_fraction=0.25):
+    for rec, roi in hole_rois(fill, fill.V, len(p.V), RoiSettings(1.0, 6, 0.25)):
         if roi is None:
             continue
         n_roi += 1
-        a = core.roi_image(roi, fill.V, fill.F, H=H, **img_kw)
-        b = core.roi_image(roi, fill.V, fill.F, **img_kw)     # curvature on the context alone
+        a = image_mod.roi_image(roi, fill.V, render, H=H)
+        b = image_mod.roi_image(roi, fill.V, render)          # curvature on the context alone
         assert np.allclose(a.t, b.t, atol=1e-6) and np.array_equal(a.mask, b.mask)
     assert n_roi >= 15
-    old = (core.mean_curvature, par.parametrize, core.parametrize)
+    old = (hole_mod.mean_curvature, image_mod.parametrize)
     try:
-        core.mean_curvature = spy(core.mean_curvature)
-        core.parametrize = spy(core.parametrize)
-        r = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")),
-                        coarse_density=0.8, **(KW | {"image_size": 48}))
+        hole_mod.mean_curvature = spy(hole_mod.mean_curvature)
+        image_mod.parametrize = spy(image_mod.parametrize)
+        r = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")), settings(coarse_density=0.8, **KW | {"image_size": 48}))
     finally:
-        core.mean_curvature, par.parametrize, core.parametrize = old
+        hole_mod.mean_curvature, image_mod.parametrize = old
     assert sum(h["deformed"] for h in r.holes) >= 15
     assert len(sizes) >= 2 * 15 and max(sizes) < 0.05 * len(p.V), (max(sizes), len(p.V))
 
@@ -351,15 +365,26 @@ def test_the_fairings_acceptance_test_never_lets_the_fit_get_worse():
     assert np.array_equal(plain[ring], V0[ring]) and np.isfinite(plain).all()
 
 
-def test_library_fairing_defaults_are_the_shipped_params():
-    """``repair_mesh`` called from Python without the params takes the fairing the params ship
-    (chosen on the val split; the model card): its keyword defaults must not drift from them."""
-    import inspect
+def test_the_library_defaults_are_the_params():
+    """``repair_mesh`` called without settings runs what the command and ``dvc repro`` run: the
+    package's ``params.yaml``, every key (there is no second set of defaults)."""
+    import dataclasses
 
     from srcurvann.core.config import load_params
-    r = load_params("params.yaml").repair
-    d = {k: v.default for k, v in inspect.signature(repair_mesh).parameters.items()}
-    for key in ("fair_iters", "coarse_fair_iters", "fair_accept", "probe_pool", "probe_threshold",
-                "probe_fallback", "probe_margin",
-                "probe_distance", "probe_holes", "probe_match", "target", "normal_only"):
-        assert d[key] == r[key], (key, d[key], r[key])
+    from srcurvann.repair.settings import RepairSettings
+
+    cfg = load_params("params.yaml")
+    d = RepairSettings.defaults()
+    for f in dataclasses.fields(RepairSettings):
+        if f.name in ("render", "clean"):
+            continue
+        want = cfg.repair[f.name]
+        got = getattr(d, f.name)
+        assert (list(got) if isinstance(got, tuple) else got) == want, f.name
+    assert d.render.image_size == cfg.patches.image_size and d.render.scale == cfg.curvature.scale
+    with pytest.raises(ValueError, match="repair.probe_margin"):
+        dataclasses.replace(d, probe_margin=float("nan"))
+    with pytest.raises(TypeError, match="probes"):
+        d.replace(probes=0)
+
+

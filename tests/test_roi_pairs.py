@@ -8,8 +8,10 @@ from srcurvann.data import ShardDataset, read_stats
 from srcurvann.dataset.roi_pairs import mesh_pairs, roi_pairs_dataset
 from srcurvann.dataset.select import manifest_text
 from srcurvann.mesh.io import save_ply
-from srcurvann.repair.run import repair_kwargs
-from conftest import REPO, tree_digest
+from srcurvann.repair.settings import RepairSettings
+from srcurvann.roi.context import RoiSettings
+from srcurvann.roi.image import RenderSettings
+from conftest import REPO, FnSource, tree_digest
 from test_repair import bumpy_sphere
 
 PERF = dict(n_holes=3, min_fraction=0.03, max_fraction=0.06, max_retries=10)
@@ -23,15 +25,17 @@ def _cfg(image_size=48, perforations=2):
 
 
 def test_pairs_are_what_the_repair_renders_and_the_target_differs_only_in_the_hole():
+    import dataclasses
+
     from srcurvann.repair.core import repair_mesh
     from srcurvann.dataset.perforate import perforate
     from srcurvann.core.seeding import rng_for
 
     V, F = bumpy_sphere(subdiv=4, seed=5)
     cfg = _cfg()
-    kw = repair_kwargs(cfg)
+    rkw = dict(render=RenderSettings.from_config(cfg), rois=RoiSettings.from_config(cfg))
     pairs, failed = mesh_pairs(V, F, rng=(0, "roi_pairs", "m"), perforations=1,
-                               densities=[0.8, None], perforate=PERF, repair=kw)
+                               densities=[0.8, None], perforate=PERF, **rkw)
     assert failed == 0 and pairs
     assert {d for _, d, *_ in pairs} == {0.8, None}
     for k, density, hole, t_in, t_out, mask, valid, info in pairs:
@@ -48,8 +52,9 @@ def test_pairs_are_what_the_repair_renders_and_the_target_differs_only_in_the_ho
         return img.t
 
     p = perforate(V, F, rng=rng_for(0, "roi_pairs", "m", 0), **PERF)
-    repair_mesh(p.V, p.F, record, **(kw | {"coarse_density": None, "target": "residual",
-                                          "probe": 0}))      # (probes show it their own holes)
+    s = RepairSettings.from_config(cfg)
+    s = dataclasses.replace(s, coarse_density=None, target="residual", probe=0)
+    repair_mesh(p.V, p.F, FnSource(record), s)        # (probes would show it their own holes)
     fine = [t_in for _, d, _, t_in, *_ in pairs if d is None]
     assert len(fine) == len(seen)
     for a, b in zip(fine, seen):
@@ -100,10 +105,11 @@ def test_stage_splits_by_model_is_reproducible_and_feeds_the_loader(selected_dir
 
 def test_pairs_cycle_resolutions_and_hole_sets():
     V, F = bumpy_sphere(subdiv=4, seed=2)
-    kw = repair_kwargs(_cfg(image_size=32))
+    cfg = _cfg(image_size=32)
+    kw = dict(render=RenderSettings.from_config(cfg), rois=RoiSettings.from_config(cfg))
     sets = [{}, {"n_holes": 12, "min_fraction": 0.01, "max_fraction": 0.03}]
     pairs, failed = mesh_pairs(V, F, rng=(0, "roi_pairs", "v"), perforations=4, densities=[None],
-                               perforate=PERF, repair=kw, hole_sets=sets, resolutions=[1.0, 0.5])
+                               perforate=PERF, hole_sets=sets, resolutions=[1.0, 0.5], **kw)
     assert failed == 0
     seen = {(k, info["resolution"], info["hole_set"]) for k, *_, info in pairs}
     assert {(0, 1.0, 0), (1, 1.0, 1), (2, 0.5, 0), (3, 0.5, 1)} <= seen

@@ -94,15 +94,20 @@ def _check(args) -> int:
 
 
 def _holes(args) -> int:
-    from srcurvann.api import RepairError, holes_of
+    from srcurvann.api import RepairError, holes_of, settings_for
 
     cfg = _config(args, "holes")
     if cfg is None:
         return 2
+    try:
+        settings = settings_for(cfg)
+    except RepairError as exc:
+        print(f"holes: {exc}", file=sys.stderr)
+        return 2
     bad = 0
     for path in args.files:
         try:
-            rows, notes = holes_of(path, cfg)
+            rows, notes = holes_of(path, settings)
         except RepairError as exc:
             bad += 1
             print(f"holes: {exc}", file=sys.stderr)
@@ -208,7 +213,8 @@ def _print_row(row, verbose: bool) -> None:
 
 
 def _repair(args) -> int:
-    from srcurvann.api import SUMMARY_COLUMNS, image_source, repair_file
+    from srcurvann.api import (SUMMARY_COLUMNS, RepairError, image_source, repair_file,
+                               settings_for)
     from srcurvann.core.atomic import write_csv
     from srcurvann.core.executor import map_items
 
@@ -251,27 +257,28 @@ def _repair(args) -> int:
     except UsageError as exc:
         print(f"repair: {exc}", file=sys.stderr)
         return 2
-    opts = dict(inpainter=args.inpainter, checkpoint=args.checkpoint, deform=args.deform,
-                max_hole_edges=args.max_hole_edges, max_hole_diameter=args.max_hole_diameter,
-                keep_border=True if args.keep_border else None, probes=args.probes,
-                models=args.models,
-                metrics=args.metrics)
-    try:                     # the image source once here: a bad name or checkpoint is exit 2
-        src = image_source(cfg, inpainter=args.inpainter, checkpoint=args.checkpoint,
-                           models=args.models, metrics=args.metrics)
+    try:                     # settings and the image source once here: a bad one is exit 2
+        settings = settings_for(cfg, deform=args.deform, max_hole_edges=args.max_hole_edges,
+                                max_hole_diameter=args.max_hole_diameter,
+                                keep_border=True if args.keep_border else None, probe=args.probe)
+    except RepairError as exc:
+        print(f"repair: {args.inputs[0]}: {exc}", file=sys.stderr)
+        return 2
+    opts = dict(inpainter=args.inpainter, checkpoint=args.checkpoint, models=args.models)
+    try:
+        src = image_source(settings, **opts)
         desc = src[1]
     except Exception as exc:
         print(f"repair: inpainter '{args.inpainter or 'default'}': {exc}", file=sys.stderr)
         return 2
     if single:
-        row = repair_file(items[0], cfg=cfg, progress=True, source=src, **opts)
+        row = repair_file(items[0], settings=settings, progress=True, source=src)
         _print_row(row, verbose=True)
         return 0 if row["status"] == "ok" else (1 if row.get("error") == "repair" else 2)
     print(f"repair: image source {desc}", file=sys.stderr)
     res = map_items(repair_file, items, names=[str(s) for s, _ in items],
                     workers=cfg.run.workers, scheduler=cfg.run.scheduler, desc="repair",
-                    params=str(args.params) if args.params else None,
-                    overrides=list(args.overrides), **opts)
+                    settings=settings, **opts)
     rows = []
     for (src, dst), r in zip(items, res):
         row = r.value if r.ok else {"file": str(src), "output": str(dst), "status": "failed",
@@ -292,7 +299,7 @@ def _curve(args) -> int:
 
     from srcurvann.core.atomic import write_json
     from srcurvann.core.config import package_params
-    from srcurvann.evaluate.ratios import format_table, learning_curve
+    from srcurvann.repair.ratios import format_table, learning_curve
 
     cks = []
     for p in args.checkpoints:
@@ -343,9 +350,9 @@ def main(argv=None) -> int:
                     "(default: the input's, PLY for STL/GLB)")
     rp.add_argument("--inpainter", default=None,
                     help="curvunet, lama, aot, comodgan, crfill, tfill, biharmonic, telea, ns, "
-                         "identity (default: a trained model in --models, else the shipped "
-                         "curvunet prior, else identity)")
-    rp.add_argument("--checkpoint", type=Path, default=None, help="a model.pt for the inpainter")
+                         "identity (default: curvunet)")
+    rp.add_argument("--checkpoint", type=Path, default=None,
+                    help="a model file for the inpainter (default: the shipped weights)")
     rp.add_argument("--deform", choices=["fairing", "paper"], default=None)
     rp.add_argument("--max-hole-edges", type=int, default=None, metavar="N",
                     help="leave holes with more than N boundary edges open")
@@ -353,10 +360,11 @@ def main(argv=None) -> int:
                     help="leave holes wider than D times the bounding-box diagonal open")
     rp.add_argument("--keep-border", action="store_true",
                     help="leave the longest boundary loop (an open scan's border) open")
-    rp.add_argument("--probes", type=_count, default=None, metavar="N",
+    rp.add_argument("--probe", "--probes", dest="probe", type=_count, default=None, metavar="N",
                     help="self-check probes per probed hole (repair.probe; 0: no probe gate)")
-    rp.add_argument("--models", type=Path, default=Path("models"))
-    rp.add_argument("--metrics", type=Path, default=Path("metrics/inpainting.json"))
+    rp.add_argument("--models", type=Path, default=None,
+                    help="a folder of trained models (NAME/model.pt or NAME.pt) to take the "
+                         "inpainter's from, instead of the shipped weights")
     rp.add_argument("--params", type=Path, default=None,
                     help="a params file (default: the package's defaults)")
     rp.add_argument("--set", dest="overrides", action="append", default=[], metavar="key=value")
@@ -378,7 +386,7 @@ def main(argv=None) -> int:
     cv.add_argument("--mode", default="c2f", choices=["fine", "c2f"], help="the mode to pick by")
     cv.add_argument("--modes", nargs="+", default=["fine", "c2f"], choices=["fine", "c2f"])
     cv.add_argument("--workers", type=int, default=2)
-    cv.add_argument("--models", type=Path, default=Path("models"))
+    cv.add_argument("--models", type=Path, default=None)
     cv.add_argument("--json", type=Path, default=None)
     cv.add_argument("--pick", type=Path, default=None, help="copy the best checkpoint here")
     cv.add_argument("--params", type=Path, default=None)

@@ -242,3 +242,32 @@ def perforate_dataset(src, out, *, seed: int, perforate: dict, workers: int = 1,
         if not t["ok"]:
             print(f"  failed {t['name']}: {t['reason']}", file=sys.stderr)
     return table
+
+
+@dataclass
+class Case:
+    """One perforated benchmark mesh and its ground truth."""
+    name: str
+    V: np.ndarray              # (n,3) the perforated mesh
+    F: np.ndarray              # (m,3)
+    Vg: np.ndarray             # (N,3) the intact (selected) mesh
+    Fg: np.ndarray             # (M,3)
+    record: dict               # the perforation record (write_perforation): removed ids, loops
+
+
+def case_names(data, *, perforated="perforated") -> list:
+    """The perforated meshes' names under ``data``, sorted."""
+    return sorted(p.stem for p in (Path(data) / perforated / "meshes").glob("*.ply"))
+
+
+def load_case(data, name: str, *, perforated="perforated", selected="selected") -> Case:
+    """The perforated mesh ``name`` of ``data`` (a folder holding the ``selected`` and
+    ``perforated`` stages' outputs; either may be given as another path) with its ground truth."""
+    import json
+
+    data = Path(data)
+    pdir, sdir = data / perforated, data / selected
+    V, F = load_mesh(pdir / "meshes" / f"{name}.ply")
+    Vg, Fg = load_mesh(sdir / "meshes" / f"{name}.ply")
+    rec = json.loads((pdir / "holes" / f"{name}.json").read_text())
+    return Case(name, V, F, Vg, Fg, rec)

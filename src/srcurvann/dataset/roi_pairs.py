@@ -18,9 +18,9 @@ fill inside, the loop ring masked too. This stage makes exactly that input and i
 2. each perforation is Liepa-filled at every density of ``roi_pairs.densities`` (the coarse and
    the fine pass of the coarse-to-fine repair; ``null`` is CGAL's default, the fine pass);
 3. every hole whose region of interest the repair would deform is rendered by the repair's own
-   code (:func:`srcurvann.repair.core.hole_rois` and :func:`~srcurvann.repair.core.roi_image`,
+   code (:func:`srcurvann.roi.context.hole_rois` and :func:`srcurvann.roi.image.roi_image`,
    with the ``repair``, ``patches`` and ``curvature`` params), and the ground truth's curvature is
-   rendered over it by the :class:`~srcurvann.repair.core.Oracle`. A hole whose oracle has nothing
+   rendered over it by the :class:`srcurvann.roi.source.Oracle`. A hole whose oracle has nothing
    to offer (its ground-truth region is no disk) gives no pair.
 
 Shards (one per model, ``SPLIT-NAME.tar``, byte-reproducible like ``augment``'s): sample ``KEY``
@@ -46,14 +46,15 @@ from srcurvann.core.atomic import staged_dir, write_bytes, write_json
 from srcurvann.core.executor import map_items
 from srcurvann.core.seeding import rng_for
 
-def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, repair: dict,
+def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, render, rois,
                hole_sets=None, resolutions=(1.0,), max_faces: int | None = None):
     """The pairs of one intact mesh ``(V, F)`` (module notes, steps 1 to 3).
 
     Parameters
     ----------
     perforate : keywords of :func:`srcurvann.dataset.perforate.perforate` (not ``rng``)
-    repair : :func:`srcurvann.repair.run.repair_kwargs`, the settings the repair renders with
+    render : :class:`srcurvann.roi.image.RenderSettings`, how the repair renders
+    rois : :class:`srcurvann.roi.context.RoiSettings`, how it cuts its regions of interest
     hole_sets : list of dicts, optional
         Overrides of ``perforate`` per perforation (module notes); None: ``perforate`` alone.
     resolutions : sequence of float
@@ -69,10 +70,11 @@ def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, repa
     from srcurvann.mesh.normalize import normalize
     from srcurvann.dataset.perforate import PerforationError, perforate as perf
     from srcurvann.images.curvature import mean_curvature
-    from srcurvann.repair.core import Oracle, hole_rois, roi_image
-    from srcurvann.repair.fill import liepa_fill
+    from srcurvann.roi.context import hole_rois
+    from srcurvann.roi.fill import liepa_fill
+    from srcurvann.roi.image import roi_image
+    from srcurvann.roi.source import Oracle
 
-    img_kw = {k: repair[k] for k in ("image_size", "margin", "param", "transform", "scale")}
     out, failed = [], 0
     sets = list(hole_sets) if hole_sets else [{}]
     resolutions = list(resolutions) or [1.0]
@@ -93,9 +95,7 @@ def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, repa
             failed += 1
             continue
         Vn, center, s = normalize(p.V)
-        oracle = Oracle(V, F, p.kept, p.removed_faces, image_size=img_kw["image_size"],
-                        margin=img_kw["margin"], param=img_kw["param"],
-                        transform=img_kw["transform"], scale=img_kw["scale"])
+        oracle = Oracle(V, F, p.kept, p.removed_faces, render)
         oracle.set_frame(center, s)
         for density in densities:
             try:
@@ -103,13 +103,11 @@ def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, repa
             except (ValueError, RuntimeError):
                 continue
             H = mean_curvature(fill.V, fill.F)            # the fill does not move here
-            for rec, roi in hole_rois(fill, fill.V, len(p.V), context=repair["context"],
-                                      max_rings=repair["max_rings"],
-                                      max_hole_fraction=repair["max_hole_fraction"]):
+            for rec, roi in hole_rois(fill, fill.V, len(p.V), rois):
                 if roi is None:
                     continue
                 try:
-                    img = roi_image(roi, fill.V, fill.F, H=H, **img_kw)
+                    img = roi_image(roi, fill.V, render, H=H)
                     target = oracle(img)
                 except (ValueError, np.linalg.LinAlgError, RuntimeError):
                     continue
@@ -137,8 +135,8 @@ def pairs_shard(samples) -> bytes:
     return buf.getvalue()
 
 
-def pairs_item(item, *, selected, out_dir, seed, perforations, densities, perforate, repair,
-               hole_sets=None, resolutions=(1.0,), max_faces=None):
+def pairs_item(item, *, selected, out_dir, seed, perforations, densities, perforate, render,
+               rois, hole_sets=None, resolutions=(1.0,), max_faces=None):
     """One model's shard; returns ``(shard name, samples, failed perforations, seconds)``."""
     from srcurvann.mesh.io import load_mesh
 
@@ -146,14 +144,15 @@ def pairs_item(item, *, selected, out_dir, seed, perforations, densities, perfor
     t0 = time.perf_counter()
     V, F = load_mesh(Path(selected) / "meshes" / f"{name}.ply")
     pairs, failed = mesh_pairs(V, F, rng=(seed, "roi_pairs", name), perforations=perforations,
-                               densities=densities, perforate=perforate, repair=repair,
+                               densities=densities, perforate=perforate, render=render,
+                               rois=rois,
                                hole_sets=hole_sets, resolutions=resolutions, max_faces=max_faces)
     samples = []
     for k, density, hole, t_in, t_out, mask, valid, info in pairs:
         pas = "fine" if density is None else "coarse"
         meta = {"model": name, "split": split, "perforation": k, "pass": pas, "density": density,
                 "hole": hole, "mask_fraction": round(float(mask.sum()) / max(int(valid.sum()), 1), 6),
-                "transform": repair["transform"], "curv_scale": float(repair["scale"]), **info}
+                "transform": render.transform, "curv_scale": float(render.scale), **info}
         samples.append((f"{name}_p{k}_{pas}_h{hole}", t_in, t_out, mask, valid, meta))
     shard = f"{split}-{name}.tar"
     if samples:
@@ -165,7 +164,8 @@ def roi_pairs_dataset(selected, out, *, seed: int, cfg, workers: int = 1, schedu
     """Write the pairs of every selected model of ``cfg.roi_pairs.splits`` into ``out``."""
     from srcurvann.core.config import to_kwargs
     from srcurvann.dataset.select import read_manifest
-    from srcurvann.repair.run import repair_kwargs
+    from srcurvann.roi.context import RoiSettings
+    from srcurvann.roi.image import RenderSettings
 
     selected = Path(selected)
     rp = cfg.roi_pairs
@@ -185,7 +185,8 @@ def roi_pairs_dataset(selected, out, *, seed: int, cfg, workers: int = 1, schedu
         res = map_items(pairs_item, items, names=[n for n, _ in items], workers=workers,
                         scheduler=scheduler, desc="roi_pairs", selected=str(selected),
                         out_dir=str(stage), seed=seed, perforations=rp.perforations,
-                        densities=densities, perforate=perf, repair=repair_kwargs(cfg),
+                        densities=densities, perforate=perf,
+                        render=RenderSettings.from_config(cfg), rois=RoiSettings.from_config(cfg),
                         hole_sets=hole_sets, resolutions=resolutions, max_faces=rp.max_faces)
         for (name, split), r in zip(items, res):
             s = stats["splits"].setdefault(split, {"models": 0, "model_names": [], "samples": 0,

@@ -40,6 +40,14 @@ class Inpainter:
 
     name = "?"
     scalar = False            # True: also completes t images (:meth:`complete_t`)
+    last = ()                 # per image of the last call: a gate's record (ensembles)
+    routes = False            # True: :meth:`for_hole` may hand a hole to another inpainter
+
+    def for_hole(self, edges: int, diameter: float | None = None) -> "Inpainter":
+        """The inpainter that serves a hole of ``edges`` boundary edges whose boundary's diameter
+        is ``diameter`` (a fraction of the bounding-box diagonal): itself, unless it routes
+        holes by size (:class:`srcurvann.inpaint.ensemble.Ensemble`)."""
+        return self
 
     @staticmethod
     def _batch(x, masks, valid, ndim):

@@ -17,31 +17,27 @@ mean. The last call's figures are kept in :attr:`Ensemble.last` (per image: ``ag
 ring of known pixels around the hole (``band`` pixels wide), a residual network should return its
 input; its error there, ``e = mean|p - t|`` over that ring, is its noise level on this image.
 A hole correction that is not well above it is not to be trusted: the gate's statistic is then
-``r = e / mean|p - t|`` over the hole, with the same ``lo``/``hi`` ramp. On the train-real
-validation split the holes where the shipped prior made things worse (a dimpled golf ball, a
-plum: smooth scans that Liepa already fills well) are the ones whose corrections are small
-against that noise (r 0.1 to 0.24, against 0.02 to 0.08 on most holes).
+``r = e / mean|p - t|`` over the hole, with the same ``lo``/``hi`` ramp: a correction that is
+small against the network's own noise is not trusted.
 
 **Routing by hole size.** ``small`` (another :class:`Ensemble`) serves the holes of at most
 ``small_edges`` boundary edges, and the holes whose boundary's diameter is at most
 ``small_diameter`` of the mesh's bounding-box diagonal however many edges they have
 (:meth:`for_hole`; the repair's image source asks with the ROI's boundary). A prior trained on
 many small holes is better there and worse on large ones. The edge count alone depends on the
-mesh's density: the same small hole in a scan subdivided once has twice the edges (on
-`dev/armadillo` at 1.4 M faces the 100 small holes have 32 to 64), so the diameter keeps a small
-hole small at every resolution (model card).
+mesh's density (the same small hole in a scan subdivided once has twice the edges), so the
+diameter keeps a small hole small at every resolution.
 
 **Gain.** ``gain`` g scales the (gated) correction: ``t + g w (p - t)``. A network trained on
 the L1 of the image regresses toward the median of what it cannot tell apart and so shrinks its
 corrections; the repair's deformation rewards their full size. ``gain = 1`` is the plain mean.
 
 An ensemble ships as one model file: ``{"arch", "generator", "members": [state dicts], "gain",
-"check", "gate": [lo, hi] or None}`` (and ``"small"``, ``"small_edges"`` when it routes) (:func:`pack`), which :func:`srcurvann.inpaint.factory.get_inpainter` and
-``srcurvann repair --checkpoint`` load like any model file.
+"check", "gate": [lo, hi] or None}`` (and ``"small"``, ``"small_edges"`` when it routes) (:func:`srcurvann.inpaint.modelfile.pack`), which
+:func:`srcurvann.inpaint.factory.load_model` and ``srcurvann repair --checkpoint`` load like any
+model file.
 """
 from __future__ import annotations
-
-from pathlib import Path
 
 import numpy as np
 from scipy import ndimage
@@ -80,15 +76,9 @@ class Ensemble(Inpainter):
         self.name = name or members[0].name
         self.last = []
 
-    @classmethod
-    def load(cls, paths, *, expect_arch: str | None = None, gate=None, gain: float = 1.0,
-             check: str = "agreement", device=None):
-        """An ensemble of the model files ``paths`` (each loaded with ``weights_only=True``)."""
-        from srcurvann.inpaint.learned import LearnedInpainter
-
-        members = [LearnedInpainter.load(p, expect_arch=expect_arch, device=device)
-                   for p in paths]
-        return cls(members, gate=gate, gain=gain, check=check)
+    @property
+    def routes(self) -> bool:
+        return self.small is not None
 
     def for_hole(self, edges: int, diameter: float | None = None) -> "Ensemble":
         """The ensemble that serves a hole of ``edges`` boundary edges whose boundary's diameter
@@ -126,36 +116,3 @@ class Ensemble(Inpainter):
                 out[b] = t[b] + self.gain * w * (mean[b] - t[b])
             self.last.append({self.stat: round(r, 4), "weight": round(w, 4)})
         return out
-
-
-def pack(paths, out, *, gate=None, gain: float = 1.0, check: str = "agreement",
-         small=None, small_edges: int = 0, small_diameter: float = 0.0,
-         small_gain: float = 1.0) -> None:
-    """Write the model files ``paths`` (one architecture, the same sizes) as one ensemble file;
-    ``small`` (model files) serve holes of at most ``small_edges`` boundary edges or at most
-    ``small_diameter`` across (:meth:`Ensemble.for_hole`), with ``small_gain``."""
-    import io
-
-    import torch
-
-    from srcurvann.core.atomic import write_bytes
-
-    cks = [torch.load(p, map_location="cpu", weights_only=True) for p in paths]
-    arch, gen = cks[0]["arch"], cks[0].get("generator")
-    scks = [torch.load(p, map_location="cpu", weights_only=True) for p in small or []]
-    for p, ck in zip([*paths, *(small or [])], cks + scks):
-        if ck["arch"] != arch or ck.get("generator") != gen:
-            raise ValueError(f"{p}: another architecture or size than {paths[0]}")
-    obj = {"arch": arch, "generator": gen, "members": [ck["state_dict"] for ck in cks],
-           "state_dict": cks[0]["state_dict"], "gate": list(gate) if gate is not None else None,
-           "gain": float(gain), "check": check,
-           "discriminator": cks[0].get("discriminator"), "D": cks[0].get("D", {}),
-           "sources": [Path(p).name for p in paths], "step": cks[0].get("step")}
-    if scks:
-        obj["small"] = {"members": [ck["state_dict"] for ck in scks], "gain": float(small_gain),
-                        "sources": [Path(p).name for p in small]}
-        obj["small_edges"] = int(small_edges)
-        obj["small_diameter"] = float(small_diameter)
-    buf = io.BytesIO()
-    torch.save(obj, buf)
-    write_bytes(out, buf.getvalue())

@@ -25,7 +25,7 @@ moving average of the generator's weights (decay ``min(ema, (1 + t) / (10 + t))`
 warm-up), which validation, snapshots and ``model.pt`` use: the averaged weights are what is
 evaluated and shipped. ``snapshot_every`` writes ``OUT/snapshots/step-NNNNNN.pt`` model files
 along the run, for a learning curve and for choosing a checkpoint on a validation split
-(:mod:`srcurvann.evaluate.ratios`). Per architecture, ``train.ARCH.{schedule, lr_min, warmup,
+(:mod:`srcurvann.repair.ratios`). Per architecture, ``train.ARCH.{schedule, lr_min, warmup,
 ema}`` win over the section's values.
 
 Checkpoints (``OUT/checkpoint.pt``, atomic): both networks, both optimizers, the scaler, the
@@ -42,7 +42,6 @@ fine-tunes a GAN with its critic instead of a random one (the shipped weights ar
 from __future__ import annotations
 
 import hashlib
-import io
 import json
 import os
 import random
@@ -54,9 +53,10 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from srcurvann.core.atomic import write_bytes, write_json
+from srcurvann.core.atomic import write_json
 from srcurvann.core.timings import write_timings
 from srcurvann.data import ShardDataset, collate
+from srcurvann.inpaint.modelfile import CheckpointError, load_state, save  # noqa: F401
 from srcurvann.inpaint.nets import (ARCHS, MASK_CONDITIONED, arch_kwargs, build, generator_input,
                                     split_output)
 from srcurvann.inpaint.nets.aot import gaussian_blur
@@ -67,16 +67,6 @@ from srcurvann.inpaint.nets.common import (
     masked_l1,
     r1_penalty,
 )
-
-
-class CheckpointError(ValueError):
-    """A checkpoint that does not fit the model; the message names the file and the keys."""
-
-
-def _save(path, obj) -> None:
-    buf = io.BytesIO()
-    torch.save(obj, buf)
-    write_bytes(path, buf.getvalue())
 
 
 def fingerprint(cfg: dict) -> str:
@@ -110,18 +100,6 @@ def data_fingerprint(shards) -> str:
         h.update(f.relative_to(root).as_posix().encode() + b"\0")
         _hash_bytes(h, f)
     return h.hexdigest()[:16]
-
-
-def load_state(module, state: dict, path, what: str) -> None:
-    """``load_state_dict(strict=True)`` with an error naming the file and the mismatched keys."""
-    try:
-        module.load_state_dict(state, strict=True)
-    except RuntimeError as exc:
-        own, theirs = set(module.state_dict()), set(state)
-        miss, extra = sorted(own - theirs)[:5], sorted(theirs - own)[:5]
-        raise CheckpointError(f"{path}: {what} does not match this architecture: missing keys "
-                              f"{miss}, unexpected keys {extra}; "
-                              f"{str(exc).splitlines()[-1].strip()[:300]}") from exc
 
 
 def _unwrap(m):
@@ -520,11 +498,11 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
             live.next_step()
         snap = cfg.get("snapshot_every") or 0
         if rank == 0 and snap and step % snap == 0:
-            _save(out / "snapshots" / f"step-{step:06d}.pt",
+            save(out / "snapshots" / f"step-{step:06d}.pt",
                   {"arch": arch, "generator": gkw, "state_dict": averaged().state_dict(),
                    "discriminator": dkw, "D": _unwrap(D).state_dict(), "step": step})
         if rank == 0 and (step % cfg["ckpt_every"] == 0 or step == cfg["steps"] or step == stop_after):
-            _save(ckpt_path, {"G": _unwrap(G).state_dict(), "D": _unwrap(D).state_dict(),
+            save(ckpt_path, {"G": _unwrap(G).state_dict(), "D": _unwrap(D).state_dict(),
                               "optG": optG.state_dict(), "optD": optD.state_dict(),
                               "scaler": scaler.state_dict(), "step": step, "epoch": batches.epoch,
                               "index": batches.index, "rng": _rng_state(), "fingerprint": fp,
@@ -550,7 +528,7 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         speed = {"images_per_s": seen / max(elapsed, 1e-9), "seconds": elapsed, "device": str(dev),
                  "world": world, "images": seen}
     if rank == 0 and (stop_after is None or step >= cfg["steps"]):
-        _save(out / "model.pt", {"arch": arch, "generator": gkw, "state_dict": averaged().state_dict(),
+        save(out / "model.pt", {"arch": arch, "generator": gkw, "state_dict": averaged().state_dict(),
                                  "discriminator": dkw, "D": _unwrap(D).state_dict(), "step": step})
         if not finished_before:
             write_json(out / "summary.json", {k: (round(v, 6) if isinstance(v, float) else v)

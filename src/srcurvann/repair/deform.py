@@ -22,8 +22,8 @@ one unknown, its offset along its normal, which keeps curvature values from slid
 The operators and normals are re-linearized ``iters`` times, each step scaled down to move no
 vertex more than half the mean edge length (a trust region). With ``H* = 0`` this is Liepa-style
 fairing again, so the target can only add information. Without ``accept`` every step is taken,
-and more steps can run away and shoot a new vertex out of the surface (16 steps do on real
-meshes; model card). ``accept`` (the shipped default, ``repair.fair_accept``) adds the
+and more steps can run away and shoot a new vertex out of the surface (``docs/model-history.md``).
+``accept`` (the shipped default, ``repair.fair_accept``) adds the
 Levenberg-Marquardt test: a step is kept only if the fit's residual (at the re-linearized
 operators) falls; otherwise the damping grows 4 times and the step is tried again from the same
 point, and after an accepted step it halves back towards ``damping``. It costs no more operator

@@ -5,8 +5,8 @@ with Liepa exactly as the repair fills the real one, repairs it with the image s
 passes and settings, coarse to fine included) and measures the result against the surface it
 removed. The probe's error over Liepa's is the source's track record *on this surface, at this
 hole size*, which is what decides whether its correction of the real hole can be trusted: on a
-dimpled golf ball or a plum (smooth scans Liepa already fills well) a prior that sharpens what it
-sees makes every hole worse, and its probes say so.
+smooth scan Liepa already fills well, a prior that sharpens what it sees makes every hole worse,
+and its probes say so (``docs/results.md``).
 
 **Where.** The hole's radius ``r`` is that of a disk of its fill's area, around the centroid of
 its new vertices. Probe seeds are original vertices at ``distance`` times ``r`` from that
@@ -38,11 +38,15 @@ import numpy as np
 
 from srcurvann.mesh import topology as topo
 from srcurvann.mesh.grow import grow_holes
+from srcurvann.repair.hole import repair_hole
+from srcurvann.repair.settings import POOLS, RepairSettings
+from srcurvann.roi.context import hole_context, why_keep_coarse
+from srcurvann.roi.fill import liepa_fill
 
 
 @dataclass
 class Probe:
-    fine: object               # HoleContext of the probe's fine fill (repair.core)
+    fine: object               # HoleContext of the probe's fine fill (srcurvann.roi.context)
     coarse: object | None      # HoleContext of its coarse fill (coarse to fine), else None
     truth: np.ndarray          # (k,3) points on the removed surface
     liepa_error: float         # their mean distance to Liepa's fill of the probe
@@ -124,9 +128,6 @@ def make_probe(fill, vf, hole: dict, seed: int, *, coarse_density, rings: int,
                fill_kw: dict):
     """One probe of ``hole`` grown from the original vertex ``seed`` (module notes): its fills'
     contexts and truth, or ``(None, reason)``."""
-    from srcurvann.repair.core import hole_context, why_keep_coarse
-    from srcurvann.repair.fill import liepa_fill
-
     size = max(int(len(hole["vertices"])), 1)
     faces = _cut(fill, vf, seed, size, rings + 3)
     Vs, Fs, vid = topo.submesh(fill.V, fill.F, faces)
@@ -188,10 +189,10 @@ def probe_error(ctx, free_positions, truth) -> float:
     return float(np.mean(d))
 
 
-def probe_hole(fill, vf, hole: dict, sources: dict, *, coarse_density, rings: int,
-               fill_kw: dict, repair_kw: dict, distance: float = 2.5, count: int = 1,
-               match: float = 1.0, tries: int = 4) -> dict:
-    """Probe ratios of every source in ``sources`` (name -> image source) for one hole.
+def probe_hole(fill, vf, hole: dict, sources: dict, s: RepairSettings, *, tries: int = 4) -> dict:
+    """Probe ratios of every source in ``sources`` (name -> image source) for one hole: up to
+    ``s.probe`` probes at ``s.probe_distance`` hole radii, repaired with the settings ``s``
+    (coarse to fine too); ``tries`` more seeds are tried when a probe cannot be made.
 
     Returns
     -------
@@ -200,25 +201,26 @@ def probe_hole(fill, vf, hole: dict, sources: dict, *, coarse_density, rings: in
     truth points ``points`` and the hole radius ``radius``, for other ways of pooling them) and
     ``reason`` when there is none.
     """
-    from srcurvann.repair.core import repair_hole
-
-    seeds = probe_seeds(fill, vf, hole, distance=distance, count=count + tries, match=match)
+    count, rings = s.probe, s.rings
+    fill_kw = {"time_limit_s": s.fill_time_limit_s}
+    seeds = probe_seeds(fill, vf, hole, distance=s.probe_distance, count=count + tries,
+                        match=s.probe_match)
     ratios = {k: [] for k in sources}
     info = []
     radius = _radius(fill.V, fill.F, np.asarray(hole["faces"], np.int64))
     why = "no original vertex at the probe distance"
     made = 0
-    for s in seeds:
+    for seed in seeds:
         if made == count:
             break
-        p, why = make_probe(fill, vf, hole, int(s), coarse_density=coarse_density, rings=rings,
-                            fill_kw=fill_kw)
+        p, why = make_probe(fill, vf, hole, int(seed), coarse_density=s.coarse_density,
+                            rings=rings, fill_kw=fill_kw)
         if p is None:
             continue
         made += 1
         info.append({"liepa": p.liepa_error, "points": len(p.truth), "radius": radius})
         for name, src in sources.items():
-            pos = repair_hole(p.fine, p.coarse, src, {"deformed": False}, **repair_kw)
+            pos = repair_hole(p.fine, p.coarse, src, {"deformed": False}, s)
             err = p.liepa_error if pos is None else probe_error(p.fine, pos, p.truth)
             ratios[name].append(err / p.liepa_error)
     out = {"ratios": ratios, "probes": info}
@@ -232,9 +234,6 @@ def spread(n: int, k: int) -> np.ndarray:
     return np.unique(np.round(np.linspace(0, n - 1, k)).astype(np.int64))
 
 
-POOLS = ("total", "median")
-
-
 def pool_ratios(ratios, liepa, points, how: str = "total") -> float | None:
     """One figure for several probes' ratios to Liepa (None for none).
 
@@ -243,9 +242,7 @@ def pool_ratios(ratios, liepa, points, how: str = "total") -> float | None:
     (the mean over every removed point of a mesh) applied to the probes. A large probe counts
     as much as its points, and one whose Liepa fill is nearly exact (a flat of a CAD part) as
     little as its error, so a ratio of 10^4 on a planar probe does not decide the mesh.
-    ``median``: the median ratio (every probe counts the same). On the val split's 48
-    perforations the total caught the golf ball on all three draws, where the median let one
-    through (probes 0.90 against a real 1.26; the model card's "This release")."""
+    ``median``: the median ratio (every probe counts the same)."""
     if len(ratios) == 0:
         return None
     r = np.asarray(ratios, np.float64)
@@ -257,11 +254,10 @@ def pool_ratios(ratios, liepa, points, how: str = "total") -> float | None:
     return float((w * r).sum() / w.sum())
 
 
-def probe_mesh(fill, vf, holes: list, sources: dict, *, max_holes: int, pool: str = "total",
-               **kw) -> dict:
-    """Pooled probe ratios of ``sources`` over up to ``max_holes`` of ``holes`` (spread over
+def probe_mesh(fill, vf, holes: list, sources: dict, s: RepairSettings) -> dict:
+    """Pooled probe ratios of ``sources`` over up to ``s.probe_holes`` of ``holes`` (spread over
     them from the largest fill to the smallest): the probe gate's statistic (module notes),
-    pooled by ``pool`` (:func:`pool_ratios`).
+    pooled by ``s.probe_pool`` (:func:`pool_ratios`).
 
     Returns
     -------
@@ -269,17 +265,17 @@ def probe_mesh(fill, vf, holes: list, sources: dict, *, max_holes: int, pool: st
     ``probes`` (how many), ``holes`` (the probed holes' indices into ``holes``), ``each``
     (per probe: the probed hole, Liepa's error, truth points, hole radius and every source's
     ratio), and ``liepa`` and ``radius2`` (:func:`pooled_scale`: what the gate's margin is
-    measured against).
+    measured against: :func:`srcurvann.repair.gate.gate_threshold`).
     """
     order = np.argsort([-len(h["vertices"]) for h in holes], kind="stable")
-    picked = [int(order[i]) for i in spread(len(order), max_holes)]
+    picked = [int(order[i]) for i in spread(len(order), s.probe_holes)]
     each = []
     for i in picked:
-        r = probe_hole(fill, vf, holes[i], sources, **kw)
+        r = probe_hole(fill, vf, holes[i], sources, s)
         each += [{"hole": i, **d, "ratios": {k: v[j] for k, v in r["ratios"].items()}}
                  for j, d in enumerate(r["probes"])]
     liepa, points = [e["liepa"] for e in each], [e["points"] for e in each]
-    return {"ratios": {k: pool_ratios([e["ratios"][k] for e in each], liepa, points, pool)
+    return {"ratios": {k: pool_ratios([e["ratios"][k] for e in each], liepa, points, s.probe_pool)
                        for k in sources},
             "probes": len(each), "holes": picked, "each": each, **pooled_scale(each)}
 
@@ -287,33 +283,9 @@ def probe_mesh(fill, vf, holes: list, sources: dict, *, max_holes: int, pool: st
 def pooled_scale(each) -> dict:
     """Liepa's mean error over the probes' truth points, ``liepa``, and the points-weighted mean
     squared radius of the probed holes, ``radius2`` (both None for no probe): what the gate's
-    margin is measured against (:func:`gate_threshold`)."""
+    margin is measured against (:func:`srcurvann.repair.gate.gate_threshold`)."""
     if not each:
         return {"liepa": None, "radius2": None}
     w = np.asarray([e["points"] for e in each], np.float64)
     return {"liepa": float(np.dot(w, [e["liepa"] for e in each]) / w.sum()),
             "radius2": float(np.dot(w, [e["radius"] ** 2 for e in each]) / w.sum())}
-
-
-def gate_threshold(threshold: float, margin: float, radius2: float | None,
-                   liepa: float | None) -> float:
-    """The pooled probe ratio a source must reach to pass the gate: ``threshold`` less the
-    ``margin`` in curvature units, ``threshold - margin * radius2 / liepa`` (``liepa`` and
-    ``radius2`` from :func:`pooled_scale`). In errors: the source's total probe error must be
-    below ``threshold`` times Liepa's by ``margin`` R^2 per truth point, R the probed hole's
-    radius in the repair's frame (bounding-box diagonal 1).
-
-    Why: a bias dH of the target mean curvature over a hole of radius R moves its fill by about
-    dH R^2 / 2 (a spherical cap's rise), so a probe gain below ``margin`` R^2 per point is what
-    a curvature bias of about ``2 margin`` would give: no evidence that the source knows the
-    surface better than Liepa. The four train-real val cases above 1.02 that the plain gate
-    passed (a dimpled golf ball twice, a plum, a low-poly bottle: smooth scans Liepa already
-    fills well) had probes 4 to 11 % better than Liepa and Liepa probe errors of 0.10 to 0.26
-    R^2; the margin of 0.02 asks them for 0.80 to 0.92. Where the prior helps a lot at the same
-    scale (a cup, 0.10 to 0.24 R^2, probes 0.35 to 0.70) it passes, and a detailed scan at 1 R^2
-    is asked for 0.98 (model card, "This release's gate margin"). Counted in R^2 the margin
-    shrinks with the hole, so many small holes keep their gains; counted in edge lengths it
-    asked them for ratios of 0.4 to 0.7 and gave those gains up."""
-    if margin <= 0 or liepa is None or radius2 is None or not liepa > 0:
-        return float(threshold)
-    return float(threshold) - float(margin) * float(radius2) / float(liepa)

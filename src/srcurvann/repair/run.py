@@ -1,58 +1,168 @@
-"""Glue between params and :func:`repair.core.repair_mesh`: keyword arguments, image sources by
-name (inpainters, the oracle) and the classical baselines, behind one ``run_method``."""
+"""The one repair path, shared by ``srcurvann repair``, :func:`srcurvann.repair` and the repair
+stage: which model serves (:func:`resolve_model`), image sources by name (:func:`make_source`),
+and a mesh's clean-repair-attributes pass (:func:`repair_arrays`); beside it the classical
+baselines and the per-mesh shape completions that the benchmark stage compares.
+"""
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
-from srcurvann.repair.core import ImageInpainting, Oracle, repair_mesh
+from srcurvann.repair.core import repair_mesh
+from srcurvann.repair.settings import RepairSettings
+from srcurvann.roi.image import RenderSettings
+from srcurvann.roi.source import ImageInpainting, Oracle
 
 BASELINES = ("liepa", "meshfix", "spsr", "pymeshlab_close_holes")
 COMPLETION = ("point2mesh", "sal")          # learned per-mesh shape completion (completion.py)
+DEFAULT_INPAINTER = "curvunet"
 
 
-def repair_kwargs(cfg) -> dict:
-    """``repair_mesh`` keywords from the params (image settings shared with the patches stage,
-    so the network sees images made the way it was trained)."""
-    r = cfg.repair
-    return dict(deform=r.deform, image_size=cfg.patches.image_size, margin=cfg.patches.margin,
-                param=cfg.patches.param, transform=cfg.curvature.transform,
-                scale=float(cfg.curvature.scale), context=r.context, max_rings=r.max_rings,
-                color_threshold=r.color_threshold, max_iters=r.max_iters, step=r.step,
-                fair_iters=r.fair_iters, coarse_fair_iters=r.coarse_fair_iters,
-                fair_accept=bool(r.fair_accept),
-                damping=r.damping, normal_only=r.normal_only,
-                band_smooth_iters=r.band_smooth_iters, max_hole_fraction=r.max_hole_fraction,
-                coarse_density=r.coarse_density, target=r.target, max_hole_edges=r.max_hole_edges,
-                max_hole_diameter=r.max_hole_diameter, keep_border=r.keep_border,
-                fill_time_limit_s=float(r.fill_time_limit_s), min_new_vertices=r.min_new_vertices,
-                probe=r.probe, probe_gains=[float(g) for g in r.probe_gains],
-                probe_threshold=float(r.probe_threshold), probe_distance=float(r.probe_distance),
-                probe_holes=r.probe_holes, probe_match=float(r.probe_match),
-                probe_pool=str(r.probe_pool), probe_fallback=str(r.probe_fallback),
-                probe_margin=float(r.probe_margin))
+class RepairError(ValueError):
+    """A mesh whose repair failed, or (:class:`BadMesh`) that cannot be repaired."""
 
 
-def make_source(name: str, cfg, *, gt=None, checkpoint=None, models="models"):
-    """The image source called ``name``: ``oracle`` (needs ``gt = (Vg, Fg, holes record)``) or an
-    inpainter (``identity`` and the classical ones need no file; learned ones from
-    ``models/NAME/model.pt`` or ``models/NAME.pt`` unless ``checkpoint`` is given)."""
+class BadMesh(RepairError):
+    """A mesh that cannot be repaired: unreadable, or a defect other than holes."""
+
+
+@dataclass
+class RepairReport:
+    """What a repair did, hole by hole.
+
+    ``holes``: one dict per boundary loop of the cleaned input, by hole id (longest first):
+    ``hole``, ``edges``, ``perimeter``, ``diameter``, ``area`` (and their ``_rel`` versions, see
+    :mod:`srcurvann.roi.holes`), ``status`` (``deformed``: filled and shaped by the image source;
+    ``filled``: the coarse fill kept; ``skipped``: left open), ``reason`` and ``new_vertices``.
+    ``records``: the repair's own record of each filled hole
+    (:class:`srcurvann.repair.core.RepairResult`). ``probe``: the probe gate's record
+    (:func:`srcurvann.repair.gate.probe_gain`), None when it did not run."""
+
+    holes: list = field(default_factory=list)
+    source: str = ""
+    warnings: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+    seconds: float = 0.0
+    new_vertices: int = 0
+    probe: dict | None = None
+    records: list = field(default_factory=list)
+
+    def count(self, status: str) -> int:
+        return sum(1 for h in self.holes if h["status"] == status)
+
+    @property
+    def filled(self) -> int:
+        """Holes closed (deformed or with the coarse fill kept)."""
+        return self.count("deformed") + self.count("filled")
+
+
+def resolve_model(inpainter: str | None = None, checkpoint=None, models=None):
+    """Which model serves a repair: ``(name, model file or None, description)``.
+
+    ``checkpoint`` when given; else, for a learned ``inpainter`` (default ``curvunet``), its model
+    in the ``models`` folder when one is named (:func:`srcurvann.inpaint.base.model_file`), else
+    the shipped weights. Never what the working directory holds. Without any shipped model the
+    default is the identity source; a named network without weights is an error."""
+    from srcurvann.inpaint.base import CLASSICAL, model_file, shipped_model
+
+    name = inpainter or DEFAULT_INPAINTER
+    if name in CLASSICAL:
+        return name, None, name
+    if checkpoint is not None:
+        return name, Path(checkpoint), f"{name} ({checkpoint})"
+    if models is not None:
+        path = model_file(models, name)
+        return name, path, f"{name} ({path})"
+    ship = shipped_model(name)
+    if ship is not None:
+        return name, ship, f"{name} (shipped weights {ship})"
+    if inpainter is None:
+        return "identity", None, "identity (no shipped model)"
+    raise ValueError(f"no shipped weights for '{name}'; pass --checkpoint or --models")
+
+
+def make_source(name: str, render: RenderSettings, *, gt=None, checkpoint=None, models=None):
+    """The image source called ``name``: ``oracle`` (needs ``gt = (Vg, Fg, perforation
+    record)``) or an inpainter, its model found by :func:`resolve_model`."""
     from srcurvann.inpaint import get_inpainter
-    from srcurvann.inpaint.base import CLASSICAL, model_file
 
     if name == "oracle":
         if gt is None:
             raise ValueError("the oracle needs the ground truth (benchmark meshes only)")
-        Vg, Fg, rec = gt
-        kept = np.setdiff1d(np.arange(len(Vg)), np.asarray(rec["removed_vertices"], np.int64))
-        return Oracle(Vg, Fg, kept, rec["removed_faces"], image_size=cfg.patches.image_size,
-                      margin=cfg.patches.margin, param=cfg.patches.param,
-                      transform=cfg.curvature.transform, scale=float(cfg.curvature.scale))
-    ck = checkpoint
-    if ck is None and name not in CLASSICAL:
-        ck = model_file(models, name)
-    return ImageInpainting(get_inpainter(name, checkpoint=ck))
+        return Oracle.from_record(*gt, render)
+    name, path, _ = resolve_model(name, checkpoint, models)
+    return ImageInpainting(get_inpainter(name, checkpoint=path))
+
+
+def clean_input(V, F, settings: RepairSettings, *, name: str = "mesh"):
+    """``srcurvann check``'s cleaning of a mesh to repair (:func:`srcurvann.dataset.clean.
+    clean_for_repair` with ``settings.clean``): the cleaned mesh, with ``source`` (the input
+    vertex of each output vertex) and ``notes``. Raises :class:`BadMesh` naming ``name``."""
+    from srcurvann.dataset.clean import Rejected, clean_for_repair
+
+    c = settings.clean
+    try:
+        return clean_for_repair(np.asarray(V, np.float64), np.asarray(F, np.int64),
+                                repair_winding=c.repair_winding,
+                                merge_tolerance=c.merge_tolerance, min_face_area=c.min_face_area)
+    except Rejected as exc:
+        raise BadMesh(f"{name}: {exc}; only holes in a manifold, consistently oriented mesh "
+                      f"can be repaired (see `srcurvann check`)") from exc
+
+
+def repair_arrays(V, F, source, settings: RepairSettings, *, attributes=None, name: str = "mesh",
+                  desc: str = "", progress: bool = False):
+    """Clean, repair and extend the per-vertex attributes of one mesh: the one repair path.
+
+    Parameters
+    ----------
+    V : (n,3) float array
+    F : (m,3) int array
+    source : ImageSource or None (Liepa's fill)
+    attributes : dict of (n, ...) arrays, optional; they follow the cleaning's vertex mapping
+        and are extended to the new vertices (:mod:`srcurvann.repair.attributes`)
+    name : str, the mesh's name in error messages
+
+    Returns
+    -------
+    V2, F2, attributes2, report (:class:`RepairReport`)
+
+    Raises
+    ------
+    BadMesh
+        A defect other than holes (the cleaning's words, as ``srcurvann check`` says them).
+    RepairError
+        The repair failed.
+    """
+    from srcurvann.repair.attributes import extend_attributes
+
+    t0 = time.perf_counter()
+    cl = clean_input(V, F, settings, name=name)
+    attrs = {k: np.asarray(a)[cl.source] for k, a in (attributes or {}).items()}
+    try:
+        r = repair_mesh(cl.V, cl.F, source, settings, progress=progress)
+    except (ValueError, RuntimeError) as exc:
+        raise RepairError(f"{name}: {exc}") from exc
+    attrs2 = extend_attributes(attrs, r.V, r.F, r.n_original)
+    report = RepairReport(source=desc, warnings=list(r.warnings), notes=list(cl.notes),
+                          new_vertices=int(len(r.V) - r.n_original), probe=r.probe,
+                          records=r.holes)
+    by_loop = {h["loop_index"]: h for h in r.holes}
+    skipped = {s["loop_index"]: s["reason"] for s in r.skipped}
+    for row in r.table:
+        rec = dict(row)
+        h = by_loop.get(row["hole"])
+        if h is None:
+            rec.update(status="skipped", reason=skipped.get(row["hole"], ""), new_vertices=0)
+        else:
+            rec.update(status="deformed" if h["deformed"] else "filled",
+                       reason=h.get("reason", ""), new_vertices=h["new_vertices"])
+        report.holes.append(rec)
+    report.seconds = time.perf_counter() - t0
+    return r.V, r.F, attrs2, report
 
 
 def run_completion(name: str, V, F, cfg):
@@ -68,12 +178,12 @@ def run_completion(name: str, V, F, cfg):
                                      **kw)
 
 
-def run_baseline(name: str, V, F):
+def run_baseline(name: str, V, F, settings: RepairSettings):
     """A classical repair: ``(V, F, notes)``; ``liepa`` is the coarse fill alone."""
     V = np.asarray(V, np.float64)
     F = np.asarray(F, np.int64)
     if name == "liepa":
-        r = repair_mesh(V, F, None)
+        r = repair_mesh(V, F, None, settings)
         return r.V, r.F, r.warnings
     if name == "meshfix":
         import pymeshfix
@@ -97,20 +207,22 @@ def run_baseline(name: str, V, F):
     return np.asarray(m.vertex_matrix(), np.float64), np.asarray(m.face_matrix(), np.int64), []
 
 
-def run_method(method: str, V, F, cfg, *, gt=None, checkpoint=None, models="models"):
-    """Repair with ``method`` (a baseline, ``oracle``, or an inpainter name); returns
-    ``(V, F, info)`` with ``info`` holding seconds, warnings and per-hole records."""
+def run_method(method: str, V, F, cfg, *, gt=None, checkpoint=None, models=None):
+    """Repair with ``method`` (a baseline, a completion, ``oracle`` or an inpainter name, through
+    :func:`repair_arrays`); returns ``(V, F, info)`` with ``info`` holding seconds, warnings and
+    per-hole records."""
     t0 = time.perf_counter()
-    if method in BASELINES:
-        V2, F2, notes = run_baseline(method, V, F)
-        info = {"warnings": list(notes), "holes": []}
-    elif method in COMPLETION:
+    if method in COMPLETION:
         V2, F2, info = run_completion(method, V, F, cfg)
         info["holes"] = []
+    elif method in BASELINES:
+        V2, F2, notes = run_baseline(method, V, F, RepairSettings.from_config(cfg))
+        info = {"warnings": list(notes), "holes": []}
     else:
-        src = make_source(method, cfg, gt=gt, checkpoint=checkpoint, models=models)
-        r = repair_mesh(V, F, src, **repair_kwargs(cfg))
-        V2, F2, info = r.V, r.F, {"warnings": r.warnings, "holes": r.holes}
+        settings = RepairSettings.from_config(cfg)
+        src = make_source(method, settings.render, gt=gt, checkpoint=checkpoint, models=models)
+        V2, F2, _, rep = repair_arrays(V, F, src, settings, name=method)
+        info = {"warnings": rep.warnings, "holes": rep.records}
     info["seconds"] = time.perf_counter() - t0
     info["method"] = method
     return V2, F2, info

@@ -10,7 +10,6 @@ not enforced on Dask's threaded workers).
 """
 from __future__ import annotations
 
-import json
 import signal
 import sys
 from contextlib import contextmanager
@@ -19,7 +18,7 @@ from pathlib import Path
 from srcurvann.core.atomic import staged_dir, write_csv, write_json
 from srcurvann.core.executor import map_items
 from srcurvann.core.timings import write_timings
-from srcurvann.mesh.io import load_mesh, save_ply
+from srcurvann.mesh.io import save_ply
 
 RUN_COLUMNS = ("method", "name", "ok", "vertices", "faces", "holes_deformed",
                "warnings", "reason")
@@ -45,14 +44,13 @@ def time_limit(seconds: float, what: str):
 
 
 def repair_item(item, *, perforated, selected, out_dir, cfg, models):
+    from srcurvann.dataset.perforate import load_case
     from srcurvann.repair.run import run_method
 
     method, name = item
-    Vp, Fp = load_mesh(Path(perforated) / "meshes" / f"{name}.ply")
-    gt = None
-    if method == "oracle":
-        Vg, Fg = load_mesh(Path(selected) / "meshes" / f"{name}.ply")
-        gt = (Vg, Fg, json.loads((Path(perforated) / "holes" / f"{name}.json").read_text()))
+    c = load_case(".", name, perforated=perforated, selected=selected)
+    Vp, Fp = c.V, c.F
+    gt = (c.Vg, c.Fg, c.record) if method == "oracle" else None
     with time_limit(cfg.repair.time_limit_s, f"{method} on {name}"):
         V, F, info = run_method(method, Vp, Fp, cfg, gt=gt, models=models)
     save_ply(Path(out_dir) / method / f"{name}.ply", V, F)

@@ -1,6 +1,7 @@
-"""Fuzzing at scale: hypothesis-drawn broken meshes through ``select`` and ``srcurvann repair``.
+"""Fuzzing: hypothesis-drawn broken meshes through ``select`` and ``srcurvann repair``.
 
-    python benchmarks/fuzz.py [--cases 1000] [--timeout 60] [--seed 0]
+    pytest tests/test_fuzz.py                                    # CI: 60 cases (marked slow)
+    SRCURVANN_FUZZ_CASES=1000 SRCURVANN_FUZZ_SEED=1 pytest tests/test_fuzz.py     # at scale
 
 Each case draws up to three defects from :data:`DEFECTS` (NaN and infinite coordinates, huge
 face indices, truncated binary PLY and OFF, pinched vertices, zero-area and duplicated faces,
@@ -8,41 +9,40 @@ flipped patches, unreferenced vertices, a lone triangle, non-manifold edges, hol
 empty files, a directory as input, bad output paths, the input as output) and of the CLI's
 surfaces (:data:`SURFACES`: a folder of meshes repaired into an output folder, the hole-selection
 flags ``--max-hole-edges``, ``--max-hole-diameter`` and ``--keep-border``, the probe gate's
-``--probes`` (including a negative count, a usage error), a PLY with vertex colors) on a small sphere, writes the file, then runs ``select`` on it (``select_file``) and
-``srcurvann repair`` (the CLI's ``main``, in this process). ``--seed`` picks hypothesis's draw,
+``--probe`` (including a negative count, a usage error), a PLY with vertex colors) on a small sphere, writes the file, then runs ``select`` on it (``select_file``) and
+``srcurvann repair`` (the CLI's ``main``, in this process). ``SRCURVANN_FUZZ_SEED`` picks
+hypothesis's draw,
 so a run with another seed tries cases the last one did not. It counts, and prints with the
 case that caused it:
 
 - **crashes**: an exception out of ``select_file``, exit code 3 (internal error) from the CLI,
   or any traceback on its stderr;
-- **hangs**: a call past ``--timeout`` seconds (SIGALRM);
+- **hangs**: a call past 60 seconds (SIGALRM);
 - **partial files**: anything left under the case's folder that is a temporary or hidden file,
   an output written although the command failed, or a changed input file;
 - **unclear errors**: a failure whose message does not name the file;
 - **lost colors**: a repaired colored PLY whose original vertices do not keep their colors.
 
-Every figure should be zero. Not in CI's time: about 0.5 s per case on 2 cores.
+Every figure must be zero. About 0.5 s per case on 2 cores.
 """
 from __future__ import annotations
 
-import argparse
 import contextlib
 import io
 import os
 import shutil
 import signal
-import sys
 import tempfile
-import time
 from collections import Counter
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 DEFECTS = ("nan", "inf", "huge_index", "truncated_ply", "truncated_off", "pinch", "zero_area",
            "duplicate_faces", "flip_patch", "unreferenced", "lone_triangle", "nonmanifold_edge",
            "hole", "garbage", "empty", "directory", "bad_output", "same_output", "huge_coords")
-SURFACES = ("folder", "max_edges", "max_diameter", "keep_border", "colored", "probes")
+SURFACES = ("folder", "max_edges", "max_diameter", "keep_border", "colored", "probe")
 
 
 def sphere(subdiv=2):
@@ -144,8 +144,8 @@ def make_case(defects, seed, folder: Path):
         flags += ["--max-hole-diameter", f"{rng.uniform(-0.1, 1.2):.3g}"]
     if "keep_border" in defects:
         flags += ["--keep-border"]
-    if "probes" in defects:
-        flags += ["--probes", str(int(rng.integers(-1, 3)))]
+    if "probe" in defects:
+        flags += ["--probe", str(int(rng.integers(-1, 3)))]
     if "folder" in defects:
         return folder / "inputs", folder / rng.choice(["outdir", "outdir/nested", "x.ply"]), \
             flags, color
@@ -223,7 +223,7 @@ def run_case(defects, seed, root: Path, timeout: float, stats: Counter, problems
         with limit(timeout), contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
             target = folder / "inputs" if "folder" in defects else src
             rc = cli_main(["repair", str(target), "-o", str(out), "--inpainter", "identity",
-                           "--models", str(folder / "none"), *flags])
+                           *flags])
     except Hang:
         stats["hangs"] += 1
         problems.append(f"hang: repair: {what}")
@@ -235,7 +235,8 @@ def run_case(defects, seed, root: Path, timeout: float, stats: Counter, problems
     if rc == 3 or "Traceback" in text:
         stats["crashes"] += 1
         problems.append(f"crash: repair rc={rc}: {text.strip()[-300:]}: {what}")
-    if rc != 0 and src.name not in text and out.name not in text and "inputs" not in text:
+    named = src.name in text or out.name in text or "inputs" in text or "argument --" in text
+    if rc != 0 and not named:                    # (a bad flag's usage error names the flag)
         stats["unclear"] += 1
         problems.append(f"unclear: repair rc={rc}: {text.strip()[-200:]}: {what}")
     if any(p.read_bytes() != b for p, b in befores.items()):
@@ -272,44 +273,25 @@ def run_case(defects, seed, root: Path, timeout: float, stats: Counter, problems
     shutil.rmtree(folder, ignore_errors=True)
 
 
-def main():
+@pytest.mark.slow
+def test_fuzzed_cases_give_no_crash_hang_partial_file_unclear_error_or_lost_color(tmp_path,
+                                                                               monkeypatch):
     from hypothesis import HealthCheck, given, seed, settings
     from hypothesis import strategies as st
 
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", type=int, default=1000)
-    ap.add_argument("--timeout", type=float, default=60.0)
-    ap.add_argument("--seed", type=int, default=0, help="hypothesis's seed: other cases")
-    args = ap.parse_args()
-    root = Path(tempfile.mkdtemp(prefix="srcurvann-fuzz-"))
+    cases = int(os.environ.get("SRCURVANN_FUZZ_CASES", "60"))
     stats, problems = Counter(), []
-    t0 = time.perf_counter()
+    monkeypatch.setenv("SRCURVANN_TIMINGS", str(tmp_path / "timings"))
 
-    @seed(args.seed)
-    @settings(max_examples=args.cases, deadline=None, derandomize=False, database=None,
+    @seed(int(os.environ.get("SRCURVANN_FUZZ_SEED", "0")))
+    @settings(max_examples=cases, deadline=None, derandomize=False, database=None,
               suppress_health_check=list(HealthCheck))
     @given(defects=st.sets(st.sampled_from(DEFECTS + SURFACES), max_size=3),
            case_seed=st.integers(0, 2 ** 20))
     def case(defects, case_seed):
-        run_case(defects, case_seed, root, args.timeout, stats, problems)
-        if stats["cases"] % 100 == 0:
-            print(f"  {stats['cases']} cases, {time.perf_counter() - t0:.0f} s", file=sys.stderr,
-                  flush=True)
+        run_case(defects, case_seed, tmp_path, 60.0, stats, problems)
 
-    os.environ.setdefault("SRCURVANN_TIMINGS", str(root / "timings"))
     case()
-    shutil.rmtree(root, ignore_errors=True)
-    for p in problems[:40]:
-        print(p)
-    print(f"\n{stats['cases']} cases in {time.perf_counter() - t0:.0f} s; select accepted "
-          f"{stats['select_accepted']}, rejected {stats['select_rejected']}; repair exit codes "
-          + ", ".join(f"{k[9:]}: {v}" for k, v in sorted(stats.items()) if k.startswith("repair_rc")))
-    print(f"seed {args.seed}: crashes {stats['crashes']}, hangs {stats['hangs']}, partial files "
-          f"{stats['partial']}, unclear errors {stats['unclear']}, lost colors "
-          f"{stats['lost_colors']}")
-    bad = ("crashes", "hangs", "partial", "unclear", "lost_colors")
-    return 1 if any(stats[k] for k in bad) else 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    assert stats["cases"] >= min(cases, 10)
+    bad = {k: stats[k] for k in ("crashes", "hangs", "partial", "unclear", "lost_colors")}
+    assert not any(bad.values()), (bad, problems[:10])

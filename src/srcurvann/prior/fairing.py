@@ -20,10 +20,10 @@ area-weighted mean ``|delta - d|`` over the new vertices; Liepa's own (``delta =
 the hole, bilinear at the rows' image positions, the colormap's inverse. Every step is a torch
 operation, so the proxy is a training loss.
 
-    python benchmarks/fairing_loss.py collect --data /tmp/real/val [...] --out VAL.pt \
-        [--density 0.8 | --coarse-model CURVUNET.pt]
-    python benchmarks/fairing_loss.py score --rois VAL.pt --models PRIOR.pt S1.pt [--exact]
-    python benchmarks/fairing_loss.py train --rois TRAIN.pt --val VAL.pt --init PRIOR.pt \
+    python -m srcurvann.prior.fairing collect --data /tmp/real/val [...] --out VAL.pt \
+        [--coarse-model CURVUNET.pt]
+    python -m srcurvann.prior.fairing score --rois VAL.pt --models PRIOR.pt S1.pt [--exact]
+    python -m srcurvann.prior.fairing train --rois TRAIN.pt --val VAL.pt --init PRIOR.pt \
         --out DIR --steps 600 --lr 5e-5 --l1 0.5 --clip 1.0 --cosine [--loss fitted|linear]
 
 ``collect`` repairs each perforated mesh fine only with the params' settings and records each
@@ -44,7 +44,7 @@ files). Use train-real's train split for ``train`` and its val split to choose, 
 from __future__ import annotations
 
 import argparse
-import json
+import dataclasses
 import time
 from pathlib import Path
 
@@ -56,6 +56,7 @@ class Recorder:
     returns the rendering unchanged (the identity)."""
 
     probe_ok = False
+    last = None
 
     def __init__(self, oracle):
         self.oracle, self.images = oracle, []
@@ -71,42 +72,22 @@ class Recorder:
 
 class ByPass:
     """An image source that sends the coarse pass's ROIs to ``coarse`` and the fine pass's to
-    ``fine``: with a model as ``coarse`` and a :class:`Recorder` as ``fine``, the fine ROIs are
-    recorded as a coarse-to-fine repair with that model shows them to the network (on-policy).
-    The pass is told by :func:`_patch_on_policy`, patched into the repair in this process."""
+    ``fine``, by the pass each image says it comes from (``RoiImage.stage``): with a model as
+    ``coarse`` and a :class:`Recorder` as ``fine``, the fine ROIs are recorded as a
+    coarse-to-fine repair with that model shows them to the network (on-policy)."""
 
     probe_ok = False
 
     def __init__(self, coarse, fine):
-        self.coarse, self.fine, self.fine_F, self.in_fine = coarse, fine, None, True
+        self.coarse, self.fine = coarse, fine
         self.name, self.last = "bypass", None
 
     def set_frame(self, center, s):
         for src in (self.coarse, self.fine):
-            if hasattr(src, "set_frame"):
-                src.set_frame(center, s)
+            src.set_frame(center, s)
 
     def __call__(self, img):
-        return (self.fine if self.in_fine else self.coarse)(img)
-
-
-def _patch_on_policy(core):
-    """Route :class:`ByPass` by pass: ``repair_hole`` names the fine context, whose faces the
-    fine pass's context shares (it differs in positions only) and the coarse one does not."""
-    repair_hole, deform_hole = core.repair_hole, core.deform_hole
-
-    def hole(fine, coarse, source, rec, **kw):
-        if isinstance(source, ByPass):
-            source.fine_F = fine.F
-        return repair_hole(fine, coarse, source, rec, **kw)
-
-    def deform(ctx, source, rec, **kw):
-        if isinstance(source, ByPass):
-            source.in_fine = ctx.F is source.fine_F
-        return deform_hole(ctx, source, rec, **kw)
-
-    deform.on_policy = True
-    core.repair_hole, core.deform_hole = hole, deform
+        return (self.coarse if img.stage == "coarse" else self.fine)(img)
 
 
 def linear_step(V, F, free, rows, *, damping: float):
@@ -154,52 +135,38 @@ def roi_record(img, oracle_t, Vg_mesh, *, damping: float) -> dict:
             "ring": torch.from_numpy(roi.ring.astype(np.int64))}
 
 
-def collect_mesh(item, *, params, density=None, coarse_model=None):
-    """The ROI records of one perforated mesh ``(data, name)``, its fine pass from Liepa's fill;
-    with ``density``, from a Liepa fill of that CGAL density instead (0.8: the ROIs the
-    coarse-to-fine repair's coarse pass sees; patched into this process only); with
-    ``coarse_model`` (a CurvUNet model file), the fine pass of the params' coarse-to-fine repair
-    after that model's coarse pass (on-policy: the fine pass starts from the carried coarse
+def collect_mesh(item, *, params, coarse_model=None):
+    """The ROI records of one perforated mesh ``(data, name)``: its fine pass from Liepa's fill;
+    with ``coarse_model`` (a CurvUNet model file), the fine pass of the params' coarse-to-fine
+    repair after that model's coarse pass (on-policy: the fine pass starts from the carried coarse
     result, so ``d`` and the reference error are the start's, not Liepa's)."""
-    import functools
-
     import trimesh
 
-    import srcurvann.repair.core as core
-    from srcurvann.repair.fill import liepa_fill
-
-    if density is not None and coarse_model is not None:
-        raise ValueError("collect: --density and --coarse-model exclude each other")
-    core.liepa_fill = liepa_fill if density is None else functools.partial(liepa_fill,
-                                                                          density=density)
-    if coarse_model is not None and not getattr(core.deform_hole, "on_policy", False):
-        _patch_on_policy(core)
     from srcurvann.core.config import load_params
-    from srcurvann.mesh.io import load_mesh
+    from srcurvann.dataset.perforate import load_case
     from srcurvann.repair.core import repair_mesh
-    from srcurvann.repair.run import make_source, repair_kwargs
+    from srcurvann.repair.run import make_source
+    from srcurvann.repair.settings import RepairSettings
 
     data, name = Path(item[0]), item[1]
     cfg = load_params(params, [])
-    Vp, Fp = load_mesh(data / "perforated" / "meshes" / f"{name}.ply")
-    Vg, Fg = load_mesh(data / "selected" / "meshes" / f"{name}.ply")
-    rec = json.loads((data / "perforated" / "holes" / f"{name}.json").read_text())
-    kw = repair_kwargs(cfg) | {"probe": 0, "fair_iters": 0}
-    oracle = make_source("oracle", cfg, gt=(Vg, Fg, rec))
+    c = load_case(data, name)
+    s = RepairSettings.from_config(cfg).replace(probe=0, fair_iters=0)
+    oracle = make_source("oracle", s.render, gt=(c.Vg, c.Fg, c.record))
     src = rec_src = Recorder(oracle)
     if coarse_model is None:
-        kw["coarse_density"] = None
+        s = dataclasses.replace(s, coarse_density=None)
     else:
-        if kw.get("coarse_density") is None:
+        if s.coarse_density is None:
             raise ValueError("collect --coarse-model: the params' repair.coarse_density is null")
-        src = ByPass(make_source("curvunet", cfg, checkpoint=coarse_model), rec_src)
-    repair_mesh(Vp, Fp, src, **kw)
+        src = ByPass(make_source("curvunet", s.render, checkpoint=coarse_model), rec_src)
+    repair_mesh(c.V, c.F, src, s)
     gt = trimesh.Trimesh(oracle.Vg, oracle.Fg, process=False)
     out = []
     for img, ot in rec_src.images:
-        r = roi_record(img, ot, gt, damping=float(cfg.repair.damping))
+        r = roi_record(img, ot, gt, damping=float(s.damping))
         r["mesh"] = f"{data.name}/{name}"
-        r["density"] = float(density or 0.0)
+        r["density"] = 0.0
         r["on_policy"] = coarse_model is not None
         r["edges"] = int(sum(len(lp) for lp in img.roi.loops))
         out.append(r)
@@ -208,7 +175,7 @@ def collect_mesh(item, *, params, density=None, coarse_model=None):
 
 def decode_rows(tc, uv, *, scale: float):
     """Curvature at the rows from a ``(H, W)`` torch ``t`` image: bilinear at pixel positions
-    ``uv`` (column, row; pixel centres at +0.5), as :func:`srcurvann.repair.core.sample_curvature`
+    ``uv`` (column, row; pixel centres at +0.5), as :func:`srcurvann.roi.image.sample_curvature`
     (arctan colormap)."""
     import torch
     import torch.nn.functional as Fn
@@ -292,10 +259,10 @@ def load_net(path):
     """``(G, checkpoint dict)`` of a model file (one network)."""
     import torch
 
+    from srcurvann.inpaint.modelfile import load_state, read
     from srcurvann.inpaint.nets import build
-    from srcurvann.inpaint.train import load_state
 
-    ck = torch.load(path, map_location="cpu", weights_only=True)
+    ck = read(path)
     G, _, _, _ = build(ck["arch"], ck.get("generator"))
     load_state(G, ck["state_dict"], path, "generator")
     return G, ck
@@ -336,12 +303,12 @@ def cmd_collect(args):
     from srcurvann.core.atomic import atomic_path
     from srcurvann.core.executor import map_items
 
-    items = [(str(d), p.stem) for d in args.data
-             for p in sorted((d / "perforated" / "meshes").glob("*.ply"))][:args.limit]
+    from srcurvann.dataset.perforate import case_names
+
+    items = [(str(d), n) for d in args.data for n in case_names(d)][:args.limit]
     t0 = time.time()
     res = map_items(collect_mesh, items, names=[f"{d}/{n}" for d, n in items],
                     workers=args.workers, desc="collect", params=str(args.params),
-                    density=args.density,
                     coarse_model=None if args.coarse_model is None else str(args.coarse_model))
     recs = []
     for (d, n), r in zip(items, res):
@@ -468,8 +435,6 @@ def main():
     c.add_argument("--out", type=Path, required=True)
     c.add_argument("--workers", type=int, default=2)
     c.add_argument("--limit", type=int, default=None)
-    c.add_argument("--density", type=float, default=None,
-                   help="fill at this CGAL density (0.8: the coarse pass's ROIs)")
     c.add_argument("--coarse-model", type=Path, default=None,
                    help="record the fine pass after this CurvUNet file's coarse pass (on-policy)")
     s = sub.add_parser("score")

@@ -23,7 +23,6 @@ lowest median ratio (ties: the lower worst ratio), on a validation split, never 
 """
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -41,40 +40,43 @@ def rows_of(methods, modes):
     return out
 
 
-def _source(spec: str, cfg, gt, models):
+def make_method_source(spec: str, render, gt, models):
+    """The image source of a method spec ``SOURCE[@CHECKPOINT[+CHECKPOINT...]]`` (module notes)."""
     from srcurvann.repair.run import make_source
 
     src, _, ck = spec.partition("@")
     if "+" in ck:
-        from srcurvann.inpaint.ensemble import Ensemble
-        from srcurvann.repair.core import ImageInpainting
+        from srcurvann.inpaint.factory import load_ensemble
+        from srcurvann.roi.source import ImageInpainting
 
-        return ImageInpainting(Ensemble.load(ck.split("+"), expect_arch=src))
-    return make_source(src, cfg, gt=gt, models=models, checkpoint=ck or None)
+        return ImageInpainting(load_ensemble(ck.split("+"), expect_arch=src))
+    return make_source(src, render, gt=gt, models=models, checkpoint=ck or None)
 
 
 def mesh_errors(name, *, data, rows, params, overrides, models, c2f_density):
     """Hole error, spike and seconds of every row on one mesh: ``{"err", "spike", "secs",
     "faces"}``."""
-    from srcurvann.core.config import load_params
-    from srcurvann.evaluate.metrics import hole_distance, new_vertex_spike
-    from srcurvann.mesh.io import load_mesh
-    from srcurvann.repair.core import repair_mesh
-    from srcurvann.repair.run import repair_kwargs
+    import dataclasses
 
-    cfg = load_params(params, overrides)
-    Vp, Fp = load_mesh(Path(data) / "perforated" / "meshes" / f"{name}.ply")
-    Vg, Fg = load_mesh(Path(data) / "selected" / "meshes" / f"{name}.ply")
-    rec = json.loads((Path(data) / "perforated" / "holes" / f"{name}.json").read_text())
+    from srcurvann.core.config import load_params
+    from srcurvann.dataset.perforate import load_case
+    from srcurvann.evaluate.metrics import hole_distance, new_vertex_spike
+    from srcurvann.repair.core import repair_mesh
+    from srcurvann.repair.settings import RepairSettings
+
+    base = RepairSettings.from_config(load_params(params, overrides))
+    c = load_case(data, name)
+    Vp, Fp, Vg, Fg, rec = c.V, c.F, c.Vg, c.Fg, c.record
     err, secs, spike = {}, {}, {}
     for row in rows:
         m, mode = (row, "") if row == "liepa" else row.rsplit("/", 1)
         spec, _, deform = m.partition(":")
-        kw = repair_kwargs(cfg) | ({"deform": deform} if deform else {})
-        kw["coarse_density"] = None if mode in ("", "fine") else c2f_density
-        source = None if spec == "liepa" else _source(spec, cfg, (Vg, Fg, rec), models)
+        s = dataclasses.replace(base, deform=deform or base.deform,
+                                coarse_density=None if mode in ("", "fine") else c2f_density)
+        source = None if spec == "liepa" else make_method_source(spec, s.render, (Vg, Fg, rec),
+                                                                 models)
         t0 = time.perf_counter()
-        r = repair_mesh(Vp, Fp, source, **kw)
+        r = repair_mesh(Vp, Fp, source, s)
         secs[row] = time.perf_counter() - t0
         err[row] = hole_distance(Vg, Fg, rec["removed_faces"], r.V, r.F)["mean"]
         spike[row] = new_vertex_spike(Vg, Fg, r.V, r.n_original)
@@ -91,7 +93,7 @@ def summarize(err, names, rows):
 
 
 def ratio_table(data, methods, *, modes=("fine", "c2f"), params="params.yaml", overrides=(),
-                models="models", workers: int = 2, scheduler=None, limit=None) -> dict:
+                models=None, workers: int = 2, scheduler=None, limit=None) -> dict:
     """Every method's per-mesh error on the meshes of ``data`` (module notes).
 
     Returns
@@ -101,6 +103,7 @@ def ratio_table(data, methods, *, modes=("fine", "c2f"), params="params.yaml", o
     """
     from srcurvann.core.config import load_params
     from srcurvann.core.executor import map_items
+    from srcurvann.dataset.perforate import case_names
 
     methods = list(methods)
     if "liepa" not in methods:
@@ -109,10 +112,10 @@ def ratio_table(data, methods, *, modes=("fine", "c2f"), params="params.yaml", o
     c2f = cfg.repair.coarse_density if cfg.repair.coarse_density is not None else 0.8
     rows = rows_of(methods, modes)
     data = Path(data)
-    names = sorted(p.stem for p in (data / "perforated" / "meshes").glob("*.ply"))[:limit]
+    names = case_names(data)[:limit]
     res = map_items(mesh_errors, names, workers=workers, scheduler=scheduler, desc="ratios",
                     data=str(data), rows=rows, params=str(params), overrides=list(overrides),
-                    models=str(models), c2f_density=c2f)
+                    models=None if models is None else str(models), c2f_density=c2f)
     ok = {n: r.value for n, r in zip(names, res) if r.ok}
     failed = {n: r.error for n, r in zip(names, res) if not r.ok}
     good = [n for n in names if n in ok]

@@ -28,7 +28,7 @@ about 1 %); the procedural default run does not hit it (its ``dvc.lock`` reprodu
 
 **Hole selection.** ``holes`` names the loops to fill (indices into
 :func:`srcurvann.mesh.topology.boundary_loops`, longest first); the rest stay open and are listed
-in ``Fill.skipped`` with the reason given by the caller (``srcurvann.repair.holes`` chooses them
+in ``Fill.skipped`` with the reason given by the caller (``srcurvann.roi.holes`` chooses them
 by size).
 
 **Giant holes never hang.** CGAL's triangulation restricts its search to a 3D Delaunay

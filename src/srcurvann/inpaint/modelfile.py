@@ -1,0 +1,133 @@
+"""The model-file format: what the train stage writes and every inference loader reads.
+
+A *model file* is a ``torch.save`` dict ``{"arch", "generator" (its size keywords),
+"state_dict", ...}`` (the train stage adds the discriminator, step and fingerprints). An
+*ensemble file* adds ``"members"`` (state dicts of one architecture and size), ``"gain"``,
+``"check"``, ``"gate"`` and, when it routes holes by size, ``"small"`` (``{"members", "gain"}``),
+``"small_edges"`` and ``"small_diameter"`` (:class:`srcurvann.inpaint.ensemble.Ensemble`).
+Files are read with ``weights_only=True``: a model file runs no code when loaded.
+
+This module owns the format (read, check, pack, unpack); it imports no network and no
+inpainter, so the trainer, the single-network inpainter and the ensemble share it without
+importing one another.
+"""
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import torch
+
+from srcurvann.core.atomic import write_bytes
+
+
+class CheckpointError(ValueError):
+    """A model file or checkpoint that cannot be read or does not fit; the message names the file
+    and the reason."""
+
+
+def save(path, obj: dict) -> None:
+    """Write ``obj`` with ``torch.save``, atomically (temp file, then rename)."""
+    buf = io.BytesIO()
+    torch.save(obj, buf)
+    write_bytes(path, buf.getvalue())
+
+
+def read(path, *, expect_arch: str | None = None) -> dict:
+    """The dict of a model or ensemble file, checked for the keys every loader needs.
+
+    Raises
+    ------
+    CheckpointError
+        No such file, not a readable ``torch.save`` file, no ``arch``/``state_dict``, or another
+        architecture than ``expect_arch``.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"{path}: no such model file (train it with the train stage, "
+                              f"or pass --checkpoint)")
+    try:
+        ck = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:
+        raise CheckpointError(f"{path}: not a readable checkpoint: {exc}") from exc
+    if not isinstance(ck, dict) or "arch" not in ck or "state_dict" not in ck:
+        raise CheckpointError(f"{path}: not a srcurvann model file (needs arch, generator, "
+                              f"state_dict)")
+    if expect_arch is not None and ck["arch"] != expect_arch:
+        raise CheckpointError(f"{path}: holds a '{ck['arch']}' model, '{expect_arch}' requested")
+    return ck
+
+
+def load_state(module, state: dict, path, what: str) -> None:
+    """``load_state_dict(strict=True)`` with an error naming the file and the mismatched keys."""
+    try:
+        module.load_state_dict(state, strict=True)
+    except RuntimeError as exc:
+        own, theirs = set(module.state_dict()), set(state)
+        miss, extra = sorted(own - theirs)[:5], sorted(theirs - own)[:5]
+        raise CheckpointError(f"{path}: {what} does not match this architecture: missing keys "
+                              f"{miss}, unexpected keys {extra}; "
+                              f"{str(exc).splitlines()[-1].strip()[:300]}") from exc
+
+
+def pack(paths, out, *, gate=None, gain: float = 1.0, check: str = "agreement",
+         small=None, small_edges: int = 0, small_diameter: float = 0.0,
+         small_gain: float = 1.0) -> None:
+    """Write the model files ``paths`` (one architecture, the same sizes) as one ensemble file;
+    ``small`` (model files) serve holes of at most ``small_edges`` boundary edges or at most
+    ``small_diameter`` across (:meth:`srcurvann.inpaint.ensemble.Ensemble.for_hole`), with
+    ``small_gain``."""
+    cks = [read(p) for p in paths]
+    arch, gen = cks[0]["arch"], cks[0].get("generator")
+    scks = [read(p) for p in small or []]
+    for p, ck in zip([*paths, *(small or [])], cks + scks):
+        if ck["arch"] != arch or ck.get("generator") != gen:
+            raise ValueError(f"{p}: another architecture or size than {paths[0]}")
+    obj = {"arch": arch, "generator": gen, "members": [ck["state_dict"] for ck in cks],
+           "state_dict": cks[0]["state_dict"], "gate": list(gate) if gate is not None else None,
+           "gain": float(gain), "check": check,
+           "discriminator": cks[0].get("discriminator"), "D": cks[0].get("D", {}),
+           "sources": [Path(p).name for p in paths], "step": cks[0].get("step")}
+    if scks:
+        obj["small"] = {"members": [ck["state_dict"] for ck in scks], "gain": float(small_gain),
+                        "sources": [Path(p).name for p in small]}
+        obj["small_edges"] = int(small_edges)
+        obj["small_diameter"] = float(small_diameter)
+    save(out, obj)
+
+
+def unpack(path, out_dir) -> dict:
+    """Write each member of the ensemble file ``path`` as a model file of its own under
+    ``out_dir`` (``member-K.pt``; ``small-K.pt`` for the small-hole members): the inverse of
+    :func:`pack`. Returns the paths and the file's routing and gains: ``{"members", "small",
+    "small_edges", "small_diameter", "gain", "small_gain"}``."""
+    ck = read(path)
+    if "members" not in ck:
+        raise ValueError(f"{path}: not an ensemble file (no 'members'); it is a model file")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    small = ck.get("small") or {}
+    res = {"members": [], "small": [], "small_edges": int(ck.get("small_edges", 0)),
+           "small_diameter": float(ck.get("small_diameter", 0.0)),
+           "gain": float(ck.get("gain", 1.0)), "small_gain": float(small.get("gain", 1.0))}
+    for kind, sds in (("member", ck["members"]), ("small", small.get("members", []))):
+        for k, sd in enumerate(sds):
+            obj = {"arch": ck["arch"], "generator": ck.get("generator"), "state_dict": sd}
+            if kind == "member" and k == 0 and ck.get("step") is not None:
+                obj["step"] = ck["step"]
+            p = out_dir / f"{kind}-{k}.pt"
+            save(p, obj)
+            res["members" if kind == "member" else "small"].append(p)
+    return res
+
+
+def replace_members(path, large, out) -> None:
+    """The ensemble file ``path`` written to ``out`` with its large-hole members replaced by the
+    model files ``large``; its small-hole members, routing and gains are kept."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        got = unpack(path, tmp)
+        pack(list(large), out, gain=got["gain"], small=got["small"] or None,
+             small_edges=got["small_edges"], small_diameter=got["small_diameter"],
+             small_gain=got["small_gain"])

@@ -1,0 +1,130 @@
+"""The one settings object of a repair: :class:`RepairSettings`, built from ``params.yaml``.
+
+Every field is named as its ``repair.*`` key (the render settings come from ``patches`` and
+``curvature``, the values the training images were made with), and there are no defaults here:
+:meth:`RepairSettings.defaults` reads the package's bundled params, so a library call, the
+command line and ``dvc repro`` run the same algorithm. The CLI flags and the
+:func:`srcurvann.repair` keywords are the same names (``--max-hole-edges`` is
+``max_hole_edges``), applied with :meth:`RepairSettings.replace`.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from srcurvann.roi.image import TARGETS, RenderSettings
+
+DEFORMS = ("fairing", "paper")
+POOLS = ("total", "median")
+FALLBACKS = ("identity", "liepa", "probed")
+
+
+@dataclass(frozen=True)
+class CleanSettings:
+    """How a mesh is cleaned before its repair: ``select.{repair_winding, merge_tolerance,
+    min_face_area}``, the same cleaning ``srcurvann check`` and the select stage apply
+    (:func:`srcurvann.dataset.clean.clean_for_repair`)."""
+    repair_winding: bool
+    merge_tolerance: float
+    min_face_area: float
+
+    @classmethod
+    def from_config(cls, cfg) -> "CleanSettings":
+        s = cfg.select
+        return cls(repair_winding=bool(s.repair_winding), merge_tolerance=float(s.merge_tolerance),
+                   min_face_area=float(s.min_face_area))
+
+
+@dataclass(frozen=True)
+class RepairSettings:
+    """Frozen settings of :func:`srcurvann.repair.core.repair_mesh`; see ``params.yaml``'s
+    ``repair:`` section for each key's meaning. Checked on construction: a bad value is a
+    ``ValueError`` naming its key."""
+    render: RenderSettings
+    clean: CleanSettings
+    deform: str
+    context: float
+    max_rings: int
+    color_threshold: float
+    max_iters: int
+    step: float
+    fair_iters: int
+    coarse_fair_iters: int | None
+    fair_accept: bool
+    damping: float
+    normal_only: bool
+    band_smooth_iters: int
+    coarse_density: float | None
+    target: str
+    max_hole_fraction: float
+    max_hole_edges: int | None
+    max_hole_diameter: float | None
+    keep_border: bool
+    fill_time_limit_s: float
+    min_new_vertices: int
+    probe: int
+    probe_gains: tuple
+    probe_threshold: float
+    probe_distance: float
+    probe_holes: int
+    probe_match: float
+    probe_pool: str
+    probe_fallback: str
+    probe_margin: float
+
+    def __post_init__(self):
+        if self.deform not in DEFORMS:
+            raise ValueError(f"repair.deform: unknown deformation '{self.deform}' (expected one "
+                             f"of {DEFORMS})")
+        if self.target not in TARGETS:
+            raise ValueError(f"repair.target: unknown curvature target '{self.target}' "
+                             f"(expected one of {TARGETS})")
+        if self.probe_pool not in POOLS:
+            raise ValueError(f"repair.probe_pool must be one of {POOLS} (got '{self.probe_pool}')")
+        if self.probe_fallback not in FALLBACKS:
+            raise ValueError(f"repair.probe_fallback must be one of {FALLBACKS} "
+                             f"(got '{self.probe_fallback}')")
+        if not self.probe_margin >= 0:                        # NaN fails too
+            raise ValueError(f"repair.probe_margin must be 0 or more (got {self.probe_margin})")
+        if self.probe < 0 or self.probe_holes < 1:
+            raise ValueError(f"repair.probe must be 0 or more and repair.probe_holes 1 or more "
+                             f"(got {self.probe}, {self.probe_holes})")
+
+    @classmethod
+    def from_config(cls, cfg) -> "RepairSettings":
+        """From a loaded params object (:func:`srcurvann.core.config.load_params`)."""
+        r = cfg.repair
+        kw = {f.name: r[f.name] for f in dataclasses.fields(cls)
+              if f.name not in ("render", "clean")}
+        kw.update(fair_accept=bool(r.fair_accept), fill_time_limit_s=float(r.fill_time_limit_s),
+                  probe_gains=tuple(float(g) for g in r.probe_gains),
+                  probe_threshold=float(r.probe_threshold),
+                  probe_distance=float(r.probe_distance), probe_match=float(r.probe_match),
+                  probe_pool=str(r.probe_pool), probe_fallback=str(r.probe_fallback),
+                  probe_margin=float(r.probe_margin))
+        return cls(render=RenderSettings.from_config(cfg), clean=CleanSettings.from_config(cfg),
+                   **kw)
+
+    @classmethod
+    def defaults(cls) -> "RepairSettings":
+        """The package's defaults: its bundled ``params.yaml``
+        (:func:`srcurvann.core.config.package_params`)."""
+        from srcurvann.core.config import load_params, package_params
+
+        return cls.from_config(load_params(package_params()))
+
+    def replace(self, **changes) -> "RepairSettings":
+        """A copy with ``changes`` (field names; None values are ignored, so unset CLI flags and
+        API keywords keep the params' value). Unknown names are a ``TypeError``."""
+        names = {f.name for f in dataclasses.fields(self)}
+        unknown = sorted(set(changes) - names)
+        if unknown:
+            raise TypeError(f"unknown repair setting(s) {unknown}")
+        return dataclasses.replace(self, **{k: v for k, v in changes.items() if v is not None})
+
+    @property
+    def rings(self) -> int:
+        """Rings of a hole's context: the ROI's largest growth plus the curvature's."""
+        from srcurvann.roi.context import CURVATURE_RINGS
+
+        return self.max_rings + CURVATURE_RINGS

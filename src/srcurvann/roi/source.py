@@ -1,0 +1,162 @@
+"""Image sources: what completes a ROI's image in a repair.
+
+Every source satisfies :class:`ImageSource`. :class:`ImageInpainting` wraps any
+:class:`srcurvann.inpaint.Inpainter` (``identity`` among them, the neutral element: its target is
+the fill's own curvature); :class:`Scaled` scales another source's correction; :class:`Oracle`
+renders the ground truth instead (the benchmark's ceiling).
+"""
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from srcurvann.images.colormap import color_to_t
+from srcurvann.images.curvature import mean_curvature
+from srcurvann.images.parametrize import parametrize
+from srcurvann.images.render import render_curvature
+from srcurvann.images.segment import why_not_disk
+from srcurvann.mesh import topology as topo
+from srcurvann.roi.holes import point_diameter
+from srcurvann.roi.image import RenderSettings, RoiImage
+
+
+@runtime_checkable
+class ImageSource(Protocol):
+    """What a repair needs of an image source.
+
+    ``source(img)`` returns the completed image of a :class:`~srcurvann.roi.image.RoiImage`: RGB
+    ``(H, W, 3)`` uint8 or a ``t`` image ``(H, W)`` float. ``set_frame(center, s)`` tells it the
+    repair's normalized frame (``(V - center) * s``), before any call. ``probe_ok``: the probe
+    gate may judge it (False for the identity, which has nothing to gate, and for sources that
+    read the ground truth). ``last``: the gate record of its last call, or None.
+    """
+    name: str
+    probe_ok: bool
+    last: dict | None
+
+    def set_frame(self, center, s) -> None: ...
+
+    def __call__(self, img: RoiImage) -> np.ndarray: ...
+
+
+class ImageInpainting:
+    """An :class:`~srcurvann.inpaint.Inpainter` on the ROI's image: scalar inpainters get the
+    rendered ``t`` image and return ``t``, the others RGB. The inpainter chooses who serves the
+    hole by its size (:meth:`~srcurvann.inpaint.Inpainter.for_hole`; the frame's diagonal is 1)."""
+
+    def __init__(self, inpainter):
+        self.inpainter = inpainter
+        self.name = inpainter.name
+        self.probe_ok = self.name != "identity"
+        self.last = None
+
+    def set_frame(self, center, s) -> None:
+        pass
+
+    def __call__(self, img: RoiImage):
+        roi, inp = img.roi, self.inpainter
+        if inp.routes:
+            inp = inp.for_hole(sum(len(lp) for lp in roi.loops), point_diameter(roi.V[roi.ring]))
+        if inp.scalar and img.t is not None:
+            out = inp.complete_t(img.t, img.mask, img.valid)
+        else:
+            out = inp(img.rgb, img.mask, img.valid)
+        self.last = inp.last[0] if inp.last else None
+        return out
+
+
+class Scaled:
+    """``source``'s correction scaled by ``gain``: ``t + gain (p - t)``, with ``p`` the source's
+    completion and ``t`` the rendering (an RGB completion is decoded to ``t`` first, against the
+    decoded rendering). ``gain = 0`` is the identity and never calls the source; ``gain = 1``
+    returns the source's own image."""
+
+    def __init__(self, source: ImageSource, gain: float):
+        self.source, self.gain = source, float(gain)
+        self.name = f"{source.name}x{self.gain:g}"
+        self.probe_ok = source.probe_ok
+        self.last = None
+
+    def set_frame(self, center, s) -> None:
+        self.source.set_frame(center, s)
+
+    def __call__(self, img: RoiImage):
+        if self.gain == 0.0:
+            return img.t if img.t is not None else img.rgb
+        out = self.source(img)
+        self.last = self.source.last
+        if self.gain == 1.0:
+            return out
+        out = np.asarray(out)
+        if out.ndim == 3:
+            out, ref = color_to_t(out), color_to_t(img.rgb)
+        else:
+            ref = img.t
+        return ref + self.gain * (out - ref)
+
+
+class Oracle:
+    """The ground truth's curvature rendered over a repaired ROI, as a ``t`` image (no 8-bit
+    quantization: the ceiling of any source).
+
+    The ground-truth ROI is the same original faces plus the ground truth's own faces in the
+    hole; it shares the repaired ROI's outer boundary, so parametrizing it with the same boundary
+    map (same start vertex) puts the true surface where the network's prediction would go.
+
+    Parameters
+    ----------
+    Vg, Fg : (N,3) float, (M,3) int: the ground truth, in the perforated mesh's frame
+    kept : (n,) int array, ground-truth id of every perforated vertex
+    removed_faces : ground-truth ids of the faces the perforation removed
+    render : RenderSettings
+    """
+
+    name = "oracle"
+    probe_ok = False                  # it reads the ground truth of the real holes only
+    last = None
+
+    def __init__(self, Vg, Fg, kept, removed_faces, render: RenderSettings):
+        self.Vg_in, self.Fg = np.asarray(Vg, np.float64), np.asarray(Fg, np.int64)
+        self.set_frame(np.zeros(3), 1.0)
+        self.kept = np.asarray(kept, np.int64)
+        self.removed = np.asarray(removed_faces, np.int64)
+        self.render = render
+        self.n = len(self.kept)
+
+    @classmethod
+    def from_record(cls, Vg, Fg, rec: dict, render: RenderSettings) -> "Oracle":
+        """From a perforation record (``removed_vertices``, ``removed_faces``)."""
+        kept = np.setdiff1d(np.arange(len(Vg)), np.asarray(rec["removed_vertices"], np.int64))
+        return cls(Vg, Fg, kept, rec["removed_faces"], render)
+
+    def set_frame(self, center, s) -> None:
+        """Use the repair's normalized frame (``(V - center) * s``) and its curvature units."""
+        self.Vg = (self.Vg_in - center) * s
+        self.Hg = mean_curvature(self.Vg, self.Fg)
+
+    def __call__(self, img: RoiImage):
+        roi = img.roi
+        F_roi_global = roi.vid[roi.F]
+        orig = roi.faces < roi.m_original        # new faces may join three original vertices
+        gt_faces_orig = self.kept[F_roi_global[orig]]                 # GT ids
+        # the ground truth's faces of this hole: removed faces touching this hole's loop
+        loop_gt = self.kept[np.unique(np.concatenate([np.asarray(lp) for lp in roi.loops]))]
+        on_loop = np.zeros(len(self.Vg), dtype=bool)
+        on_loop[loop_gt] = True
+        rem = self.Fg[self.removed]
+        _, comp = topo.face_components(rem)
+        touching = np.unique(comp[on_loop[rem].any(1)])
+        gt_hole = rem[np.isin(comp, touching)]
+        Fg_roi = np.concatenate([gt_faces_orig, gt_hole])
+        Vs, Fs, vid = topo.remove_unreferenced(self.Vg, Fg_roi)
+        start_gt = self.kept[roi.vid[roi.start]]
+        loc = np.flatnonzero(vid == start_gt)
+        if why_not_disk(Fs) is not None or len(loc) == 0:
+            return img.t                                             # nothing better to offer
+        r = self.render
+        p = parametrize(Vs, Fs, method=r.param, size=r.image_size, margin=r.margin,
+                        boundary_start=int(loc[0]))
+        out = render_curvature(p.uv, Fs, self.Hg[vid], r.image_size, transform=r.transform,
+                               scale=r.scale)
+        return np.where(img.mask & (out.valid > 0), out.t, img.t)
