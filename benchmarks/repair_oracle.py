@@ -28,7 +28,8 @@ def main():
     ap.add_argument("--set", nargs="*", default=[], help="repair.* overrides, e.g. damping=0.01")
     ap.add_argument("--limit", type=int, default=None)
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--models", type=Path, default=Path("models"))
+    ap.add_argument("--models", type=Path, default=None,
+                    help="a folder of trained models (default: the shipped weights)")
     ap.add_argument("--params", type=Path, default=Path("params.yaml"))
     ap.add_argument("--json", type=Path, default=None, help="also write the per-mesh errors here")
     args = ap.parse_args()
