@@ -200,6 +200,10 @@ stages:
     - train.init_from
     - train.amp
     - train.curvunet
+    - patches.image_size
+    - patches.margin
+    - patches.param
+    - curvature
     outs:
     - models/curvunet:
         persist: true
@@ -251,6 +255,10 @@ stages:
       - train.init_from
       - train.amp
       - train.${item}
+      - patches.image_size
+      - patches.margin
+      - patches.param
+      - curvature
       outs:
       - models/${item}:
           persist: true

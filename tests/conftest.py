@@ -23,7 +23,7 @@ RENDER_KEYS = ("image_size", "margin", "param", "transform", "scale")
 class FnSource:
     """An image source from a function of the :class:`~srcurvann.roi.image.RoiImage`."""
 
-    probe_ok, last = True, None
+    probe_ok, last, render = True, None, None
 
     def __init__(self, fn, name="fn"):
         self.fn, self.name = fn, name

@@ -665,3 +665,63 @@ def test_an_ensemble_file_routes_small_holes_to_its_small_members(tmp_path):
                               roi=SimpleNamespace(loops=[np.arange(edges)], V=ring,
                                                   ring=np.arange(edges)))
         assert np.allclose(src(img)[hole], want[hole])
+
+
+def test_a_model_file_carries_its_render_contract_and_a_repair_refuses_another(tmp_path, capsys):
+    """The train stage records how its images were rendered; a repair whose settings render
+    otherwise is an error naming the file and each key (the CLI's before anything is written);
+    packing keeps the contract and refuses members that disagree."""
+    import dataclasses
+
+    from srcurvann.cli import main as cli_main
+    from srcurvann.inpaint.base import shipped_model
+    from srcurvann.inpaint.factory import load_model
+    from srcurvann.inpaint.modelfile import pack, read, render_contract, unpack, with_render
+    from srcurvann.repair.core import repair_mesh
+    from srcurvann.roi.source import ImageInpainting
+    from conftest import icosphere, settings
+
+    ship = load_model(shipped_model("curvunet"))
+    assert ship.render == {"image_size": 128, "margin": 4, "param": "harmonic",
+                           "transform": "arctan", "scale": 8.0}
+    V, F = icosphere(3)
+    keep = V[F].mean(1)[:, 2] < 0.8
+    src = ImageInpainting(ship)
+    with pytest.raises(ValueError, match=r"curvunet.pt.*patches.image_size=64 \(the model's: 128\)"):
+        repair_mesh(V, F[keep], src, settings(image_size=64))
+    ok = dataclasses.replace(settings(), probe=0)
+    assert repair_mesh(V, F[keep], src, ok).holes                    # the params' 128: fine
+    # the command: exit 2, the key and the file named, nothing written
+    from srcurvann.mesh.io import save_mesh
+
+    save_mesh(tmp_path / "in.ply", V, F[keep])
+    rc = cli_main(["repair", str(tmp_path / "in.ply"), "-o", str(tmp_path / "out.ply"),
+                   "--set", "curvature.scale=4.0"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "curvature.scale=4.0 (the model's: 8.0)" in err and "curvunet.pt" in err
+    assert not (tmp_path / "out.ply").exists()
+    # packing and unpacking keep it; members that disagree are refused
+    torch.manual_seed(0)
+    G, _, _, gkw = build("curvunet", {"ch": 4, "max_ch": 8, "levels": 2})
+    base = {"arch": "curvunet", "generator": gkw, "state_dict": G.state_dict()}
+    torch.save(base, tmp_path / "a.pt")
+    with_render(tmp_path / "a.pt", ship.render, tmp_path / "a128.pt")
+    with_render(tmp_path / "a.pt", {**ship.render, "image_size": 64}, tmp_path / "a64.pt")
+    pack([tmp_path / "a128.pt"], tmp_path / "e.pt", small=[tmp_path / "a128.pt"], small_edges=9)
+    assert render_contract(read(tmp_path / "e.pt")) == ship.render
+    assert load_model(tmp_path / "e.pt").small.render == ship.render
+    got = unpack(tmp_path / "e.pt", tmp_path / "u")
+    assert render_contract(read(got["small"][0])) == ship.render
+    with pytest.raises(ValueError, match="render contract"):
+        pack([tmp_path / "a128.pt"], tmp_path / "x.pt", small=[tmp_path / "a64.pt"])
+    assert load_model(tmp_path / "a.pt").render is None               # an old file: not checked
+
+
+def test_the_train_stage_records_the_render_contract(tmp_path, shard_dir):
+    from srcurvann.inpaint.modelfile import read, render_contract
+
+    r = {"image_size": 48, "margin": 3, "param": "harmonic", "transform": "arctan", "scale": 8.0}
+    train("curvunet", shard_dir, tmp_path / "m", cfg=tiny_cfg(steps=2, eval_every=0, snapshot_every=1),
+          seed=0, render=r)
+    assert render_contract(read(tmp_path / "m" / "model.pt")) == r
+    assert render_contract(read(tmp_path / "m" / "snapshots" / "step-000001.pt")) == r

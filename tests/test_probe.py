@@ -22,7 +22,7 @@ class Bumper:
     """A harmful scalar source: it raises the curvature image by 0.3 over every hole."""
     scalar = True
     name = "bumper"
-    probe_ok, last = True, None
+    probe_ok, last, render = True, None, None
 
     def __init__(self):
         self.calls = 0
@@ -347,7 +347,7 @@ def test_on_policy_collect_shows_the_coarse_pass_to_the_model_and_records_the_fi
     oracle = Oracle(V, F, p.kept, p.removed_faces, settings(image_size=64, margin=3).render)
 
     class Counting:
-        name, probe_ok, last = "counting", False, None
+        name, probe_ok, last, render = "counting", False, None, None
 
         def __init__(self):
             self.images = []

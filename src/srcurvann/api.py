@@ -99,6 +99,7 @@ def repair(mesh, **options):
         For a mesh with defects other than holes, a bad setting, or a repair that fails.
     """
     from srcurvann.repair.run import repair_arrays
+    from srcurvann.roi.source import check_render
 
     unknown = set(options) - set(OPTIONS) - set(setting_names())
     if unknown:
@@ -109,6 +110,10 @@ def repair(mesh, **options):
     inp, ck, models = (options.pop(k, None) for k in ("inpainter", "checkpoint", "models"))
     settings = settings_for(cfg, **options)
     source, desc = image_source(settings, inpainter=inp, checkpoint=ck, models=models)
+    try:
+        check_render(source, settings.render)
+    except ValueError as exc:
+        raise RepairError(str(exc)) from exc
     try:
         import trimesh
     except ImportError:                     # a dependency, but arrays need no trimesh

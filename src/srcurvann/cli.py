@@ -215,6 +215,7 @@ def _print_row(row, verbose: bool) -> None:
 def _repair(args) -> int:
     from srcurvann.api import (SUMMARY_COLUMNS, RepairError, image_source, repair_file,
                                settings_for)
+    from srcurvann.roi.source import check_render
     from srcurvann.core.atomic import write_csv
     from srcurvann.core.executor import map_items
 
@@ -270,6 +271,11 @@ def _repair(args) -> int:
         desc = src[1]
     except Exception as exc:
         print(f"repair: inpainter '{args.inpainter or 'default'}': {exc}", file=sys.stderr)
+        return 2
+    try:                     # the model's render contract against the params: exit 2, up front
+        check_render(src[0], settings.render)
+    except ValueError as exc:
+        print(f"repair: {exc}", file=sys.stderr)
         return 2
     if single:
         row = repair_file(items[0], settings=settings, progress=True, source=src)

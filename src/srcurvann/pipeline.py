@@ -94,8 +94,10 @@ def _train(p, cfg):
     out = p["out"] or Path("models") / arch                 # defaults follow the architecture
     logs = p["logs"] or Path("metrics") / "train" / arch
     try:
+        render = {**{k: cfg.patches[k] for k in ("image_size", "margin", "param")},
+                  "transform": cfg.curvature.transform, "scale": float(cfg.curvature.scale)}
         s = train(arch, p["shards"], out, cfg=to_kwargs(cfg.train), seed=cfg.seed, log_dir=logs,
-                  skip_corrupt=cfg.data.skip_corrupt)
+                  skip_corrupt=cfg.data.skip_corrupt, render=render)
     except CheckpointError as exc:
         print(f"train: {exc}", file=sys.stderr)
         return 2

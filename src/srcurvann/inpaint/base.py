@@ -42,6 +42,8 @@ class Inpainter:
     scalar = False            # True: also completes t images (:meth:`complete_t`)
     last = ()                 # per image of the last call: a gate's record (ensembles)
     routes = False            # True: :meth:`for_hole` may hand a hole to another inpainter
+    render = None             # the model file's render contract (modelfile.render_contract)
+    source_file = None        # the model file it was loaded from
 
     def for_hole(self, edges: int, diameter: float | None = None) -> "Inpainter":
         """The inpainter that serves a hole of ``edges`` boundary edges whose boundary's diameter

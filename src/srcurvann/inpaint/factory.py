@@ -30,7 +30,7 @@ def load_model(path, *, expect_arch: str | None = None, device=None) -> Inpainte
 
     from srcurvann.inpaint.ensemble import Ensemble
     from srcurvann.inpaint.learned import LearnedInpainter
-    from srcurvann.inpaint.modelfile import load_state, read
+    from srcurvann.inpaint.modelfile import load_state, read, render_contract
     from srcurvann.inpaint.nets import build
 
     path = Path(path)
@@ -45,16 +45,25 @@ def load_model(path, *, expect_arch: str | None = None, device=None) -> Inpainte
             out.append(LearnedInpainter(ck["arch"], G.to(dev), dev))
         return out
 
+    contract = render_contract(ck)
     if "members" not in ck:
-        return nets([ck["state_dict"]], "generator")[0]
+        return _stamp(nets([ck["state_dict"]], "generator")[0], contract, path)
     small = None
     if ck.get("small"):                   # the members that serve small holes
         small = Ensemble(nets(ck["small"]["members"], "small member {i}"),
                          gain=ck["small"].get("gain", 1.0))
-    return Ensemble(nets(ck["members"], "member {i}"), gate=ck.get("gate"),
-                    gain=ck.get("gain", 1.0), check=ck.get("check", "agreement"),
-                    small=small, small_edges=ck.get("small_edges", 0),
-                    small_diameter=ck.get("small_diameter", 0.0))
+    return _stamp(Ensemble(nets(ck["members"], "member {i}"), gate=ck.get("gate"),
+                           gain=ck.get("gain", 1.0), check=ck.get("check", "agreement"),
+                           small=small, small_edges=ck.get("small_edges", 0),
+                           small_diameter=ck.get("small_diameter", 0.0)), contract, path)
+
+
+def _stamp(inpainter, contract, path):
+    """Record the file's render contract and path on the inpainter (and its small members)."""
+    for inp in (inpainter, getattr(inpainter, "small", None)):
+        if inp is not None:
+            inp.render, inp.source_file = contract, str(path)
+    return inpainter
 
 
 def load_ensemble(paths, *, expect_arch: str | None = None, gate=None, gain: float = 1.0,
@@ -63,7 +72,11 @@ def load_ensemble(paths, *, expect_arch: str | None = None, gate=None, gain: flo
     from srcurvann.inpaint.ensemble import Ensemble
 
     members = [load_model(p, expect_arch=expect_arch, device=device) for p in paths]
-    return Ensemble(members, gate=gate, gain=gain, check=check)
+    contracts = {str(m.render) for m in members}
+    if len(contracts) > 1:
+        raise ValueError(f"{', '.join(map(str, paths))}: members rendered differently ({contracts})")
+    return _stamp(Ensemble(members, gate=gate, gain=gain, check=check), members[0].render,
+                  "+".join(map(str, paths)))
 
 
 def get_inpainter(name: str, *, checkpoint=None, device=None) -> Inpainter:

@@ -7,6 +7,11 @@ A *model file* is a ``torch.save`` dict ``{"arch", "generator" (its size keyword
 ``"small_edges"`` and ``"small_diameter"`` (:class:`srcurvann.inpaint.ensemble.Ensemble`).
 Files are read with ``weights_only=True``: a model file runs no code when loaded.
 
+**Render contract.** ``"render"``: ``{"image_size", "margin", "param", "transform", "scale"}``, the
+settings the training images were rendered with (``patches.*`` and ``curvature.*``). A repair
+shows the network images made the same way or refuses (:func:`render_contract`); a file without
+one (older files, the classical sources) is not checked.
+
 This module owns the format (read, check, pack, unpack); it imports no network and no
 inpainter, so the trainer, the single-network inpainter and the ensemble share it without
 importing one another.
@@ -58,6 +63,22 @@ def read(path, *, expect_arch: str | None = None) -> dict:
     return ck
 
 
+RENDER_KEYS = ("image_size", "margin", "param", "transform", "scale")
+
+
+def render_contract(ck: dict) -> dict | None:
+    """The render contract a model file's dict records (module notes), or None."""
+    r = ck.get("render")
+    return None if r is None else {k: r[k] for k in RENDER_KEYS}
+
+
+def with_render(path, render: dict, out) -> None:
+    """``path`` written to ``out`` with the render contract ``render`` recorded (the weights as
+    they are): for files made before the contract existed."""
+    ck = read(path)
+    save(out, {**ck, "render": {k: render[k] for k in RENDER_KEYS}})
+
+
 def load_state(module, state: dict, path, what: str) -> None:
     """``load_state_dict(strict=True)`` with an error naming the file and the mismatched keys."""
     try:
@@ -80,14 +101,20 @@ def pack(paths, out, *, gate=None, gain: float = 1.0, check: str = "agreement",
     cks = [read(p) for p in paths]
     arch, gen = cks[0]["arch"], cks[0].get("generator")
     scks = [read(p) for p in small or []]
+    contract = render_contract(cks[0])
     for p, ck in zip([*paths, *(small or [])], cks + scks):
         if ck["arch"] != arch or ck.get("generator") != gen:
             raise ValueError(f"{p}: another architecture or size than {paths[0]}")
+        if render_contract(ck) != contract:
+            raise ValueError(f"{p}: rendered with {render_contract(ck)}, {paths[0]} with "
+                             f"{contract}: members must share their render contract")
     obj = {"arch": arch, "generator": gen, "members": [ck["state_dict"] for ck in cks],
            "state_dict": cks[0]["state_dict"], "gate": list(gate) if gate is not None else None,
            "gain": float(gain), "check": check,
            "discriminator": cks[0].get("discriminator"), "D": cks[0].get("D", {}),
            "sources": [Path(p).name for p in paths], "step": cks[0].get("step")}
+    if contract is not None:
+        obj["render"] = contract
     if scks:
         obj["small"] = {"members": [ck["state_dict"] for ck in scks], "gain": float(small_gain),
                         "sources": [Path(p).name for p in small]}
@@ -113,6 +140,8 @@ def unpack(path, out_dir) -> dict:
     for kind, sds in (("member", ck["members"]), ("small", small.get("members", []))):
         for k, sd in enumerate(sds):
             obj = {"arch": ck["arch"], "generator": ck.get("generator"), "state_dict": sd}
+            if render_contract(ck) is not None:
+                obj["render"] = render_contract(ck)
             if kind == "member" and k == 0 and ck.get("step") is not None:
                 obj["step"] = ck["step"]
             p = out_dir / f"{kind}-{k}.pt"

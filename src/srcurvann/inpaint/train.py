@@ -56,7 +56,7 @@ import torch.nn.functional as F
 from srcurvann.core.atomic import write_json
 from srcurvann.core.timings import write_timings
 from srcurvann.data import ShardDataset, collate
-from srcurvann.inpaint.modelfile import CheckpointError, load_state, save  # noqa: F401
+from srcurvann.inpaint.modelfile import RENDER_KEYS, CheckpointError, load_state, save  # noqa: F401
 from srcurvann.inpaint.nets import (ARCHS, MASK_CONDITIONED, arch_kwargs, build, generator_input,
                                     split_output)
 from srcurvann.inpaint.nets.aot import gaussian_blur
@@ -335,7 +335,8 @@ def train_step(G, D, scheme, img, mask, valid, *, optG, optD, scaler, weights, a
 
 
 def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_corrupt: bool = False,
-          stop_after: int | None = None, keep: dict | None = None) -> dict:
+          stop_after: int | None = None, keep: dict | None = None,
+          render: dict | None = None) -> dict:
     """Train ``arch`` on ``shards``; write ``out/model.pt`` and ``out/checkpoint.pt``.
 
     Parameters
@@ -351,6 +352,9 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         interruption.
     keep : dict, optional
         Filled with this process's final generator state (``keep["G"]``, on every rank).
+    render : dict, optional
+        The render contract of the shards' images (:data:`srcurvann.inpaint.modelfile.RENDER_KEYS`),
+        recorded in ``model.pt`` and the snapshots so that a repair can check it.
 
     Returns
     -------
@@ -359,6 +363,7 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     rank, world, distributed = _dist()
     dev = _device(rank)
     out = Path(out)
+    contract = {} if render is None else {"render": {k: render[k] for k in RENDER_KEYS}}
     sizes = dict(cfg.get(arch) or {})          # generator/discriminator sizes, init_from
     torch.manual_seed(seed)                  # the same initial weights on every rank
     G, D, scheme, gkw = build(arch, sizes.get("generator"), sizes.get("discriminator"))
@@ -500,7 +505,7 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         if rank == 0 and snap and step % snap == 0:
             save(out / "snapshots" / f"step-{step:06d}.pt",
                   {"arch": arch, "generator": gkw, "state_dict": averaged().state_dict(),
-                   "discriminator": dkw, "D": _unwrap(D).state_dict(), "step": step})
+                   "discriminator": dkw, "D": _unwrap(D).state_dict(), "step": step, **contract})
         if rank == 0 and (step % cfg["ckpt_every"] == 0 or step == cfg["steps"] or step == stop_after):
             save(ckpt_path, {"G": _unwrap(G).state_dict(), "D": _unwrap(D).state_dict(),
                               "optG": optG.state_dict(), "optD": optD.state_dict(),
@@ -529,7 +534,8 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
                  "world": world, "images": seen}
     if rank == 0 and (stop_after is None or step >= cfg["steps"]):
         save(out / "model.pt", {"arch": arch, "generator": gkw, "state_dict": averaged().state_dict(),
-                                 "discriminator": dkw, "D": _unwrap(D).state_dict(), "step": step})
+                                 "discriminator": dkw, "D": _unwrap(D).state_dict(), "step": step,
+                                 **contract})
         if not finished_before:
             write_json(out / "summary.json", {k: (round(v, 6) if isinstance(v, float) else v)
                                               for k, v in summary.items()})

@@ -56,7 +56,7 @@ class Recorder:
     returns the rendering unchanged (the identity)."""
 
     probe_ok = False
-    last = None
+    last = render = None
 
     def __init__(self, oracle):
         self.oracle, self.images = oracle, []
@@ -81,6 +81,7 @@ class ByPass:
     def __init__(self, coarse, fine):
         self.coarse, self.fine = coarse, fine
         self.name, self.last = "bypass", None
+        self.render = getattr(coarse, "render", None)
 
     def set_frame(self, center, s):
         for src in (self.coarse, self.fine):

@@ -34,7 +34,7 @@ from srcurvann.repair.settings import RepairSettings
 from srcurvann.roi.context import hole_context, hole_record, why_keep_coarse
 from srcurvann.roi.fill import liepa_fill
 from srcurvann.roi.holes import hole_table, select_holes
-from srcurvann.roi.source import Scaled
+from srcurvann.roi.source import Scaled, check_render
 
 
 @dataclass
@@ -62,9 +62,15 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
     source : ImageSource or None
         :class:`srcurvann.roi.source.ImageSource`; None gives Liepa's fill only.
     settings : RepairSettings, optional
-        Default: :meth:`RepairSettings.defaults`, the package's ``params.yaml``.
+        Default: :meth:`RepairSettings.defaults`, the package's ``params.yaml``. Its render
+        settings must be the source's model's (:func:`srcurvann.roi.source.check_render`).
     progress : bool
         A progress bar over the holes (stderr, terminals only).
+
+    Raises
+    ------
+    ValueError
+        The settings render otherwise than the source's model was trained on.
 
     Returns
     -------
@@ -75,6 +81,8 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
         probe gate's record when it ran.
     """
     s = settings if settings is not None else RepairSettings.defaults()
+    if source is not None:
+        check_render(source, s.render)
     V0 = np.asarray(V, dtype=np.float64)
     F0 = np.asarray(F, dtype=np.int64)
     t0 = time.perf_counter()

@@ -29,15 +29,37 @@ class ImageSource(Protocol):
     ``(H, W, 3)`` uint8 or a ``t`` image ``(H, W)`` float. ``set_frame(center, s)`` tells it the
     repair's normalized frame (``(V - center) * s``), before any call. ``probe_ok``: the probe
     gate may judge it (False for the identity, which has nothing to gate, and for sources that
-    read the ground truth). ``last``: the gate record of its last call, or None.
+    read the ground truth). ``last``: the gate record of its last call, or None. ``render``: the
+    render contract of the model behind it (:func:`check_render`), None for none.
     """
     name: str
     probe_ok: bool
     last: dict | None
+    render: dict | None
 
     def set_frame(self, center, s) -> None: ...
 
     def __call__(self, img: RoiImage) -> np.ndarray: ...
+
+
+SECTION = {"image_size": "patches", "margin": "patches", "param": "patches",
+           "transform": "curvature", "scale": "curvature"}
+
+
+def check_render(source, render: RenderSettings) -> None:
+    """Refuse a repair that would show ``source``'s model images rendered otherwise than its
+    training images were: a ``ValueError`` naming the model file and each key that differs (the
+    params', then the model's). Sources without a contract pass."""
+    contract = getattr(source, "render", None)
+    if contract is None:
+        return
+    bad = [f"{SECTION[k]}.{k}={getattr(render, k)!r} (the model's: {v!r})"
+           for k, v in contract.items() if getattr(render, k) != v]
+    if bad:
+        where = getattr(source, "source_file", None) or source.name
+        raise ValueError(f"{where}: the model was trained on images rendered otherwise than these "
+                         f"settings render: {', '.join(bad)}; set them to the model's values "
+                         f"(--set KEY=VALUE) or use a model trained with them")
 
 
 class ImageInpainting:
@@ -50,6 +72,7 @@ class ImageInpainting:
         self.name = inpainter.name
         self.probe_ok = self.name != "identity"
         self.last = None
+        self.render, self.source_file = inpainter.render, inpainter.source_file
 
     def set_frame(self, center, s) -> None:
         pass
@@ -77,6 +100,8 @@ class Scaled:
         self.name = f"{source.name}x{self.gain:g}"
         self.probe_ok = source.probe_ok
         self.last = None
+        self.render = source.render
+        self.source_file = getattr(source, "source_file", None)
 
     def set_frame(self, center, s) -> None:
         self.source.set_frame(center, s)
@@ -115,6 +140,7 @@ class Oracle:
     name = "oracle"
     probe_ok = False                  # it reads the ground truth of the real holes only
     last = None
+    render = None                     # it renders with the settings it is given
 
     def __init__(self, Vg, Fg, kept, removed_faces, render: RenderSettings):
         self.Vg_in, self.Fg = np.asarray(Vg, np.float64), np.asarray(Fg, np.int64)
