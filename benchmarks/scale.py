@@ -47,7 +47,10 @@ LIEPA = """
 import json, sys, time
 from srcurvann.mesh.io import load_mesh
 from srcurvann.mesh.normalize import normalize
-from srcurvann.roi.fill import liepa_fill
+try:
+    from srcurvann.roi.fill import liepa_fill
+except ImportError:                      # a tree from before srcurvann.roi
+    from srcurvann.repair.fill import liepa_fill
 V, F = load_mesh(sys.argv[1])
 Vn = normalize(V)[0]
 t0 = time.perf_counter()

@@ -43,12 +43,16 @@ def settings(**changes):
 
     from srcurvann.repair.settings import RepairSettings
 
+    from srcurvann.repair.settings import CLEAN_KEYS
+
     base = RepairSettings.defaults()
     kw = {**TEST_REPAIR, **changes}
     render = {k: kw.pop(k) for k in RENDER_KEYS if k in kw}
+    clean = {k: kw.pop(k) for k in CLEAN_KEYS if k in kw}
     if "probe_gains" in kw:
         kw["probe_gains"] = tuple(kw["probe_gains"])
-    return dataclasses.replace(base, render=dataclasses.replace(base.render, **render), **kw)
+    return dataclasses.replace(base, render=dataclasses.replace(base.render, **render),
+                               clean=dataclasses.replace(base.clean, **clean), **kw)
 
 TINY = {
     "data.synthetic.n": 3,

@@ -26,7 +26,8 @@ from srcurvann.repair.run import BadMesh, RepairError, RepairReport  # noqa: F40
 
 OPTIONS = ("inpainter", "checkpoint", "models", "params", "overrides", "progress")
 SUMMARY_COLUMNS = ("file", "output", "status", "holes_found", "holes_filled", "holes_deformed",
-                   "holes_skipped", "new_vertices", "seconds", "source", "reason")
+                   "holes_skipped", "new_vertices", "removed_faces", "defect_holes", "checked",
+                   "seconds", "source", "reason")
 
 
 def load_config(params=None, overrides=()):
@@ -38,10 +39,10 @@ def load_config(params=None, overrides=()):
 def setting_names() -> tuple:
     """The repair settings a keyword (or a CLI flag) may set: every field of
     :class:`~srcurvann.repair.settings.RepairSettings` but the nested render and clean ones."""
-    from srcurvann.repair.settings import RepairSettings
+    from srcurvann.repair.settings import CLEAN_KEYS, RepairSettings
 
     return tuple(f.name for f in dataclasses.fields(RepairSettings)
-                 if f.name not in ("render", "clean"))
+                 if f.name not in ("render", "clean")) + CLEAN_KEYS
 
 
 def settings_for(cfg, **changes):
@@ -188,9 +189,14 @@ def repair_file(item, *, settings, source=None, inpainter=None, checkpoint=None,
         row["error"] = "write"
         row["seconds"] = round(time.perf_counter() - t0, 3)
         return row
+    ck = report.checks
     row.update(status="ok", holes_found=len(report.holes), holes_filled=report.filled,
                holes_deformed=report.count("deformed"), holes_skipped=report.count("skipped"),
                new_vertices=report.new_vertices, seconds=round(time.perf_counter() - t0, 3),
+               removed_faces="; ".join(f"{k}: {v}" for k, v in report.removed.items()),
+               defect_holes=report.defect_holes, removed=report.removed,
+               checked="ok" if ck.get("manifold") and ck.get("oriented") and ck.get("closed")
+               else "; ".join(k for k in ("manifold", "oriented", "closed") if not ck.get(k)),
                reason="; ".join(f"hole {h['hole']}: {h['reason']}" for h in report.holes
                                 if h["status"] == "skipped"),
                warnings=report.warnings, notes=list(d.notes) + report.notes + dropped,

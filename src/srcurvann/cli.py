@@ -84,13 +84,35 @@ def _check(args) -> int:
             print(f"{path}: rejected: {exc.reason}")
         except Rejected as exc:
             bad += 1
-            try:
-                clean_for_repair(V, F, **cleaning)
-                can = "srcurvann repair takes it"
-            except Rejected as why:
-                can = f"srcurvann repair refuses it: {'; '.join(why.reasons)}"
-            print(f"{path}: rejected: {exc}; {can}")
+            can = _what_repair_does(V, F, cleaning, strict=args.strict)
+            if can.startswith("srcurvann repair refuses") or args.strict:
+                print(f"{path}: rejected: {exc}; {can}")
+            else:
+                bad -= 1
+                print(f"{path}: not selectable ({exc}); {can}")
     return 1 if bad else 0
+
+
+def _what_repair_does(V, F, cleaning: dict, *, strict: bool) -> str:
+    """What ``srcurvann repair`` will do with a mesh ``select`` refuses, in a phrase."""
+    from srcurvann.dataset.clean import Rejected, clean_for_repair
+    from srcurvann.mesh import topology as topo
+    from srcurvann.repair.defects import make_repairable
+
+    try:
+        if strict:
+            c = clean_for_repair(V, F, **cleaning)
+            removed = {}
+        else:
+            c = make_repairable(V, F, merge_tolerance=cleaning["merge_tolerance"],
+                                min_face_area=cleaning["min_face_area"])
+            removed = c.removed
+    except Rejected as why:
+        return f"srcurvann repair refuses it: {'; '.join(why.reasons)}"
+    loops = len(topo.boundary_loops(c.F))
+    gone = ", ".join(f"{v} {k}" for k, v in removed.items())
+    return (f"srcurvann repair takes it: " + (f"removes {gone} faces, then " if gone else "")
+            + f"fills {loops} hole{'s' if loops != 1 else ''}")
 
 
 def _holes(args) -> int:
@@ -198,10 +220,14 @@ def _print_row(row, verbose: bool) -> None:
         print(f"repair: image source {row['source']}", file=sys.stderr)
     for note in row["notes"]:
         print(f"repair: {row['file']}: {note}", file=sys.stderr)
-    print(f"repair: {row['file']} -> {row['output']}: {row['holes_found']} holes, "
+    removed = sum(row.get("removed", {}).values())
+    defects = (f"{removed} defective faces removed ({row['removed_faces']}) into "
+               f"{row['defect_holes']} holes, " if removed else "")
+    print(f"repair: {row['file']} -> {row['output']}: {defects}{row['holes_found']} holes, "
           f"{row['holes_deformed']} deformed with {row['source'].split(' ')[0]}, "
           f"{row['holes_filled'] - row['holes_deformed']} with the coarse fill kept, "
           f"{row['holes_skipped']} left open, {row['new_vertices']} new vertices, "
+          f"output {'checked' if row['checked'] == 'ok' else 'NOT ' + row['checked']}, "
           f"{row['seconds']:.2f} s", file=sys.stderr)
     if verbose:
         for h in row.get("holes", []):
@@ -261,7 +287,9 @@ def _repair(args) -> int:
     try:                     # settings and the image source once here: a bad one is exit 2
         settings = settings_for(cfg, deform=args.deform, max_hole_edges=args.max_hole_edges,
                                 max_hole_diameter=args.max_hole_diameter,
-                                keep_border=True if args.keep_border else None, probe=args.probe)
+                                keep_border=True if args.keep_border else None, probe=args.probe,
+                                strict=True if args.strict else None,
+                                min_component_faces=args.min_component_faces)
     except RepairError as exc:
         print(f"repair: {args.inputs[0]}: {exc}", file=sys.stderr)
         return 2
@@ -368,6 +396,12 @@ def main(argv=None) -> int:
                     help="leave the longest boundary loop (an open scan's border) open")
     rp.add_argument("--probe", "--probes", dest="probe", type=_count, default=None, metavar="N",
                     help="self-check probes per probed hole (repair.probe; 0: no probe gate)")
+    rp.add_argument("--min-component-faces", type=_count, default=None, metavar="N",
+                    help="drop components of fewer than N faces (repair.min_component_faces; "
+                         "default: keep every one)")
+    rp.add_argument("--strict", action="store_true",
+                    help="refuse a mesh with defects other than holes (repair.strict) instead of "
+                         "removing what a manifold surface cannot keep and filling its holes")
     rp.add_argument("--models", type=Path, default=None,
                     help="a folder of trained models (NAME/model.pt or NAME.pt) to take the "
                          "inpainter's from, instead of the shipped weights")
@@ -379,8 +413,11 @@ def main(argv=None) -> int:
     ho.add_argument("files", nargs="+", type=Path)
     ho.add_argument("--params", type=Path, default=None)
     ho.add_argument("--set", dest="overrides", action="append", default=[], metavar="key=value")
-    chk = sub.add_parser("check", help="say whether select would accept each mesh file, and why not")
+    chk = sub.add_parser("check", help="say whether select would accept each mesh file, and why "
+                                       "not, and what srcurvann repair will do with it")
     chk.add_argument("files", nargs="+", type=Path)
+    chk.add_argument("--strict", action="store_true",
+                     help="as repair --strict: a mesh with defects other than holes is refused")
     chk.add_argument("--params", type=Path, default=None)
     chk.add_argument("--set", dest="overrides", action="append", default=[], metavar="key=value")
     cv = sub.add_parser("curve", help="a training run's snapshots judged by repair quality "

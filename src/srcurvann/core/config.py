@@ -251,6 +251,8 @@ class RepairConfig:
     probe_pool: str = MISSING
     probe_fallback: str = MISSING
     probe_margin: float = MISSING
+    strict: bool = MISSING
+    min_component_faces: int = MISSING
     time_limit_s: float = MISSING
     completion_budget: float = MISSING
     sal: SALConfig = field(default_factory=SALConfig)

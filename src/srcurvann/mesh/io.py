@@ -108,6 +108,25 @@ def _read_off(path: Path):
     return V, _triangulate(polys), attrs, []
 
 
+def point_set_reason(n: int) -> str:
+    """Why a file of ``n`` points and no faces cannot be repaired, and what to do."""
+    return (f"no faces: a point set of {n} points (a point cloud or a scan's range grid); make "
+            f"a surface first, e.g. screened Poisson reconstruction (pymeshlab: "
+            f"compute_normal_for_point_clouds, then "
+            f"generate_surface_reconstruction_screened_poisson)")
+
+
+def _points_in(path: Path) -> int:
+    """How many points a file without faces holds (0 when it is no point set)."""
+    import trimesh
+
+    try:
+        geom = trimesh.load(str(path), process=False)
+    except Exception:  # noqa: BLE001 - only asked to tell a point set from the rest
+        return 0
+    return len(geom.vertices) if isinstance(geom, trimesh.PointCloud) else 0
+
+
 def _read_trimesh(path: Path):
     import trimesh
 
@@ -118,7 +137,10 @@ def _read_trimesh(path: Path):
     except Exception as exc:  # trimesh raises many types on bad files
         msg = str(exc).strip().splitlines()[0][:200] if str(exc).strip() else ""
         raise MeshError(path, f"unreadable: {type(exc).__name__}: {msg}") from exc
-    if not isinstance(mesh, trimesh.Trimesh):
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        n = _points_in(path)
+        if n:
+            raise MeshError(path, point_set_reason(n))
         raise MeshError(path, "no triangle geometry in file (point cloud or empty scene)")
     V, F = np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)
     attrs, notes = _trimesh_attributes(mesh, len(V))
@@ -224,8 +246,10 @@ def load_mesh_data(path) -> MeshData:
         raise MeshError(path, f"cannot read: {exc.strerror or exc}") from exc
     V = np.ascontiguousarray(V, dtype=np.float64).reshape(-1, 3)
     F = np.ascontiguousarray(F, dtype=np.int64).reshape(-1, 3)
-    if len(F) == 0 or len(V) == 0:
+    if len(V) == 0:
         raise MeshError(path, "no faces")
+    if len(F) == 0:
+        raise MeshError(path, point_set_reason(len(V)))
     if F.min() < 0 or F.max() >= len(V):
         raise MeshError(path, "face indices outside the vertex list")
     attrs = {k: np.ascontiguousarray(a) for k, a in attrs.items() if len(a) == len(V)}

@@ -38,7 +38,10 @@ class RepairReport:
     :mod:`srcurvann.roi.holes`), ``status`` (``deformed``: filled and shaped by the image source;
     ``filled``: the coarse fill kept; ``skipped``: left open), ``reason`` and ``new_vertices``.
     ``records``: the repair's own record of each filled hole
-    (:class:`srcurvann.repair.core.RepairResult`). ``probe``: the probe gate's record
+    (:class:`srcurvann.repair.core.RepairResult`). ``removed``: the faces the input's defects
+    cost, by kind (:mod:`srcurvann.repair.defects`), and ``defect_holes`` the holes they opened.
+    ``checks``: the output's one check (manifold, oriented, closed but for the holes left
+    open). ``probe``: the probe gate's record
     (:func:`srcurvann.repair.gate.probe_gain`), None when it did not run."""
 
     holes: list = field(default_factory=list)
@@ -49,6 +52,9 @@ class RepairReport:
     new_vertices: int = 0
     probe: dict | None = None
     records: list = field(default_factory=list)
+    removed: dict = field(default_factory=dict)     # faces removed as defects, by kind
+    defect_holes: int = 0                           # holes those removals opened
+    checks: dict = field(default_factory=dict)      # the output's check (validate.output_checks)
 
     def count(self, status: str) -> int:
         return sum(1 for h in self.holes if h["status"] == status)
@@ -98,19 +104,29 @@ def make_source(name: str, render: RenderSettings, *, gt=None, checkpoint=None, 
 
 
 def clean_input(V, F, settings: RepairSettings, *, name: str = "mesh"):
-    """``srcurvann check``'s cleaning of a mesh to repair (:func:`srcurvann.dataset.clean.
-    clean_for_repair` with ``settings.clean``): the cleaned mesh, with ``source`` (the input
-    vertex of each output vertex) and ``notes``. Raises :class:`BadMesh` naming ``name``."""
+    """Make a mesh repairable (``settings.clean``): by default what a manifold, consistently
+    oriented surface cannot keep is removed and becomes part of a hole
+    (:func:`srcurvann.repair.defects.make_repairable`); with ``strict``, ``srcurvann check``'s
+    cleaning, which refuses any defect but holes and several components. Returns an object with
+    ``V``, ``F``, ``source`` (the input vertex of each output vertex), ``notes`` and ``removed``
+    (faces removed by kind). Raises :class:`BadMesh` naming ``name``."""
     from srcurvann.dataset.clean import Rejected, clean_for_repair
+    from srcurvann.repair.defects import Repairable, make_repairable
 
     c = settings.clean
     try:
-        return clean_for_repair(np.asarray(V, np.float64), np.asarray(F, np.int64),
-                                repair_winding=c.repair_winding,
-                                merge_tolerance=c.merge_tolerance, min_face_area=c.min_face_area)
+        if c.strict:
+            r = clean_for_repair(np.asarray(V, np.float64), np.asarray(F, np.int64),
+                                 repair_winding=c.repair_winding,
+                                 merge_tolerance=c.merge_tolerance, min_face_area=c.min_face_area)
+            return Repairable(r.V, r.F, r.source, list(r.notes), {}, np.zeros(0, np.int64))
+        return make_repairable(V, F, merge_tolerance=c.merge_tolerance,
+                               min_face_area=c.min_face_area,
+                               min_component_faces=c.min_component_faces)
     except Rejected as exc:
-        raise BadMesh(f"{name}: {exc}; only holes in a manifold, consistently oriented mesh "
-                      f"can be repaired (see `srcurvann check`)") from exc
+        how = ("only holes in a manifold, consistently oriented mesh can be repaired with "
+               "--strict (see `srcurvann check`)" if c.strict else "nothing to repair")
+        raise BadMesh(f"{name}: {exc}; {how}") from exc
 
 
 def repair_arrays(V, F, source, settings: RepairSettings, *, attributes=None, name: str = "mesh",
@@ -149,8 +165,14 @@ def repair_arrays(V, F, source, settings: RepairSettings, *, attributes=None, na
     attrs2 = extend_attributes(attrs, r.V, r.F, r.n_original)
     report = RepairReport(source=desc, warnings=list(r.warnings), notes=list(cl.notes),
                           new_vertices=int(len(r.V) - r.n_original), probe=r.probe,
-                          records=r.holes)
-    by_loop = {h["loop_index"]: h for h in r.holes}
+                          records=r.holes, removed=dict(cl.removed), checks=dict(r.checks))
+    if cl.removed and len(cl.touched):
+        from srcurvann.mesh import topology as topo
+
+        on = np.zeros(len(cl.V), bool)
+        on[cl.touched] = True
+        report.defect_holes = int(sum(bool(on[lp].any()) for lp in topo.boundary_loops(cl.F)))
+    by_loop = {h["loop_index"]: h for h in r.holes if not h.get("open")}
     skipped = {s["loop_index"]: s["reason"] for s in r.skipped}
     for row in r.table:
         rec = dict(row)

@@ -17,22 +17,28 @@ from srcurvann.roi.image import TARGETS, RenderSettings
 DEFORMS = ("fairing", "paper")
 POOLS = ("total", "median")
 FALLBACKS = ("identity", "liepa", "probed")
+CLEAN_KEYS = ("strict", "min_component_faces")      # repair.* keys that go to CleanSettings
 
 
 @dataclass(frozen=True)
 class CleanSettings:
-    """How a mesh is cleaned before its repair: ``select.{repair_winding, merge_tolerance,
-    min_face_area}``, the same cleaning ``srcurvann check`` and the select stage apply
+    """How a mesh is made repairable: ``select.{repair_winding, merge_tolerance,
+    min_face_area}`` and ``repair.{strict, min_component_faces}``. By default what a manifold,
+    oriented surface cannot keep becomes part of a hole (:mod:`srcurvann.repair.defects`);
+    ``strict`` refuses such a mesh instead, as ``select`` does
     (:func:`srcurvann.dataset.clean.clean_for_repair`)."""
     repair_winding: bool
     merge_tolerance: float
     min_face_area: float
+    strict: bool = False
+    min_component_faces: int = 0
 
     @classmethod
     def from_config(cls, cfg) -> "CleanSettings":
-        s = cfg.select
+        s, r = cfg.select, cfg.repair
         return cls(repair_winding=bool(s.repair_winding), merge_tolerance=float(s.merge_tolerance),
-                   min_face_area=float(s.min_face_area))
+                   min_face_area=float(s.min_face_area), strict=bool(r.strict),
+                   min_component_faces=int(r.min_component_faces))
 
 
 @dataclass(frozen=True)
@@ -96,6 +102,9 @@ class RepairSettings:
         r = cfg.repair
         kw = {f.name: r[f.name] for f in dataclasses.fields(cls)
               if f.name not in ("render", "clean")}
+        if int(r.min_component_faces) < 0:
+            raise ValueError(f"repair.min_component_faces must be 0 or more "
+                             f"(got {r.min_component_faces})")
         kw.update(fair_accept=bool(r.fair_accept), fill_time_limit_s=float(r.fill_time_limit_s),
                   probe_gains=tuple(float(g) for g in r.probe_gains),
                   probe_threshold=float(r.probe_threshold),
@@ -114,13 +123,21 @@ class RepairSettings:
         return cls.from_config(load_params(package_params()))
 
     def replace(self, **changes) -> "RepairSettings":
-        """A copy with ``changes`` (field names; None values are ignored, so unset CLI flags and
-        API keywords keep the params' value). Unknown names are a ``TypeError``."""
+        """A copy with ``changes`` (field names, or ``strict`` and ``min_component_faces`` of
+        :class:`CleanSettings`; None values are ignored, so unset CLI flags and API keywords keep
+        the params' value). Unknown names are a ``TypeError``."""
+        changes = {k: v for k, v in changes.items() if v is not None}
+        clean = {k: changes.pop(k) for k in CLEAN_KEYS if k in changes}
         names = {f.name for f in dataclasses.fields(self)}
         unknown = sorted(set(changes) - names)
         if unknown:
             raise TypeError(f"unknown repair setting(s) {unknown}")
-        return dataclasses.replace(self, **{k: v for k, v in changes.items() if v is not None})
+        if clean.get("min_component_faces", 0) < 0:
+            raise ValueError(f"repair.min_component_faces must be 0 or more "
+                             f"(got {clean['min_component_faces']})")
+        if clean:
+            changes["clean"] = dataclasses.replace(self.clean, **clean)
+        return dataclasses.replace(self, **changes)
 
     @property
     def rings(self) -> int:

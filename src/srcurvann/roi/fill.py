@@ -99,7 +99,7 @@ def _border_halfedge(v, b: int):
     return None
 
 
-def fill_local(Vs, Fs, loop, density: float):
+def fill_local(Vs, Fs, loop, density: float, refine: bool = True):
     """Fill one hole of a small mesh with CGAL (module notes).
 
     Parameters
@@ -110,6 +110,9 @@ def fill_local(Vs, Fs, loop, density: float):
         The hole's boundary loop in local ids, following the face orientation.
     density : float
         CGAL's ``density_control_factor``.
+    refine : bool
+        False: the minimum-weight triangulation alone (``triangulate_hole``: no new vertex, no
+        fairing), the most conservative fill.
 
     Returns
     -------
@@ -136,7 +139,10 @@ def fill_local(Vs, Fs, loop, density: float):
     if h is None:
         raise FillError("the hole's boundary is not a border of its surroundings")
     faces_out, verts_out = [], []
-    pmp.triangulate_refine_and_fair_hole(P, h, faces_out, verts_out, float(density))
+    if refine:
+        pmp.triangulate_refine_and_fair_hole(P, h, faces_out, verts_out, float(density))
+    else:
+        pmp.triangulate_hole(P, h, faces_out)
     for j, v in enumerate(verts_out):
         v.set_id(k + j)
     P_new = np.array([[v.point().x(), v.point().y(), v.point().z()] for v in verts_out],
@@ -180,7 +186,7 @@ def _fill_guarded(Vs, Fs, loop, density, time_limit_s: float):
 
 
 def fill_hole(V, F, vf, loop, *, density: float, rings: int = 2, guard_edges: int = 500,
-              time_limit_s: float = 10.0):
+              time_limit_s: float = 10.0, refine: bool = True):
     """Fill the hole bounded by ``loop`` (global ids) on its neighbourhood.
 
     Returns
@@ -203,7 +209,7 @@ def fill_hole(V, F, vf, loop, *, density: float, rings: int = 2, guard_edges: in
             if res is None:
                 return None, None, "timeout"
         else:
-            res = fill_local(Vs, Fs, loc, density)
+            res = fill_local(Vs, Fs, loc, density, refine=refine)
         P_new, F_new = res
     except (FillError, RuntimeError) as exc:
         P_new, F_new, how = np.zeros((0, 3)), np.zeros((0, 3), np.int64), f"fan ({exc})"
@@ -248,10 +254,9 @@ def liepa_fill(V, F, *, density: float = 2 ** 0.5, holes=None, skip_reasons=None
     Fill, with ``holes[i] = {"loop_index", "loops": [loop], "faces": new face ids, "vertices":
     new vertex ids}`` in the order of ``holes`` (loop order by default).
 
-    Raises
-    ------
-    FillError
-        For a hole bounded by the three edges of one triangle (nothing to fill).
+    A hole that cannot be filled (bounded by the three edges of one triangle: its fill would
+    repeat that face) is left open and listed in ``skipped`` with the reason; the others are
+    filled.
     """
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)
@@ -269,8 +274,13 @@ def liepa_fill(V, F, *, density: float = 2 ** 0.5, holes=None, skip_reasons=None
     nv, nf = n, m
     for i in which:
         lp = loops[i]
-        P_new, F_loc, how = fill_hole(V, F, vf, lp, density=density, rings=rings,
-                                      guard_edges=guard_edges, time_limit_s=time_limit_s)
+        try:
+            P_new, F_loc, how = fill_hole(V, F, vf, lp, density=density, rings=rings,
+                                          guard_edges=guard_edges, time_limit_s=time_limit_s)
+        except FillError as exc:                        # nothing to fill: left open, locally
+            skipped.append({"loop_index": i, "edges": int(len(lp)), "reason": f"{exc}; left open"})
+            warnings.append(f"hole {i}: {exc}; left open")
+            continue
         if how == "timeout":
             reason = (f"CGAL's triangulation of this {len(lp)}-edge hole ran over "
                       f"{time_limit_s:g} s; left open (raise repair.fill_time_limit_s, or close "

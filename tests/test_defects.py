@@ -1,0 +1,235 @@
+"""Any triangle mesh in, a closed manifold mesh out: each kind of defect, made in code, becomes a
+hole that is filled, and no fill adds a defect (repair.defects, repair.validate)."""
+import numpy as np
+import pytest
+
+from srcurvann.cli import main as cli_main
+from srcurvann.mesh import topology as topo
+from srcurvann.mesh.io import load_mesh, save_mesh
+from srcurvann.repair.core import repair_mesh
+from srcurvann.repair.defects import make_repairable
+from srcurvann.repair.run import repair_arrays
+from srcurvann.repair.validate import FaceIndex, crossing_faces, triangles_intersect
+from srcurvann.roi.source import ImageInpainting
+from srcurvann.inpaint import get_inpainter
+from conftest import SHARED, icosphere, settings
+
+CLEAN = dict(merge_tolerance=1e-9, min_face_area=1e-14)
+
+
+def assert_clean(V, F, open_loops=0):
+    """Closed but for ``open_loops`` loops, edge- and vertex-manifold, consistently oriented."""
+    rep = topo.topology_report(F, len(V))
+    assert rep.nonmanifold_edges == 0 and rep.nonmanifold_vertices == 0, rep
+    assert rep.inconsistent_edges == 0, rep
+    loops = topo.boundary_loops(F) if rep.boundary_edges else []
+    assert len(loops) == open_loops, (len(loops), open_loops)
+
+
+def self_crossing(V, F) -> int:
+    """How many faces cross another (not across a shared vertex or edge)."""
+    return len(crossing_faces(V, F, np.arange(len(F)), FaceIndex(V, F)))
+
+
+def repaired(V, F, **kw):
+    s = settings(probe=0, **kw)
+    src = ImageInpainting(get_inpainter("identity"))
+    V2, F2, _, rep = repair_arrays(V, F, src, s, name="fixture")
+    return V2, F2, rep
+
+
+def holed_sphere(subdiv=3):
+    V, F = icosphere(subdiv)
+    keep = V[F].mean(1)[:, 2] < 0.85                    # a cap removed: one hole
+    return V, F[keep]
+
+
+def test_the_triangle_test_separates_touching_from_crossing():
+    A = np.array([[[0, 0, 0], [1, 0, 0], [0, 1, 0]]], float)
+    pierce = np.array([[[0.2, 0.2, -1], [0.2, 0.2, 1], [0.3, 0.3, 1]]], float)
+    above = np.array([[[0, 0, 1], [1, 0, 1], [0, 1, 1]]], float)
+    inside = np.array([[[0.1, 0.1, 0], [0.5, 0.1, 0], [0.1, 0.5, 0]]], float)   # coplanar
+    apart = np.array([[[2, 2, 0], [3, 2, 0], [2, 3, 0]]], float)
+    got = triangles_intersect(np.repeat(A, 4, 0), np.concatenate([pierce, above, inside, apart]))
+    assert got.tolist() == [True, False, True, False]
+    V, F = icosphere(3)
+    assert self_crossing(V, F) == 0                        # neighbours touch; none crosses
+
+
+def test_a_non_manifold_fin_is_removed_and_its_surface_kept():
+    V, F = icosphere(2)
+    a, b = F[0, 0], F[0, 1]
+    tip = (V[a] + V[b]) / 2 * 1.5                          # a fin standing on edge (a, b)
+    V2 = np.vstack([V, tip])
+    F2 = np.vstack([F, [a, b, len(V)]])
+    r = make_repairable(V2, F2, **CLEAN)
+    assert r.removed == {"non-manifold edge": 1} and len(r.F) == len(F)
+    assert_clean(r.V, r.F)
+    Vout, Fout, rep = repaired(V2, F2)
+    assert_clean(Vout, Fout) and rep.removed == {"non-manifold edge": 1}
+    assert np.array_equal(Vout[: len(V)], V)               # every kept vertex, bit for bit
+
+
+def test_a_bow_tie_vertex_is_split_and_both_sheets_repaired():
+    V, F = holed_sphere(2)                                  # its hole is at the top
+    low = int(np.argmin(V[:, 2]))                           # an inner vertex, far from it
+    W = V * np.array([1, 1, -1]) + np.array([0, 0, 2 * V[low, 2]])   # mirrored below it
+    V2 = np.vstack([V, W])
+    F2 = np.vstack([F, F[:, ::-1] + len(V)])
+    F2[F2 == len(V) + low] = low                             # the two meet at that one vertex
+    Vout, Fout, rep = repaired(V2, F2)
+    assert any("pinched" in n for n in rep.notes)
+    assert_clean(Vout, Fout)
+    assert topo.face_components(Fout, len(Vout))[0] == 2
+
+
+def test_a_zero_area_sliver_and_a_duplicate_face_are_removed():
+    V, F = holed_sphere()
+    a, b = F[5, 0], F[5, 1]
+    V2 = np.vstack([V, (V[a] + V[b]) / 2])                 # a collinear sliver on edge (a, b)
+    F2 = np.vstack([F, [a, len(V), b], F[7]])              # ... and face 7 twice
+    r = make_repairable(V2, F2, **CLEAN)
+    assert r.removed == {"zero-area": 1, "duplicate": 1}
+    Vout, Fout, rep = repaired(V2, F2)
+    assert_clean(Vout, Fout)
+    assert rep.removed == {"zero-area": 1, "duplicate": 1}
+
+
+def test_a_flipped_patch_is_re_oriented_without_losing_a_face():
+    V, F = holed_sphere()
+    F2 = F.copy()
+    patch = V[F].mean(1)[:, 0] > 0.6
+    F2[patch] = F2[patch][:, ::-1]
+    r = make_repairable(V, F2, **CLEAN)
+    assert r.removed == {} and len(r.F) == len(F)
+    assert_clean(r.V, r.F, open_loops=1)
+    assert topo.signed_volume(r.V, r.F) * topo.signed_volume(V, F) > 0   # the majority's way
+    Vout, Fout, _ = repaired(V, F2)
+    assert_clean(Vout, Fout)
+
+
+def mobius(n=24, w=0.3):
+    """A triangulated Möbius strip: open, non-orientable."""
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    V = []
+    for s in (-w, w):
+        V.append(np.c_[(1 + s * np.cos(t / 2)) * np.cos(t), (1 + s * np.cos(t / 2)) * np.sin(t),
+                       s * np.sin(t / 2)])
+    V = np.vstack(V)
+    F = []
+    for i in range(n):
+        j = (i + 1) % n
+        a, b, c, d = i, j, n + i, n + j
+        if j == 0:                                          # the half twist
+            b, d = d, b
+        F += [[a, b, d], [a, d, c]]
+    return V, np.array(F)
+
+
+def test_a_mobius_strip_loses_the_smallest_set_that_orients_it():
+    V, F = mobius()
+    assert topo.topology_report(F, len(V)).inconsistent_edges > 0
+    r = make_repairable(V, F, **CLEAN)
+    assert 0 < r.removed["inconsistent winding"] <= 2
+    assert topo.topology_report(r.F, len(r.V)).inconsistent_edges == 0
+    Vout, Fout, rep = repaired(V, F)                        # its border may stay open: its fill
+    assert_clean(Vout, Fout, open_loops=rep.count("skipped"))     # would cross the strip
+    assert rep.checks["manifold"] and rep.checks["oriented"] and rep.checks["closed"]
+
+
+def test_a_fill_that_would_cross_a_nearby_sheet_is_left_open_with_its_reason():
+    V, F = holed_sphere(3)
+    z = V[np.unique(topo.boundary_loops(F)[0])][:, 2].mean()
+    sheet = np.array([[-0.2, 0, z - 0.3], [0.2, 0, z - 0.3], [0.2, 0, z + 0.3], [-0.2, 0, z + 0.3]])
+    V2 = np.vstack([V, sheet])                              # a card standing in the opening
+    n = len(V)
+    F2 = np.vstack([F, [[n, n + 1, n + 2], [n, n + 2, n + 3]]])
+    before = self_crossing(V2, F2)
+    r = repair_mesh(V2, F2, None, settings(probe=0))
+    sphere_hole = [h for h in r.holes if h["edges"] > 4]
+    assert sphere_hole and all(h.get("open") for h in sphere_hole)
+    assert any("crosses the surface" in s["reason"] for s in r.skipped)
+    assert self_crossing(r.V, r.F) == before               # nothing added
+    assert r.checks["manifold"] and r.checks["oriented"] and r.checks["closed"]
+    assert np.array_equal(r.V[:len(V2)], V2)
+
+
+def test_a_lone_triangle_is_dropped_and_the_other_hole_still_filled(tmp_path, capsys):
+    V, F = holed_sphere()
+    n = len(V)
+    V2 = np.vstack([V, [[3, 0, 0], [4, 0, 0], [3, 1, 0]]])
+    F2 = np.vstack([F, [[n, n + 1, n + 2]]])
+    save_mesh(tmp_path / "in.ply", V2, F2)
+    rc = cli_main(["repair", str(tmp_path / "in.ply"), "-o", str(tmp_path / "out.ply"),
+                   "--inpainter", "identity", "--probe", "0"])
+    err = capsys.readouterr().err
+    assert rc == 0 and "isolated face" in err
+    Vo, Fo = load_mesh(tmp_path / "out.ply")
+    assert_clean(Vo, Fo)
+    # the fill alone leaves such a hole open instead of failing the mesh
+    r = repair_mesh(V2, F2, None, settings(probe=0))
+    assert any("repeat an input face" in s["reason"] for s in r.skipped)
+    assert r.checks["closed"]
+
+
+def test_strict_keeps_the_refusal_and_check_says_what_repair_will_do(tmp_path, capsys):
+    V, F = icosphere(2)
+    a, b = F[0, 0], F[0, 1]
+    V2 = np.vstack([V, (V[a] + V[b]) * 0.75])
+    F2 = np.vstack([F, [a, b, len(V)]])
+    save_mesh(tmp_path / "fin.ply", V2, F2)
+    assert cli_main(["check", str(tmp_path / "fin.ply")]) == 0
+    out = capsys.readouterr().out
+    assert "srcurvann repair takes it: removes 1 non-manifold edge faces, then fills 0 holes" in out
+    assert cli_main(["check", "--strict", str(tmp_path / "fin.ply")]) == 1
+    assert "refuses it" in capsys.readouterr().out
+    rc = cli_main(["repair", str(tmp_path / "fin.ply"), "-o", str(tmp_path / "o.ply"),
+                   "--strict", "--inpainter", "identity"])
+    assert rc == 2 and "non-manifold edges" in capsys.readouterr().err
+    assert not (tmp_path / "o.ply").exists()
+
+
+def test_a_point_set_says_how_to_make_a_surface(tmp_path, capsys):
+    pts = np.random.default_rng(0).random((50, 3))
+    p = tmp_path / "scan.ply"
+    p.write_text("ply\nformat ascii 1.0\nelement vertex 50\nproperty float x\nproperty float y\n"
+                 "property float z\nend_header\n" + "\n".join(" ".join(map(str, r)) for r in pts)
+                 + "\n")
+    rc = cli_main(["repair", str(p), "-o", str(tmp_path / "o.ply")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "scan.ply" in err and "point set" in err and "screened Poisson" in err
+
+
+def test_min_component_faces_drops_small_islands():
+    V, F = holed_sphere()
+    n = len(V)
+    V2 = np.vstack([V, V[:4] * 0.1 + 3.0])
+    tet = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]]) + n
+    F2 = np.vstack([F, tet])
+    Vo, Fo, rep = repaired(V2, F2, min_component_faces=10)
+    assert rep.removed == {"small component": 4}
+    assert topo.face_components(Fo, len(Vo))[0] == 1
+    Vk, Fk, rep = repaired(V2, F2)                           # default: every component kept
+    assert topo.face_components(Fk, len(Vk))[0] == 2 and rep.removed == {}
+
+
+@pytest.mark.shared
+@pytest.mark.slow
+def test_the_shared_broken_meshes_come_out_clean_and_fills_add_no_crossing(tmp_path):
+    bad = SHARED / "bad"
+    if not bad.is_dir():
+        pytest.skip("../shared/meshes/bad is absent")
+    from srcurvann.mesh.io import MeshError
+
+    for path in sorted(bad.iterdir()):
+        try:
+            V, F = load_mesh(path)
+        except MeshError:
+            continue
+        if len(F) > 60000:                                  # the large ones: in the benchmark
+            continue
+        Vo, Fo, rep = repaired(V, F)
+        ck = rep.checks
+        assert ck["manifold"] and ck["oriented"] and ck["closed"], (path.name, ck)
+        kept = make_repairable(V, F, **CLEAN)
+        assert self_crossing(Vo, Fo) <= self_crossing(kept.V, kept.F), path.name
