@@ -8,6 +8,7 @@ import pytest
 
 from srcurvann.cli import main as cli_main
 from srcurvann.mesh.io import load_mesh, save_mesh
+from srcurvann.mesh import topology as topo
 from conftest import SHARED, icosphere
 
 
@@ -78,9 +79,27 @@ def test_unwritable_folder_is_refused_before_the_repair(capsys, mesh, tmp_path):
         os.chmod(ro, 0o700)
 
 
+@pytest.mark.parametrize("case", ["nan", "inf"])
+def test_faces_on_a_non_finite_vertex_become_a_hole(capsys, tmp_path, case):
+    """A vertex at NaN or infinity: its faces are removed and their hole filled; a file whose
+    every face touches one is refused with the reason."""
+    V, F = icosphere(2)
+    V[3] = np.nan if case == "nan" else np.inf
+    path = tmp_path / f"{case}.obj"
+    path.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in V) +
+                    "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in F[3:]))
+    rc, err = run(capsys, "repair", path, "-o", tmp_path / "out.ply", "--inpainter", "identity")
+    assert rc == 0 and "non-finite" in err, err
+    V2, F2 = load_mesh(tmp_path / "out.ply")
+    assert np.isfinite(V2).all() and topo.topology_report(F2, len(V2)).closed_manifold
+    bad = tmp_path / f"all-{case}.obj"
+    bad.write_text(f"v {V[3][0]} 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    rc, err = run(capsys, "repair", bad, "-o", tmp_path / "out2.ply")
+    assert rc == 2 and "NaN or infinite coordinates" in err and str(bad) in err, err
+    assert not (tmp_path / "out2.ply").exists()
+
+
 @pytest.mark.parametrize("case, why", [
-    ("nan", "NaN or infinite coordinates: 1 vertices"),
-    ("inf", "NaN or infinite coordinates: 1 vertices"),
     ("oob", "face indices outside the vertex list"),
     ("dir", "is a directory, not a mesh file"),
     ("missing", "no such file"),
@@ -111,7 +130,7 @@ def test_single_triangle_says_what_is_wrong(capsys, tmp_path):
     p = tmp_path / "tri.obj"
     p.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
     rc, err = run(capsys, "repair", p, "-o", tmp_path / "out.ply")
-    assert rc == 1 and "nothing to fill" in err and "CGAL changed" not in err
+    assert rc == 2 and "1 isolated face" in err and "tri.obj" in err and "CGAL changed" not in err
     assert not (tmp_path / "out.ply").exists()
 
 
@@ -145,7 +164,7 @@ def test_check_works_outside_the_repository(capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     rc = cli_main(["check", str(p)])
     out = capsys.readouterr().out
-    assert rc == 1 and "open: " in out and "srcurvann repair takes it" in out
+    assert rc == 0 and "not selectable (open: " in out and "srcurvann repair takes it" in out
 
 
 @pytest.mark.shared
@@ -162,7 +181,8 @@ def test_check_and_repair_agree_on_the_shared_bad_meshes(capsys, tmp_path, name)
     from srcurvann.mesh import topology as topo
     V, F = load_mesh(tmp_path / "out.ply")
     rep = topo.topology_report(F, len(V))
-    assert rep.boundary_edges == 0 and rep.nonmanifold_edges == 0 and rep.inconsistent_edges == 0
+    assert rep.nonmanifold_edges == 0 and rep.inconsistent_edges == 0
+    assert rep.boundary_edges == 0 or "left open" in err        # only holes left open, said so
 
 
 @pytest.mark.parametrize("cut", [3, 11, 13, 20, 40])

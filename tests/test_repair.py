@@ -173,7 +173,9 @@ def test_every_bad_shared_mesh_gets_a_clear_error_or_a_valid_repair(tmp_path, ca
         err = capsys.readouterr().err
         if rc == 0:
             V, F = load_mesh(out)
-            assert topo.topology_report(F, len(V)).boundary_edges == 0, path.name
+            rep = topo.topology_report(F, len(V))
+            assert rep.nonmanifold_edges == 0 and rep.inconsistent_edges == 0, path.name
+            assert rep.boundary_edges == 0 or "left open" in err, path.name
         else:
             assert path.name in err and not out.exists(), (path.name, err)
 

@@ -165,7 +165,10 @@ def make_repairable(V, F, *, merge_tolerance: float, min_face_area: float,
     if len(F) == 0:
         raise Rejected([f"NaN or infinite coordinates: {int((~finite).sum())} vertices, every "
                         f"face touches one"])
+    n0 = len(V)
     V, F, src = topo.remove_unreferenced(V, F)
+    if len(V) < n0 - int((~finite).sum()):
+        notes.append(f"dropped {n0 - len(V)} unreferenced vertices")
     touched = set()                                     # (input ids of vertices of removed faces)
 
     def drop(mask, kind):
@@ -229,7 +232,8 @@ def make_repairable(V, F, *, merge_tolerance: float, min_face_area: float,
         _, label = topo.face_components(F, len(V))
         drop(np.bincount(label)[label] < min_component_faces, "small component")
     if len(F) == 0:
-        raise Rejected(["nothing left after removing the defective faces"])
+        raise Rejected(["nothing left after removing the defective faces (" + ", ".join(
+            f"{v} {k}" for k, v in removed.items() if v) + ")"])
     V, F, kept = topo.remove_unreferenced(V, F)
     src = src[kept]
     rep = topo.topology_report(F, len(V))

@@ -147,7 +147,7 @@ class Oracle:
         self.set_frame(np.zeros(3), 1.0)
         self.kept = np.asarray(kept, np.int64)
         self.removed = np.asarray(removed_faces, np.int64)
-        self.render = render
+        self.settings = render
         self.n = len(self.kept)
 
     @classmethod
@@ -180,7 +180,7 @@ class Oracle:
         loc = np.flatnonzero(vid == start_gt)
         if why_not_disk(Fs) is not None or len(loc) == 0:
             return img.t                                             # nothing better to offer
-        r = self.render
+        r = self.settings
         p = parametrize(Vs, Fs, method=r.param, size=r.image_size, margin=r.margin,
                         boundary_start=int(loc[0]))
         out = render_curvature(p.uv, Fs, self.Hg[vid], r.image_size, transform=r.transform,
