@@ -343,6 +343,7 @@ stages:
     - src/srcurvann/repair/attributes.py
     - src/srcurvann/repair/completion.py
     - src/srcurvann/repair/core.py
+    - src/srcurvann/repair/defects.py
     - src/srcurvann/repair/deform.py
     - src/srcurvann/repair/gate.py
     - src/srcurvann/repair/hole.py
@@ -350,6 +351,7 @@ stages:
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/stage.py
+    - src/srcurvann/repair/validate.py
     - src/srcurvann/roi
     - data/perforated
     - data/selected

@@ -5,9 +5,11 @@ with no self-intersection a fill added, and what the defects cost in faces.
         [--decimate ../shared/meshes/dev ../shared/meshes/train-real --ratio 0.05 --limit 40]
         [--inpainter identity]
 
-Inputs: every mesh file of the ``--bad`` folders as it is, and the meshes of the ``--decimate``
+Inputs: every mesh file of the ``--bad`` folders as it is; the meshes of the ``--decimate``
 folders decimated hard by pymeshlab's quadric edge collapse to ``--ratio`` of their faces (which
-makes non-manifold edges the way published low-resolution scans have them). Each goes through
+makes non-manifold edges the way published low-resolution scans have them); and the meshes of
+the ``--damage`` folders damaged on purpose (:func:`damaged`: a flipped patch, repeated faces, a
+non-manifold fin, a zero-area sliver and a few faces removed, seeded). Each goes through
 ``srcurvann.repair.run.repair_arrays`` (the command's path, probe gate off for speed). Scored
 independently by pymeshlab: boundary loops, non-manifold edges and vertices, and faces its
 per-face self-intersection test selects, in the cleaned input and in the output. Prints one row
@@ -49,6 +51,29 @@ def decimated(path: Path, ratio: float):
     return np.asarray(m.vertex_matrix(), np.float64), np.asarray(m.face_matrix(), np.int64)
 
 
+def damaged(V, F, seed: int = 0):
+    """``(V, F)`` with defects of every kind the repair removes, seeded: a flipped patch (the
+    faces nearest a random vertex), three repeated faces, a fin on a random edge, a zero-area
+    sliver on another, and a hole of a few faces."""
+    rng = np.random.default_rng(seed)
+    V, F = np.asarray(V, np.float64), np.asarray(F, np.int64).copy()
+    c = V[rng.integers(len(V))]
+    d = np.linalg.norm(V[F].mean(1) - c, axis=1)
+    F[np.argsort(d)[:20]] = F[np.argsort(d)[:20]][:, ::-1]              # a flipped patch
+    hole = np.argsort(np.linalg.norm(V[F].mean(1) - V[rng.integers(len(V))], axis=1))[:6]
+    keep = np.ones(len(F), bool)
+    keep[hole] = False
+    F = F[keep]
+    e = F[rng.integers(len(F))][:2]
+    diag = float(np.linalg.norm(np.ptp(V, 0)))
+    fin = (V[e[0]] + V[e[1]]) / 2 + 0.05 * diag * rng.normal(size=3)
+    g = F[rng.integers(len(F))][:2]
+    V = np.vstack([V, fin, (V[g[0]] + V[g[1]]) / 2])
+    n = len(V)
+    extra = [[e[0], e[1], n - 2], [g[0], n - 1, g[1]], *F[rng.integers(len(F), size=3)]]
+    return V, np.vstack([F, extra])
+
+
 def main():
     from srcurvann.api import image_source, load_config, settings_for
     from srcurvann.mesh.io import MESH_EXTENSIONS, MeshError, load_mesh
@@ -60,6 +85,7 @@ def main():
                     default=[here.parent / "shared/meshes/bad", here.parent / "shared/meshes/defects"])
     ap.add_argument("--decimate", type=Path, nargs="*", default=[here.parent / "shared/meshes/dev"])
     ap.add_argument("--ratio", type=float, default=0.05)
+    ap.add_argument("--damage", type=Path, nargs="*", default=[here.parent / "shared/meshes/dev"])
     ap.add_argument("--limit", type=int, default=40, help="meshes per --decimate folder")
     ap.add_argument("--inpainter", default="identity")
     args = ap.parse_args()
@@ -73,12 +99,19 @@ def main():
         files = sorted(p for p in d.rglob("*") if p.is_file()
                        and p.suffix.lower().lstrip(".") in MESH_EXTENSIONS)[:args.limit]
         cases += [(f"{d.name}/{p.name}@{args.ratio:g}", p, args.ratio) for p in files]
+    for d in args.damage:
+        files = sorted(p for p in d.rglob("*") if p.is_file()
+                       and p.suffix.lower().lstrip(".") in MESH_EXTENSIONS)[:args.limit]
+        cases += [(f"{d.name}/{p.name}+damage", p, "damage") for p in files]
     totals, kinds = Counter(), Counter()
     print(f"{'mesh':<48} {'faces':>7} {'removed':>8} {'holes':>6} {'open':>5} {'nm':>4} "
           f"{'winding':>7} {'x in':>5} {'x out':>5} {'s':>6}")
     for label, path, ratio in cases:
         try:
-            V, F = decimated(path, ratio) if ratio else load_mesh(path)
+            if ratio == "damage":
+                V, F = damaged(*load_mesh(path))
+            else:
+                V, F = decimated(path, ratio) if ratio else load_mesh(path)
         except (MeshError, Exception) as exc:        # noqa: BLE001 - counted, not fatal
             totals["unreadable"] += 1
             print(f"{label:<48} unreadable: {str(exc)[:60]}")

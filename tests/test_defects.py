@@ -32,9 +32,13 @@ def self_crossing(V, F) -> int:
 
 
 def repaired(V, F, **kw):
+    """The repair's one path on a fixture; every output is checked to cross nothing its cleaned
+    input did not (no fill adds a self-intersection)."""
     s = settings(probe=0, **kw)
     src = ImageInpainting(get_inpainter("identity"))
     V2, F2, _, rep = repair_arrays(V, F, src, s, name="fixture")
+    kept = make_repairable(V, F, **CLEAN, min_component_faces=kw.get("min_component_faces", 0))
+    assert self_crossing(V2, F2) <= self_crossing(kept.V, kept.F)
     return V2, F2, rep
 
 
