@@ -107,6 +107,14 @@ train:                          # one model per architecture (dvc.yaml foreach),
   snapshot_every: 0             # model files of the run every N steps (OUT/snapshots/): learning curves
   hole_set_weights:             # pair shards: keep a pair of roi_pairs hole set k with probability w[k]/max(w)
   resolution_weights:           # pair shards: [[ratio, weight], ...] the same per roi_pairs resolution (unlisted: 1)
+  fairing:                      # the fairing stage's loss (srcurvann.prior.fairing.FairingObjective) on the rois stage's ROIs
+    mode: fitted                # fitted: the repair's fairing, gradient at its end; linear: its first step
+    l1: 0.5                     # + this x hole L1 to the oracle's image
+    eps: 2.0e-5                 # log((e + eps) / (e_start + eps)) per ROI
+    asym: 0.0                   # a ROI worse than its start costs (1 + asym) x its log ratio
+    clip: 1.0                   # gradient norm clip (0: off)
+    min_edges: 30               # train on holes of more boundary edges than this (the large-hole member)
+    max_new: 1000               # and at most this many new vertices (the fit is dense)
   lama:                         # sizes; Big-LaMa is ngf 64, n_blocks 18
     generator: {ngf: 32, n_down: 3, n_blocks: 3}
     discriminator: {ndf: 32, n_layers: 3}
@@ -137,6 +145,17 @@ train:                          # one model per architecture (dvc.yaml foreach),
     generator: {ch: 16, max_ch: 64, levels: 4}   # the shipped weights' sizes
     discriminator: {}
     init_from: src/srcurvann/models/curvunet.pt  # fine-tune the shipped prior (model card beside it)
+
+rois:                           # fairing ROIs (the prior's rois stage): perforated, repaired, each hole's ROI recorded
+  train_seeds: [7]              # perforation seeds of the train split (the prior's recipe: prior/params.yaml)
+  val_seeds: [0]                # and of the val split
+  on_policy: true               # with a coarse model: also the fine pass after its coarse pass
+
+pack:                           # an ensemble file's routing (the prior's pack stage)
+  small_edges: 30               # holes of at most this many boundary edges ...
+  small_diameter: 0.05          # ... or at most this fraction of the bbox diagonal across: the small members
+  gain: 1.0
+  small_gain: 1.0
 
 evaluate_images:                # image metrics on the test shards, learned models and these
   classical: [biharmonic, telea, ns]

@@ -13,6 +13,17 @@ import yaml
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared" / "meshes"
 
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    # each pytest-xdist worker takes its share of the cores: two workers each running torch and
+    # BLAS with a thread per core oversubscribe the machine (a test that sets its own count,
+    # or whose subprocesses do, still wins: setdefault)
+    _share = max(1, (os.cpu_count() or 1) // int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")))
+    for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        os.environ.setdefault(_var, str(_share))
+    import torch
+
+    torch.set_num_threads(_share)
+
 
 # The settings tests start from: the package's params with the probe gate off, fine only, the
 # old library damping and no minimum fill size (each test turns on what it exercises).

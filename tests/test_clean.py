@@ -98,3 +98,21 @@ def test_normalize_unit_diagonal_and_inverse():
     assert np.linalg.norm(Vn.max(0) - Vn.min(0)) == pytest.approx(1.0)
     assert np.allclose((Vn.max(0) + Vn.min(0)) / 2, 0)
     assert np.allclose(Vn / s + c, V)
+
+
+def test_find_meshes_follows_folder_links_once_and_skips_hidden(tmp_path):
+    from srcurvann.dataset.select import find_meshes
+
+    real = tmp_path / "collection"
+    (real / "sub").mkdir(parents=True)
+    (real / "sub" / "a.ply").write_text("")
+    (real / "b.OFF").write_text("")
+    (real / ".cache").mkdir()
+    (real / ".cache" / "c.ply").write_text("")
+    (real / "notes.txt").write_text("")
+    view = tmp_path / "view"
+    view.mkdir()
+    (view / "scans").symlink_to(real, target_is_directory=True)
+    (real / "sub" / "loop").symlink_to(real, target_is_directory=True)    # a link loop ends
+    got = find_meshes(view, [".ply", ".off"])
+    assert [n for n, _ in got] == ["scans__b", "scans__sub__a"]

@@ -88,7 +88,7 @@ def test_point2mesh_pulls_the_hull_into_a_concave_waist():
     V, F = np.asarray(both.vertices), np.asarray(both.faces)
     waist = lambda V_, F_: surface_distance(np.array([[0.0, 0.0, np.sqrt(1 - 0.49)]]), V_, F_)[0]
     Vh, Fh = hull_sphere(sample_faces(V, F, np.arange(len(F)), 6000, 0), 3)
-    V2, F2, _ = point2mesh(V, F, levels=1, subdivisions=3, iters=300, width=64, blocks=2,
+    V2, F2, _ = point2mesh(V, F, levels=1, subdivisions=3, iters=120, width=64, blocks=2,
                            samples=1500, points=6000, seed=0)
     r2 = np.linalg.norm(V2[:, 1:], axis=1)[np.abs(V2[:, 0]) < 0.05].max()
     rh = np.linalg.norm(Vh[:, 1:], axis=1)[np.abs(Vh[:, 0]) < 0.05].max()

@@ -31,14 +31,25 @@ def self_crossing(V, F) -> int:
     return len(crossing_faces(V, F, np.arange(len(F)), FaceIndex(V, F)))
 
 
+def fill_crossings(V, F, V2, F2) -> int:
+    """How many faces of the output that the input does not have (the fills) cross another face
+    of the output: a fill that adds a self-intersection, counted without testing the input's own
+    faces against each other."""
+    key = lambda V_, F_: {tuple(sorted(map(tuple, np.round(V_[f], 12)))) for f in F_}  # noqa: E731
+    old = key(V, F)
+    new = np.array([i for i, f in enumerate(F2)
+                    if tuple(sorted(map(tuple, np.round(V2[f], 12)))) not in old], np.int64)
+    if not len(new):
+        return 0
+    return len(crossing_faces(V2, F2, new, FaceIndex(V2, F2)))
+
+
 def repaired(V, F, **kw):
-    """The repair's one path on a fixture; every output is checked to cross nothing its cleaned
-    input did not (no fill adds a self-intersection)."""
+    """The repair's one path on a fixture; no face it adds crosses the output's other faces."""
     s = settings(probe=0, **kw)
     src = ImageInpainting(get_inpainter("identity"))
     V2, F2, _, rep = repair_arrays(V, F, src, s, name="fixture")
-    kept = make_repairable(V, F, **CLEAN, min_component_faces=kw.get("min_component_faces", 0))
-    assert self_crossing(V2, F2) <= self_crossing(kept.V, kept.F)
+    assert fill_crossings(np.asarray(V, float), np.asarray(F), V2, F2) == 0
     return V2, F2, rep
 
 
@@ -217,23 +228,36 @@ def test_min_component_faces_drops_small_islands():
     assert topo.face_components(Fk, len(Vk))[0] == 2 and rep.removed == {}
 
 
+BAD = sorted((SHARED / "bad").iterdir()) if (SHARED / "bad").is_dir() else []
+
+
 @pytest.mark.shared
-@pytest.mark.slow
-def test_the_shared_broken_meshes_come_out_clean_and_fills_add_no_crossing(tmp_path):
-    bad = SHARED / "bad"
-    if not bad.is_dir():
-        pytest.skip("../shared/meshes/bad is absent")
+@pytest.mark.skipif(not BAD, reason="../shared/meshes/bad is absent")
+@pytest.mark.parametrize("path", BAD, ids=lambda p: p.name)
+def test_a_shared_broken_mesh_is_repaired_by_the_command_and_its_fills_cross_nothing(
+        path, tmp_path, capsys):
+    """Through ``srcurvann repair`` as a user runs it (probe gate off: it is not what is tested):
+    a readable mesh comes out manifold, oriented, closed but for holes the summary says were
+    left open, and no face the repair added crosses another; an unreadable one gets an error
+    naming the file and no output."""
     from srcurvann.mesh.io import MeshError
 
-    for path in sorted(bad.iterdir()):
-        try:
-            V, F = load_mesh(path)
-        except MeshError:
-            continue
-        if len(F) > 60000:                                  # the large ones: in the benchmark
-            continue
-        Vo, Fo, rep = repaired(V, F)
-        ck = rep.checks
-        assert ck["manifold"] and ck["oriented"] and ck["closed"], (path.name, ck)
-        kept = make_repairable(V, F, **CLEAN)
-        assert self_crossing(Vo, Fo) <= self_crossing(kept.V, kept.F), path.name
+    try:
+        V, F = load_mesh(path)
+    except MeshError:
+        V = F = None
+    if F is not None and len(F) > 70000:                # the large ones: benchmarks/defects.py
+        pytest.skip(f"{path.name}: {len(F)} faces, measured by benchmarks/defects.py")
+    out = tmp_path / f"{path.stem}.ply"
+    rc = cli_main(["repair", str(path), "-o", str(out), "--inpainter", "identity", "--probe", "0"])
+    err = capsys.readouterr().err
+    if F is None:
+        assert rc != 0 and path.name in err and not out.exists(), err
+        return
+    assert rc == 0, err
+    Vo, Fo = load_mesh(out)
+    rep = topo.topology_report(Fo, len(Vo))
+    assert rep.nonmanifold_edges == 0 and rep.nonmanifold_vertices == 0, (path.name, rep)
+    assert rep.inconsistent_edges == 0, (path.name, rep)
+    assert rep.boundary_edges == 0 or "left open" in err, (path.name, err)
+    assert fill_crossings(V, F, Vo, Fo) == 0, path.name

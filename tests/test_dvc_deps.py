@@ -57,20 +57,38 @@ def closure(start: set) -> set:
 
 
 def stage_entry_imports(stage: str) -> set:
-    """The modules the stage's function ``_STAGE`` in pipeline.py imports, plus pipeline's own."""
+    """The modules the stage's function ``_STAGE`` in pipeline.py imports, with those of every
+    pipeline.py function it calls (transitively), plus pipeline's own."""
     tree = ast.parse((SRC / PKG / "pipeline.py").read_text())
-    fn = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == f"_{stage}")
+    defs = {n.name: n for n in tree.body if isinstance(n, ast.FunctionDef)}
+    seen, todo = set(), [f"_{stage}"]
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        todo += [c.func.id for c in ast.walk(defs[name]) if isinstance(c, ast.Call)
+                 and isinstance(c.func, ast.Name) and c.func.id in defs]
     top = ast.Module(body=[n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))],
                      type_ignores=[])
-    return imports_of(fn, f"{PKG}.pipeline") | imports_of(top, f"{PKG}.pipeline")
+    out = imports_of(top, f"{PKG}.pipeline")
+    for name in seen:
+        out |= imports_of(defs[name], f"{PKG}.pipeline")
+    return out
+
+
+PIPELINES = ("dvc.yaml", "prior/dvc.yaml")        # the main pipeline and the prior's recipe
 
 
 def dvc_stages():
-    stages = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
-    for name, st in stages.items():
-        body = st.get("do", st)
-        entry = body["cmd"].split("stages.")[1].split()[0]           # python -m stages.NAME
-        yield name, entry, [d if isinstance(d, str) else next(iter(d)) for d in body["deps"]]
+    for file in PIPELINES:
+        stages = yaml.safe_load((REPO / file).read_text())["stages"]
+        prefix = "" if file == "dvc.yaml" else f"{Path(file).parent}:"
+        for name, st in stages.items():
+            body = st.get("do", st)
+            entry = body["cmd"].split("stages.")[1].split()[0]           # python -m stages.NAME
+            yield prefix + name, entry, [d if isinstance(d, str) else next(iter(d))
+                                         for d in body["deps"]]
 
 
 def uncovered(stage: str, deps) -> list:

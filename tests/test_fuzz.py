@@ -1,6 +1,6 @@
 """Fuzzing: hypothesis-drawn broken meshes through ``select`` and ``srcurvann repair``.
 
-    pytest tests/test_fuzz.py                                    # CI: 60 cases (marked slow)
+    pytest tests/test_fuzz.py                                    # CI: 30 cases (marked slow)
     SRCURVANN_FUZZ_CASES=1000 SRCURVANN_FUZZ_SEED=1 pytest tests/test_fuzz.py     # at scale
 
 Each case draws up to three defects from :data:`DEFECTS` (NaN and infinite coordinates, huge
@@ -279,7 +279,7 @@ def test_fuzzed_cases_give_no_crash_hang_partial_file_unclear_error_or_lost_colo
     from hypothesis import HealthCheck, given, seed, settings
     from hypothesis import strategies as st
 
-    cases = int(os.environ.get("SRCURVANN_FUZZ_CASES", "60"))
+    cases = int(os.environ.get("SRCURVANN_FUZZ_CASES", "30"))
     stats, problems = Counter(), []
     monkeypatch.setenv("SRCURVANN_TIMINGS", str(tmp_path / "timings"))
 

@@ -288,18 +288,19 @@ def _ddp_worker(rank, world, port, shards, out, arch):
                       MASTER_ADDR="127.0.0.1", MASTER_PORT=str(port))
     import torch.distributed as dist
 
+    keep = {}
     s = train(arch, shards, out, cfg=tiny_cfg(steps=2, eval_every=2, eval_batches=2), seed=0,
-              log_dir=os.path.join(out, "logs"))
-    G, _, _, _ = build(arch, **TINY_SIZES[arch])
+              log_dir=os.path.join(out, "logs"), keep=keep)
     torch.save(s, os.path.join(out, "..", f"summary{rank}.pt"))
+    torch.save(keep["G"], os.path.join(out, "..", f"w{rank}.pt"))
     dist.destroy_process_group()
 
 
 @pytest.mark.parametrize("arch", ["lama", "curvunet"])
 def test_ddp_with_two_cpu_processes_keeps_ranks_identical(shard_dir, tmp_path, arch):
-    """gloo DDP on CPU: both ranks step together, end with the same weights (rank 1's are
-    reported through its summary's val figure and the single model file), report one reduced
-    validation figure, and only rank 0 writes files."""
+    """gloo DDP on CPU: both ranks step together, end with the same weights (each rank's own
+    generator compared directly), report one reduced validation figure, and only rank 0 writes
+    files."""
     import torch.multiprocessing as mp
 
     out = tmp_path / "run"
@@ -310,34 +311,14 @@ def test_ddp_with_two_cpu_processes_keeps_ranks_identical(shard_dir, tmp_path, a
     s1 = torch.load(tmp_path / "summary1.pt", weights_only=True)
     assert s0["world"] == s1["world"] == 2 and s0["step"] == s1["step"] == 2
     assert s0["val_l1_hole"] == s1["val_l1_hole"]            # reduced across ranks: one figure
+    a = torch.load(tmp_path / "w0.pt", weights_only=True)
+    b = torch.load(tmp_path / "w1.pt", weights_only=True)
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
     assert sorted(p.name for p in out.iterdir()) == ["checkpoint.pt", "logs", "model.pt",
                                                      "summary.json"]
     ck = torch.load(out / "checkpoint.pt", weights_only=True)
     m = _state(out / "model.pt")
     assert all(torch.equal(m[k], ck["G"][k]) for k in m)
-
-
-def test_ddp_ranks_hold_identical_weights(shard_dir, tmp_path):
-    """Each rank's own generator after the steps, compared directly."""
-    import torch.multiprocessing as mp
-
-    mp.spawn(_ddp_weights_worker, args=(2, _free_port(), str(shard_dir), str(tmp_path)), nprocs=2,
-             join=True)
-    a = torch.load(tmp_path / "w0.pt", weights_only=True)
-    b = torch.load(tmp_path / "w1.pt", weights_only=True)
-    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
-
-
-def _ddp_weights_worker(rank, world, port, shards, tmp):
-    os.environ.update(WORLD_SIZE=str(world), RANK=str(rank), LOCAL_RANK=str(rank),
-                      MASTER_ADDR="127.0.0.1", MASTER_PORT=str(port))
-    import torch.distributed as dist
-
-    keep = {}
-    train("lama", shards, os.path.join(tmp, "run"), cfg=tiny_cfg(steps=3, eval_every=0), seed=0,
-          keep=keep)
-    dist.destroy_process_group()
-    torch.save(keep["G"], os.path.join(tmp, f"w{rank}.pt"))
 
 
 def test_image_evaluation_ranks_the_truth_first(shard_dir, tmp_path):

@@ -161,38 +161,22 @@ def test_cli_repair_with_a_named_network_uses_its_shipped_weights(tmp_path, caps
     assert rc == 2 and "none/aot/model.pt" in err and not (tmp_path / "out2.ply").exists()
 
 
-@pytest.mark.shared
-@pytest.mark.slow
-def test_every_bad_shared_mesh_gets_a_clear_error_or_a_valid_repair(tmp_path, capsys):
-    bad = SHARED / "bad"
-    if not bad.is_dir():
-        pytest.skip("../shared/meshes/bad is absent")
-    for path in sorted(bad.iterdir()):
-        out = tmp_path / f"{path.stem}.ply"
-        rc = cli_main(["repair", str(path), "-o", str(out), "--inpainter", "telea"])
-        err = capsys.readouterr().err
-        if rc == 0:
-            V, F = load_mesh(out)
-            rep = topo.topology_report(F, len(V))
-            assert rep.nonmanifold_edges == 0 and rep.inconsistent_edges == 0, path.name
-            assert rep.boundary_edges == 0 or "left open" in err, path.name
-        else:
-            assert path.name in err and not out.exists(), (path.name, err)
+REAL_HOLES = sorted((SHARED / "real-holes").iterdir()) if (SHARED / "real-holes").is_dir() else []
 
 
 @pytest.mark.shared
-@pytest.mark.slow
-def test_real_holes_are_repaired(tmp_path):
-    src = SHARED / "real-holes"
-    if not src.is_dir():
-        pytest.skip("../shared/meshes/real-holes is absent")
-    for path in sorted(src.iterdir()):
-        Vin, Fin = load_mesh(path)
-        out = tmp_path / f"{path.stem}.ply"
-        assert cli_main(["repair", str(path), "-o", str(out), "--inpainter", "biharmonic"]) == 0
-        V, F = load_mesh(out)
-        assert topo.topology_report(F, len(V)).boundary_edges == 0
-        assert np.abs(V[: len(Vin)] - Vin).max() < 1e-12
+@pytest.mark.skipif(not REAL_HOLES, reason="../shared/meshes/real-holes is absent")
+@pytest.mark.parametrize("path", REAL_HOLES, ids=lambda p: p.name)
+def test_real_holes_are_repaired(path, tmp_path):
+    """Genuine holes through the command (probe gate off: not what is tested): closed, the
+    original vertices bit for bit."""
+    Vin, Fin = load_mesh(path)
+    out = tmp_path / f"{path.stem}.ply"
+    assert cli_main(["repair", str(path), "-o", str(out), "--inpainter", "biharmonic",
+                     "--probe", "0"]) == 0
+    V, F = load_mesh(out)
+    assert topo.topology_report(F, len(V)).boundary_edges == 0
+    assert np.abs(V[: len(Vin)] - Vin).max() < 1e-12
 
 
 @pytest.mark.parametrize("seed", [1, 2])

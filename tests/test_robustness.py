@@ -152,9 +152,9 @@ def test_per_mesh_stages_on_a_dask_local_cluster_match_the_local_executor(tmp_pa
     # a Dask worker than in the local process on a clean clone (not on every checkout; cause not
     # found), so this compares the per-mesh stages after it; each executor alone reproduces its
     # own `generate` bytes (the CI's forced re-run checks that)
-    run_pipeline(tmp_path / "local", tiny_params)
+    run_pipeline(tmp_path / "local", tiny_params, pairs=False)
     run_pipeline(tmp_path / "dask", tiny_params, "run.scheduler=local", "run.workers=2",
-                 synthetic=tmp_path / "local" / "synthetic")
+                 synthetic=tmp_path / "local" / "synthetic", pairs=False)
     for sub in ("selected", "perforated", "patches", "shards"):
         assert tree_digest(tmp_path / "local" / sub) == tree_digest(tmp_path / "dask" / sub), sub
 

@@ -35,7 +35,11 @@ def selected(tmp_path_factory):
         pytest.skip("../shared/meshes is absent")
     cfg = load_params(REPO / "params.yaml")
     out = tmp_path_factory.mktemp("sel")
-    rows = select_dataset(SHARED, out / "selected", out / "reports", select=to_kwargs(cfg.select),
+    view = out / "view"                 # the collections these tests read, as links (not train-real)
+    view.mkdir()
+    for name in ("dev", "bad", "real-holes", "gso-layout"):
+        (view / name).symlink_to(SHARED / name, target_is_directory=True)
+    rows = select_dataset(view, out / "selected", out / "reports", select=to_kwargs(cfg.select),
                           split=to_kwargs(cfg.split), seed=0, workers=2)
     return out / "selected", {r["name"]: r for r in rows}
 

@@ -11,9 +11,9 @@ from conftest import tree_digest
 from srcurvann.dataset.patches import read_index
 
 
-def run_pipeline(root, params, *overrides, synthetic=None):
+def run_pipeline(root, params, *overrides, synthetic=None, pairs=True):
     """Every data stage into ``root``; with ``synthetic`` (a generated folder), select from a
-    copy of it instead of generating."""
+    copy of it instead of generating; ``pairs=False`` stops before ``roi_pairs``."""
     import shutil
 
     p = ["--params", str(params), *overrides]
@@ -27,8 +27,9 @@ def run_pipeline(root, params, *overrides, synthetic=None):
     assert patches.main(["--src", str(root / "selected"), "--out", str(root / "patches"),
                          "--reports", str(root / "reports"), *p]) == 0
     assert augment.main(["--src", str(root / "patches"), "--out", str(root / "shards"), *p]) == 0
-    assert roi_pairs.main(["--src", str(root / "selected"), "--out", str(root / "roi_pairs"), *p,
-                           "roi_pairs.perforations=1"]) == 0
+    if pairs:
+        assert roi_pairs.main(["--src", str(root / "selected"), "--out", str(root / "roi_pairs"),
+                               *p, "roi_pairs.perforations=1"]) == 0
 
 
 def test_tiny_pipeline_outputs_and_byte_identical_rerun(tmp_path, tiny_params):

@@ -83,6 +83,23 @@ def _roi_pairs(p, cfg):
 
 
 def _train(p, cfg):
+    return _run_training(p, cfg, None)
+
+
+def _fairing(p, cfg):
+    from srcurvann.prior.fairing import FairingObjective
+
+    try:
+        objective = FairingObjective(p["shards"], cfg, seed=cfg.seed)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"fairing: {exc}", file=sys.stderr)
+        return 2
+    return _run_training(p, cfg, objective)
+
+
+def _run_training(p, cfg, objective):
+    """The train and fairing stages: one architecture's run of :func:`srcurvann.inpaint.train.train`
+    on the shards' pixel losses, or on ``objective``'s."""
     from srcurvann.inpaint.nets import ARCHS
     from srcurvann.inpaint.train import CheckpointError, train
 
@@ -97,14 +114,61 @@ def _train(p, cfg):
         render = {**{k: cfg.patches[k] for k in ("image_size", "margin", "param")},
                   "transform": cfg.curvature.transform, "scale": float(cfg.curvature.scale)}
         s = train(arch, p["shards"], out, cfg=to_kwargs(cfg.train), seed=cfg.seed, log_dir=logs,
-                  skip_corrupt=cfg.data.skip_corrupt, render=render)
+                  skip_corrupt=cfg.data.skip_corrupt, render=render, objective=objective)
     except CheckpointError as exc:
         print(f"train: {exc}", file=sys.stderr)
         return 2
     if int(os.environ.get("RANK", "0")) == 0:           # one line per run, not per DDP rank
         speed = f", {s['images_per_s']:.1f} images/s on {s['device']}" if "images_per_s" in s else ""
+        extra = "".join(f", {k} {s[k]:.4f}" for k in ("val_fairing_median",) if k in s)
         print(f"train {arch}: {s['step']} steps{speed}, val L1 (hole) "
-              f"{s.get('val_l1_hole', float('nan')):.4f}", file=sys.stderr)
+              f"{s.get('val_l1_hole', float('nan')):.4f}{extra}", file=sys.stderr)
+    return 0
+
+
+def provenance(cfg) -> dict:
+    """What made a shipped file: the git commit of the working tree (``+dirty`` when it has
+    uncommitted changes; ``unknown`` outside a checkout) and a digest of the resolved params
+    (``params.yaml`` with its presets and overrides)."""
+    import hashlib
+    import subprocess
+
+    from omegaconf import OmegaConf
+
+    def git(*a):
+        try:
+            return subprocess.run(["git", *a], capture_output=True, text=True, check=True,
+                                  timeout=30).stdout.strip()
+        except (OSError, subprocess.SubprocessError):
+            return None
+
+    commit = git("rev-parse", "HEAD") or "unknown"
+    if commit != "unknown" and git("status", "--porcelain", "--untracked-files=no"):
+        commit += "+dirty"
+    digest = hashlib.sha256(OmegaConf.to_yaml(cfg, resolve=True).encode()).hexdigest()[:16]
+    return {"commit": commit, "params": digest}
+
+
+def _rois(p, cfg):
+    from srcurvann.prior.fairing import collect_rois
+
+    coarse = p.get("coarse")
+    stats = collect_rois(p["src"], p["out"], cfg=cfg, coarse_model=coarse or None,
+                         workers=cfg.run.workers, scheduler=cfg.run.scheduler)
+    return 0 if any(v["rois"] for k, v in stats.items() if k.startswith("train/")) else 1
+
+
+def _pack(p, cfg):
+    from srcurvann.inpaint.modelfile import CheckpointError, pack
+
+    small = [Path(x) for x in str(p["small"] or "").split(",") if x]
+    try:
+        pack([p["large"]], p["out"], small=small or None, small_edges=cfg.pack.small_edges,
+             small_diameter=cfg.pack.small_diameter, gain=cfg.pack.gain,
+             small_gain=cfg.pack.small_gain, provenance=provenance(cfg))
+    except (CheckpointError, ValueError) as exc:
+        print(f"pack: {exc}", file=sys.stderr)
+        return 2
     return 0
 
 
@@ -174,6 +238,13 @@ STAGES = {
     "train": Stage("train (or fine-tune) one inpainting architecture on the shards",
                    {"shards": "data/shards", "out": None, "logs": None}, _train,
                    {"arch": "lama"}),
+    "fairing": Stage("fine-tune one architecture on the fitted fairing loss of the rois stage's ROIs",
+                     {"shards": "data/rois", "out": None, "logs": None}, _fairing,
+                     {"arch": "curvunet"}),
+    "rois": Stage("fairing ROIs of perforated, repaired meshes (the fairing stage's data)",
+                  {"src": "data/selected", "out": "data/rois"}, _rois, {"coarse": ""}),
+    "pack": Stage("pack model files into one ensemble file routed by hole size (pack.*)",
+                  {"large": None, "out": None}, _pack, {"small": ""}),
     "evaluate_images": Stage("image metrics of the trained and classical inpainters on the test shards",
                              {"shards": "data/shards", "models": "models",
                               "out": "metrics/inpainting.json", "report": "reports/inpainting.md"},
@@ -195,6 +266,9 @@ def add_stage_arguments(parser: argparse.ArgumentParser, name: str) -> None:
     for opt, default in STAGES[name].options.items():
         parser.add_argument(f"--{opt}", default=default, help=f"default: {default}")
     parser.add_argument("--params", type=Path, default=Path("params.yaml"))
+    parser.add_argument("--preset", action="append", default=[], metavar="FILE:SECTION",
+                        help="merge this section of a params file onto --params (repeatable; "
+                             "before the overrides)")
     parser.add_argument("overrides", nargs="*", metavar="key=value",
                         help="params overrides, e.g. perforate.max_fraction=0.05")
 
@@ -202,7 +276,7 @@ def add_stage_arguments(parser: argparse.ArgumentParser, name: str) -> None:
 def run_stage(name: str, args: argparse.Namespace) -> int:
     """Load params with overrides and run stage ``name``; a config error exits with code 2."""
     try:
-        cfg = load_params(args.params, args.overrides)
+        cfg = load_params(args.params, args.overrides, getattr(args, "preset", ()))
     except ConfigError as exc:
         print(f"{name}: {exc}", file=sys.stderr)
         return 2

@@ -145,6 +145,17 @@ class ArchSizeConfig:
 
 
 @dataclass
+class FairingLossConfig:
+    mode: str = MISSING                 # fitted (the fairing's result) | linear (its first step)
+    l1: float = MISSING                 # weight of the hole L1 to the oracle's image
+    eps: float = MISSING                # in log((e + eps) / (e_start + eps))
+    asym: float = MISSING               # a ROI worse than its start costs (1 + asym) x
+    clip: float = MISSING               # gradient norm clip (0: off)
+    min_edges: int = MISSING            # train on holes of more boundary edges than this
+    max_new: int = MISSING              # and at most this many new vertices
+
+
+@dataclass
 class TrainConfig:
     archs: List[str] = MISSING
     steps: int = MISSING
@@ -170,6 +181,7 @@ class TrainConfig:
     snapshot_every: int = MISSING       # write OUT/snapshots/step-N.pt every N steps (0: off)
     hole_set_weights: Optional[List[float]] = MISSING   # pair shards: keep probability per hole set
     resolution_weights: Optional[List[List[float]]] = MISSING   # [[ratio, weight], ...]
+    fairing: FairingLossConfig = field(default_factory=FairingLossConfig)
     lama: ArchSizeConfig = field(default_factory=ArchSizeConfig)
     aot: ArchSizeConfig = field(default_factory=ArchSizeConfig)
     comodgan: ArchSizeConfig = field(default_factory=ArchSizeConfig)
@@ -186,6 +198,21 @@ class RoiPairsConfig:
     hole_sets: Optional[List[Dict[str, Any]]] = MISSING    # perforate overrides, cycled
     resolutions: List[float] = MISSING                     # face-count ratios, cycled
     max_faces: Optional[int] = MISSING                     # no variant above this
+
+
+@dataclass
+class RoisConfig:
+    train_seeds: List[int] = MISSING    # perforation seeds of the train split
+    val_seeds: List[int] = MISSING      # and of the val split
+    on_policy: bool = MISSING           # with a coarse model: also its coarse-to-fine fine pass
+
+
+@dataclass
+class PackConfig:
+    small_edges: int = MISSING          # holes of at most this many boundary edges ...
+    small_diameter: float = MISSING     # ... or this fraction of the bbox diagonal: small members
+    gain: float = MISSING
+    small_gain: float = MISSING
 
 
 @dataclass
@@ -286,6 +313,8 @@ class Params:
     augment: AugmentConfig = field(default_factory=AugmentConfig)
     roi_pairs: RoiPairsConfig = field(default_factory=RoiPairsConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
+    rois: RoisConfig = field(default_factory=RoisConfig)
+    pack: PackConfig = field(default_factory=PackConfig)
     evaluate_images: EvaluateImagesConfig = field(default_factory=EvaluateImagesConfig)
     repair: RepairConfig = field(default_factory=RepairConfig)
     evaluate: EvaluateConfig = field(default_factory=EvaluateConfig)
@@ -298,8 +327,35 @@ def _explain(exc: OmegaConfBaseException, where: str) -> ConfigError:
     return ConfigError(f"{where}: key '{key}': {msg}")
 
 
-def load_params(path=DEFAULT_PARAMS, overrides=()) -> DictConfig:
-    """Load ``path`` into the typed schema and apply ``key=value`` overrides.
+def preset(spec: str) -> DictConfig:
+    """One preset ``FILE:SECTION``: the mapping at ``SECTION`` (dotted) of the YAML file ``FILE``,
+    a partial params tree (``{roi_pairs: {perforations: 12}}``) that :func:`load_params` merges
+    onto ``params.yaml``. A pipeline that runs a stage several ways (``prior/dvc.yaml``) names
+    each way's values once, in its own params file, and DVC tracks that section as the stage's
+    params.
+
+    Raises
+    ------
+    ConfigError
+        For a spec without ``:``, a missing or invalid file, or a section that is not a mapping.
+    """
+    file, sep, section = str(spec).rpartition(":")
+    if not sep or not file or not section:
+        raise ConfigError(f"preset '{spec}': expected FILE:SECTION")
+    if not Path(file).is_file():
+        raise ConfigError(f"preset '{spec}': {file}: params file not found")
+    try:
+        node = OmegaConf.select(OmegaConf.load(file), section)
+    except Exception as exc:  # yaml errors come in many types
+        raise ConfigError(f"preset '{spec}': {file}: not valid YAML: {exc}") from exc
+    if not isinstance(node, DictConfig):
+        raise ConfigError(f"preset '{spec}': {file} has no mapping '{section}'")
+    return node
+
+
+def load_params(path=DEFAULT_PARAMS, overrides=(), presets=()) -> DictConfig:
+    """Load ``path`` into the typed schema, merge ``presets`` onto it, then apply ``key=value``
+    overrides.
 
     Parameters
     ----------
@@ -307,6 +363,8 @@ def load_params(path=DEFAULT_PARAMS, overrides=()) -> DictConfig:
         The params file (``params.yaml``).
     overrides : sequence of str
         ``key=value`` strings in omegaconf dotted syntax.
+    presets : sequence of str
+        ``FILE:SECTION`` specs (:func:`preset`), merged in order before the overrides.
 
     Returns
     -------
@@ -331,6 +389,11 @@ def load_params(path=DEFAULT_PARAMS, overrides=()) -> DictConfig:
         cfg = OmegaConf.merge(schema, loaded)
     except OmegaConfBaseException as exc:
         raise _explain(exc, str(path)) from exc
+    for spec in presets:
+        try:
+            cfg = OmegaConf.merge(cfg, preset(spec))
+        except OmegaConfBaseException as exc:
+            raise _explain(exc, f"preset '{spec}'") from exc
     for item in overrides:
         if "=" not in item or item.startswith(("+", "~")):
             raise ConfigError(f"override '{item}': expected key=value")

@@ -9,6 +9,7 @@ with the reason and the normalization (``V_original = V / scale + center``).
 from __future__ import annotations
 
 import csv
+import os
 import re
 import sys
 from pathlib import Path
@@ -43,8 +44,24 @@ def model_name(path: Path, root: Path) -> str:
     return "__".join(_safe(p) for p in parts)
 
 
+def walk_files(src) -> list:
+    """Every file under the folder ``src``, recursively, hidden files and folders skipped,
+    following symbolic links to folders (a data folder of links to collections reads as the
+    collections) and visiting each real folder once (a link loop ends)."""
+    out, seen = [], set()
+    for top, dirs, files in os.walk(src, followlinks=True):
+        real = os.path.realpath(top)
+        if real in seen:
+            dirs[:] = []
+            continue
+        seen.add(real)
+        dirs[:] = sorted(d for d in dirs if not d.startswith("."))
+        out += [Path(top) / f for f in files if not f.startswith(".")]
+    return sorted(out)
+
+
 def find_meshes(src, extensions) -> list:
-    """All mesh files under ``src`` (recursively, hidden folders skipped) as ``(name, path)`` pairs.
+    """All mesh files under ``src`` (:func:`walk_files`) as ``(name, path)`` pairs.
 
     Names are unique: files that would share a name (``bunny.obj`` beside ``bunny.off``) get
     their extension appended.
@@ -56,9 +73,7 @@ def find_meshes(src, extensions) -> list:
         root = src.parent
     elif src.is_dir():
         root = src
-        files = sorted(p for p in src.rglob("*")
-                       if p.is_file() and p.suffix.lower().lstrip(".") in exts
-                       and not any(part.startswith(".") for part in p.relative_to(src).parts))
+        files = [p for p in walk_files(src) if p.is_file() and p.suffix.lower().lstrip(".") in exts]
     else:
         raise FileNotFoundError(f"data source '{src}' does not exist")
     names = [model_name(p, root) for p in files]

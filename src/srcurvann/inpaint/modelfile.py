@@ -93,11 +93,13 @@ def load_state(module, state: dict, path, what: str) -> None:
 
 def pack(paths, out, *, gate=None, gain: float = 1.0, check: str = "agreement",
          small=None, small_edges: int = 0, small_diameter: float = 0.0,
-         small_gain: float = 1.0) -> None:
+         small_gain: float = 1.0, provenance: dict | None = None) -> None:
     """Write the model files ``paths`` (one architecture, the same sizes) as one ensemble file;
     ``small`` (model files) serve holes of at most ``small_edges`` boundary edges or at most
     ``small_diameter`` across (:meth:`srcurvann.inpaint.ensemble.Ensemble.for_hole`), with
-    ``small_gain``."""
+    ``small_gain``. The file records each member's training ``history`` (the runs that made it,
+    with their true steps) and, when given, ``provenance`` (the commit and params digest of the
+    pipeline run that packed it)."""
     cks = [read(p) for p in paths]
     arch, gen = cks[0]["arch"], cks[0].get("generator")
     scks = [read(p) for p in small or []]
@@ -115,6 +117,10 @@ def pack(paths, out, *, gate=None, gain: float = 1.0, check: str = "agreement",
            "sources": [Path(p).name for p in paths], "step": cks[0].get("step")}
     if contract is not None:
         obj["render"] = contract
+    obj["history"] = {"members": [ck.get("history") for ck in cks],
+                      "small": [ck.get("history") for ck in scks]}
+    if provenance is not None:
+        obj["provenance"] = dict(provenance)
     if scks:
         obj["small"] = {"members": [ck["state_dict"] for ck in scks], "gain": float(small_gain),
                         "sources": [Path(p).name for p in small]}
@@ -144,6 +150,9 @@ def unpack(path, out_dir) -> dict:
                 obj["render"] = render_contract(ck)
             if kind == "member" and k == 0 and ck.get("step") is not None:
                 obj["step"] = ck["step"]
+            hist = (ck.get("history") or {}).get("members" if kind == "member" else "small")
+            if hist and k < len(hist) and hist[k] is not None:
+                obj["history"] = hist[k]
             p = out_dir / f"{kind}-{k}.pt"
             save(p, obj)
             res["members" if kind == "member" else "small"].append(p)

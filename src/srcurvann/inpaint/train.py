@@ -28,6 +28,18 @@ along the run, for a learning curve and for choosing a checkpoint on a validatio
 (:mod:`srcurvann.repair.ratios`). Per architecture, ``train.ARCH.{schedule, lr_min, warmup,
 ema}`` win over the section's values.
 
+Objectives: with ``objective`` (an :class:`Objective`, chosen by ``train.objective`` and built
+by the caller, which may sit above this layer: the fitted fairing loss of
+:mod:`srcurvann.prior.fairing` needs the repair's fairing), the objective supplies the data
+(``batch(step, size)``, a function of the step, so a resumed run draws the same batches), the loss
+and the validation; the loop keeps its optimizer, schedule, EMA, resume, fingerprint (the
+objective's data digest replaces the shards'), snapshots and dvclive logging. Only architectures
+without a discriminator take one.
+
+History: every model file records ``"history"``, the runs that made its weights, oldest first
+(the ``init_from`` file's history, then this run: ``{"steps", "objective", "data", "config"}``),
+so a member fine-tuned 600 steps from a 4,000-step run says both, and ``"step"`` stays this run's.
+
 Checkpoints (``OUT/checkpoint.pt``, atomic): both networks, both optimizers, the scaler, the
 EMA, the step, the data position (epoch, batch in epoch) and the RNG states, with a fingerprint of
 the training config, of the training data (:func:`data_fingerprint`) and of the ``init_from``
@@ -48,6 +60,7 @@ import random
 import sys
 import time
 from pathlib import Path
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 import torch
@@ -67,6 +80,25 @@ from srcurvann.inpaint.nets.common import (
     masked_l1,
     r1_penalty,
 )
+
+
+@runtime_checkable
+class Objective(Protocol):
+    """A training objective with its own data, loss and validation (module notes)."""
+
+    name: str
+
+    def fingerprint(self) -> str:
+        """A digest of the objective's data: a checkpoint resumes only on the same data."""
+
+    def batch(self, step: int, size: int):
+        """The training batch of step ``step`` (deterministic in the step)."""
+
+    def loss(self, G, batch) -> tuple:
+        """``(loss tensor, {name: float})`` of the generator on one batch."""
+
+    def validate(self, G) -> dict:
+        """``{name: float}`` on the objective's validation data; ``val_l1_hole`` among them."""
 
 
 def fingerprint(cfg: dict) -> str:
@@ -334,9 +366,25 @@ def train_step(G, D, scheme, img, mask, valid, *, optG, optD, scaler, weights, a
     return {"g_loss": g_loss.item(), "d_loss": d_loss.item(), "l1": l1.item(), "adv": adv.item()}
 
 
+def objective_step(G, objective: Objective, step: int, size: int, optG) -> tuple[dict, int]:
+    """One generator update on ``objective``'s batch of step ``step``; returns the logged terms
+    and the batch size. The gradient norm is clipped to the objective's ``clip`` when it sets
+    one (> 0)."""
+    batch = objective.batch(step, size)
+    G.train()
+    loss, terms = objective.loss(G, batch)
+    optG.zero_grad(set_to_none=True)
+    loss.backward()
+    clip = float(getattr(objective, "clip", 0) or 0)
+    if clip > 0:
+        terms["grad_norm"] = float(torch.nn.utils.clip_grad_norm_(G.parameters(), clip))
+    optG.step()
+    return {"g_loss": float(loss.item()), **terms}, len(batch)
+
+
 def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_corrupt: bool = False,
           stop_after: int | None = None, keep: dict | None = None,
-          render: dict | None = None) -> dict:
+          render: dict | None = None, objective: Objective | None = None) -> dict:
     """Train ``arch`` on ``shards``; write ``out/model.pt`` and ``out/checkpoint.pt``.
 
     Parameters
@@ -355,6 +403,9 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     render : dict, optional
         The render contract of the shards' images (:data:`srcurvann.inpaint.modelfile.RENDER_KEYS`),
         recorded in ``model.pt`` and the snapshots so that a repair can check it.
+    objective : Objective, optional
+        Train on this objective's data and loss instead of the shards' pixel losses (module
+        notes); ``shards`` is then unused.
 
     Returns
     -------
@@ -373,6 +424,9 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     np.random.seed((seed + 1000 * rank) % 2 ** 32)
     random.seed(seed + 1000 * rank)
     G.to(dev)
+    if objective is not None and D is not None:
+        raise CheckpointError(f"train {arch}: train.objective '{objective.name}' trains "
+                              f"generators without a discriminator only")
     if D is None:                  # no adversarial term: an empty stand-in keeps one code path
         D = torch.nn.Module()
     D.to(dev)
@@ -400,9 +454,9 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     if init_from and not Path(init_from).is_file():
         raise CheckpointError(f"{init_from}: train.init_from (or train.{arch}.init_from) names "
                               f"no file")
+    fp_data = data_fingerprint(shards) if objective is None else objective.fingerprint()
     fp = fingerprint(cfg | {"arch": arch, "seed": seed, "gkw": gkw,
-                            "data": data_fingerprint(shards),
-                            "init": file_digest(init_from) if init_from else None})
+                            "data": fp_data, "init": file_digest(init_from) if init_from else None})
     ckpt_path = out / "checkpoint.pt"
     step, epoch, index = 0, 0, 0
     ema = None
@@ -438,6 +492,17 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
             load_state(G, ck, src, "generator")
         if rank == 0:
             print(f"train {arch}: initialized from {src}", file=sys.stderr)
+    history = []
+    if init_from:
+        prior_run = torch.load(init_from, map_location="cpu", weights_only=True)
+        h = prior_run.get("history") if isinstance(prior_run, dict) else None
+        if isinstance(h, dict):                 # an ensemble file: its state_dict's member
+            h = (h.get("members") or [None])[0]
+        history = list(h or [])
+        if not history and isinstance(prior_run, dict) and prior_run.get("step") is not None:
+            history = [{"steps": int(prior_run["step"]), "objective": "unrecorded",
+                        "data": "unrecorded", "config": "unrecorded",
+                        "from": Path(init_from).name}]
     if ema_decay and ema is None:
         ema = EMA(G, ema_decay)                      # from the initial (or init_from) weights
     floor = lr_min / lr if lr else 0.0
@@ -449,12 +514,15 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         if scheme is not None:
             D = DDP(D, device_ids=ids)
 
-    ds = ShardDataset(shards, "train", shuffle_buffer=cfg["shuffle_buffer"], seed=seed,
-                      skip_corrupt=skip_corrupt, encoding=encoding,
-                      hole_set_weights=cfg.get("hole_set_weights"),
-                      resolution_weights=cfg.get("resolution_weights"))
-    batches = Batches(ds, cfg["batch_size"], cfg["workers"])
-    batches.seek(epoch, index)
+    if objective is None:
+        ds = ShardDataset(shards, "train", shuffle_buffer=cfg["shuffle_buffer"], seed=seed,
+                          skip_corrupt=skip_corrupt, encoding=encoding,
+                          hole_set_weights=cfg.get("hole_set_weights"),
+                          resolution_weights=cfg.get("resolution_weights"))
+        batches = Batches(ds, cfg["batch_size"], cfg["workers"])
+        batches.seek(epoch, index)
+    else:
+        batches = None
     live = None
     if rank == 0 and log_dir is not None:
         from dvclive import Live
@@ -464,6 +532,10 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     G.train()
     D.train()
     t0, seen, summary = time.perf_counter(), 0, {}
+    def run_history(at: int) -> list:
+        return [*history, {"steps": int(at), "objective": objective.name if objective else "pixels",
+                           "data": fp_data, "config": fp}]
+
     def averaged():
         """The generator validation, snapshots and model.pt use: the EMA when there is one."""
         if ema is None:
@@ -473,31 +545,41 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         return avg
 
     while step < cfg["steps"]:
-        b = next(batches)
-        img, inp, mask, valid = (b[k].to(dev, non_blocking=True)
-                                 for k in ("image", "input", "mask", "valid"))
         f = lr_factor(step, steps=cfg["steps"], schedule=schedule, warmup=warmup, floor=floor)
         for opt, base in ((optG, lr), (optD, lr_d)):
             for group in opt.param_groups:
                 group["lr"] = base * f
-        losses = train_step(G, D, scheme, img, mask, valid, optG=optG, optD=optD, scaler=scaler,
-                            weights=w, amp=use_amp, perceptual=perceptual, step=step,
-                            r1_every=r1_every, inp=inp, encoding=encoding)
+        if objective is None:
+            b = next(batches)
+            img, inp, mask, valid = (b[k].to(dev, non_blocking=True)
+                                     for k in ("image", "input", "mask", "valid"))
+            losses = train_step(G, D, scheme, img, mask, valid, optG=optG, optD=optD,
+                                scaler=scaler, weights=w, amp=use_amp, perceptual=perceptual,
+                                step=step, r1_every=r1_every, inp=inp, encoding=encoding)
+            n_images = img.shape[0]
+        else:
+            losses, n_images = objective_step(G, objective, step, cfg["batch_size"], optG)
         if ema is not None:
             ema.update(_unwrap(G), step)
         step += 1
-        seen += img.shape[0] * world
+        seen += n_images * world
         summary = {"step": step, **losses, "lr": lr * f}
         if live is not None and (step % cfg["log_every"] == 0 or step == cfg["steps"]):
-            for k in ("g_loss", "d_loss", "l1", "adv", "lr"):
-                live.log_metric(f"train/{k}", summary[k])
+            for k, v in losses.items():
+                live.log_metric(f"train/{k}", v)
+            live.log_metric("train/lr", summary["lr"])
         if cfg["eval_every"] and (step % cfg["eval_every"] == 0 or step == cfg["steps"]):
-            val = evaluate_l1(averaged(), shards, dev, batches=cfg["eval_batches"],
-                              batch_size=cfg["batch_size"], live=live, step=step,
-                              encoding=encoding)
-            summary["val_l1_hole"] = val
+            if objective is None:
+                vals = {"val_l1_hole": evaluate_l1(averaged(), shards, dev,
+                                                   batches=cfg["eval_batches"],
+                                                   batch_size=cfg["batch_size"], live=live,
+                                                   step=step, encoding=encoding)}
+            else:
+                vals = objective.validate(averaged())
+            summary |= vals
             if live is not None:
-                live.log_metric("val/l1_hole", val)
+                for k, v in vals.items():
+                    live.log_metric(f"val/{k.removeprefix('val_')}", v)
             G.train()
         if live is not None and (step % cfg["log_every"] == 0 or step == cfg["steps"]):
             live.next_step()
@@ -505,12 +587,14 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         if rank == 0 and snap and step % snap == 0:
             save(out / "snapshots" / f"step-{step:06d}.pt",
                   {"arch": arch, "generator": gkw, "state_dict": averaged().state_dict(),
-                   "discriminator": dkw, "D": _unwrap(D).state_dict(), "step": step, **contract})
+                   "discriminator": dkw, "D": _unwrap(D).state_dict(), "step": step,
+                   "history": run_history(step), **contract})
         if rank == 0 and (step % cfg["ckpt_every"] == 0 or step == cfg["steps"] or step == stop_after):
             save(ckpt_path, {"G": _unwrap(G).state_dict(), "D": _unwrap(D).state_dict(),
                               "optG": optG.state_dict(), "optD": optD.state_dict(),
-                              "scaler": scaler.state_dict(), "step": step, "epoch": batches.epoch,
-                              "index": batches.index, "rng": _rng_state(), "fingerprint": fp,
+                              "scaler": scaler.state_dict(), "step": step,
+                              "epoch": batches.epoch if batches is not None else 0,
+                              "index": batches.index if batches is not None else step, "rng": _rng_state(), "fingerprint": fp,
                               "arch": arch, "ema": ema.state_dict() if ema is not None else None})
         if stop_after is not None and step >= stop_after:
             break
@@ -535,7 +619,7 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     if rank == 0 and (stop_after is None or step >= cfg["steps"]):
         save(out / "model.pt", {"arch": arch, "generator": gkw, "state_dict": averaged().state_dict(),
                                  "discriminator": dkw, "D": _unwrap(D).state_dict(), "step": step,
-                                 **contract})
+                                 "history": run_history(step), **contract})
         if not finished_before:
             write_json(out / "summary.json", {k: (round(v, 6) if isinstance(v, float) else v)
                                               for k, v in summary.items()})

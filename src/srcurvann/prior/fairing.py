@@ -20,31 +20,31 @@ area-weighted mean ``|delta - d|`` over the new vertices; Liepa's own (``delta =
 the hole, bilinear at the rows' image positions, the colormap's inverse. Every step is a torch
 operation, so the proxy is a training loss.
 
-    python -m srcurvann.prior.fairing collect --data /tmp/real/val [...] --out VAL.pt \
-        [--coarse-model CURVUNET.pt]
-    python -m srcurvann.prior.fairing score --rois VAL.pt --models PRIOR.pt S1.pt [--exact]
-    python -m srcurvann.prior.fairing train --rois TRAIN.pt --val VAL.pt --init PRIOR.pt \
-        --out DIR --steps 600 --lr 5e-5 --l1 0.5 --clip 1.0 --cosine [--loss fitted|linear]
+In the prior's pipeline (``prior/dvc.yaml``) the ``rois`` stage collects the ROIs
+(:func:`collect_rois`) and the ``fairing`` stage trains on them through the train stage's own
+loop (``train.objective: fairing``, :class:`FairingObjective`), with its resume, fingerprint,
+snapshots and dvclive logs. By hand, for a study:
 
-``collect`` repairs each perforated mesh fine only with the params' settings and records each
-hole's ROI as the repair renders it (the network's input), the oracle's image, the linear
-operator and ``d``. With ``--coarse-model FILE`` it runs the params' coarse-to-fine repair
-instead, that file's model on the coarse pass, and records the fine pass as the network sees
-it there (on-policy; the start, and so ``d`` and the reference error, are the carried coarse
-result's rather than Liepa's). ``score`` prints, per source, the per-mesh proxy ratio to Liepa (each
-mesh's holes pooled by their summed error, as the benchmark pools them): median, better,
-worst, geometric mean, and with ``--exact`` the same for the repair's own nonlinear fairing
-run on each ROI with that target (the check of the linearization). ``train`` fine-tunes one
-model file (a large-hole member) on ``log((e + eps) / (e_liepa + eps))`` per ROI, ``e`` the
-error after the fairing (``--loss fitted``, the default: :func:`fitted_error`) or after its
-first linear step (``linear``), a log ratio above 0 (worse than Liepa) weighted ``1 + --asym``,
-plus ``--l1`` times the hole-pixel L1 to the oracle's image, and writes ``DIR/step-N.pt`` snapshots (model
-files). Use train-real's train split for ``train`` and its val split to choose, never dev.
+    python -m srcurvann.prior.fairing collect --data DATA [...] --out ROIS.pt [--coarse-model F.pt]
+    python -m srcurvann.prior.fairing score --rois ROIS.pt --models PRIOR.pt S1.pt [--exact]
+
+``collect`` repairs each perforated mesh of each ``DATA`` folder (``selected/``,
+``perforated/``) fine only with the params' settings and records each hole's ROI as the repair
+renders it (the network's input), the oracle's image, the linear operator and ``d``. With a
+coarse model it runs the params' coarse-to-fine repair instead, that model on the coarse pass,
+and records the fine pass as the network sees it there (on-policy; the start, and so ``d`` and
+the reference error, are the carried coarse result's rather than Liepa's). ``score`` prints, per
+source, the per-mesh proxy ratio to Liepa (each mesh's holes pooled by their summed error, as
+the benchmark pools them): median, better, worst, geometric mean, and with ``--exact`` the same
+for the repair's own nonlinear fairing run on each ROI with that target (the check of the
+linearization). Collect from train-real's train split to train and its val split to choose,
+never from dev.
 """
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 import time
 from pathlib import Path
 
@@ -136,22 +136,21 @@ def roi_record(img, oracle_t, Vg_mesh, *, damping: float) -> dict:
             "ring": torch.from_numpy(roi.ring.astype(np.int64))}
 
 
-def collect_mesh(item, *, params, coarse_model=None):
-    """The ROI records of one perforated mesh ``(data, name)``: its fine pass from Liepa's fill;
-    with ``coarse_model`` (a CurvUNet model file), the fine pass of the params' coarse-to-fine
-    repair after that model's coarse pass (on-policy: the fine pass starts from the carried coarse
-    result, so ``d`` and the reference error are the start's, not Liepa's)."""
+def collect_mesh(item, *, cfg, coarse_model=None):
+    """The ROI records of one perforated mesh ``(perforated, selected, name)`` (the perforate and
+    select stages' folders): its fine pass from Liepa's fill; with ``coarse_model`` (a CurvUNet
+    model file), the fine pass of the params' coarse-to-fine repair after that model's coarse
+    pass (on-policy: the fine pass starts from the carried coarse result, so ``d`` and the
+    reference error are the start's, not Liepa's)."""
     import trimesh
 
-    from srcurvann.core.config import load_params
     from srcurvann.dataset.perforate import load_case
     from srcurvann.repair.core import repair_mesh
     from srcurvann.repair.run import make_source
     from srcurvann.repair.settings import RepairSettings
 
-    data, name = Path(item[0]), item[1]
-    cfg = load_params(params, [])
-    c = load_case(data, name)
+    perforated, selected, name = Path(item[0]), Path(item[1]), item[2]
+    c = load_case(perforated.parent, name, perforated=perforated.name, selected=selected)
     s = RepairSettings.from_config(cfg).replace(probe=0, fair_iters=0)
     oracle = make_source("oracle", s.render, gt=(c.Vg, c.Fg, c.record))
     src = rec_src = Recorder(oracle)
@@ -159,19 +158,99 @@ def collect_mesh(item, *, params, coarse_model=None):
         s = dataclasses.replace(s, coarse_density=None)
     else:
         if s.coarse_density is None:
-            raise ValueError("collect --coarse-model: the params' repair.coarse_density is null")
+            raise ValueError("collect with a coarse model: the params' repair.coarse_density is null")
         src = ByPass(make_source("curvunet", s.render, checkpoint=coarse_model), rec_src)
     repair_mesh(c.V, c.F, src, s)
     gt = trimesh.Trimesh(oracle.Vg, oracle.Fg, process=False)
     out = []
     for img, ot in rec_src.images:
         r = roi_record(img, ot, gt, damping=float(s.damping))
-        r["mesh"] = f"{data.name}/{name}"
+        r["mesh"] = f"{perforated.parent.name}/{name}"
         r["density"] = 0.0
         r["on_policy"] = coarse_model is not None
         r["edges"] = int(sum(len(lp) for lp in img.roi.loops))
         out.append(r)
     return out
+
+
+def collect_cases(perforated, selected, out, *, cfg, coarse_model=None, workers: int = 1,
+                  scheduler=None, label: str = "") -> dict:
+    """The ROI records (:func:`collect_mesh`) of every mesh of one perforate output, written to
+    ``out`` (one ``torch.save`` list, atomically). A mesh that fails is reported and skipped.
+    Returns ``{"rois", "meshes", "failed"}``."""
+    import torch
+
+    from srcurvann.core.atomic import atomic_path
+    from srcurvann.core.executor import map_items
+    perforated, selected = Path(perforated), Path(selected)
+    names = sorted(p.stem for p in (perforated / "meshes").glob("*.ply"))
+    items = [(str(perforated), str(selected), n) for n in names]
+    res = map_items(collect_mesh, items, names=names, workers=workers, scheduler=scheduler,
+                    desc=f"rois {label}".strip(), cfg=cfg,
+                    coarse_model=None if coarse_model is None else str(coarse_model))
+    recs, failed = [], []
+    for n, r in zip(names, res):
+        if r.ok:
+            for rec in r.value:
+                rec["mesh"] = f"{label}/{n}" if label else n
+            recs += r.value
+        else:
+            failed.append(n)
+            print(f"rois {label}: {n}: {r.error}", file=sys.stderr)
+    with atomic_path(out) as tmp:
+        torch.save(recs, tmp)
+    return {"rois": len(recs), "meshes": len(names) - len(failed), "failed": failed}
+
+
+def collect_rois(selected, out, *, cfg, coarse_model=None, workers: int = 1,
+                 scheduler=None) -> dict:
+    """The ``rois`` stage: fairing ROIs of the selected meshes for :class:`FairingObjective`.
+
+    For each split ``sp`` in ``train``/``val`` and each seed of ``rois.{sp}_seeds``, the split's
+    meshes are perforated with that seed (the ``perforate`` params), each hole repaired fine
+    only from Liepa's fill and its ROI recorded (``out/sp/seed-S.pt``); with ``coarse_model``
+    (and ``rois.on_policy``), also the fine pass after that model's coarse pass
+    (``out/sp/seed-S-onpolicy.pt``). ``out/stats.json`` counts ROIs and meshes per file.
+
+    Parameters
+    ----------
+    selected : path
+        The select stage's output (``manifest.csv``, ``meshes/``).
+    out : path
+        Written as a whole (a staged folder, renamed into place).
+    cfg : DictConfig
+        The params; ``rois``, ``perforate`` (its ``splits`` is replaced per split), ``repair``.
+    coarse_model : path, optional
+        A CurvUNet model or ensemble file for the on-policy coarse pass.
+    """
+    import json
+    import tempfile
+
+    from omegaconf import OmegaConf
+
+    from srcurvann.core.atomic import staged_dir
+    from srcurvann.dataset.perforate import perforate_dataset
+
+    selected = Path(selected)
+    stats = {}
+    perf = OmegaConf.to_container(cfg.perforate, resolve=True)
+    with staged_dir(out) as stage, tempfile.TemporaryDirectory() as tmp:
+        for sp in ("train", "val"):
+            (stage / sp).mkdir()
+            for seed in cfg.rois[f"{sp}_seeds"]:
+                pdir = Path(tmp) / f"{sp}-{seed}" / "perforated"
+                perforate_dataset(selected, pdir, seed=int(seed), perforate=perf | {"splits": [sp]},
+                                  workers=workers, scheduler=scheduler)
+                runs = [("", None)]
+                if coarse_model is not None and cfg.rois.on_policy:
+                    runs.append(("-onpolicy", coarse_model))
+                for suffix, model in runs:
+                    name = f"seed-{seed}{suffix}"
+                    stats[f"{sp}/{name}"] = collect_cases(
+                        pdir, selected, stage / sp / f"{name}.pt", cfg=cfg, coarse_model=model,
+                        workers=workers, scheduler=scheduler, label=f"{sp}-{seed}")
+        (stage / "stats.json").write_text(json.dumps(stats, indent=1, sort_keys=True) + "\n")
+    return stats
 
 
 def decode_rows(tc, uv, *, scale: float):
@@ -299,29 +378,25 @@ def summary(pm) -> str:
 
 
 def cmd_collect(args):
+    from srcurvann.core.config import load_params
+
+    cfg = load_params(args.params, [])
+    t0, recs = time.time(), []
     import torch
 
     from srcurvann.core.atomic import atomic_path
-    from srcurvann.core.executor import map_items
 
-    from srcurvann.dataset.perforate import case_names
-
-    items = [(str(d), n) for d in args.data for n in case_names(d)][:args.limit]
-    t0 = time.time()
-    res = map_items(collect_mesh, items, names=[f"{d}/{n}" for d, n in items],
-                    workers=args.workers, desc="collect", params=str(args.params),
-                    coarse_model=None if args.coarse_model is None else str(args.coarse_model))
-    recs = []
-    for (d, n), r in zip(items, res):
-        if r.ok:
-            recs += r.value
-        else:
-            print(f"FAILED {d}/{n}: {r.error}")
+    with __import__("tempfile").TemporaryDirectory() as tmp:
+        for k, d in enumerate(args.data):
+            part = Path(tmp) / f"{k}.pt"
+            collect_cases(Path(d) / "perforated", Path(d) / "selected", part, cfg=cfg,
+                          coarse_model=args.coarse_model, workers=args.workers, label=Path(d).name)
+            recs += torch.load(part, weights_only=True)
     with atomic_path(args.out) as tmp:
         torch.save(recs, tmp)
     ks = [len(r["d"]) for r in recs]
-    print(f"{len(recs)} ROIs from {len(items)} meshes in {time.time() - t0:.0f} s; new vertices "
-          f"median {np.median(ks):.0f}, max {max(ks)}")
+    print(f"{len(recs)} ROIs from {len(args.data)} folders in {time.time() - t0:.0f} s; new "
+          f"vertices median {np.median(ks) if ks else 0:.0f}, max {max(ks, default=0)}")
 
 
 def label(path) -> str:
@@ -360,71 +435,105 @@ def cmd_score(args):
                                     if any(k in m for k in args.per_mesh)))
 
 
-def cmd_train(args):
-    import torch
+class FairingObjective:
+    """The fitted fairing loss as a training objective (:class:`srcurvann.inpaint.train.Objective`):
+    per ROI, ``log((e + eps) / (e_liepa + eps))`` with ``e`` the error after the repair's fairing
+    (``mode: fitted``, :func:`fitted_error`) or after its first linear step (``linear``), a log
+    ratio above 0 (worse than the start) weighted ``1 + asym``, plus ``l1`` times the hole-pixel
+    L1 to the oracle's image on Liepa-start ROIs.
 
-    from srcurvann.core.atomic import atomic_path
-    from srcurvann.core.config import load_params
+    Data: the ROI files of the ``rois`` stage, ``root/train/*.pt`` and ``root/val/*.pt``
+    (:func:`collect_rois`), the training ROIs filtered to more than ``min_edges`` boundary edges
+    and at most ``max_new`` new vertices (the fit is dense in the new vertices). Validation: the
+    per-mesh ratio of the exact fairing error to Liepa's over the val ROIs (median, geometric
+    mean, worst), and the hole L1 to the oracle (``val_l1_hole``).
 
-    cfg = load_params(args.params, [])
-    scale = float(cfg.curvature.scale)
-    torch.manual_seed(args.seed)
-    rng = np.random.default_rng(args.seed)
-    recs = [r for f in args.rois for r in torch.load(f, weights_only=True)
-            if r["edges"] > args.min_edges and len(r["d"]) <= args.max_new]
-    print(f"{len(recs)} training ROIs of more than {args.min_edges} boundary edges and at most "
-          f"{args.max_new} new vertices", flush=True)
-    vals = [(Path(f).stem, torch.load(f, weights_only=True)) for f in args.val]
-    G, ck = load_net(args.init)
-    opt = torch.optim.Adam(G.parameters(), lr=args.lr)
-    decay = (lambda k: 0.5 * (1 + np.cos(np.pi * k / args.steps))) if args.cosine else (lambda k: 1.0)
-    sched = torch.optim.lr_scheduler.LambdaLR(opt, decay)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    Parameters
+    ----------
+    root : path
+        The ``rois`` stage's output folder.
+    cfg : DictConfig
+        The params (``train.fairing`` and, for the fairing itself, ``repair`` and ``curvature``).
+    seed : int
+        Batches are drawn from ``default_rng([seed, step])``.
+    """
 
-    def val_score():
-        G.eval()
-        parts = []
-        with torch.no_grad():
-            for name, val in vals:
-                e = [exact_error(r, p, scale=scale, cfg=cfg) for i in range(0, len(val), 16)
-                     for r, p in zip(val[i:i + 16], predict(G, val[i:i + 16]))]
-                parts.append(f"{name} {summary(per_mesh(val, e))}")
-        G.train()
-        return "; ".join(parts)
+    name = "fairing"
 
-    if vals:
-        print(f"step 0: val {val_score()}", flush=True)
-    t0 = time.time()
-    for step in range(1, args.steps + 1):
-        batch = [recs[i] for i in rng.choice(len(recs), args.batch, replace=False)]
-        G.train()
+    def __init__(self, root, cfg, seed: int):
+        import torch
+
+        f = cfg.train.fairing
+        self.root, self.cfg, self.seed = Path(root), cfg, int(seed)
+        self.scale = float(cfg.curvature.scale)
+        self.mode, self.l1, self.eps = str(f.mode), float(f.l1), float(f.eps)
+        self.asym, self.clip = float(f.asym), float(f.clip)
+        if self.mode not in ("fitted", "linear"):
+            raise ValueError(f"train.fairing.mode: '{self.mode}' (expected fitted or linear)")
+        self.files = {sp: sorted((self.root / sp).glob("*.pt")) for sp in ("train", "val")}
+        if not self.files["train"]:
+            raise FileNotFoundError(f"{self.root}/train: no ROI files (run the rois stage)")
+        load = lambda sp: [r for p in self.files[sp] for r in torch.load(p, weights_only=True)]  # noqa: E731
+        self.train = [r for r in load("train")
+                      if r["edges"] > int(f.min_edges) and len(r["d"]) <= int(f.max_new)]
+        self.val = load("val")
+        if not self.train:
+            raise ValueError(f"{self.root}/train: no ROI of more than {f.min_edges} edges and at "
+                             f"most {f.max_new} new vertices")
+
+    def fingerprint(self) -> str:
+        from srcurvann.inpaint.train import data_fingerprint
+
+        return data_fingerprint(self.root)
+
+    def batch(self, step: int, size: int):
+        rng = np.random.default_rng([self.seed, int(step)])
+        idx = rng.choice(len(self.train), min(size, len(self.train)), replace=False)
+        return [self.train[i] for i in idx]
+
+    def loss(self, G, batch):
+        import torch
+
         pred = predict(G, batch)
         terms = []
         for r, p in zip(batch, pred):
-            e = (fitted_error(r, p, scale=scale, cfg=cfg) if args.loss == "fitted"
-                 else proxy_error(r, p, scale=scale))
-            lr = torch.log((e + args.eps) / (liepa_error(r) + args.eps))
-            terms.append(lr + args.asym * torch.relu(lr))
+            e = (fitted_error(r, p, scale=self.scale, cfg=self.cfg) if self.mode == "fitted"
+                 else proxy_error(r, p, scale=self.scale))
+            lr = torch.log((e + self.eps) / (liepa_error(r) + self.eps))
+            terms.append(lr + self.asym * torch.relu(lr))
         geo = torch.stack(terms).mean()
-        fine = torch.tensor([not r.get("density") for r in batch])[:, None, None]
-        hole = torch.stack([r["hole"] for r in batch]) & fine     # L1 on fine-density ROIs only
-        orc = torch.stack([r["oracle"] for r in batch])
-        l1 = ((pred - orc).abs() * hole).sum() / hole.sum().clamp(min=1)
-        loss = geo + args.l1 * l1
-        opt.zero_grad()
-        loss.backward()
-        gnorm = float(torch.nn.utils.clip_grad_norm_(G.parameters(), args.clip))
-        opt.step()
-        sched.step()
-        if step % 10 == 0 or step == 1:
-            print(f"step {step}: log-ratio {geo.item():+.4f}, L1 {l1.item():.4f}, grad {gnorm:.3g}, "
-                  f"{step * args.batch / (time.time() - t0):.1f} images/s", flush=True)
-        if step % args.snapshot_every == 0 or step == args.steps:
-            with atomic_path(out / f"step-{step:06d}.pt") as tmp:
-                torch.save({**ck, "state_dict": G.state_dict()}, tmp)
-            if vals:
-                print(f"step {step}: val {val_score()}", flush=True)
+        l1 = hole_l1(batch, pred)
+        return geo + self.l1 * l1, {"log_ratio": float(geo.item()), "l1": float(l1.item())}
+
+    def validate(self, G) -> dict:
+        import torch
+
+        if not self.val:
+            return {}
+        G.eval()
+        errs, preds = [], []
+        with torch.no_grad():
+            for i in range(0, len(self.val), 16):
+                chunk = self.val[i:i + 16]
+                p = predict(G, chunk)
+                preds.append(p)
+                errs += [exact_error(r, q, scale=self.scale, cfg=self.cfg) for r, q in zip(chunk, p)]
+        q = np.array([e / max(l, 1e-30) for e, l in per_mesh(self.val, errs).values()])
+        return {"val_fairing_median": float(np.median(q)),
+                "val_fairing_gmean": float(np.exp(np.log(np.maximum(q, 1e-12)).mean())),
+                "val_fairing_worst": float(q.max()),
+                "val_l1_hole": float(hole_l1(self.val, torch.cat(preds)).item())}
+
+
+def hole_l1(recs, pred):
+    """Mean hole-pixel L1 of ``pred`` (``(n, H, W)``) to the oracle's images, over the ROIs of
+    fine-density fills (every ROI :func:`collect_mesh` records)."""
+    import torch
+
+    fine = torch.tensor([not r.get("density") for r in recs])
+    hole = torch.stack([r["hole"] for r in recs]) & fine[:, None, None]
+    orc = torch.stack([r["oracle"] for r in recs])
+    return ((pred - orc).abs() * hole).sum() / hole.sum().clamp(min=1)
 
 
 def main():
@@ -435,7 +544,6 @@ def main():
     c.add_argument("--data", type=Path, nargs="+", required=True)
     c.add_argument("--out", type=Path, required=True)
     c.add_argument("--workers", type=int, default=2)
-    c.add_argument("--limit", type=int, default=None)
     c.add_argument("--coarse-model", type=Path, default=None,
                    help="record the fine pass after this CurvUNet file's coarse pass (on-policy)")
     s = sub.add_parser("score")
@@ -443,29 +551,8 @@ def main():
     s.add_argument("--models", nargs="*", default=[])
     s.add_argument("--exact", action="store_true")
     s.add_argument("--per-mesh", nargs="*", default=[], help="print the meshes naming these")
-    t = sub.add_parser("train")
-    t.add_argument("--rois", type=Path, nargs="+", required=True)
-    t.add_argument("--val", type=Path, nargs="*", default=[])
-    t.add_argument("--init", type=Path, required=True)
-    t.add_argument("--out", type=Path, required=True)
-    t.add_argument("--steps", type=int, default=400)
-    t.add_argument("--batch", type=int, default=16)
-    t.add_argument("--lr", type=float, default=1e-4)
-    t.add_argument("--l1", type=float, default=2.0)
-    t.add_argument("--eps", type=float, default=2e-5)
-    t.add_argument("--min-edges", type=int, default=30, help="train on holes above this many edges")
-    t.add_argument("--max-new", type=int, default=1000,
-                   help="train on holes of at most this many new vertices (the fit is dense)")
-    t.add_argument("--loss", choices=["fitted", "linear"], default="fitted",
-                   help="fitted: the fairing's result, gradient at its end; linear: its first step")
-    t.add_argument("--clip", type=float, default=1.0, help="gradient norm clip")
-    t.add_argument("--asym", type=float, default=0.0,
-                   help="a ROI worse than Liepa's costs (1 + this) times its log ratio")
-    t.add_argument("--cosine", action="store_true", help="cosine decay of the lr to 0")
-    t.add_argument("--seed", type=int, default=0)
-    t.add_argument("--snapshot-every", type=int, default=100)
     args = ap.parse_args()
-    {"collect": cmd_collect, "score": cmd_score, "train": cmd_train}[args.cmd](args)
+    {"collect": cmd_collect, "score": cmd_score}[args.cmd](args)
 
 
 if __name__ == "__main__":

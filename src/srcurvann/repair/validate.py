@@ -1,9 +1,9 @@
 """Checks that a fill adds no defect: no new face crosses the surface or another new face, and the
 output is manifold and consistently oriented.
 
-**Intersections.** :class:`FaceIndex` is a k-d tree of the face centroids, built once per mesh
-(scipy); a hole's check asks it for the faces near its fill (centroids within the fill's
-bounding sphere plus the longest edge), so the cost is local to the hole. Each pair of a new face
+**Intersections.** :class:`FaceIndex` holds k-d trees of the face centroids by size class, built
+once per mesh (scipy); a hole's check asks it for the faces near its fill (centroids within the
+two faces' radii), so the cost is local to the hole. Each pair of a new face
 and a nearby face is tested with the separating-axis theorem for triangles (the two face
 normals, the nine edge cross products and, for coplanar pairs, the six in-plane edge normals),
 vectorized over the pairs. Triangles that share a vertex or an edge touch by construction: each
@@ -25,45 +25,83 @@ def _shrink(T, rel: float):
     return c + (T - c) * (1.0 - rel)
 
 
+def _separated(X, A, B, tiny):
+    """Whether axis ``X[i]`` ``(k,3)`` separates triangles ``A[i]`` and ``B[i]``; an axis of
+    (near) zero length separates nothing."""
+    pa = np.einsum("kc,kvc->kv", X, A)
+    pb = np.einsum("kc,kvc->kv", X, B)
+    ok = np.einsum("kc,kc->k", X, X) > tiny
+    return ok & ((pa.max(1) < pb.min(1)) | (pb.max(1) < pa.min(1)))
+
+
 def triangles_intersect(A, B) -> np.ndarray:
     """Whether triangles ``A[i]`` and ``B[i]`` ``(k,3,3)`` intersect (closed sets): ``(k,)`` bool,
-    by the separating-axis theorem."""
+    by the separating-axis theorem: the two face normals (which separate most pairs and are tried
+    first), then, for the pairs still undecided, the nine edge cross products and the six
+    in-plane edge normals (coplanar pairs)."""
     A, B = np.asarray(A, np.float64), np.asarray(B, np.float64)
+    hit = np.ones(len(A), bool)
+    if not len(A):
+        return hit
+    tiny = 1e-60 * (np.abs(A).max() + np.abs(B).max() + 1.0) ** 4
     eA = np.roll(A, -1, 1) - A                                  # (k,3,3) edges
     eB = np.roll(B, -1, 1) - B
     nA, nB = np.cross(eA[:, 0], eA[:, 1]), np.cross(eB[:, 0], eB[:, 1])
-    axes = [nA, nB]
-    axes += [np.cross(eA[:, i], eB[:, j]) for i in range(3) for j in range(3)]
-    axes += [np.cross(nA, eA[:, i]) for i in range(3)] + [np.cross(nB, eB[:, i]) for i in range(3)]
-    X = np.stack(axes, 1)                                       # (k,17,3)
-    scale = np.linalg.norm(X, axis=2, keepdims=True)
-    ok = scale[..., 0] > 1e-30 * (np.abs(A).max() + np.abs(B).max() + 1.0) ** 2
-    X = X / np.where(scale > 0, scale, 1.0)
-    pa = np.einsum("kac,kvc->kav", X, A)                        # (k,17,3) projections
-    pb = np.einsum("kac,kvc->kav", X, B)
-    sep = (pa.max(2) < pb.min(2)) | (pb.max(2) < pa.min(2))
-    return ~(sep & ok).any(1)
+    live = np.arange(len(A))
+    for axis in (lambda: nA[live], lambda: nB[live]):
+        sep = _separated(axis(), A[live], B[live], tiny)
+        hit[live[sep]] = False
+        live = live[~sep]
+    more = [(lambda i=i, j=j: np.cross(eA[live, i], eB[live, j])) for i in range(3) for j in range(3)]
+    more += [(lambda i=i: np.cross(nA[live], eA[live, i])) for i in range(3)]
+    more += [(lambda i=i: np.cross(nB[live], eB[live, i])) for i in range(3)]
+    for axis in more:
+        if not len(live):
+            break
+        sep = _separated(axis(), A[live], B[live], tiny)
+        hit[live[sep]] = False
+        live = live[~sep]
+    return hit
 
 
 class FaceIndex:
-    """A k-d tree of a mesh's face centroids (built once per mesh)."""
+    """k-d trees of a mesh's face centroids, one per size class (built once per mesh).
+
+    A face can touch a query triangle only when their centroids are within the sum of their
+    radii. One tree searched with the largest radius of the mesh would return, around every
+    query, every face within the largest sliver's reach; faces are therefore binned by radius in
+    factors of two above the median (all below it share one class), and each class is searched
+    with its own largest radius: the candidates stay near each query face whatever the spread of
+    face sizes.
+    """
 
     def __init__(self, V, F):
         self.F = np.asarray(F, np.int64)
         T = np.asarray(V, np.float64)[self.F]
-        self.tree = cKDTree(T.mean(1))
-        self.reach = float(np.linalg.norm(T - T.mean(1, keepdims=True), axis=2).max()) \
-            if len(T) else 0.0
+        self.classes = []                     # (face ids, tree, reach)
+        if not len(T):
+            return
+        c = T.mean(1)
+        rad = np.linalg.norm(T - c[:, None], axis=2).max(1)
+        base = max(float(np.median(rad)), 1e-300)
+        k = np.floor(np.log2(np.maximum(rad, base) / base)).astype(np.int64)
+        for level in np.unique(k):
+            ids = np.flatnonzero(k == level)
+            self.classes.append((ids, cKDTree(c[ids]), float(rad[ids].max())))
 
     def near(self, T):
         """For each triangle of ``T`` ``(k,3,3)``, the indexed faces whose centroid is near enough
         to touch it (within both faces' radii): ``(i, b)`` candidate pairs, ``i`` into ``T``."""
         c = T.mean(1)
-        r = np.linalg.norm(T - c[:, None], axis=2).max(1) + self.reach
-        near = self.tree.query_ball_point(c, r)
-        i = np.repeat(np.arange(len(T)), [len(x) for x in near])
-        b = np.concatenate([np.asarray(x, np.int64) for x in near]) if len(near) else i
-        return i, b
+        r = np.linalg.norm(T - c[:, None], axis=2).max(1)
+        I, B = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
+        for ids, tree, reach in self.classes:
+            near = tree.query_ball_point(c, r + reach)
+            n = np.fromiter((len(x) for x in near), np.int64, len(near))
+            if n.sum():
+                I.append(np.repeat(np.arange(len(T)), n))
+                B.append(ids[np.concatenate([np.asarray(x, np.int64) for x in near if len(x)])])
+        return np.concatenate(I), np.concatenate(B)
 
 
 def crossing_faces(V, F, faces, index: FaceIndex) -> np.ndarray:

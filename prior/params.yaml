@@ -1,0 +1,83 @@
+# The prior's recipe: `dvc repro prior/dvc.yaml` turns train-real into prior/curvunet.pt, the
+# file shipped as src/srcurvann/models/curvunet.pt (docs/prior.md). Every stage is a stage of
+# srcurvann.pipeline run on the repository's params.yaml with one section of this file merged on
+# top (`--preset prior/params.yaml:SECTION`); DVC tracks that section as the stage's params.
+# The top-level keys are DVC template variables of prior/dvc.yaml.
+source: ../shared/meshes/train-real     # the training meshes (never the dev set)
+small_seeds: [0, 1]                     # one small-hole member per seed
+
+select:                 # train-real, up to 200k faces, 10 % of the models held out to validate
+  select: {max_faces: 200000}
+  split: {test_fraction: 0.0, val_fraction: 0.1}
+
+pairs_base:             # the large-hole start's pairs: 3 perforations of 5 holes (2-10 % of the vertices), both fill densities
+  roi_pairs: {splits: [train, val], perforations: 3, densities: [0.8, null], hole_sets: null,
+              resolutions: [1.0]}
+
+pairs_small:            # the small members' pairs: also 30 holes of 0.5-2 %, at 1, 1/2, 1/4 and 4 times the faces
+  roi_pairs: {splits: [train, val], perforations: 12, densities: [0.8, null],
+              hole_sets: [{n_holes: 5}, {n_holes: 30, min_fraction: 0.005, max_fraction: 0.02}],
+              resolutions: [1.0, 0.5, 1.0, 0.25, 1.0, 4.0]}
+
+base:                   # from scratch on pairs_base
+  seed: 0
+  train:
+    steps: 4000
+    batch_size: 16
+    lr: 1.0e-3
+    betas: [0.9, 0.999]
+    loss: {l1_hole: 1.0, l1_known: 0.1}
+    schedule: constant
+    warmup: 0
+    ema: 0.0
+    shuffle_buffer: 2000
+    eval_every: 500
+    eval_batches: 16
+    ckpt_every: 100
+    snapshot_every: 0
+    init_from: null
+    curvunet: {init_from: null}
+
+small:                  # fine-tuned from base on pairs_small, small-hole pairs kept with probability 0.2; seed per member
+  train:
+    steps: 1000
+    batch_size: 16
+    lr: 2.0e-4
+    betas: [0.9, 0.999]
+    loss: {l1_hole: 1.0, l1_known: 0.1}
+    schedule: cosine
+    lr_min: 1.0e-5
+    warmup: 50
+    ema: 0.998
+    shuffle_buffer: 2000
+    eval_every: 200
+    eval_batches: 16
+    ckpt_every: 100
+    snapshot_every: 0
+    hole_set_weights: [1.0, 0.2]
+    init_from: null
+    curvunet: {init_from: prior/models/base/model.pt}
+
+pack:                   # the routing: holes of at most 30 boundary edges or 0.05 of the diagonal go to the small members
+  pack: {small_edges: 30, small_diameter: 0.05, gain: 1.0, small_gain: 1.0}
+
+rois:                   # fairing ROIs: the train split perforated with 9 seeds, the val split with 3; on-policy after the draft's coarse pass
+  rois: {train_seeds: [7, 8, 9, 10, 11, 12, 13, 14, 15], val_seeds: [0, 1, 2], on_policy: true}
+
+fairing:                # the large-hole member: base fine-tuned on the fitted fairing loss
+  seed: 0
+  train:
+    steps: 600
+    batch_size: 16
+    lr: 5.0e-5
+    betas: [0.9, 0.999]
+    schedule: cosine
+    lr_min: 0.0
+    warmup: 0
+    ema: 0.0
+    eval_every: 100
+    ckpt_every: 20
+    snapshot_every: 100
+    init_from: null
+    curvunet: {init_from: prior/models/base/model.pt}
+    fairing: {mode: fitted, l1: 0.5, eps: 2.0e-5, asym: 0.0, clip: 1.0, min_edges: 30, max_new: 1000}

@@ -1,0 +1,154 @@
+"""The prior's recipe as stages (prior/dvc.yaml): a preset layers one params section onto
+params.yaml; the rois stage records each hole's ROI as the repair's fine pass shows it; the
+fitted fairing loss trains through the train loop (resume reproduces an uninterrupted run, the
+model file records every run's true steps); pack records the members' histories and the
+pipeline's provenance."""
+import numpy as np
+import pytest
+import torch
+import yaml
+
+from srcurvann.core.config import ConfigError, load_params, to_kwargs
+from srcurvann.dataset.select import manifest_text
+from srcurvann.inpaint.modelfile import pack, read, save, unpack
+from srcurvann.inpaint.nets import build
+from srcurvann.inpaint.train import train
+from srcurvann.mesh.io import save_ply
+from srcurvann.prior.fairing import (FairingObjective, collect_rois, exact_error, liepa_error,
+                                     per_mesh)
+from conftest import REPO
+from test_repair import bumpy_sphere
+
+GEN = {"ch": 4, "max_ch": 8, "levels": 2}
+TINY = ["patches.image_size=32", "perforate.n_holes=2", "perforate.min_fraction=0.03",
+        "perforate.max_fraction=0.06", "rois.train_seeds=[7]", "rois.val_seeds=[0]",
+        "train.fairing.min_edges=0", "train.batch_size=2", "train.eval_every=3",
+        "train.ckpt_every=1", "train.log_every=1", "train.lr=1.0e-4", "train.init_from=null",
+        "train.curvunet.init_from=null", "repair.probe=0"]
+
+
+def cfg_with(*more):
+    return load_params(REPO / "params.yaml", [*TINY, *more])
+
+
+@pytest.fixture(scope="module")
+def selected(tmp_path_factory):
+    root = tmp_path_factory.mktemp("selected")
+    (root / "meshes").mkdir()
+    rows = []
+    for i, split in enumerate(["train", "train", "val"]):
+        V, F = bumpy_sphere(subdiv=3, seed=20 + i)
+        save_ply(root / "meshes" / f"b{i}.ply", V / np.ptp(V, 0).max(), F)
+        rows.append({"name": f"b{i}", "source": f"b{i}.ply", "V": len(V), "F": len(F),
+                     "genus": 0, "scale": 1.0, "center_x": 0, "center_y": 0, "center_z": 0,
+                     "accepted": True, "split": split, "reason": "", "notes": ""})
+    (root / "manifest.csv").write_text(manifest_text(rows))
+    return root
+
+
+@pytest.fixture(scope="module")
+def start_model(tmp_path_factory):
+    """A CurvUNet model file of random weights with the tiny render contract."""
+    torch.manual_seed(0)
+    G = build("curvunet", GEN)[0]
+    path = tmp_path_factory.mktemp("model") / "start.pt"
+    cfg = cfg_with()
+    save(path, {"arch": "curvunet", "generator": GEN, "state_dict": G.state_dict(), "step": 40,
+                "render": {"image_size": 32, "margin": cfg.patches.margin,
+                           "param": cfg.patches.param, "transform": cfg.curvature.transform,
+                           "scale": float(cfg.curvature.scale)}})
+    return path
+
+
+@pytest.fixture(scope="module")
+def rois(selected, start_model, tmp_path_factory):
+    out = tmp_path_factory.mktemp("rois") / "rois"
+    stats = collect_rois(selected, out, cfg=cfg_with(), coarse_model=start_model)
+    return out, stats
+
+
+def test_a_preset_merges_one_section_and_a_bad_one_is_named(tmp_path):
+    f = tmp_path / "recipe.yaml"
+    f.write_text(yaml.safe_dump({"pairs": {"roi_pairs": {"perforations": 12}},
+                                 "flat": 3, "typo": {"roi_pairs": {"perforatons": 1}}}))
+    cfg = load_params(REPO / "params.yaml", ["seed=4"], [f"{f}:pairs"])
+    assert cfg.roi_pairs.perforations == 12 and cfg.seed == 4
+    # overrides win over presets
+    assert load_params(REPO / "params.yaml", ["roi_pairs.perforations=2"],
+                       [f"{f}:pairs"]).roi_pairs.perforations == 2
+    for spec, why in ((f"{f}:flat", "no mapping"), (f"{f}:missing", "no mapping"),
+                      (f"{tmp_path}/no.yaml:pairs", "not found"), ("pairs", "FILE:SECTION"),
+                      (f"{f}:typo", "perforatons")):
+        with pytest.raises(ConfigError, match=why):
+            load_params(REPO / "params.yaml", [], [spec])
+
+
+def test_the_recipe_presets_are_valid_params():
+    recipe = yaml.safe_load((REPO / "prior" / "params.yaml").read_text())
+    for section, node in recipe.items():
+        if isinstance(node, dict):
+            load_params(REPO / "params.yaml", [], [f"{REPO}/prior/params.yaml:{section}"])
+
+
+def test_rois_hold_what_the_fairing_needs_and_the_truth_beats_liepa(rois):
+    out, stats = rois
+    assert {"train/seed-7", "train/seed-7-onpolicy", "val/seed-0", "val/seed-0-onpolicy"} == set(stats)
+    assert stats["train/seed-7"]["meshes"] == 2 and stats["val/seed-0"]["meshes"] == 1
+    recs = torch.load(out / "train" / "seed-7.pt", weights_only=True)
+    onp = torch.load(out / "train" / "seed-7-onpolicy.pt", weights_only=True)
+    assert len(recs) == stats["train/seed-7"]["rois"] >= 2
+    assert not any(r["on_policy"] for r in recs) and all(r["on_policy"] for r in onp)
+    cfg = cfg_with()
+    for r in recs:
+        k = len(r["free"])
+        assert r["d"].shape == (k,) and r["M"].shape[0] == k and r["w"].min() > 0
+        assert r["t"].shape == r["oracle"].shape == (32, 32) and r["hole"].any()
+        assert torch.isfinite(r["d"]).all() and r["edges"] >= 3
+    # the oracle's image is a better fairing target than Liepa's fill (the objective's premise)
+    errs = [exact_error(r, r["oracle"].numpy(), scale=float(cfg.curvature.scale), cfg=cfg)
+            for r in recs]
+    ratio = [e / l for e, l in per_mesh(recs, errs).values()]
+    assert np.median(ratio) < 1.0, ratio
+    assert all(liepa_error(r) > 0 for r in recs)
+
+
+def test_fairing_objective_trains_through_the_loop_resumes_and_records_its_history(
+        rois, start_model, tmp_path):
+    out, _ = rois
+    cfg = cfg_with("train.steps=3", f"train.curvunet.init_from={start_model}",
+                   "train.curvunet.generator={ch: 4, max_ch: 8, levels: 2}")
+    obj = FairingObjective(out, cfg, seed=0)
+    assert obj.batch(2, 2) is not obj.batch(2, 2)
+    assert [id(r) for r in obj.batch(2, 2)] == [id(r) for r in obj.batch(2, 2)]
+    kw = dict(cfg=to_kwargs(cfg.train), seed=0)
+    whole, part = {}, {}
+    s = train("curvunet", out, tmp_path / "a", objective=obj, keep=whole, **kw)
+    assert s["step"] == 3 and np.isfinite(s["val_fairing_median"]) and "val_l1_hole" in s
+    train("curvunet", out, tmp_path / "b", objective=obj, stop_after=1, **kw)
+    train("curvunet", out, tmp_path / "b", objective=FairingObjective(out, cfg, seed=0),
+          keep=part, **kw)
+    for k in whole["G"]:
+        assert torch.equal(whole["G"][k], part["G"][k]), k
+    ck = read(tmp_path / "a" / "model.pt")
+    h = ck["history"]
+    assert [x["steps"] for x in h] == [40, 3] and h[0]["objective"] == "unrecorded"
+    assert h[1]["objective"] == "fairing" and ck["step"] == 3
+    # the weights moved: the loss has a gradient through the fairing
+    start = read(start_model)["state_dict"]
+    assert any(not torch.equal(start[k], ck["state_dict"][k]) for k in start)
+
+
+def test_pack_records_histories_and_provenance_and_unpack_gives_them_back(start_model, tmp_path):
+    a = read(start_model)
+    save(tmp_path / "a.pt", {**a, "history": [{"steps": 40, "objective": "pixels"},
+                                              {"steps": 6, "objective": "fairing"}]})
+    save(tmp_path / "s.pt", {**a, "history": [{"steps": 9, "objective": "pixels"}]})
+    pack([tmp_path / "a.pt"], tmp_path / "p.pt", small=[tmp_path / "s.pt"], small_edges=30,
+         small_diameter=0.05, provenance={"commit": "abc", "params": "123"})
+    ck = read(tmp_path / "p.pt")
+    assert ck["provenance"] == {"commit": "abc", "params": "123"}
+    assert [x["steps"] for x in ck["history"]["members"][0]] == [40, 6]
+    assert ck["history"]["small"][0][0]["steps"] == 9
+    got = unpack(tmp_path / "p.pt", tmp_path / "u")
+    assert read(got["members"][0])["history"][1]["objective"] == "fairing"
+    assert read(got["small"][0])["history"][0]["steps"] == 9
