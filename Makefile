@@ -25,7 +25,7 @@ repro: $(STAMP)
 	  $(BIN)/srcurvann times --since $$start --total $$(( $$(date +%s) - start )); exit $$rc
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 --dist worksteal
+	$(BIN)/python -m pytest -q -n $$(( $$(nproc) + 1 )) --dist worksteal
 
 clean:
 	rm -rf data models metrics reports/select .pytest_cache

@@ -62,8 +62,15 @@ def start_model(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def rois(selected, start_model, tmp_path_factory):
+    import os
+
     out = tmp_path_factory.mktemp("rois") / "rois"
-    stats = collect_rois(selected, out, cfg=cfg_with(), coarse_model=start_model)
+    here = os.getcwd()
+    os.chdir(selected.parent)                    # relative paths, as the stage gets them
+    try:
+        stats = collect_rois(selected.name, out, cfg=cfg_with(), coarse_model=start_model)
+    finally:
+        os.chdir(here)
     return out, stats
 
 

@@ -149,7 +149,7 @@ def collect_mesh(item, *, cfg, coarse_model=None):
     from srcurvann.repair.run import make_source
     from srcurvann.repair.settings import RepairSettings
 
-    perforated, selected, name = Path(item[0]), Path(item[1]), item[2]
+    perforated, selected, name = Path(item[0]).resolve(), Path(item[1]).resolve(), item[2]
     c = load_case(perforated.parent, name, perforated=perforated.name, selected=selected)
     s = RepairSettings.from_config(cfg).replace(probe=0, fair_iters=0)
     oracle = make_source("oracle", s.render, gt=(c.Vg, c.Fg, c.record))
