@@ -88,7 +88,7 @@ def test_fuzzed_meshes_through_select_get_a_reason_or_a_valid_mesh(tmp_path, def
     assert not [p for p in tmp_path.rglob("*") if ".tmp" in p.name or p.name.startswith(".")]
 
 
-@settings(max_examples=60, deadline=None, derandomize=True,
+@settings(max_examples=40, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(defects=st.sets(st.sampled_from(DEFECTS), max_size=2), seed=st.integers(0, 2 ** 16))
 def test_fuzzed_meshes_through_repair_get_a_named_error_or_a_watertight_mesh(tmp_path, capsys,

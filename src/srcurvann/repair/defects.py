@@ -23,7 +23,10 @@ The vertices of kept faces keep their coordinates bit for bit (``source`` maps e
 to its input vertex, so per-vertex attributes follow). A component re-oriented here is turned
 outward when it is closed; a consistent mesh keeps its faces exactly.
 numpy does the bookkeeping, scipy the connected components, libigl the orientation; the
-topology counts are :func:`srcurvann.mesh.topology.topology_report`'s.
+topology counts are :func:`srcurvann.mesh.topology.topology_report`'s. pymeshlab's cleaning
+filters and CGAL's ``orient_polygon_soup`` do steps 3 to 7 as well, but they renumber (CGAL:
+duplicate) vertices without handing back which input vertex each output vertex is, and that map
+is what keeps the original vertices and their attributes bit for bit.
 """
 from __future__ import annotations
 

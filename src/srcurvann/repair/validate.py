@@ -8,7 +8,9 @@ and a nearby face is tested with the separating-axis theorem for triangles (the 
 normals, the nine edge cross products and, for coplanar pairs, the six in-plane edge normals),
 vectorized over the pairs. Triangles that share a vertex or an edge touch by construction: each
 is shrunk towards its centroid by ``SHRINK`` of its size first, so only a genuine overlap
-(a fold-over, a fill through a nearby sheet) counts.
+(a fold-over, a fill through a nearby sheet) counts. CGAL's ``does_self_intersect`` answers for a
+whole mesh; here the question is which of one hole's new faces cross, against an index built
+once, so the per-hole cost is that of the faces near the fill.
 """
 from __future__ import annotations
 
