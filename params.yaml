@@ -146,6 +146,10 @@ train:                          # one model per architecture (dvc.yaml foreach),
     discriminator: {}
     init_from: src/srcurvann/models/curvunet.pt  # fine-tune the shipped prior (model card beside it)
 
+folds:                          # cross-validation by source (the folds stage): a group never straddles two folds
+  k: 5
+  pattern: "^[^-_]+"            # a model's source group: this regex's match at the start of its name (first group if any)
+
 rois:                           # fairing ROIs (the prior's rois stage): perforated, repaired, each hole's ROI recorded
   train_seeds: [7]              # perforation seeds of the train split (the prior's recipe: prior/params.yaml)
   val_seeds: [0]                # and of the val split

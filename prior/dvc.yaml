@@ -32,6 +32,31 @@ stages:
     - prior/data/selected
     - prior/reports/select:
         cache: false
+  folds:
+    wdir: ..
+    cmd: python -m stages.folds --src prior/data/selected --out prior/data/folds.csv --preset prior/params.yaml:folds
+    deps:
+    - stages/folds.py
+    - src/srcurvann/__init__.py
+    - src/srcurvann/core
+    - src/srcurvann/dataset/__init__.py
+    - src/srcurvann/dataset/clean.py
+    - src/srcurvann/dataset/select.py
+    - src/srcurvann/dataset/split.py
+    - src/srcurvann/mesh/__init__.py
+    - src/srcurvann/mesh/io.py
+    - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/topology.py
+    - src/srcurvann/pipeline.py
+    - src/srcurvann/viz.py
+    - prior/data/selected
+    params:
+    - seed
+    - folds
+    - prior/params.yaml:
+      - folds
+    outs:
+    - prior/data/folds.csv
   pairs_base:
     wdir: ..
     cmd: python -m stages.roi_pairs --src prior/data/selected --out prior/data/pairs_base --preset prior/params.yaml:pairs_base

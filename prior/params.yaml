@@ -81,3 +81,6 @@ fairing:                # the large-hole member: base fine-tuned on the fitted f
     init_from: null
     curvunet: {init_from: prior/models/base/model.pt}
     fairing: {mode: fitted, l1: 0.5, eps: 2.0e-5, asym: 0.0, clip: 1.0, min_edges: 30, max_new: 1000}
+
+folds:                  # cross-validation by source: a SHREC'07 class, YCB, TOSCA (both resolutions), the trimesh CAD parts, VTK, each single model: one group
+  folds: {k: 5, pattern: "^(shrec07-[a-z]+|tosca|[a-z0-9]+)"}

@@ -149,6 +149,29 @@ def provenance(cfg) -> dict:
     return {"commit": commit, "params": digest}
 
 
+def _folds(p, cfg):
+    from srcurvann.core.atomic import write_csv
+    from srcurvann.dataset.select import read_manifest
+    from srcurvann.dataset.split import source_folds
+
+    rows = [r for r in read_manifest(Path(p["src"]) / "manifest.csv") if r["accepted"]]
+    try:
+        folds = source_folds([r["name"] for r in rows], k=cfg.folds.k, pattern=cfg.folds.pattern,
+                             seed=cfg.seed)
+    except ValueError as exc:
+        print(f"folds: {exc}", file=sys.stderr)
+        return 2
+    table = [{"name": r["name"], "group": folds[r["name"]][0], "fold": folds[r["name"]][1],
+              "split": r["split"]} for r in sorted(rows, key=lambda r: r["name"])]
+    write_csv(p["out"], table, ["name", "group", "fold", "split"])
+    for f in range(cfg.folds.k):
+        members = [t for t in table if t["fold"] == f]
+        groups = sorted({t["group"] for t in members})
+        print(f"folds: fold {f}: {len(members)} models, {len(groups)} groups "
+              f"({', '.join(groups[:6])}{', ...' if len(groups) > 6 else ''})", file=sys.stderr)
+    return 0
+
+
 def _rois(p, cfg):
     from srcurvann.prior.fairing import collect_rois
 
@@ -238,6 +261,8 @@ STAGES = {
     "train": Stage("train (or fine-tune) one inpainting architecture on the shards",
                    {"shards": "data/shards", "out": None, "logs": None}, _train,
                    {"arch": "lama"}),
+    "folds": Stage("cross-validation folds of the selected models by source group (folds.*)",
+                   {"src": "data/selected", "out": "data/folds.csv"}, _folds),
     "fairing": Stage("fine-tune one architecture on the fitted fairing loss of the rois stage's ROIs",
                      {"shards": "data/rois", "out": None, "logs": None}, _fairing,
                      {"arch": "curvunet"}),

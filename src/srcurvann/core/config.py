@@ -201,6 +201,12 @@ class RoiPairsConfig:
 
 
 @dataclass
+class FoldsConfig:
+    k: int = MISSING                    # cross-validation folds
+    pattern: str = MISSING              # regex: a model's source group is its match at the name's start
+
+
+@dataclass
 class RoisConfig:
     train_seeds: List[int] = MISSING    # perforation seeds of the train split
     val_seeds: List[int] = MISSING      # and of the val split
@@ -313,6 +319,7 @@ class Params:
     augment: AugmentConfig = field(default_factory=AugmentConfig)
     roi_pairs: RoiPairsConfig = field(default_factory=RoiPairsConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
+    folds: FoldsConfig = field(default_factory=FoldsConfig)
     rois: RoisConfig = field(default_factory=RoisConfig)
     pack: PackConfig = field(default_factory=PackConfig)
     evaluate_images: EvaluateImagesConfig = field(default_factory=EvaluateImagesConfig)

@@ -46,3 +46,44 @@ def assign_splits(names, *, test_fraction: float, val_fraction: float, seed: int
     for i, name in enumerate(ranked):
         out[name] = "test" if i < n_test else ("val" if i < n_test + n_val else "train")
     return out
+
+
+def source_group(name: str, pattern: str) -> str:
+    """The source group of model ``name``: the match of the regular expression ``pattern`` at the
+    start of the name (its first group when it has one), else the whole name."""
+    import re
+
+    m = re.match(pattern, name)
+    if m is None or not m.group(0):
+        return name
+    return m.group(1) if m.groups() and m.group(1) else m.group(0)
+
+
+def source_folds(names, *, k: int, pattern: str, seed: int) -> dict:
+    """Map each model name to ``(group, fold)``, ``fold`` in ``0 .. k-1``, for cross-validation by
+    source: every model of a group (:func:`source_group`: a collection, or a class within one)
+    lands in the same fold, so a fold's shapes are unlike the other folds' and a model trained on
+    the others never saw its collection. Groups are dealt largest first (ties by a stable rank
+    from ``seed``) to the fold holding the fewest models so far (ties: the lowest fold), which
+    balances the folds' sizes as far as whole groups allow.
+
+    Raises
+    ------
+    ValueError
+        For ``k < 2`` or fewer groups than folds.
+    """
+    names = sorted(set(names))
+    groups = {}
+    for n in names:
+        groups.setdefault(source_group(n, pattern), []).append(n)
+    if k < 2 or len(groups) < k:
+        raise ValueError(f"folds: {k} folds of {len(groups)} source groups (need k >= 2 and at "
+                         f"least k groups; see folds.pattern)")
+    order = sorted(groups, key=lambda g: (-len(groups[g]), stable_unit(seed, g), g))
+    size = [0] * k
+    out = {}
+    for g in order:
+        f = min(range(k), key=lambda i: (size[i], i))
+        size[f] += len(groups[g])
+        out.update({n: (g, f) for n in groups[g]})
+    return out

@@ -207,13 +207,14 @@ def make_repairable(V, F, *, merge_tolerance: float, min_face_area: float,
         raise Rejected(["nothing left after removing the defective faces"])
     V, F, kept = topo.remove_unreferenced(V, F)
     src = src[kept]
+    rep_of = None                       # the (V, F) that ``rep`` describes
     for _ in range(8):
-        rep = topo.topology_report(F, len(V))
+        rep, rep_of = topo.topology_report(F, len(V)), (V, F)
         if rep.nonmanifold_vertices:
             V, F, kept = topo.split_nonmanifold_vertices(V, F)
             src = src[kept]
             notes.append(f"split {rep.nonmanifold_vertices} non-manifold (pinched) vertices")
-            rep = topo.topology_report(F, len(V))
+            rep, rep_of = topo.topology_report(F, len(V)), (V, F)
         if rep.inconsistent_edges == 0:
             break
         F2 = _orient(V, F)
@@ -237,9 +238,10 @@ def make_repairable(V, F, *, merge_tolerance: float, min_face_area: float,
     if len(F) == 0:
         raise Rejected(["nothing left after removing the defective faces (" + ", ".join(
             f"{v} {k}" for k, v in removed.items() if v) + ")"])
-    V, F, kept = topo.remove_unreferenced(V, F)
-    src = src[kept]
-    rep = topo.topology_report(F, len(V))
+    if rep_of is None or rep_of[1] is not F:             # (a clean mesh reaches here unchanged)
+        V, F, kept = topo.remove_unreferenced(V, F)
+        src = src[kept]
+        rep = topo.topology_report(F, len(V))
     if rep.nonmanifold_edges or rep.inconsistent_edges or rep.nonmanifold_vertices:
         raise Rejected([f"could not make it manifold and oriented ({rep.nonmanifold_edges} "
                         f"non-manifold edges, {rep.inconsistent_edges} inconsistent edges left)"])

@@ -6,9 +6,12 @@ once per mesh (scipy); a hole's check asks it for the faces near its fill (centr
 two faces' radii), so the cost is local to the hole. Each pair of a new face
 and a nearby face is tested with the separating-axis theorem for triangles (the two face
 normals, the nine edge cross products and, for coplanar pairs, the six in-plane edge normals),
-vectorized over the pairs. Triangles that share a vertex or an edge touch by construction: each
-is shrunk towards its centroid by ``SHRINK`` of its size first, so only a genuine overlap
-(a fold-over, a fill through a nearby sheet) counts. CGAL's ``does_self_intersect`` answers for a
+vectorized over the pairs. Triangles that share a vertex or an edge touch by construction: such
+a pair is shrunk towards its centroids by ``SHRINK`` of its size first, so only a genuine overlap
+(a fold-over) counts; any other pair is tested as closed triangles, so a fill that touches a
+nearby sheet counts as crossing it, also where the two meet at vertices of the same position
+(the copies a split pinch or non-manifold edge leaves): pymeshlab's per-face test, the
+independent scorer of ``benchmarks/defects.py``, counts these too. CGAL's ``does_self_intersect`` answers for a
 whole mesh; here the question is which of one hole's new faces cross, against an index built
 once, so the per-hole cost is that of the faces near the fill.
 """
@@ -122,10 +125,16 @@ def crossing_faces(V, F, faces, index: FaceIndex) -> np.ndarray:
         return np.zeros(0, np.int64)
     TA, TB = V[F[a]], V[index.F[b]]
     boxes = (TA.min(1) <= TB.max(1)).all(1) & (TB.min(1) <= TA.max(1)).all(1)
-    a, TA, TB = a[boxes], TA[boxes], TB[boxes]
+    a, b, TA, TB = a[boxes], b[boxes], TA[boxes], TB[boxes]
     if len(a) == 0:
         return np.zeros(0, np.int64)
-    hit = triangles_intersect(_shrink(TA, SHRINK), _shrink(TB, SHRINK))
+    # pairs connected through a vertex touch there by construction and are tested shrunk; the
+    # others are tested as closed triangles, so touching counts (pymeshlab's test counts it):
+    # a fill glued to one copy of a split pinch or edge touches the sheet at the other copy
+    common = (F[a][:, :, None] == index.F[b][:, None, :]).any((1, 2))
+    TA = np.where(common[:, None, None], _shrink(TA, SHRINK), TA)
+    TB = np.where(common[:, None, None], _shrink(TB, SHRINK), TB)
+    hit = triangles_intersect(TA, TB)
     return np.unique(a[hit])
 
 
