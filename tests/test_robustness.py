@@ -103,9 +103,9 @@ def test_fuzzed_meshes_through_repair_get_a_named_error_or_a_watertight_mesh(tmp
     rc = cli_main(["repair", str(path), "-o", str(out), "--inpainter", "telea",
                    "--models", str(tmp_path / "none")])
     err = capsys.readouterr().err
-    if rc == 0:
+    if rc == 0:                   # closed, but for a hole the summary says it left open
         V, F = load_mesh(out)
-        assert topo.topology_report(F, len(V)).boundary_edges == 0
+        assert topo.topology_report(F, len(V)).boundary_edges == 0 or "left open" in err, err
     else:
         assert rc in (1, 2) and path.name in err and not out.exists(), err
 

@@ -11,9 +11,10 @@ a pair is shrunk towards its centroids by ``SHRINK`` of its size first, so only 
 (a fold-over) counts; any other pair is tested as closed triangles, so a fill that touches a
 nearby sheet counts as crossing it, also where the two meet at vertices of the same position
 (the copies a split pinch or non-manifold edge leaves): pymeshlab's per-face test, the
-independent scorer of ``benchmarks/defects.py``, counts these too. CGAL's ``does_self_intersect`` answers for a
-whole mesh; here the question is which of one hole's new faces cross, against an index built
-once, so the per-hole cost is that of the faces near the fill.
+independent scorer of ``benchmarks/defects.py``, counts these too, so such a hole is left open
+with its reason rather than filled through the other sheet. CGAL's ``does_self_intersect``
+answers for a whole mesh; here the question is which of one hole's new faces cross, against an
+index built once, so the per-hole cost is that of the faces near the fill.
 """
 from __future__ import annotations
 
