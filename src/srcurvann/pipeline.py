@@ -120,7 +120,7 @@ def _run_training(p, cfg, objective):
         return 2
     if int(os.environ.get("RANK", "0")) == 0:           # one line per run, not per DDP rank
         speed = f", {s['images_per_s']:.1f} images/s on {s['device']}" if "images_per_s" in s else ""
-        extra = "".join(f", {k} {s[k]:.4f}" for k in ("val_fairing_median",) if k in s)
+        extra = f", val fairing ratio {s['val_fairing_median']:.4f}" if "val_fairing_median" in s else ""
         print(f"train {arch}: {s['step']} steps{speed}, val L1 (hole) "
               f"{s.get('val_l1_hole', float('nan')):.4f}{extra}", file=sys.stderr)
     return 0

@@ -165,7 +165,6 @@ def collect_mesh(item, *, cfg, coarse_model=None):
     out = []
     for img, ot in rec_src.images:
         r = roi_record(img, ot, gt, damping=float(s.damping))
-        r["mesh"] = f"{perforated.parent.name}/{name}"
         r["density"] = 0.0
         r["on_policy"] = coarse_model is not None
         r["edges"] = int(sum(len(lp) for lp in img.roi.loops))
@@ -173,15 +172,13 @@ def collect_mesh(item, *, cfg, coarse_model=None):
     return out
 
 
-def collect_cases(perforated, selected, out, *, cfg, coarse_model=None, workers: int = 1,
-                  scheduler=None, label: str = "") -> dict:
-    """The ROI records (:func:`collect_mesh`) of every mesh of one perforate output, written to
-    ``out`` (one ``torch.save`` list, atomically). A mesh that fails is reported and skipped.
-    Returns ``{"rois", "meshes", "failed"}``."""
-    import torch
-
-    from srcurvann.core.atomic import atomic_path
+def collect_cases(perforated, selected, *, cfg, coarse_model=None, workers: int = 1,
+                  scheduler=None, label: str = "") -> tuple[list, dict]:
+    """The ROI records (:func:`collect_mesh`) of every mesh of one perforate output, each named
+    ``label/mesh``; a mesh that fails is reported and skipped. Returns ``(records, {"rois",
+    "meshes", "failed"})``."""
     from srcurvann.core.executor import map_items
+
     perforated, selected = Path(perforated), Path(selected)
     names = sorted(p.stem for p in (perforated / "meshes").glob("*.ply"))
     items = [(str(perforated), str(selected), n) for n in names]
@@ -197,9 +194,7 @@ def collect_cases(perforated, selected, out, *, cfg, coarse_model=None, workers:
         else:
             failed.append(n)
             print(f"rois {label}: {n}: {r.error}", file=sys.stderr)
-    with atomic_path(out) as tmp:
-        torch.save(recs, tmp)
-    return {"rois": len(recs), "meshes": len(names) - len(failed), "failed": failed}
+    return recs, {"rois": len(recs), "meshes": len(names) - len(failed), "failed": failed}
 
 
 def collect_rois(selected, out, *, cfg, coarse_model=None, workers: int = 1,
@@ -226,6 +221,7 @@ def collect_rois(selected, out, *, cfg, coarse_model=None, workers: int = 1,
     import json
     import tempfile
 
+    import torch
     from omegaconf import OmegaConf
 
     from srcurvann.core.atomic import staged_dir
@@ -246,9 +242,10 @@ def collect_rois(selected, out, *, cfg, coarse_model=None, workers: int = 1,
                     runs.append(("-onpolicy", coarse_model))
                 for suffix, model in runs:
                     name = f"seed-{seed}{suffix}"
-                    stats[f"{sp}/{name}"] = collect_cases(
-                        pdir, selected, stage / sp / f"{name}.pt", cfg=cfg, coarse_model=model,
-                        workers=workers, scheduler=scheduler, label=f"{sp}-{seed}")
+                    recs, stats[f"{sp}/{name}"] = collect_cases(
+                        pdir, selected, cfg=cfg, coarse_model=model, workers=workers,
+                        scheduler=scheduler, label=f"{sp}-{seed}")
+                    torch.save(recs, stage / sp / f"{name}.pt")
         (stage / "stats.json").write_text(json.dumps(stats, indent=1, sort_keys=True) + "\n")
     return stats
 
@@ -378,20 +375,17 @@ def summary(pm) -> str:
 
 
 def cmd_collect(args):
+    import torch
+
+    from srcurvann.core.atomic import atomic_path
     from srcurvann.core.config import load_params
 
     cfg = load_params(args.params, [])
     t0, recs = time.time(), []
-    import torch
-
-    from srcurvann.core.atomic import atomic_path
-
-    with __import__("tempfile").TemporaryDirectory() as tmp:
-        for k, d in enumerate(args.data):
-            part = Path(tmp) / f"{k}.pt"
-            collect_cases(Path(d) / "perforated", Path(d) / "selected", part, cfg=cfg,
-                          coarse_model=args.coarse_model, workers=args.workers, label=Path(d).name)
-            recs += torch.load(part, weights_only=True)
+    for d in args.data:
+        recs += collect_cases(Path(d) / "perforated", Path(d) / "selected", cfg=cfg,
+                              coarse_model=args.coarse_model, workers=args.workers,
+                              label=Path(d).name)[0]
     with atomic_path(args.out) as tmp:
         torch.save(recs, tmp)
     ks = [len(r["d"]) for r in recs]

@@ -175,7 +175,12 @@ def make_repairable(V, F, *, merge_tolerance: float, min_face_area: float,
     touched = set()                                     # (input ids of vertices of removed faces)
 
     def drop(mask, kind):
+        """Remove the faces of ``mask`` (a boolean mask, or face ids), counted as ``kind``."""
         nonlocal F
+        mask = np.asarray(mask)
+        if mask.dtype != bool:
+            ids, mask = mask, np.zeros(len(F), bool)
+            mask[ids] = True
         if mask.any():
             removed[kind] += int(mask.sum())
             touched.update(src[np.unique(F[mask])].tolist())
@@ -200,21 +205,19 @@ def make_repairable(V, F, *, merge_tolerance: float, min_face_area: float,
         nm = nonmanifold_edge_faces(V, F)
         if len(nm) == 0:
             break
-        mask = np.zeros(len(F), bool)
-        mask[nm] = True
-        drop(mask, "non-manifold edge")
+        drop(nm, "non-manifold edge")
     if len(F) == 0:
         raise Rejected(["nothing left after removing the defective faces"])
     V, F, kept = topo.remove_unreferenced(V, F)
     src = src[kept]
-    rep_of = None                       # the (V, F) that ``rep`` describes
+    rep_F = None                        # the faces ``rep`` describes
     for _ in range(8):
-        rep, rep_of = topo.topology_report(F, len(V)), (V, F)
+        rep, rep_F = topo.topology_report(F, len(V)), F
         if rep.nonmanifold_vertices:
             V, F, kept = topo.split_nonmanifold_vertices(V, F)
             src = src[kept]
             notes.append(f"split {rep.nonmanifold_vertices} non-manifold (pinched) vertices")
-            rep, rep_of = topo.topology_report(F, len(V)), (V, F)
+            rep, rep_F = topo.topology_report(F, len(V)), F
         if rep.inconsistent_edges == 0:
             break
         F2 = _orient(V, F)
@@ -225,9 +228,7 @@ def make_repairable(V, F, *, merge_tolerance: float, min_face_area: float,
         bad = inconsistent_faces(V, F)
         if len(bad) == 0:
             break
-        mask = np.zeros(len(F), bool)
-        mask[bad] = True
-        drop(mask, "inconsistent winding")
+        drop(bad, "inconsistent winding")
         V, F, kept = topo.remove_unreferenced(V, F)
         src = src[kept]
     _, label = topo.face_components(F, len(V))
@@ -238,7 +239,7 @@ def make_repairable(V, F, *, merge_tolerance: float, min_face_area: float,
     if len(F) == 0:
         raise Rejected(["nothing left after removing the defective faces (" + ", ".join(
             f"{v} {k}" for k, v in removed.items() if v) + ")"])
-    if rep_of is None or rep_of[1] is not F:             # (a clean mesh reaches here unchanged)
+    if rep_F is not F:                  # (a clean mesh reaches here unchanged)
         V, F, kept = topo.remove_unreferenced(V, F)
         src = src[kept]
         rep = topo.topology_report(F, len(V))
