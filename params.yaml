@@ -149,6 +149,13 @@ train:                          # one model per architecture (dvc.yaml foreach),
 folds:                          # cross-validation by source (the folds stage): a group never straddles two folds
   k: 5
   pattern: "^[^-_]+"            # a model's source group: this regex's match at the start of its name (first group if any)
+  hold_out: null                # the fold a run leaves out: train skips its models, cv_repair repairs them
+
+cv:                              # the prior's cross-validation (prior/dvc.yaml: cv_repair, cv_table)
+  arch: curvunet                # the fold models' architecture
+  variants: {}                  # NAME: {set: [repair KEY=VALUE], methods, modes}, the rows scored; method `model` is the fold's model (prior/params.yaml: cv)
+  reference: "model:model/c2f"   # every other row is sign-tested against this one (VARIANT:ROW)
+  workers: 2                    # repair processes
 
 rois:                           # fairing ROIs (the prior's rois stage): perforated, repaired, each hole's ROI recorded
   train_seeds: [7]              # perforation seeds of the train split (the prior's recipe: prior/params.yaml)

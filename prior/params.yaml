@@ -5,6 +5,7 @@
 # The top-level keys are DVC template variables of prior/dvc.yaml.
 source: ../shared/meshes/train-real     # the training meshes (never the dev set)
 small_seeds: [0, 1]                     # one small-hole member per seed
+cv_folds: [0, 1, 2]                     # the cross-validation's folds (folds.k of them)
 
 select:                 # train-real, up to 200k faces, 10 % of the models held out to validate
   select: {max_faces: 200000}
@@ -83,4 +84,18 @@ fairing:                # the large-hole member: base fine-tuned on the fitted f
     fairing: {mode: fitted, l1: 0.5, eps: 2.0e-5, asym: 0.0, clip: 1.0, min_edges: 30, max_new: 1000}
 
 folds:                  # cross-validation by source: a SHREC'07 class, YCB, TOSCA (both resolutions), the trimesh CAD parts, VTK, each single model: one group
-  folds: {k: 5, pattern: "^(shrec07-[a-z]+|tosca|[a-z0-9]+)"}
+  folds: {k: 3, pattern: "^(shrec07-[a-z]+|tosca|[a-z0-9]+)"}
+
+cv_perforate:           # the cross-validation's test holes: every selected model perforated (5 holes, 2-10 % of the vertices)
+  perforate: {splits: [train, val]}
+
+cv_train:               # a fold's model: base's recipe (merged first) on the other folds' pairs, at a quarter of its steps
+  train: {steps: 1000, eval_every: 250}
+
+cv:                     # each fold's meshes repaired by its model: the rows scored (cv.variants), sign-tested against cv.reference
+  cv:
+    variants:
+      floor: {set: [probe=0], methods: [identity, oracle], modes: [fine, c2f]}
+      model: {set: [probe=0], methods: [model], modes: [fine, c2f]}
+      gate: {set: [probe=3], methods: [model], modes: [c2f]}
+    reference: "model:model/c2f"

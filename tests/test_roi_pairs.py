@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from srcurvann.core.config import load_params
-from srcurvann.data import ShardDataset, read_stats
+from srcurvann.data import ShardDataset, fold_models, read_stats
 from srcurvann.dataset.roi_pairs import mesh_pairs, roi_pairs_dataset
 from srcurvann.dataset.select import manifest_text
 from srcurvann.mesh.io import save_ply
@@ -95,6 +95,15 @@ def test_stage_splits_by_model_is_reproducible_and_feeds_the_loader(selected_dir
                 assert it["image"].shape == it["input"].shape == (ch, 32, 32)
                 keep = (it["mask"] == 0).expand_as(it["image"])
                 assert np.array_equal(it["image"][keep].numpy(), it["input"][keep].numpy())
+    # a cross-validation fold's models are never read, in either split
+    folds = tmp_path / "folds.csv"
+    folds.write_text("name,group,fold,split\nb0,b,0,train\nb1,b,1,train\nb2,b,1,val\n")
+    assert fold_models(folds, 1) == {"b1", "b2"}
+    with pytest.raises(ValueError, match="no model in fold 2"):
+        fold_models(folds, 2)
+    kept = list(ShardDataset(tmp_path / "a", "train", exclude=fold_models(folds, 0)))
+    assert {it["meta"]["model"] for it in kept} == {"b1"} and 0 < len(kept) < stats["splits"]["train"]["samples"]
+    assert len(ShardDataset(tmp_path / "a", "val", exclude={"b2"})) == 0
     # the training stream flips the pairs (dihedral draws) but keeps input and target aligned
     items = list(ShardDataset(tmp_path / "a", "train", shuffle_buffer=4, seed=1, encoding="scalar"))
     assert len(items) == stats["splits"]["train"]["samples"]

@@ -58,6 +58,32 @@ def read_stats(root) -> dict:
     return json.loads(path.read_text())
 
 
+def fold_models(path, fold: int) -> frozenset:
+    """The model names of cross-validation fold ``fold`` in a folds table (the folds stage's
+    CSV: ``name``, ``group``, ``fold``, ``split``).
+
+    Raises
+    ------
+    ValueError
+        When the table has no model in that fold (a wrong ``folds.hold_out``, or a table made
+        with fewer folds).
+    """
+    import csv
+
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    names = frozenset(r["name"] for r in rows if int(r["fold"]) == int(fold))
+    if not names:
+        folds = sorted({int(r["fold"]) for r in rows})
+        raise ValueError(f"{path}: no model in fold {fold} (folds {folds})")
+    return names
+
+
+def shard_model(split: str, shard: str) -> str:
+    """The model of one shard file ``SPLIT-NAME.tar`` (shards are split by model)."""
+    return shard[len(split) + 1:].removesuffix(".tar")
+
+
 def _decode_png(data: bytes) -> np.ndarray:
     from PIL import Image
 
@@ -188,11 +214,14 @@ class ShardDataset(_Base):
         Pair shards only, the same for the ``roi_pairs`` resolution variants: a pair of face-count
         ratio ``ratio`` is kept with probability ``weight / max(weights)`` (a ratio not listed:
         1); multiplied with the hole set's.
+    exclude : collection of str, optional
+        Pair shards only (one shard per model): models whose shards are left out
+        (:func:`fold_models`: a cross-validation run never sees the fold it is scored on).
     """
 
     def __init__(self, root, split: str, *, shuffle_buffer: int = 0, seed: int = 0,
                  skip_corrupt: bool = False, encoding: str = "rainbow", hole_set_weights=None,
-                 resolution_weights=None):
+                 resolution_weights=None, exclude=()):
         self.root = Path(root)
         stats = read_stats(self.root)
         self.format = stats.get("format", "patches")
@@ -203,7 +232,12 @@ class ShardDataset(_Base):
         self.encoding = encoding
         if split not in stats["splits"]:
             raise KeyError(f"{self.root}: no split '{split}' (has {sorted(stats['splits'])})")
-        self.shards = dict(sorted(stats["splits"][split]["shards"].items()))
+        exclude = set(exclude)
+        if exclude and self.format != "pairs":
+            raise ValueError(f"{self.root}: excluding models needs pair shards (one per model); "
+                             f"these are '{self.format}' shards")
+        self.shards = {k: v for k, v in sorted(stats["splits"][split]["shards"].items())
+                       if shard_model(split, k) not in exclude}
         self.split, self.shuffle_buffer, self.seed = split, shuffle_buffer, seed
         self.skip_corrupt = skip_corrupt
         self.epoch = 0

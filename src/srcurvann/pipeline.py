@@ -24,6 +24,7 @@ class Stage:
     paths: dict            # option name -> default path (None: taken from params)
     run: Callable          # run(paths: dict[str, Path], cfg) -> int exit code
     options: dict = field(default_factory=dict)   # other string options -> default
+    wants_args: bool = False   # run(paths, cfg, args): a stage that re-loads params per variant
 
 
 def _generate(p, cfg):
@@ -111,11 +112,13 @@ def _run_training(p, cfg, objective):
     out = p["out"] or Path("models") / arch                 # defaults follow the architecture
     logs = p["logs"] or Path("metrics") / "train" / arch
     try:
+        exclude = _held_out(p.get("folds"), cfg)
         render = {**{k: cfg.patches[k] for k in ("image_size", "margin", "param")},
                   "transform": cfg.curvature.transform, "scale": float(cfg.curvature.scale)}
         s = train(arch, p["shards"], out, cfg=to_kwargs(cfg.train), seed=cfg.seed, log_dir=logs,
-                  skip_corrupt=cfg.data.skip_corrupt, render=render, objective=objective)
-    except CheckpointError as exc:
+                  skip_corrupt=cfg.data.skip_corrupt, render=render, objective=objective,
+                  exclude=exclude)
+    except (CheckpointError, ValueError) as exc:
         print(f"train: {exc}", file=sys.stderr)
         return 2
     if int(os.environ.get("RANK", "0")) == 0:           # one line per run, not per DDP rank
@@ -123,6 +126,59 @@ def _run_training(p, cfg, objective):
         extra = f", val fairing ratio {s['val_fairing_median']:.4f}" if "val_fairing_median" in s else ""
         print(f"train {arch}: {s['step']} steps{speed}, val L1 (hole) "
               f"{s.get('val_l1_hole', float('nan')):.4f}{extra}", file=sys.stderr)
+    return 0
+
+
+def _held_out(folds, cfg) -> frozenset:
+    """The models of fold ``folds.hold_out`` of the folds table ``folds`` (none without both).
+
+    Raises
+    ------
+    ValueError
+        When only one of the two is given, or the fold has no model.
+    """
+    from srcurvann.data import fold_models
+
+    if (folds is None) != (cfg.folds.hold_out is None):
+        raise ValueError("a cross-validation run needs both --folds FILE and folds.hold_out "
+                         f"(got --folds {folds}, folds.hold_out {cfg.folds.hold_out})")
+    return frozenset() if folds is None else fold_models(folds, cfg.folds.hold_out)
+
+
+def _cv_repair(p, cfg, args):
+    from srcurvann.core.atomic import write_json
+    from srcurvann.prior.cv import fold_errors
+
+    try:
+        names = _held_out(p["folds"], cfg)
+        if not names:
+            raise ValueError("cv_repair: set folds.hold_out")
+        res = fold_errors(p["data"], names, p["model"], cfg=cfg, params=args.params,
+                          presets=args.preset, overrides=args.overrides)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"cv_repair: {exc}", file=sys.stderr)
+        return 2
+    write_json(p["out"], {"fold": cfg.folds.hold_out, **res})
+    n = len(next(iter(res["variants"].values()))["per_mesh"]) if res["variants"] else 0
+    print(f"cv_repair: fold {cfg.folds.hold_out}: {n} of {len(names)} meshes scored",
+          file=sys.stderr)
+    return 0 if n else 1
+
+
+def _cv_table(p, cfg):
+    from srcurvann.core.atomic import write_json, write_text
+    from srcurvann.prior.cv import cv_summary, format_markdown, read_folds
+
+    files = sorted(Path(p["src"]).glob("fold-*.json"))
+    try:
+        summary = cv_summary(read_folds(files), cfg.cv.reference)
+    except ValueError as exc:
+        print(f"cv_table: {exc}", file=sys.stderr)
+        return 2
+    write_json(p["out"], summary)
+    text = format_markdown(summary)
+    write_text(p["report"], text)
+    print(text, file=sys.stderr)
     return 0
 
 
@@ -259,10 +315,16 @@ STAGES = {
     "roi_pairs": Stage("repair-time training pairs: perforated, Liepa-filled ROIs and the oracle's image",
                        {"src": "data/selected", "out": "data/roi_pairs"}, _roi_pairs),
     "train": Stage("train (or fine-tune) one inpainting architecture on the shards",
-                   {"shards": "data/shards", "out": None, "logs": None}, _train,
+                   {"shards": "data/shards", "out": None, "logs": None, "folds": None}, _train,
                    {"arch": "lama"}),
     "folds": Stage("cross-validation folds of the selected models by source group (folds.*)",
                    {"src": "data/selected", "out": "data/folds.csv"}, _folds),
+    "cv_repair": Stage("repair the meshes of fold folds.hold_out with its model, every cv.variants",
+                       {"data": "data", "folds": "data/folds.csv", "model": None,
+                        "out": "metrics/cv/fold.json"}, _cv_repair, wants_args=True),
+    "cv_table": Stage("pool the cv_repair folds: per-fold and overall ratios, sign tests",
+                      {"src": "metrics/cv", "out": "metrics/cv.json", "report": "reports/cv.md"},
+                      _cv_table),
     "fairing": Stage("fine-tune one architecture on the fitted fairing loss of the rois stage's ROIs",
                      {"shards": "data/rois", "out": None, "logs": None}, _fairing,
                      {"arch": "curvunet"}),
@@ -307,7 +369,8 @@ def run_stage(name: str, args: argparse.Namespace) -> int:
         return 2
     paths = {opt: getattr(args, opt) for opt in (*STAGES[name].paths, *STAGES[name].options)}
     t0 = time.time()
-    rc = STAGES[name].run(paths, cfg)
+    st = STAGES[name]
+    rc = st.run(paths, cfg, args) if st.wants_args else st.run(paths, cfg)
     run = name + (f"-{paths['arch']}" if paths.get("arch") else "")
     write_timings(f"stage-{run}", {"stage": run, "seconds": round(time.time() - t0, 3),
                                    "started": round(t0, 3), "rc": rc})

@@ -204,6 +204,15 @@ class RoiPairsConfig:
 class FoldsConfig:
     k: int = MISSING                    # cross-validation folds
     pattern: str = MISSING              # regex: a model's source group is its match at the name's start
+    hold_out: Optional[int] = MISSING   # the fold a cross-validation run leaves out (null: none)
+
+
+@dataclass
+class CvConfig:
+    arch: str = MISSING                 # the fold models' architecture
+    variants: Dict[str, Any] = MISSING  # NAME -> {set: [repair KEY=VALUE], methods, modes}
+    reference: str = MISSING            # the row every other is sign-tested against (VARIANT:ROW)
+    workers: int = MISSING              # repair processes
 
 
 @dataclass
@@ -320,6 +329,7 @@ class Params:
     roi_pairs: RoiPairsConfig = field(default_factory=RoiPairsConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
     folds: FoldsConfig = field(default_factory=FoldsConfig)
+    cv: CvConfig = field(default_factory=CvConfig)
     rois: RoisConfig = field(default_factory=RoisConfig)
     pack: PackConfig = field(default_factory=PackConfig)
     evaluate_images: EvaluateImagesConfig = field(default_factory=EvaluateImagesConfig)

@@ -384,7 +384,8 @@ def objective_step(G, objective: Objective, step: int, size: int, optG) -> tuple
 
 def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_corrupt: bool = False,
           stop_after: int | None = None, keep: dict | None = None,
-          render: dict | None = None, objective: Objective | None = None) -> dict:
+          render: dict | None = None, objective: Objective | None = None,
+          exclude=()) -> dict:
     """Train ``arch`` on ``shards``; write ``out/model.pt`` and ``out/checkpoint.pt``.
 
     Parameters
@@ -406,6 +407,9 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     objective : Objective, optional
         Train on this objective's data and loss instead of the shards' pixel losses (module
         notes); ``shards`` is then unused.
+    exclude : collection of str, optional
+        Models whose shards neither train nor validate (a cross-validation fold,
+        :func:`srcurvann.data.fold_models`); part of the checkpoint's fingerprint.
 
     Returns
     -------
@@ -455,8 +459,10 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         raise CheckpointError(f"{init_from}: train.init_from (or train.{arch}.init_from) names "
                               f"no file")
     fp_data = data_fingerprint(shards) if objective is None else objective.fingerprint()
-    fp = fingerprint(cfg | {"arch": arch, "seed": seed, "gkw": gkw,
-                            "data": fp_data, "init": file_digest(init_from) if init_from else None})
+    exclude = sorted(set(exclude))
+    fp = fingerprint(cfg | {"arch": arch, "seed": seed, "gkw": gkw, "data": fp_data,
+                            "init": file_digest(init_from) if init_from else None}
+                     | ({"exclude": exclude} if exclude else {}))
     ckpt_path = out / "checkpoint.pt"
     step, epoch, index = 0, 0, 0
     ema = None
@@ -518,7 +524,10 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         ds = ShardDataset(shards, "train", shuffle_buffer=cfg["shuffle_buffer"], seed=seed,
                           skip_corrupt=skip_corrupt, encoding=encoding,
                           hole_set_weights=cfg.get("hole_set_weights"),
-                          resolution_weights=cfg.get("resolution_weights"))
+                          resolution_weights=cfg.get("resolution_weights"), exclude=exclude)
+        if not len(ds):
+            raise CheckpointError(f"train {arch}: {shards}: no training shard left after "
+                                  f"excluding {len(exclude)} models")
         batches = Batches(ds, cfg["batch_size"], cfg["workers"])
         batches.seek(epoch, index)
     else:
@@ -570,7 +579,7 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
             live.log_metric("train/lr", summary["lr"])
         if cfg["eval_every"] and (step % cfg["eval_every"] == 0 or step == cfg["steps"]):
             if objective is None:
-                vals = {"val_l1_hole": evaluate_l1(averaged(), shards, dev,
+                vals = {"val_l1_hole": evaluate_l1(averaged(), shards, dev, exclude=exclude,
                                                    batches=cfg["eval_batches"],
                                                    batch_size=cfg["batch_size"], live=live,
                                                    step=step, encoding=encoding)}
@@ -639,11 +648,11 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
 
 @torch.no_grad()
 def evaluate_l1(G, shards, dev, *, batches: int, batch_size: int, live=None, step: int = 0,
-                encoding: str = "rainbow"):
+                encoding: str = "rainbow", exclude=()):
     """Mean hole-region L1 of the composite on the first ``batches`` validation batches (in the
     encoding's units: RGB / 255 or ``t``); logs a few (input, prediction, truth) triptychs."""
     G.eval()
-    ds = ShardDataset(shards, "val", encoding=encoding)
+    ds = ShardDataset(shards, "val", encoding=encoding, exclude=exclude)
     dl = torch.utils.data.DataLoader(ds, batch_size=batch_size, collate_fn=collate)
     tot, n, spread = 0.0, 0.0, 0.0
     for i, b in enumerate(dl):

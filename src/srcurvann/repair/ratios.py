@@ -53,7 +53,7 @@ def make_method_source(spec: str, render, gt, models):
     return make_source(src, render, gt=gt, models=models, checkpoint=ck or None)
 
 
-def mesh_errors(name, *, data, rows, params, overrides, models, c2f_density):
+def mesh_errors(name, *, data, rows, params, overrides, models, c2f_density, presets=()):
     """Hole error, spike and seconds of every row on one mesh: ``{"err", "spike", "secs",
     "faces"}``."""
     import dataclasses
@@ -64,7 +64,7 @@ def mesh_errors(name, *, data, rows, params, overrides, models, c2f_density):
     from srcurvann.repair.core import repair_mesh
     from srcurvann.repair.settings import RepairSettings
 
-    base = RepairSettings.from_config(load_params(params, overrides))
+    base = RepairSettings.from_config(load_params(params, overrides, presets))
     c = load_case(data, name)
     Vp, Fp, Vg, Fg, rec = c.V, c.F, c.Vg, c.Fg, c.record
     err, secs, spike = {}, {}, {}
@@ -93,8 +93,11 @@ def summarize(err, names, rows):
 
 
 def ratio_table(data, methods, *, modes=("fine", "c2f"), params="params.yaml", overrides=(),
-                models=None, workers: int = 2, scheduler=None, limit=None) -> dict:
-    """Every method's per-mesh error on the meshes of ``data`` (module notes).
+                models=None, workers: int = 2, scheduler=None, limit=None, names=None,
+                presets=()) -> dict:
+    """Every method's per-mesh error on the meshes of ``data`` (module notes): all of them, or
+    those of ``names`` that ``data`` has; ``params`` with ``presets`` and ``overrides`` as
+    :func:`srcurvann.core.config.load_params` merges them.
 
     Returns
     -------
@@ -108,13 +111,14 @@ def ratio_table(data, methods, *, modes=("fine", "c2f"), params="params.yaml", o
     methods = list(methods)
     if "liepa" not in methods:
         methods = ["liepa", *methods]
-    cfg = load_params(params, list(overrides))
+    cfg = load_params(params, list(overrides), list(presets))
     c2f = cfg.repair.coarse_density if cfg.repair.coarse_density is not None else 0.8
     rows = rows_of(methods, modes)
     data = Path(data)
-    names = case_names(data)[:limit]
+    names = [n for n in case_names(data) if names is None or n in set(names)][:limit]
     res = map_items(mesh_errors, names, workers=workers, scheduler=scheduler, desc="ratios",
                     data=str(data), rows=rows, params=str(params), overrides=list(overrides),
+                    presets=list(presets),
                     models=None if models is None else str(models), c2f_density=c2f)
     ok = {n: r.value for n, r in zip(names, res) if r.ok}
     failed = {n: r.error for n, r in zip(names, res) if not r.ok}

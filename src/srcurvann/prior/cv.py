@@ -1,0 +1,201 @@
+"""Cross-validation of the prior's recipe over source folds (issue 37): each fold's meshes are
+repaired by a model that never saw the fold, and a knob is judged across meshes, not on a median.
+
+The folds stage deals the selected models to ``k`` folds by source group
+(:func:`srcurvann.dataset.split.source_folds`), so a fold's shapes are unlike the others'. For
+fold ``f`` the recipe trains with ``folds.hold_out = f`` (its models' shards left out), and
+:func:`fold_errors` repairs the fold's perforated meshes with every *variant* of ``cv.variants``:
+a set of repair overrides and the rows it scores (``methods`` x ``modes`` as in
+:mod:`srcurvann.repair.ratios`; the method ``model`` stands for the fold's model file). Every
+variant scores Liepa alone with its own settings, so a ratio is always against the Liepa of the
+same repair settings.
+
+:func:`cv_summary` pools the folds: per row, the median ratio to Liepa per fold and over all
+meshes, the meshes better and worse than Liepa, the worst fold (its median) and the worst mesh,
+and the seconds per repair; and per row its comparison with ``cv.reference`` on the same meshes:
+meshes where it wins, loses, and the one-sided sign test's p-value (:func:`sign_test`).
+:func:`adopted` is the adoption rule: a row beats the reference on clearly more meshes than it
+loses (p < 0.1 over at least 100 meshes) and its worst fold is no worse.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+MODEL = "model"          # the method name that stands for the fold's model file
+
+
+def variant_methods(variant: dict, arch: str, model) -> list:
+    """The ``ratio_table`` method specs of one variant, ``model`` replaced by ``ARCH@MODEL``."""
+    out = []
+    for m in variant["methods"]:
+        spec, sep, deform = str(m).partition(":")
+        if spec == MODEL:
+            spec = f"{arch}@{model}"
+        out.append(spec + sep + deform)
+    return out
+
+
+def _row_label(row: str, arch: str, model) -> str:
+    """A ``ratio_table`` row with the fold's model path put back as ``model``."""
+    return row.replace(f"{arch}@{model}", MODEL)
+
+
+def fold_errors(data, names, model, *, cfg, params, presets=(), overrides=(), workers=None) -> dict:
+    """Every variant's per-mesh errors on the meshes ``names`` of ``data``, repaired with the
+    fold's ``model``.
+
+    Parameters
+    ----------
+    data : path-like
+        A folder holding ``selected/`` and ``perforated/``.
+    names : collection of str
+        The fold's models (:func:`srcurvann.data.fold_models`).
+    cfg : DictConfig
+        The params (``cv.*``).
+    params, presets, overrides
+        How ``cfg`` was loaded; the repair settings of each variant are those plus
+        ``repair.KEY=VALUE`` for each of its ``set``.
+
+    Returns
+    -------
+    dict with ``names`` (the fold's meshes that ``data`` has), and per variant ``rows``,
+    ``per_mesh`` (name -> ``{"err", "secs", "spike", "faces"}``, rows named with ``model``) and
+    ``failed`` (name -> reason).
+    """
+    from srcurvann.core.config import to_kwargs
+    from srcurvann.repair.ratios import ratio_table
+
+    arch = cfg.cv.arch
+    out = {"names": sorted(names), "variants": {}}
+    for vname, v in to_kwargs(cfg.cv.variants).items():
+        unknown = set(v) - {"set", "methods", "modes"}
+        if unknown or "methods" not in v:
+            raise ValueError(f"cv.variants.{vname}: expected keys set, methods, modes (got "
+                             f"{sorted(v)})")
+        t = ratio_table(data, variant_methods(v, arch, model), modes=v.get("modes", ["c2f"]),
+                        params=params, presets=presets,
+                        overrides=[*overrides, *(f"repair.{s}" for s in v.get("set", []))],
+                        workers=workers or cfg.cv.workers, scheduler=cfg.run.scheduler,
+                        names=names)
+        lab = {r: _row_label(r, arch, model) for r in t["rows"]}
+        out["variants"][vname] = {
+            "set": list(v.get("set", [])), "rows": [lab[r] for r in t["rows"]],
+            "per_mesh": {n: {k: ({lab[r]: x for r, x in e.items()} if isinstance(e, dict) else e)
+                             for k, e in t["per_mesh"][n].items()} for n in t["names"]},
+            "failed": t["failed"]}
+    return out
+
+
+def sign_test(wins: int, losses: int) -> float:
+    """One-sided sign test: the probability of at least ``wins`` wins in ``wins + losses`` fair
+    coin flips (ties dropped). 1.0 when there is nothing to compare."""
+    from scipy.stats import binomtest
+
+    n = int(wins) + int(losses)
+    return 1.0 if n == 0 else float(binomtest(int(wins), n, 0.5, alternative="greater").pvalue)
+
+
+def cv_summary(folds: dict, reference: str, *, min_meshes: int = 100, p_max: float = 0.1) -> dict:
+    """Pool the folds' :func:`fold_errors` (``{fold: result}``) into one table (module notes).
+
+    Returns
+    -------
+    dict with ``rows`` (``VARIANT:ROW`` -> figures: ``median``, ``better``, ``worse``, ``meshes``,
+    ``per_fold`` (fold -> median), ``worst_fold`` (fold, median), ``worst_mesh`` (name, ratio),
+    ``secs_median``, ``secs_max``, and against the reference ``wins``, ``losses``, ``p``,
+    ``adopt``), ``reference``, ``folds`` (fold -> meshes scored) and ``failed`` (name -> reason).
+    """
+    ratio, secs, fold_of, failed = {}, {}, {}, {}
+    for f, res in sorted(folds.items(), key=lambda kv: int(kv[0])):
+        for vname, v in res["variants"].items():
+            failed.update({n: f"{vname}: {why}" for n, why in v["failed"].items()})
+            for n, e in v["per_mesh"].items():
+                fold_of[n] = int(f)
+                for row in v["rows"]:
+                    if row == "liepa":
+                        continue
+                    key = f"{vname}:{row}"
+                    ratio.setdefault(key, {})[n] = e["err"][row] / max(e["err"]["liepa"], 1e-300)
+                    secs.setdefault(key, {})[n] = e["secs"][row]
+    if reference not in ratio:
+        raise ValueError(f"cv.reference '{reference}' is no row of the variants (rows: "
+                         f"{sorted(ratio)})")
+    ref = ratio[reference]
+    fold_ids = sorted(set(fold_of.values()))
+    ref_folds = _fold_medians(ref, fold_of, fold_ids)
+    rows = {}
+    for key, r in ratio.items():
+        names = sorted(r)
+        x = np.array([r[n] for n in names])
+        per_fold = _fold_medians(r, fold_of, fold_ids)
+        wf = max(per_fold, key=lambda f: per_fold[f])
+        worst = names[int(np.argmax(x))]
+        common = [n for n in names if n in ref]
+        wins = sum(r[n] < ref[n] * (1 - 1e-9) for n in common)
+        losses = sum(r[n] > ref[n] * (1 + 1e-9) for n in common)
+        p = sign_test(wins, losses)
+        rows[key] = {"median": float(np.median(x)), "better": int((x < 1 - 1e-9).sum()),
+                     "worse": int((x > 1 + 1e-9).sum()), "meshes": len(names),
+                     "per_fold": per_fold, "worst_fold": [wf, per_fold[wf]],
+                     "worst_mesh": [worst, float(r[worst])],
+                     "secs_median": float(np.median([secs[key][n] for n in names])),
+                     "secs_max": float(max(secs[key][n] for n in names)),
+                     "wins": int(wins), "losses": int(losses), "p": p,
+                     "adopt": key != reference and adopted(wins, losses, p, per_fold, ref_folds,
+                                                           min_meshes=min_meshes, p_max=p_max)}
+    return {"rows": rows, "reference": reference,
+            "folds": {f: sum(1 for n in fold_of if fold_of[n] == f) for f in fold_ids},
+            "failed": failed}
+
+
+def _fold_medians(r: dict, fold_of: dict, fold_ids) -> dict:
+    return {f: float(np.median([x for n, x in r.items() if fold_of[n] == f]))
+            for f in fold_ids if any(fold_of[n] == f for n in r)}
+
+
+def adopted(wins: int, losses: int, p: float, per_fold: dict, ref_folds: dict, *,
+            min_meshes: int = 100, p_max: float = 0.1) -> bool:
+    """The adoption rule: more wins than losses over at least ``min_meshes`` compared meshes at
+    sign-test ``p < p_max``, and a worst fold no worse than the reference's."""
+    return (wins + losses >= min_meshes and wins > losses and p < p_max
+            and max(per_fold.values()) <= max(ref_folds.values()) + 1e-12)
+
+
+def format_markdown(summary: dict) -> str:
+    """The CV table as Markdown: one line per row, the reference first."""
+    folds = list(summary["folds"])
+    ref = summary["reference"]
+    head = ("| row | median | better / worse | " + " | ".join(f"fold {f}" for f in folds)
+            + " | worst fold | worst mesh | s median (max) | vs reference: wins / losses, p | adopt |")
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    keys = [ref] + sorted(k for k in summary["rows"] if k != ref)
+    for k in keys:
+        r = summary["rows"][k]
+        fold_cells = " | ".join(f"{r['per_fold'].get(f, float('nan')):.3f}" for f in folds)
+        cmp = "reference" if k == ref else f"{r['wins']} / {r['losses']}, {r['p']:.3g}"
+        lines.append(
+            f"| `{k}` | {r['median']:.3f} | {r['better']} / {r['worse']} of {r['meshes']} | "
+            f"{fold_cells} | {r['worst_fold'][1]:.3f} (fold {r['worst_fold'][0]}) | "
+            f"{r['worst_mesh'][1]:.3f} ({r['worst_mesh'][0]}) | {r['secs_median']:.2f} "
+            f"({r['secs_max']:.1f}) | {cmp} | {'yes' if r['adopt'] else 'no'} |")
+    sizes = ", ".join(f"fold {f}: {n}" for f, n in summary["folds"].items())
+    lines.append(f"\nMeshes per fold: {sizes}. Ratios are hole-region errors against Liepa alone "
+                 "under the same repair settings; `adopt`: wins on clearly more meshes than it "
+                 "loses (one-sided sign test p < 0.1, at least 100 meshes) and no worse worst fold.")
+    if summary["failed"]:
+        lines.append("\nFailed: " + "; ".join(f"{n} ({why})" for n, why in
+                                              sorted(summary["failed"].items())))
+    return "\n".join(lines) + "\n"
+
+
+def read_folds(paths) -> dict:
+    """``{fold: fold_errors result}`` from the cv_repair stage's JSON files."""
+    import json
+
+    out = {}
+    for p in paths:
+        d = json.loads(Path(p).read_text())
+        out[int(d["fold"])] = d
+    return out

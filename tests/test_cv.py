@@ -1,0 +1,84 @@
+"""The prior's cross-validation: folds held out of training, the pooled table, the adoption rule."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from srcurvann.core.config import load_params
+from srcurvann.pipeline import _held_out
+from srcurvann.prior.cv import (adopted, cv_summary, format_markdown, sign_test,
+                                variant_methods)
+
+from conftest import REPO
+
+
+def fold_result(errors: dict, rows=("model/c2f", "identity/c2f")) -> dict:
+    """A cv_repair result of one variant ``v`` from ``{mesh: {row: err}}`` (Liepa's error 1)."""
+    per_mesh = {n: {"err": {"liepa": 1.0, **e}, "secs": {"liepa": 0.5, **{r: 2.0 for r in e}},
+                    "spike": {}, "faces": 100} for n, e in errors.items()}
+    return {"names": sorted(errors), "variants": {"v": {"set": [], "rows": ["liepa", *rows],
+                                                        "per_mesh": per_mesh, "failed": {}}}}
+
+
+def test_sign_test_is_the_binomial_tail_and_ties_do_not_count():
+    assert sign_test(0, 0) == 1.0
+    assert sign_test(8, 2) == pytest.approx(56 / 1024)        # P(X >= 8), X ~ B(10, 1/2)
+    assert sign_test(5, 5) > 0.5 > sign_test(60, 40)
+    assert sign_test(60, 40) == pytest.approx(0.0284, abs=1e-3)
+
+
+def test_the_adoption_rule_needs_clear_wins_over_many_meshes_and_no_worse_fold():
+    ref = {0: 0.8, 1: 0.9}
+    assert adopted(60, 40, sign_test(60, 40), {0: 0.7, 1: 0.9}, ref)
+    assert not adopted(6, 0, sign_test(6, 0), {0: 0.7, 1: 0.8}, ref)       # too few meshes
+    assert not adopted(55, 45, sign_test(55, 45), {0: 0.7, 1: 0.8}, ref)   # p = 0.18
+    assert not adopted(70, 30, sign_test(70, 30), {0: 0.5, 1: 0.91}, ref)  # a worse worst fold
+
+
+def test_cv_summary_pools_the_folds_per_mesh_and_names_the_worst():
+    rng = np.random.default_rng(0)
+    folds = {}
+    for f in range(3):
+        errs = {}
+        for i in range(40):
+            m = float(rng.uniform(0.5, 1.0)) + 0.1 * f
+            errs[f"f{f}-{i}"] = {"model/c2f": m, "identity/c2f": m * 0.9 if i % 4 else m * 1.2}
+        folds[f] = fold_result(errs)
+    folds[2]["variants"]["v"]["per_mesh"]["f2-0"]["err"]["model/c2f"] = 3.0
+    s = cv_summary(folds, "v:model/c2f")
+    ref, other = s["rows"]["v:model/c2f"], s["rows"]["v:identity/c2f"]
+    assert s["folds"] == {0: 40, 1: 40, 2: 40} and ref["meshes"] == 120
+    all_ratios = [e["err"]["model/c2f"] for r in folds.values()
+                  for e in r["variants"]["v"]["per_mesh"].values()]
+    assert ref["median"] == pytest.approx(np.median(all_ratios))
+    assert ref["worst_mesh"] == ["f2-0", 3.0] and ref["worst_fold"][0] == 2
+    assert ref["better"] + ref["worse"] == 120 and not ref["adopt"]       # the reference itself
+    assert (other["wins"], other["losses"]) == (91, 29)                    # 3 in 4 of the meshes
+    assert other["p"] < 1e-6 and other["adopt"] and other["secs_median"] == 2.0
+    text = format_markdown(s)
+    assert "`v:model/c2f`" in text and "reference" in text and "fold 2" in text
+    with pytest.raises(ValueError, match="no row"):
+        cv_summary(folds, "v:nothing")
+
+
+def test_a_variant_names_the_folds_model_and_a_cv_run_needs_fold_and_table(tmp_path):
+    assert variant_methods({"methods": ["identity", "model", "model:paper"]}, "curvunet",
+                           Path("m.pt")) == ["identity", "curvunet@m.pt", "curvunet@m.pt:paper"]
+    cfg = load_params(REPO / "params.yaml")
+    assert _held_out(None, cfg) == frozenset()
+    with pytest.raises(ValueError, match="needs both"):
+        _held_out(tmp_path / "folds.csv", cfg)
+    with pytest.raises(ValueError, match="needs both"):
+        _held_out(None, load_params(REPO / "params.yaml", ["folds.hold_out=1"]))
+
+
+def test_the_recipes_cv_variants_are_well_formed():
+    cfg = load_params(REPO / "params.yaml", presets=["prior/params.yaml:cv"])
+    variants = cfg.cv.variants
+    assert variants and all(set(v) <= {"set", "methods", "modes"} for v in variants.values())
+    vname, _, row = cfg.cv.reference.partition(":")
+    method, _, mode = row.rpartition("/")
+    assert method in variants[vname]["methods"] and mode in variants[vname]["modes"]
+    folds = yaml.safe_load((REPO / "prior/params.yaml").read_text())
+    assert folds["cv_folds"] == list(range(folds["folds"]["folds"]["k"]))
