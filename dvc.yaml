@@ -309,8 +309,6 @@ stages:
     deps:
     - stages/repair.py
     - src/srcurvann/__init__.py
-    - src/srcurvann/pipeline.py
-    - src/srcurvann/viz.py
     - src/srcurvann/core
     - src/srcurvann/dataset/__init__.py
     - src/srcurvann/dataset/clean.py
@@ -339,7 +337,9 @@ stages:
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
     - src/srcurvann/mesh/topology.py
+    - src/srcurvann/pipeline.py
     - src/srcurvann/repair/__init__.py
+    - src/srcurvann/repair/adapt.py
     - src/srcurvann/repair/attributes.py
     - src/srcurvann/repair/completion.py
     - src/srcurvann/repair/core.py
@@ -353,6 +353,7 @@ stages:
     - src/srcurvann/repair/stage.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi
+    - src/srcurvann/viz.py
     - data/perforated
     - data/selected
     - models

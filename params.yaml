@@ -203,6 +203,10 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   probe_pool: total             # the probes' total error over Liepa's (total: as the benchmark pools a mesh's holes) or their median ratio (median)
   probe_fallback: liepa         # a mesh the gate fails keeps Liepa's fill (liepa), gets the identity source (identity), or the identity if its own probes pass, else Liepa's (probed)
   probe_margin: 0.02            # the source's probe error must be below Liepa's by this times R^2 per point (R the hole's radius, bbox diagonal 1): a gain a small curvature bias would give does not count (chosen on the val split)
+  adapt: 0                      # self-adaptation: fine-tune the prior this many steps on ROIs cut from the mesh's own surface before repairing it (0: off); --adapt
+  adapt_lr: 1.0e-4              # its Adam learning rate
+  adapt_probes: 2               # its probes per probed hole (repair.probe_holes holes, both fill densities)
+  adapt_batch: 8                # images per step
   strict: false                 # true: refuse a mesh with defects other than holes; false: remove what a manifold oriented surface cannot keep, and fill its holes
   min_component_faces: 0        # drop components with fewer faces (0: keep every one; each is repaired on its own)
   time_limit_s: 540             # per mesh and method (the paper allowed 9 minutes)

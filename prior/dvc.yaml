@@ -288,6 +288,7 @@ stages:
     - src/srcurvann/pipeline.py
     - src/srcurvann/prior
     - src/srcurvann/repair/__init__.py
+    - src/srcurvann/repair/adapt.py
     - src/srcurvann/repair/attributes.py
     - src/srcurvann/repair/completion.py
     - src/srcurvann/repair/core.py
@@ -356,6 +357,7 @@ stages:
     - src/srcurvann/pipeline.py
     - src/srcurvann/prior
     - src/srcurvann/repair/__init__.py
+    - src/srcurvann/repair/adapt.py
     - src/srcurvann/repair/attributes.py
     - src/srcurvann/repair/completion.py
     - src/srcurvann/repair/core.py
@@ -559,6 +561,7 @@ stages:
       - src/srcurvann/prior/__init__.py
       - src/srcurvann/prior/cv.py
       - src/srcurvann/repair/__init__.py
+      - src/srcurvann/repair/adapt.py
       - src/srcurvann/repair/attributes.py
       - src/srcurvann/repair/completion.py
       - src/srcurvann/repair/core.py
@@ -643,6 +646,7 @@ stages:
     - src/srcurvann/prior/__init__.py
     - src/srcurvann/prior/cv.py
     - src/srcurvann/repair/__init__.py
+    - src/srcurvann/repair/adapt.py
     - src/srcurvann/repair/attributes.py
     - src/srcurvann/repair/completion.py
     - src/srcurvann/repair/core.py

@@ -87,7 +87,8 @@ def repair(mesh, **options):
     **settings
         Any repair setting by its ``params.yaml`` name (:func:`setting_names`), e.g.
         ``max_hole_edges=200``, ``max_hole_diameter=0.1``, ``keep_border=True``, ``probe=0``
-        (the probe gate off), ``deform="paper"``.
+        (the probe gate off), ``adapt=30`` (self-adaptation: :mod:`srcurvann.repair.adapt`),
+        ``deform="paper"``.
 
     Returns
     -------

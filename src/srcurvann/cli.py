@@ -288,7 +288,7 @@ def _repair(args) -> int:
         settings = settings_for(cfg, deform=args.deform, max_hole_edges=args.max_hole_edges,
                                 max_hole_diameter=args.max_hole_diameter,
                                 keep_border=True if args.keep_border else None, probe=args.probe,
-                                strict=True if args.strict else None,
+                                adapt=args.adapt, strict=True if args.strict else None,
                                 min_component_faces=args.min_component_faces)
     except RepairError as exc:
         print(f"repair: {args.inputs[0]}: {exc}", file=sys.stderr)
@@ -396,6 +396,9 @@ def main(argv=None) -> int:
                     help="leave the longest boundary loop (an open scan's border) open")
     rp.add_argument("--probe", "--probes", dest="probe", type=_count, default=None, metavar="N",
                     help="self-check probes per probed hole (repair.probe; 0: no probe gate)")
+    rp.add_argument("--adapt", type=_count, default=None, metavar="N",
+                    help="fine-tune the prior N steps on holes cut from the mesh's own surface "
+                         "before repairing it (repair.adapt; 0: off)")
     rp.add_argument("--min-component-faces", type=_count, default=None, metavar="N",
                     help="drop components of fewer than N faces (repair.min_component_faces; "
                          "default: keep every one)")

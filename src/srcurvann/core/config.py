@@ -293,6 +293,10 @@ class RepairConfig:
     probe_pool: str = MISSING
     probe_fallback: str = MISSING
     probe_margin: float = MISSING
+    adapt: int = MISSING
+    adapt_lr: float = MISSING
+    adapt_probes: int = MISSING
+    adapt_batch: int = MISSING
     strict: bool = MISSING
     min_component_faces: int = MISSING
     time_limit_s: float = MISSING

@@ -5,7 +5,8 @@ curvature image, its inpainting and a deformation of the new vertices.
    loops once, choose the holes to fill (:mod:`srcurvann.roi.holes`: size limits, the open border
    of a scan) and Liepa-fill them (:func:`srcurvann.roi.fill.liepa_fill`, each on its
    neighbourhood).
-2. Optionally, the probe gate (:mod:`srcurvann.repair.gate`) decides whether the mesh's holes get
+2. Optionally, self-adaptation (:mod:`srcurvann.repair.adapt`: the prior fine-tuned on probes of
+   the mesh's own surface), then the probe gate (:mod:`srcurvann.repair.gate`) decides whether the mesh's holes get
    the source, a scaled source, or keep Liepa's fill.
 3. Per hole, its context (:mod:`srcurvann.roi.context`) and its repair on it
    (:func:`srcurvann.repair.hole.repair_hole`: coarse to fine when ``coarse_density`` is set).
@@ -31,6 +32,7 @@ import numpy as np
 
 from srcurvann.mesh import topology as topo
 from srcurvann.mesh.normalize import normalize
+from srcurvann.repair.adapt import adapt_source
 from srcurvann.repair.gate import probe_gain
 from srcurvann.repair.hole import repair_hole
 from srcurvann.repair.settings import RepairSettings
@@ -108,10 +110,15 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
     probed = None
     if source is not None and fill.holes:
         vf = topo.vertex_faces(fill.F, len(fill.V))
+        eligible = [h for h in fill.holes
+                    if why_keep_coarse(h, n, s.max_hole_fraction, s.min_new_vertices) is None]
+        if s.adapt > 0 and source.probe_ok:
+            source, adapted = adapt_source(fill, vf, eligible, source, s)
+            if adapted is not None:
+                warnings.append(f"adapt: {adapted['steps']} steps on {adapted['pairs']} pairs "
+                                f"from the mesh's own surface ({adapted['seconds']:.1f} s)")
         src = source
         if s.probe > 0 and source.probe_ok:
-            eligible = [h for h in fill.holes
-                        if why_keep_coarse(h, n, s.max_hole_fraction, s.min_new_vertices) is None]
             probed = probe_gain(fill, vf, eligible, source, s)
             if probed["gain"] is None:
                 src = None

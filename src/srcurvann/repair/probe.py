@@ -50,6 +50,8 @@ class Probe:
     coarse: object | None      # HoleContext of its coarse fill (coarse to fine), else None
     truth: np.ndarray          # (k,3) points on the removed surface
     liepa_error: float         # their mean distance to Liepa's fill of the probe
+    gt: tuple = ()             # (Vs, Fs, kept, removed): the cut before the probe, the cut's
+                               # vertex of each vertex left, the faces removed (Oracle's input)
 
 
 def _radius(V, F, faces) -> float:
@@ -174,7 +176,7 @@ def make_probe(fill, vf, hole: dict, seed: int, *, coarse_density, rings: int,
     err = probe_error(fine, fine.V[fine.free], truth)
     if not err > 0:
         return None, "Liepa fills the probe exactly"
-    return Probe(fine, coarse, truth, err), None
+    return Probe(fine, coarse, truth, err, (Vs, Fs, kept, np.flatnonzero(drop))), None
 
 
 def probe_error(ctx, free_positions, truth) -> float:

@@ -77,6 +77,10 @@ class RepairSettings:
     probe_pool: str
     probe_fallback: str
     probe_margin: float
+    adapt: int
+    adapt_lr: float
+    adapt_probes: int
+    adapt_batch: int
 
     def __post_init__(self):
         if self.deform not in DEFORMS:
@@ -92,6 +96,12 @@ class RepairSettings:
                              f"(got '{self.probe_fallback}')")
         if not self.probe_margin >= 0:                        # NaN fails too
             raise ValueError(f"repair.probe_margin must be 0 or more (got {self.probe_margin})")
+        if self.adapt < 0 or self.adapt_probes < 1 or self.adapt_batch < 1 or \
+                not self.adapt_lr > 0:
+            raise ValueError(f"repair.adapt must be 0 or more, repair.adapt_probes and "
+                             f"repair.adapt_batch 1 or more, repair.adapt_lr positive (got "
+                             f"{self.adapt}, {self.adapt_probes}, {self.adapt_batch}, "
+                             f"{self.adapt_lr})")
         if self.probe < 0 or self.probe_holes < 1:
             raise ValueError(f"repair.probe must be 0 or more and repair.probe_holes 1 or more "
                              f"(got {self.probe}, {self.probe_holes})")
@@ -110,7 +120,7 @@ class RepairSettings:
                   probe_threshold=float(r.probe_threshold),
                   probe_distance=float(r.probe_distance), probe_match=float(r.probe_match),
                   probe_pool=str(r.probe_pool), probe_fallback=str(r.probe_fallback),
-                  probe_margin=float(r.probe_margin))
+                  probe_margin=float(r.probe_margin), adapt_lr=float(r.adapt_lr))
         return cls(render=RenderSettings.from_config(cfg), clean=CleanSettings.from_config(cfg),
                    **kw)
 
