@@ -98,4 +98,5 @@ cv:                     # each fold's meshes repaired by its model: the rows sco
       floor: {set: [probe=0], methods: [identity, oracle], modes: [fine, c2f]}
       model: {set: [probe=0], methods: [model], modes: [fine, c2f]}
       gate: {set: [probe=3], methods: [model], modes: [c2f]}
+      adapt: {set: [probe=0, adapt=10], methods: [model], modes: [c2f]}
     reference: "model:model/c2f"
