@@ -98,7 +98,13 @@ cv:                     # each fold's meshes repaired by its model: the rows sco
       floor: {set: [probe=0], methods: [identity, oracle], modes: [fine, c2f]}
       model: {set: [probe=0], methods: [model], modes: [fine, c2f]}
       gate: {set: [probe=3], methods: [model], modes: [c2f]}
-      adapt: {set: [probe=0, adapt=10], methods: [model], modes: [c2f]}
       fair8: {set: [probe=0, fair_iters=8, coarse_fair_iters=4, fair_accept=false], methods: [model], modes: [c2f]}
       min_new_0: {set: [probe=0, min_new_vertices=0], methods: [model], modes: [c2f]}
+    reference: "model:model/c2f"
+
+cv_adapt:               # self-adaptation scored apart (its repairs cost about ten times the others'): each fold's meshes with and without 10 steps
+  cv:
+    variants:
+      model: {set: [probe=0], methods: [model], modes: [c2f]}
+      adapt: {set: [probe=0, adapt=10], methods: [model], modes: [c2f]}
     reference: "model:model/c2f"
