@@ -13,7 +13,7 @@ from srcurvann.prior.cv import (adopted, cv_summary, format_markdown, sign_test,
 from conftest import REPO
 
 
-def fold_result(errors: dict, rows=("model/c2f", "identity/c2f")) -> dict:
+def fold_result(errors: dict, rows=("model/c2f", "model/fine")) -> dict:
     """A cv_repair result of one variant ``v`` from ``{mesh: {row: err}}`` (Liepa's error 1)."""
     per_mesh = {n: {"err": {"liepa": 1.0, **e}, "secs": {"liepa": 0.5, **{r: 2.0 for r in e}},
                     "spike": {}, "faces": 100} for n, e in errors.items()}
@@ -30,10 +30,11 @@ def test_sign_test_is_the_binomial_tail_and_ties_do_not_count():
 
 def test_the_adoption_rule_needs_clear_wins_over_many_meshes_and_no_worse_fold():
     ref = {0: 0.8, 1: 0.9}
-    assert adopted(60, 40, sign_test(60, 40), {0: 0.7, 1: 0.9}, ref)
-    assert not adopted(6, 0, sign_test(6, 0), {0: 0.7, 1: 0.8}, ref)       # too few meshes
-    assert not adopted(55, 45, sign_test(55, 45), {0: 0.7, 1: 0.8}, ref)   # p = 0.18
-    assert not adopted(70, 30, sign_test(70, 30), {0: 0.5, 1: 0.91}, ref)  # a worse worst fold
+    assert adopted(60, 40, sign_test(60, 40), {0: 0.7, 1: 0.9}, ref, meshes=100)
+    assert adopted(6, 0, sign_test(6, 0), {0: 0.7, 1: 0.8}, ref, meshes=120)  # 114 ties
+    assert not adopted(6, 0, sign_test(6, 0), {0: 0.7, 1: 0.8}, ref, meshes=6)  # too few meshes
+    assert not adopted(55, 45, sign_test(55, 45), {0: 0.7, 1: 0.8}, ref, meshes=100)  # p 0.18
+    assert not adopted(70, 30, sign_test(70, 30), {0: 0.5, 1: 0.91}, ref, meshes=100)  # worst fold
 
 
 def test_cv_summary_pools_the_folds_per_mesh_and_names_the_worst():
@@ -43,11 +44,11 @@ def test_cv_summary_pools_the_folds_per_mesh_and_names_the_worst():
         errs = {}
         for i in range(40):
             m = float(rng.uniform(0.5, 1.0)) + 0.1 * f
-            errs[f"f{f}-{i}"] = {"model/c2f": m, "identity/c2f": m * 0.9 if i % 4 else m * 1.2}
+            errs[f"f{f}-{i}"] = {"model/c2f": m, "model/fine": m * 0.9 if i % 4 else m * 1.2}
         folds[f] = fold_result(errs)
     folds[2]["variants"]["v"]["per_mesh"]["f2-0"]["err"]["model/c2f"] = 3.0
     s = cv_summary(folds, "v:model/c2f")
-    ref, other = s["rows"]["v:model/c2f"], s["rows"]["v:identity/c2f"]
+    ref, other = s["rows"]["v:model/c2f"], s["rows"]["v:model/fine"]
     assert s["folds"] == {0: 40, 1: 40, 2: 40} and ref["meshes"] == 120
     all_ratios = [e["err"]["model/c2f"] for r in folds.values()
                   for e in r["variants"]["v"]["per_mesh"].values()]

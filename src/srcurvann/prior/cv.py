@@ -105,7 +105,8 @@ def cv_summary(folds: dict, reference: str, *, min_meshes: int = 100, p_max: flo
     dict with ``rows`` (``VARIANT:ROW`` -> figures: ``median``, ``better``, ``worse``, ``meshes``,
     ``per_fold`` (fold -> median), ``worst_fold`` (fold, median), ``worst_mesh`` (name, ratio),
     ``secs_median``, ``secs_max``, and against the reference ``wins``, ``losses``, ``p``,
-    ``adopt``), ``reference``, ``folds`` (fold -> meshes scored) and ``failed`` (name -> reason).
+    ``adopt``: the rule's verdict, for rows of the fold's model only: the identity and the
+    oracle are the floor and the ceiling, not knobs), ``reference``, ``folds`` (fold -> meshes scored) and ``failed`` (name -> reason).
     """
     ratio, secs, fold_of, failed = {}, {}, {}, {}
     for f, res in sorted(folds.items(), key=lambda kv: int(kv[0])):
@@ -136,6 +137,7 @@ def cv_summary(folds: dict, reference: str, *, min_meshes: int = 100, p_max: flo
         wins = sum(r[n] < ref[n] * (1 - 1e-9) for n in common)
         losses = sum(r[n] > ref[n] * (1 + 1e-9) for n in common)
         p = sign_test(wins, losses)
+        is_knob = key.partition(":")[2].startswith(MODEL)
         rows[key] = {"median": float(np.median(x)), "better": int((x < 1 - 1e-9).sum()),
                      "worse": int((x > 1 + 1e-9).sum()), "meshes": len(names),
                      "per_fold": per_fold, "worst_fold": [wf, per_fold[wf]],
@@ -143,8 +145,9 @@ def cv_summary(folds: dict, reference: str, *, min_meshes: int = 100, p_max: flo
                      "secs_median": float(np.median([secs[key][n] for n in names])),
                      "secs_max": float(max(secs[key][n] for n in names)),
                      "wins": int(wins), "losses": int(losses), "p": p,
-                     "adopt": key != reference and adopted(wins, losses, p, per_fold, ref_folds,
-                                                           min_meshes=min_meshes, p_max=p_max)}
+                     "adopt": (key != reference and is_knob
+                               and adopted(wins, losses, p, per_fold, ref_folds, meshes=len(common),
+                                           min_meshes=min_meshes, p_max=p_max))}
     return {"rows": rows, "reference": reference,
             "folds": {f: sum(1 for n in fold_of if fold_of[n] == f) for f in fold_ids},
             "failed": failed}
@@ -155,11 +158,12 @@ def _fold_medians(r: dict, fold_of: dict, fold_ids) -> dict:
             for f in fold_ids if any(fold_of[n] == f for n in r)}
 
 
-def adopted(wins: int, losses: int, p: float, per_fold: dict, ref_folds: dict, *,
+def adopted(wins: int, losses: int, p: float, per_fold: dict, ref_folds: dict, *, meshes: int,
             min_meshes: int = 100, p_max: float = 0.1) -> bool:
-    """The adoption rule: more wins than losses over at least ``min_meshes`` compared meshes at
+    """The adoption rule: over at least ``min_meshes`` meshes scored by both (``meshes``; a
+    tie, a mesh the knob leaves as it was, is no evidence either way), more wins than losses at
     sign-test ``p < p_max``, and a worst fold no worse than the reference's."""
-    return (wins + losses >= min_meshes and wins > losses and p < p_max
+    return (meshes >= min_meshes and wins > losses and p < p_max
             and max(per_fold.values()) <= max(ref_folds.values()) + 1e-12)
 
 
@@ -175,15 +179,19 @@ def format_markdown(summary: dict) -> str:
         r = summary["rows"][k]
         fold_cells = " | ".join(f"{r['per_fold'].get(f, float('nan')):.3f}" for f in folds)
         cmp = "reference" if k == ref else f"{r['wins']} / {r['losses']}, {r['p']:.3g}"
+        verdict = "–" if k == ref or not k.partition(":")[2].startswith(MODEL) else \
+            ("yes" if r["adopt"] else "no")
         lines.append(
             f"| `{k}` | {r['median']:.3f} | {r['better']} / {r['worse']} of {r['meshes']} | "
             f"{fold_cells} | {r['worst_fold'][1]:.3f} (fold {r['worst_fold'][0]}) | "
             f"{r['worst_mesh'][1]:.3f} ({r['worst_mesh'][0]}) | {r['secs_median']:.2f} "
-            f"({r['secs_max']:.1f}) | {cmp} | {'yes' if r['adopt'] else 'no'} |")
+            f"({r['secs_max']:.1f}) | {cmp} | {verdict} |")
     sizes = ", ".join(f"fold {f}: {n}" for f, n in summary["folds"].items())
     lines.append(f"\nMeshes per fold: {sizes}. Ratios are hole-region errors against Liepa alone "
                  "under the same repair settings; `adopt`: wins on clearly more meshes than it "
-                 "loses (one-sided sign test p < 0.1, at least 100 meshes) and no worse worst fold.")
+                 "loses (one-sided sign test p < 0.1, over at least 100 meshes, ties counted as no "
+                 "evidence) and no worse worst fold; the identity and oracle rows are the floor "
+                 "and the ceiling.")
     if summary["failed"]:
         lines.append("\nFailed: " + "; ".join(f"{n} ({why})" for n, why in
                                               sorted(summary["failed"].items())))
