@@ -193,8 +193,8 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   max_hole_diameter:            # leave holes wider than this share of the bbox diagonal open; --max-hole-diameter
   keep_border: false            # leave the longest boundary loop (an open scan's border) open; --keep-border
   fill_time_limit_s: 10         # a giant hole whose CGAL fill runs longer stays open (holes over 500 edges)
-  min_new_vertices: 5           # holes with fewer new vertices keep Liepa's fill (too small for an image; chosen on the val split)
-  probe: 3                      # self-check probes per probed hole: a same-size hole cut next to it, repaired and measured (0: off)
+  min_new_vertices: 0           # holes with fewer new vertices keep Liepa's fill (0: every hole gets the prior; chosen by the prior's CV: docs/prior.md)
+  probe: 0                      # self-check probes per probed hole: a same-size hole cut next to it, repaired and measured (0: no probe gate, the default: the CV found it costs 4x the time and loses more meshes than it saves)
   probe_gains: [1.0]            # the source's correction scaled by each; the mesh gets the gain its probes liked best
   probe_threshold: 1.0          # ...or probe_fallback for the whole mesh, when the best pooled probe ratio to Liepa (probe_pool) is above this, less probe_margin
   probe_distance: 2.5           # probe centres at this many hole radii from the hole
