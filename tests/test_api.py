@@ -49,11 +49,11 @@ def test_repair_arrays_with_options_and_a_report_per_hole():
     assert [len(lp) for lp in topo.boundary_loops(F2)] == big
     with pytest.raises(TypeError, match="unknown option"):
         srcurvann.repair((p.V, p.F), max_edges=3)
-    # the probe gate runs by default with the shipped prior and reports; probe=0 turns it off
-    assert report.probe is not None and report.probe["probes"] > 0
-    assert report.probe["gain"] in (None, 0.0, 1.0)
-    (V3, _), off = srcurvann.repair((p.V, p.F), max_hole_edges=limit, probe=0)
-    assert off.probe is None and np.array_equal(V3[: len(p.V)], p.V)
+    # the probe gate is off by default (the prior's cross-validation); probe=3 runs and reports it
+    assert report.probe is None
+    (V3, _), on = srcurvann.repair((p.V, p.F), max_hole_edges=limit, probe=3)
+    assert on.probe is not None and on.probe["probes"] > 0 and np.array_equal(V3[: len(p.V)], p.V)
+    assert on.probe["gain"] in (None, 0.0, 1.0)
 
 
 def test_defaults_come_from_the_package_not_the_working_directory(tmp_path, monkeypatch):
