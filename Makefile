@@ -10,10 +10,12 @@ STAMP  := $(VENV)/.installed
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	# torch first, pinned: the CPU wheel on disk; an unpinned torch would pull a CUDA build of several GB.
-	# --no-compile: Python compiles the modules it imports on first use, not all of torch's up front
-	$(BIN)/python -m pip install --quiet --no-compile torch==2.13.0
-	$(BIN)/python -m pip install --quiet --no-compile -c constraints.txt -e '.[dev]'
+	# torch first, pinned: the CPU wheel on disk; an unpinned torch would pull a CUDA build of several GB
+	$(BIN)/python -m pip install --quiet torch==2.13.0
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev]'
+	# the editable package's bytecode, once: where PYTHONDONTWRITEBYTECODE is set (CI machines), every
+	# process (each stage, worker and CLI test) would otherwise compile srcurvann's modules again
+	$(BIN)/python -m compileall -q src stages
 	touch $(STAMP)
 
 install: $(STAMP)
