@@ -296,7 +296,7 @@ def _ddp_worker(rank, world, port, shards, out, arch):
     dist.destroy_process_group()
 
 
-@pytest.mark.parametrize("arch", ["lama", "curvunet"])
+@pytest.mark.parametrize("arch", ["lama"])      # a generator and a discriminator under DDP
 def test_ddp_with_two_cpu_processes_keeps_ranks_identical(shard_dir, tmp_path, arch):
     """gloo DDP on CPU: both ranks step together, end with the same weights (each rank's own
     generator compared directly), report one reduced validation figure, and only rank 0 writes

@@ -159,3 +159,52 @@ def test_pack_records_histories_and_provenance_and_unpack_gives_them_back(start_
     got = unpack(tmp_path / "p.pt", tmp_path / "u")
     assert read(got["members"][0])["history"][1]["objective"] == "fairing"
     assert read(got["small"][0])["history"][0]["steps"] == 9
+
+
+def test_the_cv_stages_score_a_held_out_fold_and_pool_it(selected, start_model, tmp_path):
+    """cv_repair and cv_table as DVC runs them (the CI's tiny prior run stops at the pack)."""
+    import json
+
+    from srcurvann.dataset.perforate import perforate_dataset
+    from srcurvann.pipeline import stage_main
+
+    cfg = cfg_with()
+    data = tmp_path / "data"
+    data.mkdir()
+    (data / "selected").symlink_to(selected, target_is_directory=True)
+    perforate_dataset(data / "selected", data / "perforated", seed=0,
+                      perforate={**to_kwargs(cfg.perforate), "splits": ["train", "val"]})
+    folds = tmp_path / "folds.csv"
+    folds.write_text("name,group,fold,split\nb0,b,0,train\nb1,b,1,train\nb2,b,1,val\n")
+    params = tmp_path / "params.yaml"
+    p = yaml.safe_load((REPO / "params.yaml").read_text())
+    for key, val in (t.split("=", 1) for t in TINY):
+        node = p
+        *head, last = key.split(".")
+        for h in head:
+            node = node[h]
+        node[last] = yaml.safe_load(val)
+    p["cv"] |= {"workers": 1, "variants": {
+        "floor": {"set": ["probe=0"], "methods": ["identity"], "modes": ["c2f"]},
+        "model": {"set": ["probe=0"], "methods": ["model"], "modes": ["c2f"]}}}
+    params.write_text(yaml.safe_dump(p))
+    out = tmp_path / "cv"
+    for fold in (0, 1):
+        assert stage_main("cv_repair", ["--data", str(data), "--folds", str(folds), "--model",
+                                        str(start_model), "--out", str(out / f"fold-{fold}.json"),
+                                        "--params", str(params), f"folds.hold_out={fold}"]) == 0
+    one = json.loads((out / "fold-1.json").read_text())
+    assert one["fold"] == 1 and sorted(one["variants"]["model"]["per_mesh"]) == ["b1", "b2"]
+    assert one["variants"]["model"]["rows"] == ["liepa", "model/c2f"]
+    assert stage_main("cv_table", ["--src", str(out), "--out", str(tmp_path / "cv.json"),
+                                   "--report", str(tmp_path / "cv.md"), "--params",
+                                   str(params)]) == 0
+    table = json.loads((tmp_path / "cv.json").read_text())
+    assert table["folds"] == {"0": 1, "1": 2}
+    assert sorted(table["rows"]) == ["floor:identity/c2f", "model:model/c2f"]
+    assert table["rows"]["model:model/c2f"]["meshes"] == 3
+    assert "`model:model/c2f`" in (tmp_path / "cv.md").read_text()
+    # a fold not in the table, or no fold at all, is exit 2 with the reason
+    assert stage_main("cv_repair", ["--data", str(data), "--folds", str(folds), "--model",
+                                    str(start_model), "--out", str(out / "x.json"), "--params",
+                                    str(params), "folds.hold_out=5"]) == 2
