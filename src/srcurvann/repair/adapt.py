@@ -27,7 +27,7 @@ import time
 import numpy as np
 
 from srcurvann.images.curvature import mean_curvature
-from srcurvann.repair.probe import make_probe, probe_seeds, spread
+from srcurvann.repair.probe import probed_holes, probes_of
 from srcurvann.repair.settings import RepairSettings
 from srcurvann.roi.context import hole_roi
 from srcurvann.roi.holes import point_diameter
@@ -45,22 +45,9 @@ def probe_pairs(fill, vf, holes: list, s: RepairSettings, *, tries: int = 4) -> 
     list of dict: ``t`` (H,W) float32 the rendering, ``target`` (H,W) float32 the truth's,
     ``mask``, ``valid`` (H,W) bool, and the probe's ``edges`` and ``diameter`` (for routing).
     """
-    order = np.argsort([-len(h["vertices"]) for h in holes], kind="stable")
-    fill_kw = {"time_limit_s": s.fill_time_limit_s}
     pairs = []
-    for i in (int(order[j]) for j in spread(len(order), s.probe_holes)):
-        hole = holes[i]
-        seeds = probe_seeds(fill, vf, hole, distance=s.probe_distance,
-                            count=s.adapt_probes + tries, match=s.probe_match)
-        made = 0
-        for seed in seeds:
-            if made == s.adapt_probes:
-                break
-            p, _ = make_probe(fill, vf, hole, int(seed), coarse_density=s.coarse_density,
-                              rings=s.rings, fill_kw=fill_kw)
-            if p is None:
-                continue
-            made += 1
+    for i in probed_holes(holes, s.probe_holes):
+        for p in probes_of(fill, vf, holes[i], s, count=s.adapt_probes, tries=tries):
             oracle = Oracle(*p.gt, s.render)
             for ctx in (p.coarse, p.fine):
                 pair = _pair(ctx, oracle, s)

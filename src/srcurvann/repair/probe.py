@@ -203,22 +203,12 @@ def probe_hole(fill, vf, hole: dict, sources: dict, s: RepairSettings, *, tries:
     truth points ``points`` and the hole radius ``radius``, for other ways of pooling them) and
     ``reason`` when there is none.
     """
-    count, rings = s.probe, s.rings
-    fill_kw = {"time_limit_s": s.fill_time_limit_s}
-    seeds = probe_seeds(fill, vf, hole, distance=s.probe_distance, count=count + tries,
-                        match=s.probe_match)
     ratios = {k: [] for k in sources}
     info = []
     radius = _radius(fill.V, fill.F, np.asarray(hole["faces"], np.int64))
-    why = "no original vertex at the probe distance"
+    why = ["no original vertex at the probe distance"]
     made = 0
-    for seed in seeds:
-        if made == count:
-            break
-        p, why = make_probe(fill, vf, hole, int(seed), coarse_density=s.coarse_density,
-                            rings=rings, fill_kw=fill_kw)
-        if p is None:
-            continue
+    for p in probes_of(fill, vf, hole, s, count=s.probe, tries=tries, why=why):
         made += 1
         info.append({"liepa": p.liepa_error, "points": len(p.truth), "radius": radius})
         for name, src in sources.items():
@@ -226,7 +216,34 @@ def probe_hole(fill, vf, hole: dict, sources: dict, s: RepairSettings, *, tries:
             err = p.liepa_error if pos is None else probe_error(p.fine, pos, p.truth)
             ratios[name].append(err / p.liepa_error)
     out = {"ratios": ratios, "probes": info}
-    return out if made else {**out, "reason": why}
+    return out if made else {**out, "reason": why[0]}
+
+
+def probes_of(fill, vf, hole: dict, s: RepairSettings, *, count: int, tries: int = 4,
+              why: list | None = None):
+    """Up to ``count`` probes of ``hole`` (:func:`make_probe` at the seeds of
+    :func:`probe_seeds`, ``tries`` more seeds for the ones that cannot be made), one at a time;
+    ``why[0]`` is set to the last seed's reason for no probe."""
+    seeds = probe_seeds(fill, vf, hole, distance=s.probe_distance, count=count + tries,
+                        match=s.probe_match)
+    made = 0
+    for seed in seeds:
+        if made == count:
+            return
+        p, reason = make_probe(fill, vf, hole, int(seed), coarse_density=s.coarse_density,
+                               rings=s.rings, fill_kw={"time_limit_s": s.fill_time_limit_s})
+        if p is None:
+            if why is not None:
+                why[0] = reason
+            continue
+        made += 1
+        yield p
+
+
+def probed_holes(holes: list, k: int) -> list:
+    """Indices of up to ``k`` of ``holes`` spread over their sizes, largest fill first."""
+    order = np.argsort([-len(h["vertices"]) for h in holes], kind="stable")
+    return [int(order[i]) for i in spread(len(order), k)]
 
 
 def spread(n: int, k: int) -> np.ndarray:
@@ -269,8 +286,7 @@ def probe_mesh(fill, vf, holes: list, sources: dict, s: RepairSettings) -> dict:
     ratio), and ``liepa`` and ``radius2`` (:func:`pooled_scale`: what the gate's margin is
     measured against: :func:`srcurvann.repair.gate.gate_threshold`).
     """
-    order = np.argsort([-len(h["vertices"]) for h in holes], kind="stable")
-    picked = [int(order[i]) for i in spread(len(order), s.probe_holes)]
+    picked = probed_holes(holes, s.probe_holes)
     each = []
     for i in picked:
         r = probe_hole(fill, vf, holes[i], sources, s)
