@@ -7,8 +7,9 @@ import yaml
 
 from srcurvann.core.config import load_params
 from srcurvann.pipeline import _held_out
-from srcurvann.prior.cv import (adopted, cv_summary, format_markdown, sign_test,
-                                variant_methods)
+from srcurvann.data import training_exclusion
+from srcurvann.prior.cv import (adopted, cv_summary, fold_model_files, format_markdown, is_knob,
+                                sign_test, variant_methods)
 
 from conftest import REPO
 
@@ -64,8 +65,11 @@ def test_cv_summary_pools_the_folds_per_mesh_and_names_the_worst():
 
 
 def test_a_variant_names_the_folds_model_and_a_cv_run_needs_fold_and_table(tmp_path):
-    assert variant_methods({"methods": ["identity", "model", "model:paper"]}, "curvunet",
-                           Path("m.pt")) == ["identity", "curvunet@m.pt", "curvunet@m.pt:paper"]
+    models = {"model": Path("m.pt"), "quarter": Path("q/m.pt")}
+    assert variant_methods({"methods": ["identity", "model", "model:paper", "quarter"]}, "curvunet",
+                           models) == ["identity", "curvunet@m.pt", "curvunet@m.pt:paper",
+                                       "curvunet@q/m.pt"]
+    assert is_knob("v:quarter/c2f") and is_knob("v:model/fine") and not is_knob("f:oracle/c2f")
     cfg = load_params(REPO / "params.yaml")
     assert _held_out(None, cfg) == frozenset()
     with pytest.raises(ValueError, match="needs both"):
@@ -83,3 +87,52 @@ def test_the_recipes_cv_variants_are_well_formed():
     assert method in variants[vname]["methods"] and mode in variants[vname]["modes"]
     folds = yaml.safe_load((REPO / "prior/params.yaml").read_text())
     assert folds["cv_folds"] == list(range(folds["folds"]["folds"]["k"]))
+
+
+def write_folds(path, folds: dict, val=()) -> Path:
+    """A folds table (the folds stage's CSV) of ``{name: fold}``, the names ``val`` in the val
+    split."""
+    lines = ["name,group,fold,split"] + [f"{n},{n},{f},{'val' if n in val else 'train'}"
+                                         for n, f in folds.items()]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_a_learning_curve_keeps_a_nested_seeded_share_of_the_other_folds(tmp_path):
+    folds = write_folds(tmp_path / "folds.csv",
+                        {f"m{i:02d}": (0 if i < 4 else 1 + i % 2) for i in range(24)},
+                        val={"m22", "m23"})
+    held = {f"m{i:02d}" for i in range(4)}
+    assert training_exclusion(folds, 0) == held                   # all 20 others kept
+    kept = {}
+    for frac in (0.25, 0.5, 0.75):
+        ex = training_exclusion(folds, 0, frac, seed=3)
+        assert held <= ex and ex == training_exclusion(folds, 0, frac, seed=3)
+        assert not ex & {"m22", "m23"}                             # validation untouched
+        kept[frac] = {f"m{i:02d}" for i in range(22)} - ex          # of the 18 train models
+        assert len(kept[frac]) == round(frac * 18)
+    assert kept[0.25] < kept[0.5] < kept[0.75]                     # nested: only meshes added
+    assert kept[0.5] != {f"m{i:02d}" for i in range(24)} - training_exclusion(folds, 0, 0.5, seed=4)
+    for bad in (0.0, 1.5):
+        with pytest.raises(ValueError, match="train_fraction"):
+            training_exclusion(folds, 0, bad)
+    cfg = load_params(REPO / "params.yaml", ["folds.hold_out=0", "folds.train_fraction=0.25"])
+    assert _held_out(folds, cfg, training=True) == training_exclusion(folds, 0, 0.25, cfg.seed)
+    assert _held_out(folds, cfg) == held                          # the repair scores the fold
+    with pytest.raises(ValueError, match="train_fraction"):
+        _held_out(None, load_params(REPO / "params.yaml", ["folds.train_fraction=0.5"]),
+                  training=True)
+
+
+def test_cv_models_name_more_model_files_per_fold(tmp_path):
+    (tmp_path / "f1").mkdir()
+    (tmp_path / "f1" / "q.pt").write_bytes(b"x")
+    (tmp_path / "m.pt").write_bytes(b"x")
+    cfg = load_params(REPO / "params.yaml",
+                      ["folds.hold_out=1", f"cv.models.quarter={tmp_path}/f{{fold}}/q.pt"])
+    assert fold_model_files(tmp_path / "m.pt", cfg) == {"model": tmp_path / "m.pt",
+                                                        "quarter": tmp_path / "f1" / "q.pt"}
+    cfg = load_params(REPO / "params.yaml",
+                      ["folds.hold_out=2", f"cv.models.quarter={tmp_path}/f{{fold}}/q.pt"])
+    with pytest.raises(FileNotFoundError, match="quarter"):
+        fold_model_files(tmp_path / "m.pt", cfg)

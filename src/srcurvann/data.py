@@ -79,6 +79,37 @@ def fold_models(path, fold: int) -> frozenset:
     return names
 
 
+def training_exclusion(path, fold: int, fraction: float = 1.0, seed: int = 0) -> frozenset:
+    """The models a cross-validation training of fold ``fold`` must not read: the fold's own,
+    and, for a learning curve, all but a share ``fraction`` of the other folds' train-split
+    models (their val-split models stay, so every point of a curve is validated alike).
+
+    The share kept is the first ``round(fraction * n)`` (at least one) of the ``n`` train-split
+    models in one permutation drawn with ``seed`` over their sorted names, so the draws are
+    nested: the models of a smaller share are among those of every larger one, and a curve's
+    points differ only in the meshes added.
+
+    Raises
+    ------
+    ValueError
+        When ``fraction`` is not in (0, 1], or the fold has no model (:func:`fold_models`).
+    """
+    import csv
+
+    import numpy as np
+
+    if not 0.0 < float(fraction) <= 1.0:
+        raise ValueError(f"folds.train_fraction must be in (0, 1] (got {fraction})")
+    held = fold_models(path, fold)
+    if float(fraction) == 1.0:
+        return held
+    with open(path, newline="") as fh:
+        others = sorted({r["name"] for r in csv.DictReader(fh) if r["split"] == "train"} - held)
+    order = np.random.default_rng(seed).permutation(len(others))
+    keep = max(1, int(round(float(fraction) * len(others))))
+    return held | frozenset(others[i] for i in order[keep:])
+
+
 def shard_model(split: str, shard: str) -> str:
     """The model of one shard file ``SPLIT-NAME.tar`` (shards are split by model)."""
     return shard[len(split) + 1:].removesuffix(".tar")

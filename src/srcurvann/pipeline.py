@@ -112,7 +112,7 @@ def _run_training(p, cfg, objective):
     out = p["out"] or Path("models") / arch                 # defaults follow the architecture
     logs = p["logs"] or Path("metrics") / "train" / arch
     try:
-        exclude = _held_out(p.get("folds"), cfg)
+        exclude = _held_out(p.get("folds"), cfg, training=True)
         render = {**{k: cfg.patches[k] for k in ("image_size", "margin", "param")},
                   "transform": cfg.curvature.transform, "scale": float(cfg.curvature.scale)}
         s = train(arch, p["shards"], out, cfg=to_kwargs(cfg.train), seed=cfg.seed, log_dir=logs,
@@ -129,20 +129,30 @@ def _run_training(p, cfg, objective):
     return 0
 
 
-def _held_out(folds, cfg) -> frozenset:
-    """The models of fold ``folds.hold_out`` of the folds table ``folds`` (none without both).
+def _held_out(folds, cfg, *, training: bool = False) -> frozenset:
+    """The models of fold ``folds.hold_out`` of the folds table ``folds`` (none without both);
+    for a ``training`` run, the models it must not read
+    (:func:`srcurvann.data.training_exclusion`: also those ``folds.train_fraction`` drops).
 
     Raises
     ------
     ValueError
-        When only one of the two is given, or the fold has no model.
+        When only one of the two is given, a fraction below 1 comes without them, or the fold
+        has no model.
     """
-    from srcurvann.data import fold_models
+    from srcurvann.data import fold_models, training_exclusion
 
     if (folds is None) != (cfg.folds.hold_out is None):
         raise ValueError("a cross-validation run needs both --folds FILE and folds.hold_out "
                          f"(got --folds {folds}, folds.hold_out {cfg.folds.hold_out})")
-    return frozenset() if folds is None else fold_models(folds, cfg.folds.hold_out)
+    if folds is None:
+        if training and float(cfg.folds.train_fraction) != 1.0:
+            raise ValueError(f"folds.train_fraction {cfg.folds.train_fraction} needs --folds FILE "
+                             "and folds.hold_out (the share is of the other folds' models)")
+        return frozenset()
+    if training:
+        return training_exclusion(folds, cfg.folds.hold_out, cfg.folds.train_fraction, cfg.seed)
+    return fold_models(folds, cfg.folds.hold_out)
 
 
 def _cv_repair(p, cfg, args):

@@ -205,12 +205,14 @@ class FoldsConfig:
     k: int = MISSING                    # cross-validation folds
     pattern: str = MISSING              # regex: a model's source group is its match at the name's start
     hold_out: Optional[int] = MISSING   # the fold a cross-validation run leaves out (null: none)
+    train_fraction: float = MISSING     # the share of the other folds' models a CV training keeps
 
 
 @dataclass
 class CvConfig:
     arch: str = MISSING                 # the fold models' architecture
     variants: Dict[str, Any] = MISSING  # NAME -> {set: [repair KEY=VALUE], methods, modes}
+    models: Dict[str, str] = MISSING    # more model methods: NAME -> path, {fold} the held-out fold
     reference: str = MISSING            # the row every other is sign-tested against (VARIANT:ROW)
     workers: int = MISSING              # repair processes
 

@@ -650,7 +650,8 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
 def evaluate_l1(G, shards, dev, *, batches: int, batch_size: int, live=None, step: int = 0,
                 encoding: str = "rainbow", exclude=()):
     """Mean hole-region L1 of the composite on the first ``batches`` validation batches (in the
-    encoding's units: RGB / 255 or ``t``); logs a few (input, prediction, truth) triptychs."""
+    encoding's units: RGB / 255 or ``t``; NaN when they hold no hole pixel, an empty validation
+    split); logs a few (input, prediction, truth) triptychs."""
     G.eval()
     ds = ShardDataset(shards, "val", encoding=encoding, exclude=exclude)
     dl = torch.utils.data.DataLoader(ds, batch_size=batch_size, collate_fn=collate)
@@ -681,7 +682,7 @@ def evaluate_l1(G, shards, dev, *, batches: int, batch_size: int, live=None, ste
         print(f"train: warning: at step {step} the generator returns the same image for every "
               f"validation input (a saturated output head?); a lower learning rate "
               f"(train.ARCH.lr, train.ARCH.lr_d) usually avoids this", file=sys.stderr)
-    return tot / max(n, 1.0)
+    return tot / n if n else float("nan")
 
 
 def _dist_ready() -> bool:

@@ -24,27 +24,56 @@ from pathlib import Path
 import numpy as np
 
 MODEL = "model"          # the method name that stands for the fold's model file
+BOUNDS = ("identity", "oracle")     # the floor and the ceiling: rows, never knobs
 
 
-def variant_methods(variant: dict, arch: str, model) -> list:
-    """The ``ratio_table`` method specs of one variant, ``model`` replaced by ``ARCH@MODEL``."""
+def fold_model_files(model, cfg) -> dict:
+    """The model methods of one fold: ``model`` (the fold's model file) and each of
+    ``cv.models`` (NAME -> path, ``{fold}`` replaced by ``folds.hold_out``), name -> path.
+
+    Raises
+    ------
+    FileNotFoundError
+        Naming the method and the path of a model file that does not exist.
+    """
+    from srcurvann.core.config import to_kwargs
+
+    files = {MODEL: Path(model)}
+    for name, path in to_kwargs(cfg.cv.models).items():
+        files[name] = Path(str(path).format(fold=cfg.folds.hold_out))
+    for name, path in files.items():
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: no model file for the method '{name}'")
+    return files
+
+
+def variant_methods(variant: dict, arch: str, models: dict) -> list:
+    """The ``ratio_table`` method specs of one variant, each model method (``models``: name ->
+    path) replaced by ``ARCH@PATH``."""
     out = []
     for m in variant["methods"]:
         spec, sep, deform = str(m).partition(":")
-        if spec == MODEL:
-            spec = f"{arch}@{model}"
+        if spec in models:
+            spec = f"{arch}@{models[spec]}"
         out.append(spec + sep + deform)
     return out
 
 
-def _row_label(row: str, arch: str, model) -> str:
-    """A ``ratio_table`` row with the fold's model path put back as ``model``."""
-    return row.replace(f"{arch}@{model}", MODEL)
+def _row_label(row: str, arch: str, models: dict) -> str:
+    """A ``ratio_table`` row with the model files' paths put back as their method names."""
+    for name, path in models.items():
+        row = row.replace(f"{arch}@{path}", name)
+    return row
+
+
+def is_knob(key: str) -> bool:
+    """Whether the rule judges row ``VARIANT:ROW``: every row but the floor and the ceiling."""
+    return key.partition(":")[2].partition("/")[0] not in BOUNDS
 
 
 def fold_errors(data, names, model, *, cfg, params, presets=(), overrides=(), workers=None) -> dict:
     """Every variant's per-mesh errors on the meshes ``names`` of ``data``, repaired with the
-    fold's ``model``.
+    fold's ``model`` (and the files of ``cv.models``: :func:`fold_model_files`).
 
     Parameters
     ----------
@@ -68,18 +97,19 @@ def fold_errors(data, names, model, *, cfg, params, presets=(), overrides=(), wo
     from srcurvann.repair.ratios import ratio_table
 
     arch = cfg.cv.arch
+    models = fold_model_files(model, cfg)
     out = {"names": sorted(names), "variants": {}}
     for vname, v in to_kwargs(cfg.cv.variants).items():
         unknown = set(v) - {"set", "methods", "modes"}
         if unknown or "methods" not in v:
             raise ValueError(f"cv.variants.{vname}: expected keys set, methods, modes (got "
                              f"{sorted(v)})")
-        t = ratio_table(data, variant_methods(v, arch, model), modes=v.get("modes", ["c2f"]),
+        t = ratio_table(data, variant_methods(v, arch, models), modes=v.get("modes", ["c2f"]),
                         params=params, presets=presets,
                         overrides=[*overrides, *(f"repair.{s}" for s in v.get("set", []))],
                         workers=workers or cfg.cv.workers, scheduler=cfg.run.scheduler,
                         names=names)
-        lab = {r: _row_label(r, arch, model) for r in t["rows"]}
+        lab = {r: _row_label(r, arch, models) for r in t["rows"]}
         out["variants"][vname] = {
             "set": list(v.get("set", [])), "rows": [lab[r] for r in t["rows"]],
             "per_mesh": {n: {k: ({lab[r]: x for r, x in e.items()} if isinstance(e, dict) else e)
@@ -137,7 +167,6 @@ def cv_summary(folds: dict, reference: str, *, min_meshes: int = 100, p_max: flo
         wins = sum(r[n] < ref[n] * (1 - 1e-9) for n in common)
         losses = sum(r[n] > ref[n] * (1 + 1e-9) for n in common)
         p = sign_test(wins, losses)
-        is_knob = key.partition(":")[2].startswith(MODEL)
         rows[key] = {"median": float(np.median(x)), "better": int((x < 1 - 1e-9).sum()),
                      "worse": int((x > 1 + 1e-9).sum()), "meshes": len(names),
                      "per_fold": per_fold, "worst_fold": [wf, per_fold[wf]],
@@ -145,7 +174,7 @@ def cv_summary(folds: dict, reference: str, *, min_meshes: int = 100, p_max: flo
                      "secs_median": float(np.median([secs[key][n] for n in names])),
                      "secs_max": float(max(secs[key][n] for n in names)),
                      "wins": int(wins), "losses": int(losses), "p": p,
-                     "adopt": (key != reference and is_knob
+                     "adopt": (key != reference and is_knob(key)
                                and adopted(wins, losses, p, per_fold, ref_folds, meshes=len(common),
                                            min_meshes=min_meshes, p_max=p_max))}
     return {"rows": rows, "reference": reference,
@@ -179,7 +208,7 @@ def format_markdown(summary: dict) -> str:
         r = summary["rows"][k]
         fold_cells = " | ".join(f"{r['per_fold'].get(f, float('nan')):.3f}" for f in folds)
         cmp = "reference" if k == ref else f"{r['wins']} / {r['losses']}, {r['p']:.3g}"
-        verdict = "–" if k == ref or not k.partition(":")[2].startswith(MODEL) else \
+        verdict = "–" if k == ref or not is_knob(k) else \
             ("yes" if r["adopt"] else "no")
         lines.append(
             f"| `{k}` | {r['median']:.3f} | {r['better']} / {r['worse']} of {r['meshes']} | "
