@@ -848,6 +848,56 @@ stages:
     outs:
     - prior/reports/cv_adapt.md:
         cache: false
+  cv_seed_train:
+    foreach: ${cv_folds}
+    do:
+      wdir: ..
+      cmd: python -m stages.train --arch curvunet --shards prior/data/pairs_base --folds prior/data/folds.csv
+        --out prior/cv/seed${cv_seed}/fold${item} --logs prior/cv/seed${cv_seed}/train/fold${item}
+        --preset prior/params.yaml:base --preset prior/params.yaml:cv_train folds.hold_out=${item}
+        seed=${cv_seed}
+      deps:
+      - stages/train.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/core/__init__.py
+      - src/srcurvann/core/atomic.py
+      - src/srcurvann/core/config.py
+      - src/srcurvann/core/seeding.py
+      - src/srcurvann/core/timings.py
+      - src/srcurvann/data.py
+      - src/srcurvann/images/__init__.py
+      - src/srcurvann/images/colormap.py
+      - src/srcurvann/images/raster.py
+      - src/srcurvann/images/render.py
+      - src/srcurvann/inpaint/__init__.py
+      - src/srcurvann/inpaint/base.py
+      - src/srcurvann/inpaint/classical.py
+      - src/srcurvann/inpaint/ensemble.py
+      - src/srcurvann/inpaint/factory.py
+      - src/srcurvann/inpaint/learned.py
+      - src/srcurvann/inpaint/modelfile.py
+      - src/srcurvann/inpaint/nets
+      - src/srcurvann/inpaint/train.py
+      - src/srcurvann/pipeline.py
+      - prior/data/pairs_base
+      - prior/data/folds.csv
+      params:
+      - seed
+      - data.skip_corrupt
+      - train
+      - patches.image_size
+      - patches.margin
+      - patches.param
+      - curvature
+      - prior/params.yaml:
+        - base
+        - cv_train
+      outs:
+      - prior/cv/seed${cv_seed}/fold${item}:
+          persist: true
+      - prior/cv/seed${cv_seed}/train/fold${item}:
+          cache: false
+          persist: true
   cv_curve_train:
     matrix:
       fold: ${cv_folds}
@@ -979,6 +1029,7 @@ stages:
       - prior/data/folds.csv
       - prior/cv/models/fold${item}/model.pt
       - prior/cv/curve/fold${item}
+      - prior/cv/seed${cv_seed}/fold${item}/model.pt
       params:
       - seed
       - repair

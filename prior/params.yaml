@@ -6,6 +6,7 @@
 source: ../shared/meshes/train-real     # the training meshes (never the dev set)
 small_seeds: [0, 1]                     # one small-hole member per seed
 cv_folds: [0, 1, 2]                     # the cross-validation's folds (folds.k of them)
+cv_seed: 1                              # the training-noise control: cv_train's recipe again at this seed (cv_seed_train)
 cv_fractions: [0.25]                    # the learning curve's points: shares of the other folds' models (1.0 is cv_train's); each needs its cv_curve.models entry
 
 select:                 # train-real, up to 200k faces, 10 % of the models held out to validate
@@ -110,10 +111,11 @@ cv_adapt:               # self-adaptation scored apart (its repairs cost about t
       adapt: {set: [probe=0, adapt=10], methods: [model], modes: [c2f]}
     reference: "model:model/c2f"
 
-cv_curve:               # the learning curve over training meshes: each fold's meshes repaired by its model (all the other folds' models) and by one trained as cv_train on a share of them (cv_curve_train)
+cv_curve:               # the learning curve over training meshes: each fold's meshes repaired by its model (all the other folds' models), by one trained as cv_train on a share of them (cv_curve_train), and by cv_train's recipe at another seed (cv_seed_train: how far two trainings on the same meshes differ)
   cv:
-    models: {model25: "prior/cv/curve/fold{fold}/f0.25/model.pt"}
+    models: {model25: "prior/cv/curve/fold{fold}/f0.25/model.pt", seed1: "prior/cv/seed1/fold{fold}/model.pt"}
     variants:
       full: {set: [], methods: [model], modes: [c2f]}
       share25: {set: [], methods: [model25], modes: [c2f]}
+      seed: {set: [], methods: [seed1], modes: [c2f]}     # the noise: the full share at another training seed
     reference: "full:model/c2f"
