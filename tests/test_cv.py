@@ -36,6 +36,11 @@ def test_the_adoption_rule_needs_clear_wins_over_many_meshes_and_no_worse_fold()
     assert not adopted(6, 0, sign_test(6, 0), {0: 0.7, 1: 0.8}, ref, meshes=6)  # too few meshes
     assert not adopted(55, 45, sign_test(55, 45), {0: 0.7, 1: 0.8}, ref, meshes=100)  # p 0.18
     assert not adopted(70, 30, sign_test(70, 30), {0: 0.5, 1: 0.91}, ref, meshes=100)  # worst fold
+    # another model file: one training per fold, so every fold must be won
+    assert adopted(60, 40, sign_test(60, 40), {0: 0.7, 1: 0.9}, ref, meshes=100,
+                   fold_wins={0: [35, 15], 1: [25, 25 - 1]})
+    assert not adopted(60, 40, sign_test(60, 40), {0: 0.7, 1: 0.9}, ref, meshes=100,
+                       fold_wins={0: [45, 5], 1: [15, 35]})
 
 
 def test_cv_summary_pools_the_folds_per_mesh_and_names_the_worst():
@@ -58,10 +63,28 @@ def test_cv_summary_pools_the_folds_per_mesh_and_names_the_worst():
     assert ref["better"] + ref["worse"] == 120 and not ref["adopt"]       # the reference itself
     assert (other["wins"], other["losses"]) == (91, 29)                    # 3 in 4 of the meshes
     assert other["p"] < 1e-6 and other["adopt"] and other["secs_median"] == 2.0
+    assert not other["other_model"] and other["fold_wins"][0][0] > other["fold_wins"][0][1]
     text = format_markdown(s)
     assert "`v:model/c2f`" in text and "reference" in text and "fold 2" in text
     with pytest.raises(ValueError, match="no row"):
         cv_summary(folds, "v:nothing")
+
+
+def test_a_model_that_wins_the_pool_but_loses_a_fold_is_not_adopted():
+    """Two folds won on every mesh, the third lost on most: the pooled sign test is strong,
+    but the fold lost says the trainings differ by luck as much as by recipe."""
+    folds = {}
+    for f in range(3):
+        errs = {f"f{f}-{i}": ({"model/c2f": 0.9, "quarter/c2f": 0.7} if f < 2 else
+                              {"model/c2f": 0.6, "quarter/c2f": 0.5 if i < 10 else 0.65})
+                for i in range(40)}
+        folds[f] = fold_result(errs, rows=("model/c2f", "quarter/c2f"))
+    s = cv_summary(folds, "v:model/c2f")
+    q = s["rows"]["v:quarter/c2f"]
+    assert (q["wins"], q["losses"], q["other_model"]) == (90, 30, True) and q["p"] < 1e-6
+    assert q["fold_wins"] == {0: [40, 0], 1: [40, 0], 2: [10, 30]} and not q["adopt"]
+    assert q["worst_fold"][1] < s["rows"]["v:model/c2f"]["worst_fold"][1]   # only the fold lost
+    assert "folds won 2 of 3" in format_markdown(s)
 
 
 def test_a_variant_names_the_folds_model_and_a_cv_run_needs_fold_and_table(tmp_path):

@@ -68,7 +68,12 @@ def _row_label(row: str, arch: str, models: dict) -> str:
 
 def is_knob(key: str) -> bool:
     """Whether the rule judges row ``VARIANT:ROW``: every row but the floor and the ceiling."""
-    return key.partition(":")[2].partition("/")[0] not in BOUNDS
+    return row_method(key) not in BOUNDS
+
+
+def row_method(key: str) -> str:
+    """The method of row ``VARIANT:METHOD[:DEFORM]/MODE``: ``model`` for ``v:model:paper/c2f``."""
+    return key.partition(":")[2].rpartition("/")[0].partition(":")[0]
 
 
 def fold_errors(data, names, model, *, cfg, params, presets=(), overrides=(), workers=None) -> dict:
@@ -135,7 +140,8 @@ def cv_summary(folds: dict, reference: str, *, min_meshes: int = 100, p_max: flo
     dict with ``rows`` (``VARIANT:ROW`` -> figures: ``median``, ``better``, ``worse``, ``meshes``,
     ``per_fold`` (fold -> median), ``worst_fold`` (fold, median), ``worst_mesh`` (name, ratio),
     ``secs_median``, ``secs_max``, and against the reference ``wins``, ``losses``, ``p``,
-    ``adopt``: the rule's verdict, for rows of the fold's model only: the identity and the
+    ``fold_wins`` (fold -> [wins, losses]), ``other_model`` (its method is another model file
+    than the reference's: a comparison of trainings), ``adopt``: the rule's verdict, for rows of the fold's model only: the identity and the
     oracle are the floor and the ceiling, not knobs), ``reference``, ``folds`` (fold -> meshes scored) and ``failed`` (name -> reason).
     """
     ratio, secs, fold_of, failed = {}, {}, {}, {}
@@ -167,6 +173,10 @@ def cv_summary(folds: dict, reference: str, *, min_meshes: int = 100, p_max: flo
         wins = sum(r[n] < ref[n] * (1 - 1e-9) for n in common)
         losses = sum(r[n] > ref[n] * (1 + 1e-9) for n in common)
         p = sign_test(wins, losses)
+        fold_wins = {f: [sum(r[n] < ref[n] * (1 - 1e-9) for n in common if fold_of[n] == f),
+                         sum(r[n] > ref[n] * (1 + 1e-9) for n in common if fold_of[n] == f)]
+                     for f in per_fold}
+        other = row_method(key) != row_method(reference)
         rows[key] = {"median": float(np.median(x)), "better": int((x < 1 - 1e-9).sum()),
                      "worse": int((x > 1 + 1e-9).sum()), "meshes": len(names),
                      "per_fold": per_fold, "worst_fold": [wf, per_fold[wf]],
@@ -174,9 +184,12 @@ def cv_summary(folds: dict, reference: str, *, min_meshes: int = 100, p_max: flo
                      "secs_median": float(np.median([secs[key][n] for n in names])),
                      "secs_max": float(max(secs[key][n] for n in names)),
                      "wins": int(wins), "losses": int(losses), "p": p,
+                     "fold_wins": {f: [int(w), int(l)] for f, (w, l) in fold_wins.items()},
+                     "other_model": other,
                      "adopt": (key != reference and is_knob(key)
                                and adopted(wins, losses, p, per_fold, ref_folds, meshes=len(common),
-                                           min_meshes=min_meshes, p_max=p_max))}
+                                           min_meshes=min_meshes, p_max=p_max,
+                                           fold_wins=fold_wins if other else None))}
     return {"rows": rows, "reference": reference,
             "folds": {f: sum(1 for n in fold_of if fold_of[n] == f) for f in fold_ids},
             "failed": failed}
@@ -188,12 +201,18 @@ def _fold_medians(r: dict, fold_of: dict, fold_ids) -> dict:
 
 
 def adopted(wins: int, losses: int, p: float, per_fold: dict, ref_folds: dict, *, meshes: int,
-            min_meshes: int = 100, p_max: float = 0.1) -> bool:
+            min_meshes: int = 100, p_max: float = 0.1, fold_wins: dict | None = None) -> bool:
     """The adoption rule: over at least ``min_meshes`` meshes scored by both (``meshes``; a
     tie, a mesh the knob leaves as it was, is no evidence either way), more wins than losses at
-    sign-test ``p < p_max``, and a worst fold no worse than the reference's."""
+    sign-test ``p < p_max``, and a worst fold no worse than the reference's.
+
+    A row repaired by another model file (``fold_wins``: fold -> [wins, losses]) must also win
+    more meshes than it loses in every fold: one training run serves all of a fold's meshes, so
+    its luck moves them together, and the meshes of a fold are not independent evidence about
+    the recipe that trained it (the sign test's p then overstates it)."""
     return (meshes >= min_meshes and wins > losses and p < p_max
-            and max(per_fold.values()) <= max(ref_folds.values()) + 1e-12)
+            and max(per_fold.values()) <= max(ref_folds.values()) + 1e-12
+            and (fold_wins is None or all(w > l for w, l in fold_wins.values())))
 
 
 def format_markdown(summary: dict) -> str:
@@ -208,6 +227,9 @@ def format_markdown(summary: dict) -> str:
         r = summary["rows"][k]
         fold_cells = " | ".join(f"{r['per_fold'].get(f, float('nan')):.3f}" for f in folds)
         cmp = "reference" if k == ref else f"{r['wins']} / {r['losses']}, {r['p']:.3g}"
+        if k != ref and r.get("other_model"):
+            won = sum(w > l for w, l in r["fold_wins"].values())
+            cmp += f"; folds won {won} of {len(r['fold_wins'])}"
         verdict = "–" if k == ref or not is_knob(k) else \
             ("yes" if r["adopt"] else "no")
         lines.append(
@@ -219,8 +241,9 @@ def format_markdown(summary: dict) -> str:
     lines.append(f"\nMeshes per fold: {sizes}. Ratios are hole-region errors against Liepa alone "
                  "under the same repair settings; `adopt`: wins on clearly more meshes than it "
                  "loses (one-sided sign test p < 0.1, over at least 100 meshes, ties counted as no "
-                 "evidence) and no worse worst fold; the identity and oracle rows are the floor "
-                 "and the ceiling.")
+                 "evidence) and no worse worst fold, and a row of another model file wins more "
+                 "meshes than it loses in every fold (its training is one draw per fold); the "
+                 "identity and oracle rows are the floor and the ceiling.")
     if summary["failed"]:
         lines.append("\nFailed: " + "; ".join(f"{n} ({why})" for n, why in
                                               sorted(summary["failed"].items())))
