@@ -6,7 +6,8 @@ The folds stage deals the selected models to ``k`` folds by source group
 fold ``f`` the recipe trains with ``folds.hold_out = f`` (its models' shards left out), and
 :func:`fold_errors` repairs the fold's perforated meshes with every *variant* of ``cv.variants``:
 a set of repair overrides and the rows it scores (``methods`` x ``modes`` as in
-:mod:`srcurvann.repair.ratios`; the method ``model`` stands for the fold's model file). Every
+:mod:`srcurvann.repair.ratios`; the method ``model`` stands for the fold's model file, and each
+name of ``cv.models`` for another file per fold: a learning curve's share, another seed). Every
 variant scores Liepa alone with its own settings, so a ratio is always against the Liepa of the
 same repair settings.
 
