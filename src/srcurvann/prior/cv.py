@@ -171,12 +171,12 @@ def cv_summary(folds: dict, reference: str, *, min_meshes: int = 100, p_max: flo
         wf = max(per_fold, key=lambda f: per_fold[f])
         worst = names[int(np.argmax(x))]
         common = [n for n in names if n in ref]
-        wins = sum(r[n] < ref[n] * (1 - 1e-9) for n in common)
-        losses = sum(r[n] > ref[n] * (1 + 1e-9) for n in common)
-        p = sign_test(wins, losses)
         fold_wins = {f: [sum(r[n] < ref[n] * (1 - 1e-9) for n in common if fold_of[n] == f),
                          sum(r[n] > ref[n] * (1 + 1e-9) for n in common if fold_of[n] == f)]
                      for f in per_fold}
+        wins = sum(w for w, _ in fold_wins.values())
+        losses = sum(l for _, l in fold_wins.values())
+        p = sign_test(wins, losses)
         other = row_method(key) != row_method(reference)
         rows[key] = {"median": float(np.median(x)), "better": int((x < 1 - 1e-9).sum()),
                      "worse": int((x > 1 + 1e-9).sum()), "meshes": len(names),
