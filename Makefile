@@ -5,6 +5,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+UV_VERSION := 0.13.15
 
 .PHONY: install repro test ci-repro clean
 
@@ -12,7 +13,11 @@ $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	# torch first, pinned: the CPU wheel on disk; an unpinned torch would pull a CUDA build of several GB
 	$(BIN)/python -m pip install --quiet torch==2.13.0
-	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev]'
+	# the rest through uv's resolver (about 10 s against pip's 60 on 2 cores; the same pinned set;
+	# torch is already satisfied): pip itself where uv cannot be had
+	$(BIN)/python -m pip install --quiet uv==$(UV_VERSION) && \
+	  $(BIN)/uv pip install --python $(BIN)/python --quiet -c constraints.txt -e '.[dev]' || \
+	  $(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev]'
 	# the editable package's bytecode, once: where PYTHONDONTWRITEBYTECODE is set (CI machines), every
 	# process (each stage, worker and CLI test) would otherwise compile srcurvann's modules again
 	$(BIN)/python -m compileall -q src stages
