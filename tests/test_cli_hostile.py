@@ -169,20 +169,14 @@ def test_check_works_outside_the_repository(capsys, tmp_path, monkeypatch):
 
 @pytest.mark.shared
 @pytest.mark.parametrize("name", ["lionstatue-winding.obj", "teapot-components.obj"])
-def test_check_and_repair_agree_on_the_shared_bad_meshes(capsys, tmp_path, name):
+def test_check_sends_the_shared_bad_meshes_to_repair(capsys, name):
+    """``srcurvann check`` says the repair takes these (flipped winding, several components);
+    that the repair then does is tests/test_defects.py's, on every shared bad mesh through the
+    same command, with the fills checked for crossings."""
     if not SHARED.is_dir():
         pytest.skip("../shared/meshes is absent")
-    path = SHARED / "bad" / name
-    cli_main(["check", str(path)])
-    out = capsys.readouterr().out
-    assert "srcurvann repair takes it" in out
-    rc, err = run(capsys, "repair", path, "-o", tmp_path / "out.ply", "--inpainter", "identity")
-    assert rc == 0, err
-    from srcurvann.mesh import topology as topo
-    V, F = load_mesh(tmp_path / "out.ply")
-    rep = topo.topology_report(F, len(V))
-    assert rep.nonmanifold_edges == 0 and rep.inconsistent_edges == 0
-    assert rep.boundary_edges == 0 or "left open" in err        # only holes left open, said so
+    assert cli_main(["check", str(SHARED / "bad" / name)]) == 0
+    assert "srcurvann repair takes it" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("cut", [3, 11, 13, 20, 40])

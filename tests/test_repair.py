@@ -351,6 +351,26 @@ def test_the_fairings_acceptance_test_never_lets_the_fit_get_worse():
     assert np.array_equal(plain[ring], V0[ring]) and np.isfinite(plain).all()
 
 
+def test_the_fairings_solver_matches_lu_and_falls_back_where_there_is_no_cholesky():
+    """``solve_spd`` (Eigen's Cholesky) gives the LU's answer on a damped normal-equation system
+    of a mesh Laplacian, and an indefinite matrix, which has no Cholesky, still gets its answer."""
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import spsolve
+
+    from srcurvann.repair import deform as dfm
+
+    V, F = icosphere(3)
+    L, _, _ = dfm._operators(V, F)
+    J = L[:, 1:]                                        # one vertex fixed: full column rank
+    M = (J.T @ J + 1e-3 * sp.identity(J.shape[1])).tocsc()
+    b = np.random.default_rng(0).normal(size=M.shape[0])
+    assert np.allclose(dfm.solve_spd(M, b), spsolve(M, b), rtol=1e-9, atol=1e-12)
+    d = np.ones(dfm.CHOLESKY_MIN)
+    d[1] = -1.0
+    ind = sp.diags(d).tocsc()                           # past the size the Cholesky takes
+    assert np.allclose(dfm.solve_spd(ind, np.ones(len(d))), 1.0 / d)
+
+
 def test_the_library_defaults_are_the_params():
     """``repair_mesh`` called without settings runs what the command and ``dvc repro`` run: the
     package's ``params.yaml``, every key (there is no second set of defaults)."""

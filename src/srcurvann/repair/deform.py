@@ -55,6 +55,33 @@ def _operators(V, F):
     return sp.csr_matrix(L), A, N
 
 
+CHOLESKY_MIN = 64       # unknowns; below, SuperLU's LU is the quicker call (benchmarks/fairing_solver.py)
+
+
+def solve_spd(M, rhs):
+    """``M x = rhs`` for a sparse symmetric positive definite ``M`` ``(n,n)``, ``rhs`` ``(n,)``:
+    Eigen's sparse Cholesky (libigl ``min_quad_with_fixed``; about 0.4 times SuperLU's LU on the
+    fairing's damped normal equations of a large hole) from ``CHOLESKY_MIN`` unknowns; SuperLU's LU
+    below, and where the Cholesky fails (``M`` not numerically positive definite) or gives no
+    finite answer. ``(n,)``."""
+    import igl
+
+    M = sp.csc_matrix(M)
+    rhs = np.asarray(rhs, np.float64)
+    n = M.shape[0]
+    x = None
+    if n >= CHOLESKY_MIN:
+        try:
+            x = igl.min_quad_with_fixed(M, -rhs[:, None], np.zeros(0, np.int64),
+                                        np.zeros((0, 1)), sp.csc_matrix((0, n)),
+                                        np.zeros((0, 1)), True)[:, 0]
+        except RuntimeError:                             # "Optimization failed": no Cholesky
+            x = None
+    if x is None or not np.isfinite(x).all():
+        x = spsolve(M, rhs)
+    return x
+
+
 def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 8, damping: float = 0.1,
                       normal_only: bool = True, residual: bool = False, accept: bool = False):
     """Least-squares curvature fairing (see module notes).
@@ -113,7 +140,7 @@ def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 8, damping: fl
         rr = r.T.reshape(-1)
         JtJ = (J.T @ J).tocsc()
         mu = lam * damping * float(JtJ.diagonal().mean() or 1.0)
-        delta = spsolve(JtJ + mu * sp.identity(JtJ.shape[0], format="csc"), -(J.T @ rr))
+        delta = solve_spd(JtJ + mu * sp.identity(JtJ.shape[0], format="csc"), -(J.T @ rr))
         delta = np.nan_to_num(delta)
         step = np.abs(delta).max() if len(delta) else 0.0
         if step > cap:                                   # trust region: half an edge per step
