@@ -14,9 +14,10 @@ $(STAMP): pyproject.toml constraints.txt
 	# torch first, pinned: the CPU wheel on disk; an unpinned torch would pull a CUDA build of several GB
 	$(BIN)/python -m pip install --quiet torch==2.13.0
 	# the rest through uv's resolver (about 10 s against pip's 60 on 2 cores; the same pinned set;
-	# torch is already satisfied): pip itself where uv cannot be had
+	# torch is already satisfied; with the bytecode pip would write: where PYTHONDONTWRITEBYTECODE
+	# is set, modules without it are compiled again in every process): pip where uv cannot be had
 	$(BIN)/python -m pip install --quiet uv==$(UV_VERSION) && \
-	  $(BIN)/uv pip install --python $(BIN)/python --quiet -c constraints.txt -e '.[dev]' || \
+	  $(BIN)/uv pip install --python $(BIN)/python --quiet --compile-bytecode -c constraints.txt -e '.[dev]' || \
 	  $(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev]'
 	# the editable package's bytecode, once: where PYTHONDONTWRITEBYTECODE is set (CI machines), every
 	# process (each stage, worker and CLI test) would otherwise compile srcurvann's modules again
