@@ -76,7 +76,7 @@ def solve_spd(M, rhs):
                                         np.zeros((0, 1)), sp.csc_matrix((0, n)),
                                         np.zeros((0, 1)), True)[:, 0]
         except RuntimeError:                             # "Optimization failed": no Cholesky
-            x = None
+            pass
     if x is None or not np.isfinite(x).all():
         x = spsolve(M, rhs)
     return x
