@@ -310,6 +310,7 @@ stages:
     - stages/repair.py
     - src/srcurvann/__init__.py
     - src/srcurvann/core
+    - src/srcurvann/data.py
     - src/srcurvann/dataset/__init__.py
     - src/srcurvann/dataset/clean.py
     - src/srcurvann/dataset/perforate.py
@@ -332,6 +333,7 @@ stages:
     - src/srcurvann/inpaint/learned.py
     - src/srcurvann/inpaint/modelfile.py
     - src/srcurvann/inpaint/nets
+    - src/srcurvann/inpaint/views.py
     - src/srcurvann/mesh/__init__.py
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py

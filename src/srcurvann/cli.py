@@ -288,7 +288,8 @@ def _repair(args) -> int:
         settings = settings_for(cfg, deform=args.deform, max_hole_edges=args.max_hole_edges,
                                 max_hole_diameter=args.max_hole_diameter,
                                 keep_border=True if args.keep_border else None, probe=args.probe,
-                                adapt=args.adapt, strict=True if args.strict else None,
+                                adapt=args.adapt, views=args.views,
+                                strict=True if args.strict else None,
                                 min_component_faces=args.min_component_faces)
     except RepairError as exc:
         print(f"repair: {args.inputs[0]}: {exc}", file=sys.stderr)
@@ -399,6 +400,9 @@ def main(argv=None) -> int:
     rp.add_argument("--adapt", type=_count, default=None, metavar="N",
                     help="fine-tune the prior N steps on holes cut from the mesh's own surface "
                          "before repairing it (repair.adapt; 0: off)")
+    rp.add_argument("--views", type=int, choices=(1, 2, 4, 8), default=None,
+                    help="average the prior's completion over this many dihedral views of each "
+                         "image (repair.views; 1: off)")
     rp.add_argument("--min-component-faces", type=_count, default=None, metavar="N",
                     help="drop components of fewer than N faces (repair.min_component_faces; "
                          "default: keep every one)")

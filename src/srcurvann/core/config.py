@@ -299,6 +299,7 @@ class RepairConfig:
     adapt_lr: float = MISSING
     adapt_probes: int = MISSING
     adapt_batch: int = MISSING
+    views: int = MISSING
     strict: bool = MISSING
     min_component_faces: int = MISSING
     time_limit_s: float = MISSING

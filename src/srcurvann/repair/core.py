@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from srcurvann.inpaint.views import DihedralViews
 from srcurvann.mesh import topology as topo
 from srcurvann.mesh.normalize import normalize
 from srcurvann.repair.adapt import adapt_source
@@ -40,7 +41,7 @@ from srcurvann.repair.validate import FaceIndex, crossing_faces, output_checks
 from srcurvann.roi.context import hole_context, hole_record, why_keep_coarse
 from srcurvann.roi.fill import liepa_fill
 from srcurvann.roi.holes import hole_table, select_holes
-from srcurvann.roi.source import Scaled, check_render
+from srcurvann.roi.source import ImageInpainting, Scaled, check_render
 
 
 @dataclass
@@ -56,6 +57,16 @@ class RepairResult:
     table: list = field(default_factory=list)       # every hole's size (roi.holes.hole_table)
     probe: dict | None = None                       # the probe gate's record (gate.probe_gain)
     checks: dict = field(default_factory=dict)      # validate.output_checks of the result
+
+
+def with_views(source, views: int):
+    """``source`` with its network's completion averaged over ``views`` dihedral views of each
+    image (:class:`~srcurvann.inpaint.views.DihedralViews`) when it wraps a scalar inpainter;
+    any other source, or ``views`` 1, is returned as it is."""
+    inner = getattr(source, "inpainter", None)
+    if views == 1 or inner is None or not inner.scalar or inner.name == "identity":
+        return source
+    return ImageInpainting(DihedralViews(inner, views))
 
 
 def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
@@ -117,6 +128,7 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
             if adapted is not None:
                 warnings.append(f"adapt: {adapted['steps']} steps on {adapted['pairs']} pairs "
                                 f"from the mesh's own surface ({adapted['seconds']:.1f} s)")
+        source = with_views(source, s.views)
         src = source
         if s.probe > 0 and source.probe_ok:
             probed = probe_gain(fill, vf, eligible, source, s)

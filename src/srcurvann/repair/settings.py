@@ -81,6 +81,7 @@ class RepairSettings:
     adapt_lr: float
     adapt_probes: int
     adapt_batch: int
+    views: int
 
     def __post_init__(self):
         if self.deform not in DEFORMS:
@@ -102,6 +103,8 @@ class RepairSettings:
                              f"repair.adapt_batch 1 or more, repair.adapt_lr positive (got "
                              f"{self.adapt}, {self.adapt_probes}, {self.adapt_batch}, "
                              f"{self.adapt_lr})")
+        if self.views not in (1, 2, 4, 8):
+            raise ValueError(f"repair.views must be 1, 2, 4 or 8 (got {self.views})")
         if self.probe < 0 or self.probe_holes < 1:
             raise ValueError(f"repair.probe must be 0 or more and repair.probe_holes 1 or more "
                              f"(got {self.probe}, {self.probe_holes})")

@@ -1,0 +1,77 @@
+"""Test-time dihedral views: a scalar inpainter's completion averaged over rotated and flipped
+copies of its input.
+
+A hole's image is a disk parametrization whose rotation and reflection are arbitrary (the
+boundary map's start vertex and the loop's direction), and the networks are trained with a
+random one of the 8 dihedral transforms per sample, so each transform is an equally valid view
+of the same hole. A trained network is only approximately equivariant: its prediction differs
+from view to view by an error of its own, and the mean over views cancels part of it, as an
+ensemble of networks would, at the cost of one more inference per view.
+
+``views`` picks the first transforms of :data:`ORDER`: 2 adds the mirror image, 4 the half
+turn of both, 8 all of them.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from srcurvann.data import dihedral
+from srcurvann.inpaint.base import Inpainter
+
+# transforms of srcurvann.data.dihedral (0-3: quarter turns; 4-7: a mirror, then the turns),
+# ordered so that the first 2, 4 or 8 are closed groups: identity, mirror, half turn, ...
+ORDER = (0, 4, 2, 6, 1, 5, 3, 7)
+VIEWS = (1, 2, 4, 8)
+
+
+def undo_dihedral(a, k: int):
+    """The inverse of ``srcurvann.data.dihedral(a, k)`` on the last two axes of ``a``."""
+    a = a[..., ::-1] if k >= 4 else a
+    return np.ascontiguousarray(np.rot90(a, -(k % 4), axes=(-2, -1)))
+
+
+class DihedralViews(Inpainter):
+    """``inner``'s ``t`` completion averaged over ``views`` dihedral transforms of its input.
+
+    Every view of a batch goes to ``inner`` in one call, so a network sees ``B * views``
+    images at once. Routing by hole size (:meth:`for_hole`) is ``inner``'s; ``last`` holds
+    ``inner``'s record of the untransformed view.
+
+    Parameters
+    ----------
+    inner : Inpainter
+        A scalar inpainter (``scalar = True``).
+    views : int
+        1, 2, 4 or 8 (:data:`VIEWS`); 1 returns ``inner``'s completion unchanged.
+    """
+
+    scalar = True
+
+    def __init__(self, inner: Inpainter, views: int):
+        if not getattr(inner, "scalar", False):
+            raise ValueError(f"{inner.name}: dihedral views need a scalar (t) inpainter")
+        if views not in VIEWS:
+            raise ValueError(f"views must be one of {VIEWS} (got {views})")
+        self.inner, self.views = inner, int(views)
+        self.name, self.render = inner.name, inner.render
+        self.source_file = inner.source_file
+        self.last = ()
+
+    @property
+    def routes(self) -> bool:
+        return self.inner.routes
+
+    def for_hole(self, edges: int, diameter: float | None = None) -> "DihedralViews":
+        served = self.inner.for_hole(edges, diameter)
+        return self if served is self.inner else DihedralViews(served, self.views)
+
+    def _fill_t(self, t, hole, valid):
+        ks = ORDER[:self.views]
+        B = len(t)
+        stack = [np.concatenate([dihedral(a, k) for k in ks]) for a in (t, hole, valid)]
+        pred = np.asarray(self.inner._fill_t(*stack), np.float64)        # (views * B, H, W)
+        self.last = tuple(self.inner.last[:B]) if self.inner.last else ()
+        out = np.zeros(t.shape, np.float64)
+        for j, k in enumerate(ks):
+            out += undo_dihedral(pred[j * B:(j + 1) * B], k)
+        return out / len(ks)
