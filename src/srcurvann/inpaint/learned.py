@@ -17,9 +17,12 @@ class LearnedInpainter(Inpainter):
 
         self.name, self.G, self.device, self.batch = arch, G.eval(), device, batch
         self.encoding = ARCHS[arch].encoding
+        # NHWC where it measured faster (benchmarks/inference.py); the same outputs to ~1e-5
+        self.memory = torch.channels_last if ARCHS[arch].channels_last else torch.contiguous_format
+        self.G.to(memory_format=self.memory)
         self.scalar = self.encoding == "scalar"
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def _run(self, x, hole, valid):
         """The generator on (B,C,H,W) float inputs in its encoding, in batches."""
         from srcurvann.inpaint.nets import generator_input
@@ -29,7 +32,8 @@ class LearnedInpainter(Inpainter):
             xi = torch.from_numpy(np.ascontiguousarray(x[i:i + self.batch])).float().to(self.device)
             m = torch.from_numpy(hole[i:i + self.batch, None].astype(np.float32)).to(self.device)
             v = torch.from_numpy(valid[i:i + self.batch, None].astype(np.float32)).to(self.device)
-            y = self.G(generator_input(self.encoding, xi, m, v)).float().clamp(0, 1)
+            xi = generator_input(self.encoding, xi, m, v).contiguous(memory_format=self.memory)
+            y = self.G(xi).float().clamp(0, 1)
             out.append(y.cpu().numpy())
         return np.concatenate(out)
 

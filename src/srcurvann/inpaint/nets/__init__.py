@@ -42,12 +42,13 @@ class Arch:
     defaults: dict
     r1_every: int = 1            # lazy R1 (StyleGAN2 regularizes every 16 discriminator steps)
     encoding: str = "rainbow"    # rainbow: RGB images; scalar: the colormap parameter t
+    channels_last: bool = False  # inference in NHWC memory (faster on CPU for these convs only)
 
 
 ARCHS = {
     "lama": Arch(LaMaGenerator, lambda **kw: PatchDiscriminator(**kw), "ns_r1",
                  {"generator": {"ngf": 32, "n_down": 3, "n_blocks": 3},
-                  "discriminator": {"ndf": 32, "n_layers": 3}}),
+                  "discriminator": {"ndf": 32, "n_layers": 3}}, channels_last=True),
     "aot": Arch(AOTGenerator, lambda **kw: PatchDiscriminator(spectral=True, **kw), "smgan",
                 {"generator": {"dim": 128, "n_blocks": 4},
                  "discriminator": {"ndf": 32, "n_layers": 3}}),
@@ -65,7 +66,7 @@ ARCHS = {
                    "discriminator": {"ndf": 32, "n_layers": 3}}),
     "curvunet": Arch(CurvUNet, None, None,
                      {"generator": {"ch": 16, "max_ch": 64, "levels": 4}, "discriminator": {}},
-                     encoding="scalar"),
+                     encoding="scalar", channels_last=True),
 }
 
 
