@@ -1,4 +1,5 @@
-"""Test-time dihedral views: the inverse transforms, the mean over views, routing, a repair."""
+"""Test-time dihedral views (the inverse transforms, the mean over views, routing, a repair) and
+the fixed gain on the prior's correction."""
 import numpy as np
 import pytest
 
@@ -93,3 +94,17 @@ def test_a_repair_with_views_keeps_originals_and_closes_the_mesh():
     assert topo.signed_volume(r8.V, r8.F) > 0
     assert np.array_equal(r1.F, r8.F)                          # the same fill, other positions
     assert not np.array_equal(r1.V, r8.V)
+
+
+def test_a_gain_of_zero_is_the_identity_and_a_gain_between_moves_between():
+    V, F, p = _case()
+    ident = repair_mesh(p.V, p.F, ImageInpainting(get_inpainter("identity")), settings(**KW, probe=0))
+    full = repair_mesh(p.V, p.F, ImageInpainting(Ramp()), settings(**KW, probe=0))
+    zero = repair_mesh(p.V, p.F, ImageInpainting(Ramp()), settings(**KW, probe=0, gain=0.0))
+    half = repair_mesh(p.V, p.F, ImageInpainting(Ramp()), settings(**KW, probe=0, gain=0.5))
+    assert np.array_equal(zero.V, ident.V) and not np.array_equal(full.V, ident.V)
+    n = len(p.V)
+    assert np.array_equal(half.V[:n], p.V)
+    assert not np.array_equal(half.V, full.V) and not np.array_equal(half.V, ident.V)
+    with pytest.raises(ValueError, match="repair.gain"):
+        settings(gain=float("nan"))

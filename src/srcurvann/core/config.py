@@ -300,6 +300,7 @@ class RepairConfig:
     adapt_probes: int = MISSING
     adapt_batch: int = MISSING
     views: int = MISSING
+    gain: float = MISSING
     strict: bool = MISSING
     min_component_faces: int = MISSING
     time_limit_s: float = MISSING

@@ -129,6 +129,8 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
                 warnings.append(f"adapt: {adapted['steps']} steps on {adapted['pairs']} pairs "
                                 f"from the mesh's own surface ({adapted['seconds']:.1f} s)")
         source = with_views(source, s.views)
+        if s.gain != 1.0 and source.probe_ok:
+            source = Scaled(source, s.gain)
         src = source
         if s.probe > 0 and source.probe_ok:
             probed = probe_gain(fill, vf, eligible, source, s)

@@ -82,6 +82,7 @@ class RepairSettings:
     adapt_probes: int
     adapt_batch: int
     views: int
+    gain: float
 
     def __post_init__(self):
         if self.deform not in DEFORMS:
@@ -103,6 +104,8 @@ class RepairSettings:
                              f"repair.adapt_batch 1 or more, repair.adapt_lr positive (got "
                              f"{self.adapt}, {self.adapt_probes}, {self.adapt_batch}, "
                              f"{self.adapt_lr})")
+        if not 0 <= self.gain < float("inf"):               # NaN fails too
+            raise ValueError(f"repair.gain must be 0 or more (got {self.gain})")
         if self.views not in (1, 2, 4, 8):
             raise ValueError(f"repair.views must be 1, 2, 4 or 8 (got {self.views})")
         if self.probe < 0 or self.probe_holes < 1:
@@ -123,7 +126,8 @@ class RepairSettings:
                   probe_threshold=float(r.probe_threshold),
                   probe_distance=float(r.probe_distance), probe_match=float(r.probe_match),
                   probe_pool=str(r.probe_pool), probe_fallback=str(r.probe_fallback),
-                  probe_margin=float(r.probe_margin), adapt_lr=float(r.adapt_lr))
+                  probe_margin=float(r.probe_margin), adapt_lr=float(r.adapt_lr),
+                  gain=float(r.gain))
         return cls(render=RenderSettings.from_config(cfg), clean=CleanSettings.from_config(cfg),
                    **kw)
 
