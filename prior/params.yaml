@@ -111,13 +111,16 @@ cv_adapt:               # self-adaptation scored apart (its repairs cost about t
       adapt: {set: [probe=0, adapt=10], methods: [model], modes: [c2f]}
     reference: "model:model/c2f"
 
-cv_views:               # the prior's noise: test-time dihedral views (repair.views: 2, 4) and a shrunk correction (repair.gain 0.75), scored apart like cv_adapt
+cv_views:               # the prior's noise: test-time dihedral views (repair.views: 2, 4) and a scaled correction (repair.gain 0.75, 1.25, 1.5), scored apart like cv_adapt
   cv:
     variants:
       model: {set: [probe=0], methods: [model], modes: [c2f]}
       views2: {set: [probe=0, views=2], methods: [model], modes: [c2f]}
       views4: {set: [probe=0, views=4], methods: [model], modes: [c2f]}
       gain75: {set: [probe=0, gain=0.75], methods: [model], modes: [c2f]}
+      gain125: {set: [probe=0, gain=1.25], methods: [model], modes: [c2f]}
+      gain150: {set: [probe=0, gain=1.5], methods: [model], modes: [c2f]}
+      views4_gain125: {set: [probe=0, views=4, gain=1.25], methods: [model], modes: [c2f]}
     reference: "model:model/c2f"
 
 cv_curve:               # the learning curve over training meshes: each fold's meshes repaired by its model (all the other folds' models), by one trained as cv_train on a share of them (cv_curve_train), and by cv_train's recipe at another seed (cv_seed_train: how far two trainings on the same meshes differ)
