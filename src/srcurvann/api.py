@@ -88,7 +88,7 @@ def repair(mesh, **options):
         Any repair setting by its ``params.yaml`` name (:func:`setting_names`), e.g.
         ``max_hole_edges=200``, ``max_hole_diameter=0.1``, ``keep_border=True``, ``probe=0``
         (the probe gate off), ``adapt=30`` (self-adaptation: :mod:`srcurvann.repair.adapt`),
-        ``deform="paper"``.
+        ``views=4`` (dihedral test-time views: :mod:`srcurvann.inpaint.views`), ``deform="paper"``.
 
     Returns
     -------
