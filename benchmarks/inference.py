@@ -19,13 +19,13 @@ from srcurvann.inpaint.base import shipped_model
 from srcurvann.inpaint.nets import ARCHS, build, generator_input
 
 
-def _time(G, x, repeats):
+def _time(G, x):
+    """Seconds of one call of ``G`` on ``x`` after a warm-up call, and its output."""
     with torch.inference_mode():
         G(x)
         t0 = time.perf_counter()
-        for _ in range(repeats):
-            y = G(x)
-    return (time.perf_counter() - t0) / repeats, (y[0] if isinstance(y, tuple) else y)
+        y = G(x)
+    return time.perf_counter() - t0, (y[0] if isinstance(y, tuple) else y)
 
 
 def compare(name, G, encoding, size, batch, repeats):
@@ -41,10 +41,10 @@ def compare(name, G, encoding, size, batch, repeats):
     try:
         for _ in range(repeats):                      # in turns: the machine's load hits both
             G.to(memory_format=torch.contiguous_format)
-            s, y1 = _time(G, inp, 1)
+            s, y1 = _time(G, inp)
             a += s
             G.to(memory_format=torch.channels_last)
-            s, y2 = _time(G, inp.contiguous(memory_format=torch.channels_last), 1)
+            s, y2 = _time(G, inp.contiguous(memory_format=torch.channels_last))
             b += s
     except RuntimeError:                              # e.g. a weight of another rank than 4
         return name, a / repeats / batch * 1e3, None, None, ""

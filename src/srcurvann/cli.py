@@ -20,6 +20,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from srcurvann.inpaint.views import VIEWS
 from srcurvann.pipeline import STAGES, add_stage_arguments, format_stage_times, run_stage, stage_times
 
 EXIT_CODES = {0: "done", 1: "rejected mesh or failed repair", 2: "bad input, output path or params",
@@ -400,7 +401,7 @@ def main(argv=None) -> int:
     rp.add_argument("--adapt", type=_count, default=None, metavar="N",
                     help="fine-tune the prior N steps on holes cut from the mesh's own surface "
                          "before repairing it (repair.adapt; 0: off)")
-    rp.add_argument("--views", type=int, choices=(1, 2, 4, 8), default=None,
+    rp.add_argument("--views", type=int, choices=VIEWS, default=None,
                     help="average the prior's completion over this many dihedral views of each "
                          "image (repair.views; 1: off)")
     rp.add_argument("--min-component-faces", type=_count, default=None, metavar="N",

@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
+from srcurvann.inpaint.views import VIEWS
 from srcurvann.roi.image import TARGETS, RenderSettings
 
 DEFORMS = ("fairing", "paper")
@@ -106,8 +107,8 @@ class RepairSettings:
                              f"{self.adapt_lr})")
         if not 0 <= self.gain < float("inf"):               # NaN fails too
             raise ValueError(f"repair.gain must be 0 or more (got {self.gain})")
-        if self.views not in (1, 2, 4, 8):
-            raise ValueError(f"repair.views must be 1, 2, 4 or 8 (got {self.views})")
+        if self.views not in VIEWS:
+            raise ValueError(f"repair.views must be one of {VIEWS} (got {self.views})")
         if self.probe < 0 or self.probe_holes < 1:
             raise ValueError(f"repair.probe must be 0 or more and repair.probe_holes 1 or more "
                              f"(got {self.probe}, {self.probe_holes})")
