@@ -54,3 +54,32 @@ def test_stored_coordinates_are_quantized_so_ulp_noise_cannot_change_them():
     assert np.array_equal(q / QUANTUM, np.round(q / QUANTUM)) and np.abs(q - V).max() <= QUANTUM / 2
     noisy = V * (1 + rng.choice([-1, 1], size=V.shape) * 2.0 ** -52)   # one ULP of noise
     assert (quantize(noisy) != q).mean() < 1e-3
+
+
+def test_remeshed_vertices_lie_on_the_level_set_with_even_triangles():
+    from scipy import ndimage
+    from skimage.measure import marching_cubes
+
+    from srcurvann.dataset.synthetic import BOX, implicit_field, remesh_on_field
+
+    f, h, _ = implicit_field(rng_for(0, "synthetic", 3), 48)
+    V, F, _, _ = marching_cubes(f, level=0.0, spacing=(h, h, h), allow_degenerate=False)
+    V, F = remesh_on_field(V - BOX, F.astype(np.int64), 2000, f, h)
+    rep = topo.topology_report(F, len(V))
+    assert rep.closed_manifold and abs(len(F) - 2000) <= 2
+    level = ndimage.map_coordinates(f, ((V + BOX) / h).T, order=1, mode="nearest")
+    assert np.abs(level).max() < 1e-3 * h
+    e = np.linalg.norm(V[F] - V[np.roll(F, 1, axis=1)], axis=2)          # (m, 3) edge lengths
+    assert np.percentile(e, 99) / np.percentile(e, 1) < 4.0               # even sizes
+
+
+def test_more_faces_than_marching_cubes_gives_are_reached_by_subdivision():
+    from skimage.measure import marching_cubes
+
+    from srcurvann.dataset.synthetic import BOX, implicit_field, remesh_on_field
+
+    f, h, _ = implicit_field(rng_for(0, "synthetic", 2), 24)
+    V, F, _, _ = marching_cubes(f, level=0.0, spacing=(h, h, h), allow_degenerate=False)
+    assert len(F) < 3000
+    V, F = remesh_on_field(V - BOX, F.astype(np.int64), 3000, f, h)
+    assert topo.topology_report(F, len(V)).closed_manifold and abs(len(F) - 3000) <= 2

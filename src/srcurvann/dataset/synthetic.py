@@ -12,13 +12,18 @@ an implicit field on a ``grid``^3 lattice over ``[-1.4, 1.4]^3``:
   with a ridged octave (``|noise|``) on some shapes that adds sharp valleys and ridges.
 
 The lattice border is forced outside, so marching cubes (scikit-image, Lewiner) returns closed
-surfaces; the largest component is kept, remeshed isotropically to the triangle size the requested
-face count implies, then decimated (quadric edge collapse, topology preserved) to ``faces``
-(pymeshlab). A draw that is not closed, manifold and one component is drawn again.
+surfaces; the largest component is kept and brought to ``faces`` triangles of even size by
+:func:`remesh_on_field`: shortest-edge collapse (libigl), then tangential smoothing with each
+vertex pulled back onto the field's zero level. A draw that is not closed, manifold and one
+component is drawn again.
+
+**Why not pymeshlab's isotropic remeshing.** It returned other meshes from the same input in
+another Python environment on the same machine (same versions, same shared libraries): its
+choices follow something of the process, not the input. libigl's collapse order is a heap keyed
+by (edge length, edge index), and the smoothing is sparse products, so the bytes follow the input.
 """
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
 
@@ -103,20 +108,94 @@ def implicit_field(rng, grid: int):
     return f, 2.0 * BOX / (grid - 1), features
 
 
-def _remesh(V, F, faces: int):
-    import pymeshlab
+def project_to_level(V, f, spacing, iters: int = 2):
+    """``V`` moved onto the zero level of the lattice field ``f`` by Newton steps.
 
-    ms = pymeshlab.MeshSet()
-    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=V, face_matrix=F.astype(np.int32)))
-    area = math.fsum(topo.face_areas(V, F))              # exact: no summation-order noise
-    edge = float(f"{np.sqrt(4.0 * area / (np.sqrt(3.0) * faces)) * 0.9:.9g}")
-    ms.meshing_isotropic_explicit_remeshing(iterations=6, targetlen=pymeshlab.PureValue(edge))
-    if ms.current_mesh().face_number() > faces:
-        ms.meshing_decimation_quadric_edge_collapse(targetfacenum=faces, preservetopology=True,
-                                                   preservenormal=True, qualitythr=0.5)
-    m = ms.current_mesh()
-    return (np.asarray(m.vertex_matrix(), dtype=np.float64),
-            np.asarray(m.face_matrix(), dtype=np.int64))
+    Parameters
+    ----------
+    V : (n, 3) float64
+        Points in lattice coordinates offset by ``-BOX`` (as marching cubes' output here).
+    f : (g, g, g) float64
+        Field, negative inside; trilinear interpolation of it and of its gradient.
+    spacing : float
+        Lattice step.
+
+    Returns
+    -------
+    (n, 3) float64
+    """
+    grads = np.gradient(f, spacing)
+    for _ in range(iters):
+        c = ((V + BOX) / spacing).T
+        val = ndimage.map_coordinates(f, c, order=1, mode="nearest")
+        g = np.stack([ndimage.map_coordinates(gi, c, order=1, mode="nearest") for gi in grads], 1)
+        V = V - (val / np.maximum(np.einsum("ij,ij->i", g, g), 1e-12))[:, None] * g
+    return V
+
+
+def smooth_tangentially(V, F, project, iters: int = 5, step: float = 0.5):
+    """Uniform-Laplacian smoothing with the normal component removed, ``project`` after each step.
+
+    Evens out triangle sizes and angles without shrinking the shape (the move is in the tangent
+    plane and ``project`` returns the vertices to the surface). Topology is unchanged.
+
+    Parameters
+    ----------
+    V : (n, 3) float64
+    F : (m, 3) int64
+    project : callable, (n, 3) -> (n, 3)
+
+    Returns
+    -------
+    (n, 3) float64
+    """
+    import igl
+    from scipy import sparse
+
+    n = len(V)
+    E = F[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    A = sparse.csr_matrix((np.ones(len(E)), (E[:, 0], E[:, 1])), shape=(n, n))
+    A = ((A + A.T) > 0).astype(np.float64)
+    deg = np.asarray(A.sum(1)).ravel()
+    for _ in range(iters):
+        N = igl.per_vertex_normals(V, F)
+        d = A @ V / deg[:, None] - V
+        d -= np.einsum("ij,ij->i", d, N)[:, None] * N
+        V = project(V + step * d)
+    return V
+
+
+def remesh_on_field(V, F, faces: int, f, spacing):
+    """A marching-cubes surface brought to ``faces`` triangles of even size on the field's level.
+
+    Upsampled (1-to-4 midpoint subdivision, then projected) while it has fewer than ``faces``
+    triangles, decimated by shortest-edge collapse with midpoint placement (libigl; the link
+    condition keeps it manifold) to ``faces``, then smoothed tangentially on the level set.
+
+    Parameters
+    ----------
+    V : (n, 3) float64, F : (m, 3) int64
+        Closed manifold surface.
+    faces : int
+        Target face count (met within the collapse's granularity of 2).
+    f : (g, g, g) float64, spacing : float
+        The field and its lattice step (see :func:`implicit_field`).
+
+    Returns
+    -------
+    V : (n', 3) float64, F : (m', 3) int64
+    """
+    import igl
+
+    def project(X):
+        return project_to_level(X, f, spacing)
+
+    while len(F) < faces:
+        V, F = igl.upsample(np.asfortranarray(V), np.asfortranarray(F))
+        V, F = project(np.asarray(V, np.float64)), np.asarray(F, np.int64)
+    U, G, _, _ = igl.decimate(np.asfortranarray(V, np.float64), np.asfortranarray(F, np.int32), faces)
+    U, G, _ = topo.remove_unreferenced(np.asarray(U, np.float64), np.asarray(G, np.int64))
+    return smooth_tangentially(U, G, project), G
 
 
 def synthetic_shape(rng, *, faces: int, grid: int, max_tries: int = 8):
@@ -145,7 +224,7 @@ def synthetic_shape(rng, *, faces: int, grid: int, max_tries: int = 8):
         n_c, label = topo.face_components(F, len(V))
         if n_c > 1:
             V, F, _ = topo.remove_unreferenced(V, F[label == np.argmax(np.bincount(label))])
-        V, F = _remesh(V, F, faces)
+        V, F = remesh_on_field(V, F, faces, f, h)
         rep = topo.topology_report(F, len(V))
         if not (rep.closed_manifold and rep.components == 1 and rep.unreferenced_vertices == 0):
             why = f"draw {attempt}: not a closed single manifold ({rep})"
