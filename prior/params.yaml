@@ -123,6 +123,14 @@ cv_views:               # the prior's noise: test-time dihedral views (repair.vi
       views4_gain125: {set: [probe=0, views=4, gain=1.25], methods: [model], modes: [c2f]}
     reference: "model:model/c2f"
 
+cv_clip:                # the prior's completion of each hole clipped to the curvature range around it (repair.clip: the known pixels' min and max, or their 2 % and 98 % quantiles), scored apart like cv_views
+  cv:
+    variants:
+      model: {set: [probe=0], methods: [model], modes: [c2f]}
+      clip0: {set: [probe=0, clip=0.0], methods: [model], modes: [c2f]}
+      clip02: {set: [probe=0, clip=0.02], methods: [model], modes: [c2f]}
+    reference: "model:model/c2f"
+
 cv_curve:               # the learning curve over training meshes: each fold's meshes repaired by its model (all the other folds' models), by one trained as cv_train on a share of them (cv_curve_train), and by cv_train's recipe at another seed (cv_seed_train: how far two trainings on the same meshes differ)
   cv:
     models: {model25: "prior/cv/curve/fold{fold}/f0.25/model.pt", seed1: "prior/cv/seed1/fold{fold}/model.pt"}

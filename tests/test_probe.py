@@ -13,7 +13,7 @@ from srcurvann.repair.probe import (make_probe, pool_ratios, pooled_scale, probe
 from srcurvann.roi.context import CURVATURE_RINGS
 from srcurvann.roi.fill import liepa_fill
 from srcurvann.roi.image import RoiImage
-from srcurvann.roi.source import ImageInpainting, ImageSource, Oracle, Scaled
+from srcurvann.roi.source import ImageInpainting, ImageSource, Oracle, RangeClipped, Scaled
 from conftest import REPO, settings
 from test_repair import KW, bumpy_sphere, perforated
 
@@ -51,6 +51,22 @@ def test_scaled_source_scales_the_correction_and_gain_zero_is_the_identity():
     two = Scaled(src, 2.0)(img)
     assert np.allclose(two - img.t, 2.0 * (one - img.t))
     assert np.array_equal(two[~img.mask], img.t[~img.mask])
+
+
+def test_range_clipped_keeps_the_hole_within_the_known_pixels_range():
+    img, src = _img(), Bumper()
+    known = img.t[~img.mask]
+    out = RangeClipped(src, 0.0)(img)
+    assert np.array_equal(out[~img.mask], img.t[~img.mask])             # known pixels untouched
+    assert out[img.mask].max() <= known.max() and out[img.mask].min() >= known.min()
+    raised = src(img)[img.mask]                                          # some values were cut
+    assert (raised > known.max()).any() and np.array_equal(out[img.mask], np.minimum(raised,
+                                                                                      known.max()))
+    inner = RangeClipped(src, 0.25)(img)[img.mask]                       # a narrower range
+    assert inner.max() <= np.quantile(known, 0.75) + 1e-12
+    for bad in (0.5, -0.1, float("nan")):
+        with pytest.raises(ValueError, match="quantile"):
+            RangeClipped(src, bad)
 
 
 def _one_hole():

@@ -108,3 +108,16 @@ def test_a_gain_of_zero_is_the_identity_and_a_gain_between_moves_between():
     assert not np.array_equal(half.V, full.V) and not np.array_equal(half.V, ident.V)
     with pytest.raises(ValueError, match="repair.gain"):
         settings(gain=float("nan"))
+
+
+def test_a_clipped_repair_keeps_originals_and_closes_the_mesh():
+    V, F, p = _case()
+    full = repair_mesh(p.V, p.F, ImageInpainting(Ramp()), settings(**KW, probe=0))
+    tight = repair_mesh(p.V, p.F, ImageInpainting(Ramp()), settings(**KW, probe=0, clip=0.45))
+    n = len(p.V)
+    assert np.array_equal(tight.V[:n], p.V) and not np.array_equal(tight.V, full.V)
+    rep = topo.topology_report(tight.F, len(tight.V))
+    assert rep.closed_manifold and rep.components == 1
+    assert topo.signed_volume(tight.V, tight.F) > 0
+    with pytest.raises(ValueError, match="repair.clip"):
+        settings(clip=0.5)

@@ -301,6 +301,7 @@ class RepairConfig:
     adapt_batch: int = MISSING
     views: int = MISSING
     gain: float = MISSING
+    clip: Optional[float] = MISSING
     strict: bool = MISSING
     min_component_faces: int = MISSING
     time_limit_s: float = MISSING

@@ -41,7 +41,7 @@ from srcurvann.repair.validate import FaceIndex, crossing_faces, output_checks
 from srcurvann.roi.context import hole_context, hole_record, why_keep_coarse
 from srcurvann.roi.fill import liepa_fill
 from srcurvann.roi.holes import hole_table, select_holes
-from srcurvann.roi.source import ImageInpainting, Scaled, check_render
+from srcurvann.roi.source import ImageInpainting, RangeClipped, Scaled, check_render
 
 
 @dataclass
@@ -131,6 +131,8 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
         source = with_views(source, s.views)
         if s.gain != 1.0 and source.probe_ok:
             source = Scaled(source, s.gain)
+        if s.clip is not None and source.probe_ok:
+            source = RangeClipped(source, s.clip)
         src = source
         if s.probe > 0 and source.probe_ok:
             probed = probe_gain(fill, vf, eligible, source, s)

@@ -84,6 +84,7 @@ class RepairSettings:
     adapt_batch: int
     views: int
     gain: float
+    clip: float | None
 
     def __post_init__(self):
         if self.deform not in DEFORMS:
@@ -107,6 +108,8 @@ class RepairSettings:
                              f"{self.adapt_lr})")
         if not 0 <= self.gain < float("inf"):               # NaN fails too
             raise ValueError(f"repair.gain must be 0 or more (got {self.gain})")
+        if self.clip is not None and not 0 <= self.clip < 0.5:     # NaN fails too
+            raise ValueError(f"repair.clip must be null or in [0, 0.5) (got {self.clip})")
         if self.views not in VIEWS:
             raise ValueError(f"repair.views must be one of {VIEWS} (got {self.views})")
         if self.probe < 0 or self.probe_holes < 1:
@@ -128,7 +131,7 @@ class RepairSettings:
                   probe_distance=float(r.probe_distance), probe_match=float(r.probe_match),
                   probe_pool=str(r.probe_pool), probe_fallback=str(r.probe_fallback),
                   probe_margin=float(r.probe_margin), adapt_lr=float(r.adapt_lr),
-                  gain=float(r.gain))
+                  gain=float(r.gain), clip=None if r.clip is None else float(r.clip))
         return cls(render=RenderSettings.from_config(cfg), clean=CleanSettings.from_config(cfg),
                    **kw)
 

@@ -2,7 +2,8 @@
 
 Every source satisfies :class:`ImageSource`. :class:`ImageInpainting` wraps any
 :class:`srcurvann.inpaint.Inpainter` (``identity`` among them, the neutral element: its target is
-the fill's own curvature); :class:`Scaled` scales another source's correction; :class:`Oracle`
+the fill's own curvature); :class:`Scaled` scales another source's correction, :class:`RangeClipped` keeps its completion
+within the curvature seen around the hole; :class:`Oracle`
 renders the ground truth instead (the benchmark's ceiling).
 """
 from __future__ import annotations
@@ -119,6 +120,46 @@ class Scaled:
         else:
             ref = img.t
         return ref + self.gain * (out - ref)
+
+
+class RangeClipped:
+    """``source``'s completion of the hole's pixels clipped to the range of the rendering's known
+    pixels around it: between their ``q`` and ``1 - q`` quantiles (``q = 0``: their minimum and
+    maximum).
+
+    Why: a small hole rarely holds a curvature that appears nowhere on the surface around it, and
+    a prior that hallucinates a ridge into the flat side of a box or the even curvature of a ball
+    does it with values outside that range. A ridge that crosses the hole enters and leaves it
+    through the known pixels, so its values are inside the range and are kept. Pixels outside the
+    hole, and images without known pixels, are returned as the source gives them (an RGB
+    completion decoded to ``t`` first)."""
+
+    def __init__(self, source: ImageSource, q: float):
+        if not 0.0 <= q < 0.5:                                         # NaN fails too
+            raise ValueError(f"the clip quantile must be in [0, 0.5) (got {q})")
+        self.source, self.q = source, float(q)
+        self.name = f"{source.name}~clip{self.q:g}"
+        self.probe_ok = source.probe_ok
+        self.last = None
+        self.render = source.render
+        self.source_file = getattr(source, "source_file", None)
+
+    def set_frame(self, center, s) -> None:
+        self.source.set_frame(center, s)
+
+    def __call__(self, img: RoiImage):
+        out = np.asarray(self.source(img))
+        self.last = self.source.last
+        if out.ndim == 3:
+            out, ref = color_to_t(out), color_to_t(img.rgb)
+        else:
+            out, ref = np.asarray(out, np.float64), img.t
+        known = img.valid & ~img.mask
+        if not known.any():
+            return out
+        lo, hi = np.quantile(ref[known], [self.q, 1.0 - self.q])
+        hole = img.mask & img.valid
+        return np.where(hole, np.clip(out, lo, hi), out)
 
 
 class Oracle:
