@@ -123,12 +123,14 @@ cv_views:               # the prior's noise: test-time dihedral views (repair.vi
       views4_gain125: {set: [probe=0, views=4, gain=1.25], methods: [model], modes: [c2f]}
     reference: "model:model/c2f"
 
-cv_clip:                # the prior's completion of each hole clipped to the curvature range around it (repair.clip: the known pixels' min and max, or their 2 % and 98 % quantiles), scored apart like cv_views
+cv_clip:                # the prior's completion of each hole clipped to the curvature range around it (repair.clip: between the known pixels' q and 1 - q quantiles, q 0 to 0.1), scored apart like cv_views
   cv:
     variants:
-      model: {set: [probe=0], methods: [model], modes: [c2f]}
+      model: {set: [probe=0, clip=null], methods: [model], modes: [c2f]}     # off: the table is clip against none
       clip0: {set: [probe=0, clip=0.0], methods: [model], modes: [c2f]}
       clip02: {set: [probe=0, clip=0.02], methods: [model], modes: [c2f]}
+      clip05: {set: [probe=0, clip=0.05], methods: [model], modes: [c2f]}
+      clip10: {set: [probe=0, clip=0.1], methods: [model], modes: [c2f]}
     reference: "model:model/c2f"
 
 cv_curve:               # the learning curve over training meshes: each fold's meshes repaired by its model (all the other folds' models), by one trained as cv_train on a share of them (cv_curve_train), and by cv_train's recipe at another seed (cv_seed_train: how far two trainings on the same meshes differ)

@@ -129,10 +129,10 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
                 warnings.append(f"adapt: {adapted['steps']} steps on {adapted['pairs']} pairs "
                                 f"from the mesh's own surface ({adapted['seconds']:.1f} s)")
         source = with_views(source, s.views)
-        if s.gain != 1.0 and source.probe_ok:
-            source = Scaled(source, s.gain)
         if s.clip is not None and source.probe_ok:
             source = RangeClipped(source, s.clip)
+        if s.gain != 1.0 and source.probe_ok:
+            source = Scaled(source, s.gain)         # after the clip: gain 0 is the identity
         src = source
         if s.probe > 0 and source.probe_ok:
             probed = probe_gain(fill, vf, eligible, source, s)
