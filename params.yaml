@@ -211,7 +211,7 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   adapt_batch: 8                # images per step
   views: 1                      # the prior's completion averaged over this many dihedral views of each image (1, 2, 4, 8; 1: off); --views
   gain: 1.0                     # the prior's correction of the fill's curvature image times this (1: as predicted; below 1 shrinks it toward the fill's own)
-  clip: 0.02                    # the prior's completion of a hole clipped to the q and 1 - q quantiles of the curvature image's known pixels around it (null: off)
+  clip: null                    # the prior's completion of a hole clipped to the q and 1 - q quantiles of the curvature image's known pixels around it (null: off)
   strict: false                 # true: refuse a mesh with defects other than holes; false: remove what a manifold oriented surface cannot keep, and fill its holes
   min_component_faces: 0        # drop components with fewer faces (0: keep every one; each is repaired on its own)
   time_limit_s: 540             # per mesh and method (the paper allowed 9 minutes)
