@@ -133,6 +133,15 @@ cv_clip:                # the prior's completion of each hole clipped to the cur
       clip10: {set: [probe=0, clip=0.1], methods: [model], modes: [c2f]}
     reference: "model:model/c2f"
 
+cv_fit:                 # the deformation's fit to the prior's target: the residual target (the current curvature plus the prior's change, so the identity is Liepa exactly) and the Levenberg damping at a third and three times the default, scored apart like cv_views
+  cv:
+    variants:
+      model: {set: [probe=0], methods: [model], modes: [c2f]}
+      residual: {set: [probe=0, target=residual], methods: [model], modes: [c2f]}
+      damp003: {set: [probe=0, damping=0.003], methods: [model], modes: [c2f]}
+      damp03: {set: [probe=0, damping=0.03], methods: [model], modes: [c2f]}
+    reference: "model:model/c2f"
+
 cv_curve:               # the learning curve over training meshes: each fold's meshes repaired by its model (all the other folds' models), by one trained as cv_train on a share of them (cv_curve_train), and by cv_train's recipe at another seed (cv_seed_train: how far two trainings on the same meshes differ)
   cv:
     models: {model25: "prior/cv/curve/fold{fold}/f0.25/model.pt", seed1: "prior/cv/seed1/fold{fold}/model.pt"}
