@@ -185,7 +185,7 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   fair_iters: 16                # fairing: damped Gauss-Newton steps of the fine pass (chosen on val with fair_accept; without it 16 shoot spikes: model card)
   coarse_fair_iters: 16         # ...and of the coarse pass (null: fair_iters)
   fair_accept: true             # fairing: keep a step only if it lowers the fit's residual (Levenberg-Marquardt); false: every step, as before
-  damping: 0.01                 # fairing: Levenberg damping, times the mean normal-matrix diagonal
+  damping: 0.003                # fairing: Levenberg damping, times the mean normal-matrix diagonal (chosen by cross-validation: docs/prior.md)
   normal_only: true             # fairing: new vertices move along their normals only
   band_smooth_iters: 0          # Laplacian smoothing of the new vertices next to the original ones
   coarse_density: 0.8           # coarse to fine: first fill with this CGAL density (< 1.41); null: fine only

@@ -136,8 +136,8 @@ cv_clip:                # the prior's completion of each hole clipped to the cur
 cv_fit:                 # the deformation's fit to the prior's target: the residual target (the current curvature plus the prior's change, so the identity is Liepa exactly) and the Levenberg damping at a third and three times the default, scored apart like cv_views
   cv:
     variants:
-      model: {set: [probe=0], methods: [model], modes: [c2f]}
-      residual: {set: [probe=0, target=residual], methods: [model], modes: [c2f]}
+      model: {set: [probe=0, damping=0.01], methods: [model], modes: [c2f]}     # the damping before this table chose 0.003
+      residual: {set: [probe=0, target=residual, damping=0.01], methods: [model], modes: [c2f]}
       damp003: {set: [probe=0, damping=0.003], methods: [model], modes: [c2f]}
       damp03: {set: [probe=0, damping=0.03], methods: [model], modes: [c2f]}
     reference: "model:model/c2f"
