@@ -150,12 +150,8 @@ def smooth_tangentially(V, F, project, iters: int = 5, step: float = 0.5):
     (n, 3) float64
     """
     import igl
-    from scipy import sparse
 
-    n = len(V)
-    E = F[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
-    A = sparse.csr_matrix((np.ones(len(E)), (E[:, 0], E[:, 1])), shape=(n, n))
-    A = ((A + A.T) > 0).astype(np.float64)
+    A = topo.vertex_adjacency(F, len(V))
     deg = np.asarray(A.sum(1)).ravel()
     for _ in range(iters):
         N = igl.per_vertex_normals(V, F)

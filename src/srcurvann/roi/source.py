@@ -90,15 +90,23 @@ class ImageInpainting:
         return out
 
 
-class Scaled:
-    """``source``'s correction scaled by ``gain``: ``t + gain (p - t)``, with ``p`` the source's
-    completion and ``t`` the rendering (an RGB completion is decoded to ``t`` first, against the
-    decoded rendering). ``gain = 0`` is the identity and never calls the source; ``gain = 1``
-    returns the source's own image."""
+def completion_as_t(out, img: RoiImage):
+    """A source's completion ``out`` and the rendering as ``t`` images ``(H, W)`` float: an RGB
+    completion is decoded, against the decoded rendering."""
+    out = np.asarray(out)
+    if out.ndim == 3:
+        return color_to_t(out), color_to_t(img.rgb)
+    return np.asarray(out, np.float64), img.t
 
-    def __init__(self, source: ImageSource, gain: float):
-        self.source, self.gain = source, float(gain)
-        self.name = f"{source.name}x{self.gain:g}"
+
+class Wrapped:
+    """What a source that transforms another ``source``'s completion shares with it: the frame,
+    the probe gate's eligibility, the render contract and the model file; ``last`` is the inner
+    source's record of its last call. ``tag`` is appended to the inner source's name."""
+
+    def __init__(self, source: ImageSource, tag: str):
+        self.source = source
+        self.name = f"{source.name}{tag}"
         self.probe_ok = source.probe_ok
         self.last = None
         self.render = source.render
@@ -107,6 +115,17 @@ class Scaled:
     def set_frame(self, center, s) -> None:
         self.source.set_frame(center, s)
 
+
+class Scaled(Wrapped):
+    """``source``'s correction scaled by ``gain``: ``t + gain (p - t)``, with ``p`` the source's
+    completion and ``t`` the rendering (an RGB completion is decoded to ``t`` first, against the
+    decoded rendering). ``gain = 0`` is the identity and never calls the source; ``gain = 1``
+    returns the source's own image."""
+
+    def __init__(self, source: ImageSource, gain: float):
+        self.gain = float(gain)
+        super().__init__(source, f"x{self.gain:g}")
+
     def __call__(self, img: RoiImage):
         if self.gain == 0.0:
             return img.t if img.t is not None else img.rgb
@@ -114,15 +133,11 @@ class Scaled:
         self.last = self.source.last
         if self.gain == 1.0:
             return out
-        out = np.asarray(out)
-        if out.ndim == 3:
-            out, ref = color_to_t(out), color_to_t(img.rgb)
-        else:
-            ref = img.t
+        out, ref = completion_as_t(out, img)
         return ref + self.gain * (out - ref)
 
 
-class RangeClipped:
+class RangeClipped(Wrapped):
     """``source``'s completion of the hole's pixels clipped to the range of the rendering's known
     pixels around it: between their ``q`` and ``1 - q`` quantiles (``q = 0``: their minimum and
     maximum).
@@ -137,23 +152,12 @@ class RangeClipped:
     def __init__(self, source: ImageSource, q: float):
         if not 0.0 <= q < 0.5:                                         # NaN fails too
             raise ValueError(f"the clip quantile must be in [0, 0.5) (got {q})")
-        self.source, self.q = source, float(q)
-        self.name = f"{source.name}~clip{self.q:g}"
-        self.probe_ok = source.probe_ok
-        self.last = None
-        self.render = source.render
-        self.source_file = getattr(source, "source_file", None)
-
-    def set_frame(self, center, s) -> None:
-        self.source.set_frame(center, s)
+        self.q = float(q)
+        super().__init__(source, f"~clip{self.q:g}")
 
     def __call__(self, img: RoiImage):
-        out = np.asarray(self.source(img))
+        out, ref = completion_as_t(self.source(img), img)
         self.last = self.source.last
-        if out.ndim == 3:
-            out, ref = color_to_t(out), color_to_t(img.rgb)
-        else:
-            out, ref = np.asarray(out, np.float64), img.t
         known = img.valid & ~img.mask
         if not known.any():
             return out
