@@ -92,9 +92,12 @@ def test_a_preset_merges_one_section_and_a_bad_one_is_named(tmp_path):
 
 def test_the_recipe_presets_are_valid_params():
     recipe = yaml.safe_load((REPO / "prior" / "params.yaml").read_text())
-    for section, node in recipe.items():
-        if isinstance(node, dict):
-            load_params(REPO / "params.yaml", [], [f"{REPO}/prior/params.yaml:{section}"])
+    sections = [s for s, node in recipe.items() if isinstance(node, dict) and s != "recipe"]
+    sections += [f"recipe.{name}" for name in recipe["recipe"]]    # cv_recipe_train's variants
+    assert sorted(recipe["recipe"]) == sorted(recipe["cv_recipes"])
+    assert set(recipe["cv_recipe"]["cv"]["models"]) == set(recipe["cv_recipes"])
+    for section in sections:
+        load_params(REPO / "params.yaml", [], [f"{REPO}/prior/params.yaml:{section}"])
 
 
 def test_rois_hold_what_the_fairing_needs_and_the_truth_beats_liepa(rois):
