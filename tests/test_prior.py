@@ -3,6 +3,8 @@ params.yaml; the rois stage records each hole's ROI as the repair's fine pass sh
 fitted fairing loss trains through the train loop (resume reproduces an uninterrupted run, the
 model file records every run's true steps); pack records the members' histories and the
 pipeline's provenance."""
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch
@@ -120,6 +122,60 @@ def test_rois_hold_what_the_fairing_needs_and_the_truth_beats_liepa(rois):
     ratio = [e / l for e, l in per_mesh(recs, errs).values()]
     assert np.median(ratio) < 1.0, ratio
     assert all(liepa_error(r) > 0 for r in recs)
+
+
+def test_an_interrupted_rois_run_resumes_its_finished_files_with_the_same_bytes(
+        tmp_path, monkeypatch):
+    """Each (split, seed, pass) file of the rois stage is kept until the stage is in place; a
+    re-run under the same digest collects only the rest, and its output equals an uninterrupted
+    run's byte for byte. A changed param clears what was kept."""
+    import srcurvann.dataset.perforate as perforate
+    import srcurvann.prior.fairing as fairing
+
+    sel = tmp_path / "selected"
+    (sel / "meshes").mkdir(parents=True)
+    (sel / "manifest.csv").write_text("name,split\na,train\n")
+    model = tmp_path / "coarse.pt"
+    model.write_bytes(b"weights")
+    calls, fail_at = [], []
+
+    def fake_collect(pdir, selected, *, cfg, coarse_model, workers, scheduler, label):
+        calls.append((label, coarse_model is not None))
+        if len(calls) in fail_at:
+            raise KeyboardInterrupt
+        recs = [{"t": torch.full((2,), float(len(label))), "on_policy": coarse_model is not None}]
+        return recs, {"rois": 1, "meshes": 1, "failed": []}
+
+    monkeypatch.setattr(fairing, "collect_cases", fake_collect)
+    monkeypatch.setattr(perforate, "perforate_dataset",
+                        lambda src, out, **kw: Path(out).mkdir(parents=True))
+    cfg = cfg_with("rois.train_seeds=[7,8]", "rois.val_seeds=[0]")
+
+    def run(out, c=cfg):
+        calls.clear()
+        return collect_rois(sel, tmp_path / out, cfg=c, coarse_model=model)
+
+    def files(out):
+        return {f.relative_to(tmp_path / out).as_posix(): f.read_bytes()
+                for f in sorted((tmp_path / out).rglob("*")) if f.is_file()}
+
+    whole = run("whole")
+    assert len(calls) == 6 and not (tmp_path / ".whole.resume").exists()
+    fail_at[:] = [4]
+    with pytest.raises(KeyboardInterrupt):
+        run("cut")
+    assert not (tmp_path / "cut").exists()
+    assert len(list((tmp_path / ".cut.resume").rglob("*.pt"))) == 3
+    fail_at[:] = []
+    assert run("cut") == whole and len(calls) == 3   # the three files not yet collected
+    assert files("cut") == files("whole") and not (tmp_path / ".cut.resume").exists()
+    # a kept file of another digest is not reused
+    fail_at[:] = [2]
+    with pytest.raises(KeyboardInterrupt):
+        run("other")
+    fail_at[:] = []
+    run("other", cfg_with("rois.train_seeds=[7,8]", "rois.val_seeds=[0]", "repair.damping=0.01"))
+    assert len(calls) == 6
 
 
 def test_fairing_objective_trains_through_the_loop_resumes_and_records_its_history(

@@ -197,6 +197,20 @@ def collect_cases(perforated, selected, *, cfg, coarse_model=None, workers: int 
     return recs, {"rois": len(recs), "meshes": len(names) - len(failed), "failed": failed}
 
 
+def rois_fingerprint(selected, cfg, coarse_model=None) -> str:
+    """A digest of what the ``rois`` stage's records depend on: the resolved params without
+    ``run`` (workers and scheduler do not change a record), every file under ``selected`` and the
+    coarse model's bytes. A finished unit of an interrupted run is reused only under the same
+    digest."""
+    from omegaconf import OmegaConf
+
+    from srcurvann.inpaint.train import data_fingerprint, file_digest, fingerprint
+
+    params = {k: v for k, v in OmegaConf.to_container(cfg, resolve=True).items() if k != "run"}
+    return fingerprint({"params": params, "selected": data_fingerprint(selected),
+                        "coarse": None if coarse_model is None else file_digest(coarse_model)})
+
+
 def collect_rois(selected, out, *, cfg, coarse_model=None, workers: int = 1,
                  scheduler=None) -> dict:
     """The ``rois`` stage: fairing ROIs of the selected meshes for :class:`FairingObjective`.
@@ -206,6 +220,12 @@ def collect_rois(selected, out, *, cfg, coarse_model=None, workers: int = 1,
     only from Liepa's fill and its ROI recorded (``out/sp/seed-S.pt``); with ``coarse_model``
     (and ``rois.on_policy``), also the fine pass after that model's coarse pass
     (``out/sp/seed-S-onpolicy.pt``). ``out/stats.json`` counts ROIs and meshes per file.
+
+    The stage takes over an hour on 2 cores, so it resumes: each finished file and its counts
+    are kept in ``.{out}.resume/`` beside ``out`` under :func:`rois_fingerprint`, and a re-run
+    with the same digest copies them instead of collecting again (same bytes: the records are
+    serialized in memory, so the file's name does not enter them). The folder is removed when
+    ``out`` is in place; a different digest clears it.
 
     Parameters
     ----------
@@ -218,35 +238,54 @@ def collect_rois(selected, out, *, cfg, coarse_model=None, workers: int = 1,
     coarse_model : path, optional
         A CurvUNet model or ensemble file for the on-policy coarse pass.
     """
+    import io
     import json
+    import shutil
     import tempfile
 
     import torch
     from omegaconf import OmegaConf
 
-    from srcurvann.core.atomic import staged_dir
+    from srcurvann.core.atomic import staged_dir, write_bytes, write_json, write_text
     from srcurvann.dataset.perforate import perforate_dataset
 
-    selected = Path(selected)
+    selected, out = Path(selected), Path(out)
+    resume = out.with_name(f".{out.name}.resume")
+    fp = rois_fingerprint(selected, cfg, coarse_model)
+    if (resume / "fingerprint").exists() and (resume / "fingerprint").read_text() != fp:
+        shutil.rmtree(resume)
+    if not resume.exists():
+        resume.mkdir(parents=True)
+        write_text(resume / "fingerprint", fp)
     stats = {}
     perf = OmegaConf.to_container(cfg.perforate, resolve=True)
     with staged_dir(out) as stage, tempfile.TemporaryDirectory() as tmp:
         for sp in ("train", "val"):
             (stage / sp).mkdir()
             for seed in cfg.rois[f"{sp}_seeds"]:
-                pdir = Path(tmp) / f"{sp}-{seed}" / "perforated"
-                perforate_dataset(selected, pdir, seed=int(seed), perforate=perf | {"splits": [sp]},
-                                  workers=workers, scheduler=scheduler)
                 runs = [("", None)]
                 if coarse_model is not None and cfg.rois.on_policy:
                     runs.append(("-onpolicy", coarse_model))
+                pdir = Path(tmp) / f"{sp}-{seed}" / "perforated"
                 for suffix, model in runs:
                     name = f"seed-{seed}{suffix}"
-                    recs, stats[f"{sp}/{name}"] = collect_cases(
-                        pdir, selected, cfg=cfg, coarse_model=model, workers=workers,
-                        scheduler=scheduler, label=f"{sp}-{seed}")
-                    torch.save(recs, stage / sp / f"{name}.pt")
+                    kept, counts = resume / sp / f"{name}.pt", resume / sp / f"{name}.json"
+                    if not (kept.exists() and counts.exists()):
+                        if not pdir.exists():
+                            perforate_dataset(selected, pdir, seed=int(seed),
+                                              perforate=perf | {"splits": [sp]},
+                                              workers=workers, scheduler=scheduler)
+                        recs, st = collect_cases(
+                            pdir, selected, cfg=cfg, coarse_model=model, workers=workers,
+                            scheduler=scheduler, label=f"{sp}-{seed}")
+                        buf = io.BytesIO()
+                        torch.save(recs, buf)
+                        write_bytes(kept, buf.getvalue())
+                        write_json(counts, st)
+                    shutil.copyfile(kept, stage / sp / f"{name}.pt")
+                    stats[f"{sp}/{name}"] = json.loads(counts.read_text())
         (stage / "stats.json").write_text(json.dumps(stats, indent=1, sort_keys=True) + "\n")
+    shutil.rmtree(resume, ignore_errors=True)
     return stats
 
 
