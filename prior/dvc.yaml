@@ -1883,3 +1883,218 @@ stages:
     - prior/reports/cv_recipe.md:
         cache: false
 
+  cv_ens_pack:
+    foreach: ${cv_folds}
+    do:
+      wdir: ..
+      cmd: python -m stages.pack --large prior/cv/recipe/fold${item}/anneal/model.pt,prior/cv/recipe/fold${item}/anneal_s1/model.pt
+        --out prior/cv/ens/fold${item}/anneal2.pt --preset prior/params.yaml:pack && python -m stages.pack
+        --large prior/cv/models/fold${item}/model.pt,prior/cv/recipe/fold${item}/anneal/model.pt,prior/cv/recipe/fold${item}/anneal_s1/model.pt
+        --out prior/cv/ens/fold${item}/all3.pt --preset prior/params.yaml:pack
+      deps:
+      - stages/pack.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/core/__init__.py
+      - src/srcurvann/core/atomic.py
+      - src/srcurvann/core/config.py
+      - src/srcurvann/core/timings.py
+      - src/srcurvann/images/__init__.py
+      - src/srcurvann/images/colormap.py
+      - src/srcurvann/images/raster.py
+      - src/srcurvann/images/render.py
+      - src/srcurvann/inpaint/__init__.py
+      - src/srcurvann/inpaint/base.py
+      - src/srcurvann/inpaint/classical.py
+      - src/srcurvann/inpaint/ensemble.py
+      - src/srcurvann/inpaint/factory.py
+      - src/srcurvann/inpaint/learned.py
+      - src/srcurvann/inpaint/modelfile.py
+      - src/srcurvann/inpaint/nets
+      - src/srcurvann/pipeline.py
+      - prior/cv/models/fold${item}/model.pt
+      - prior/cv/recipe/fold${item}
+      params:
+      - pack
+      - prior/params.yaml:
+        - pack
+      outs:
+      - prior/cv/ens/fold${item}/anneal2.pt:
+          cache: false
+      - prior/cv/ens/fold${item}/all3.pt:
+          cache: false
+  cv_ens_repair:
+    foreach: ${cv_folds}
+    do:
+      wdir: ..
+      cmd: python -m stages.cv_repair --data prior/data --folds prior/data/folds.csv --model
+        prior/cv/models/fold${item}/model.pt --out prior/cv/ens/repairs/fold-${item}.json --preset
+        prior/params.yaml:cv_ens folds.hold_out=${item}
+      deps:
+      - stages/cv_repair.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/core/__init__.py
+      - src/srcurvann/core/atomic.py
+      - src/srcurvann/core/config.py
+      - src/srcurvann/core/executor.py
+      - src/srcurvann/core/seeding.py
+      - src/srcurvann/core/timings.py
+      - src/srcurvann/data.py
+      - src/srcurvann/dataset/__init__.py
+      - src/srcurvann/dataset/clean.py
+      - src/srcurvann/dataset/perforate.py
+      - src/srcurvann/dataset/select.py
+      - src/srcurvann/dataset/split.py
+      - src/srcurvann/evaluate/__init__.py
+      - src/srcurvann/evaluate/metrics.py
+      - src/srcurvann/images/__init__.py
+      - src/srcurvann/images/colormap.py
+      - src/srcurvann/images/curvature.py
+      - src/srcurvann/images/parametrize.py
+      - src/srcurvann/images/raster.py
+      - src/srcurvann/images/render.py
+      - src/srcurvann/images/segment.py
+      - src/srcurvann/inpaint/__init__.py
+      - src/srcurvann/inpaint/base.py
+      - src/srcurvann/inpaint/classical.py
+      - src/srcurvann/inpaint/ensemble.py
+      - src/srcurvann/inpaint/factory.py
+      - src/srcurvann/inpaint/learned.py
+      - src/srcurvann/inpaint/modelfile.py
+      - src/srcurvann/inpaint/nets/__init__.py
+      - src/srcurvann/inpaint/nets/aot.py
+      - src/srcurvann/inpaint/nets/common.py
+      - src/srcurvann/inpaint/nets/comodgan.py
+      - src/srcurvann/inpaint/nets/crfill.py
+      - src/srcurvann/inpaint/nets/curvunet.py
+      - src/srcurvann/inpaint/nets/lama.py
+      - src/srcurvann/inpaint/nets/tfill.py
+      - src/srcurvann/inpaint/views.py
+      - src/srcurvann/mesh/__init__.py
+      - src/srcurvann/mesh/grow.py
+      - src/srcurvann/mesh/io.py
+      - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/topology.py
+      - src/srcurvann/pipeline.py
+      - src/srcurvann/prior/__init__.py
+      - src/srcurvann/prior/cv.py
+      - src/srcurvann/repair/__init__.py
+      - src/srcurvann/repair/adapt.py
+      - src/srcurvann/repair/attributes.py
+      - src/srcurvann/repair/completion.py
+      - src/srcurvann/repair/core.py
+      - src/srcurvann/repair/defects.py
+      - src/srcurvann/repair/deform.py
+      - src/srcurvann/repair/gate.py
+      - src/srcurvann/repair/hole.py
+      - src/srcurvann/repair/probe.py
+      - src/srcurvann/repair/ratios.py
+      - src/srcurvann/repair/run.py
+      - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/validate.py
+      - src/srcurvann/roi/__init__.py
+      - src/srcurvann/roi/context.py
+      - src/srcurvann/roi/fill.py
+      - src/srcurvann/roi/holes.py
+      - src/srcurvann/roi/image.py
+      - src/srcurvann/roi/source.py
+      - src/srcurvann/viz.py
+      - prior/data/selected
+      - prior/data/perforated
+      - prior/data/folds.csv
+      - prior/cv/models/fold${item}/model.pt
+      - prior/cv/ens/fold${item}/anneal2.pt
+      - prior/cv/ens/fold${item}/all3.pt
+      params:
+      - seed
+      - repair
+      - cv
+      - run.scheduler
+      - prior/params.yaml:
+        - cv_ens
+      outs:
+      - prior/cv/ens/repairs/fold-${item}.json:
+          cache: false
+  cv_ens_table:
+    wdir: ..
+    cmd: python -m stages.cv_table --src prior/cv/ens/repairs --out prior/cv/ens.json --report prior/reports/cv_ens.md
+      --preset prior/params.yaml:cv_ens
+    deps:
+    - stages/cv_table.py
+    - src/srcurvann/__init__.py
+    - src/srcurvann/core/__init__.py
+    - src/srcurvann/core/atomic.py
+    - src/srcurvann/core/config.py
+    - src/srcurvann/core/executor.py
+    - src/srcurvann/core/seeding.py
+    - src/srcurvann/core/timings.py
+    - src/srcurvann/data.py
+    - src/srcurvann/dataset/__init__.py
+    - src/srcurvann/dataset/clean.py
+    - src/srcurvann/dataset/perforate.py
+    - src/srcurvann/dataset/select.py
+    - src/srcurvann/dataset/split.py
+    - src/srcurvann/evaluate/__init__.py
+    - src/srcurvann/evaluate/metrics.py
+    - src/srcurvann/images/__init__.py
+    - src/srcurvann/images/colormap.py
+    - src/srcurvann/images/curvature.py
+    - src/srcurvann/images/parametrize.py
+    - src/srcurvann/images/raster.py
+    - src/srcurvann/images/render.py
+    - src/srcurvann/images/segment.py
+    - src/srcurvann/inpaint/__init__.py
+    - src/srcurvann/inpaint/base.py
+    - src/srcurvann/inpaint/classical.py
+    - src/srcurvann/inpaint/ensemble.py
+    - src/srcurvann/inpaint/factory.py
+    - src/srcurvann/inpaint/learned.py
+    - src/srcurvann/inpaint/modelfile.py
+    - src/srcurvann/inpaint/nets/__init__.py
+    - src/srcurvann/inpaint/nets/aot.py
+    - src/srcurvann/inpaint/nets/common.py
+    - src/srcurvann/inpaint/nets/comodgan.py
+    - src/srcurvann/inpaint/nets/crfill.py
+    - src/srcurvann/inpaint/nets/curvunet.py
+    - src/srcurvann/inpaint/nets/lama.py
+    - src/srcurvann/inpaint/nets/tfill.py
+    - src/srcurvann/inpaint/views.py
+    - src/srcurvann/mesh/__init__.py
+    - src/srcurvann/mesh/grow.py
+    - src/srcurvann/mesh/io.py
+    - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/topology.py
+    - src/srcurvann/pipeline.py
+    - src/srcurvann/prior/__init__.py
+    - src/srcurvann/prior/cv.py
+    - src/srcurvann/repair/__init__.py
+    - src/srcurvann/repair/adapt.py
+    - src/srcurvann/repair/attributes.py
+    - src/srcurvann/repair/completion.py
+    - src/srcurvann/repair/core.py
+    - src/srcurvann/repair/defects.py
+    - src/srcurvann/repair/deform.py
+    - src/srcurvann/repair/gate.py
+    - src/srcurvann/repair/hole.py
+    - src/srcurvann/repair/probe.py
+    - src/srcurvann/repair/ratios.py
+    - src/srcurvann/repair/run.py
+    - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/validate.py
+    - src/srcurvann/roi/__init__.py
+    - src/srcurvann/roi/context.py
+    - src/srcurvann/roi/fill.py
+    - src/srcurvann/roi/holes.py
+    - src/srcurvann/roi/image.py
+    - src/srcurvann/roi/source.py
+    - src/srcurvann/viz.py
+    - prior/cv/ens/repairs
+    params:
+    - cv
+    - prior/params.yaml:
+      - cv_ens
+    metrics:
+    - prior/cv/ens.json:
+        cache: false
+    outs:
+    - prior/reports/cv_ens.md:
+        cache: false

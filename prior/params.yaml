@@ -164,3 +164,12 @@ cv_recipe:              # each fold's meshes repaired by its cv_train model and 
       anneal: {set: [], methods: [anneal], modes: [c2f]}
       anneal_s1: {set: [], methods: [anneal_s1], modes: [c2f]}
     reference: "model:model/c2f"
+
+cv_ens:                 # ensembles of the fold's networks (cv_ens_pack: their mean prediction): the annealed recipe's two seeds, and those with cv_train's; seed averaging against the seed noise cv_recipe found
+  cv:
+    models: {anneal2: "prior/cv/ens/fold{fold}/anneal2.pt", all3: "prior/cv/ens/fold{fold}/all3.pt"}
+    variants:
+      model: {set: [], methods: [model], modes: [c2f]}
+      anneal2: {set: [], methods: [anneal2], modes: [c2f]}
+      all3: {set: [], methods: [all3], modes: [c2f]}
+    reference: "model:model/c2f"

@@ -250,9 +250,10 @@ def _rois(p, cfg):
 def _pack(p, cfg):
     from srcurvann.inpaint.modelfile import CheckpointError, pack
 
+    large = [Path(x) for x in str(p["large"]).split(",") if x]
     small = [Path(x) for x in str(p["small"] or "").split(",") if x]
     try:
-        pack([p["large"]], p["out"], small=small or None, small_edges=cfg.pack.small_edges,
+        pack(large, p["out"], small=small or None, small_edges=cfg.pack.small_edges,
              small_diameter=cfg.pack.small_diameter, gain=cfg.pack.gain,
              small_gain=cfg.pack.small_gain, provenance=provenance(cfg))
     except (CheckpointError, ValueError) as exc:
@@ -340,7 +341,8 @@ STAGES = {
                      {"arch": "curvunet"}),
     "rois": Stage("fairing ROIs of perforated, repaired meshes (the fairing stage's data)",
                   {"src": "data/selected", "out": "data/rois"}, _rois, {"coarse": ""}),
-    "pack": Stage("pack model files into one ensemble file routed by hole size (pack.*)",
+    "pack": Stage("pack model files into one ensemble file routed by hole size (pack.*); --large and "
+                  "--small take comma-separated files, whose predictions are averaged",
                   {"large": None, "out": None}, _pack, {"small": ""}),
     "evaluate_images": Stage("image metrics of the trained and classical inpainters on the test shards",
                              {"shards": "data/shards", "models": "models",
