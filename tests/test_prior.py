@@ -267,3 +267,60 @@ def test_the_cv_stages_score_a_held_out_fold_and_pool_it(selected, start_model, 
     assert stage_main("cv_repair", ["--data", str(data), "--folds", str(folds), "--model",
                                     str(start_model), "--out", str(out / "x.json"), "--params",
                                     str(params), "folds.hold_out=5"]) == 2
+
+
+def test_ship_copies_only_the_file_the_lock_records_with_provenance_and_the_params_render(
+        start_model, tmp_path):
+    """The shipped model is the pack stage's output as ``prior/dvc.lock`` records it: a file of
+    another md5, without provenance, or rendered otherwise than the params is refused, named."""
+    from srcurvann.prior.ship import ShipError, file_md5, ship
+
+    cfg = cfg_with()                                      # renders at 32, as start_model was
+    packed, out, lock = tmp_path / "curvunet.pt", tmp_path / "models" / "curvunet.pt", tmp_path / "dvc.lock"
+
+    def locked(path):
+        lock.write_text(yaml.safe_dump({"schema": "2.0", "stages": {"pack": {"outs": [
+            {"path": "prior/curvunet.pt", "md5": file_md5(path), "size": path.stat().st_size}]}}}))
+
+    pack([start_model], packed, provenance={"commit": "abc123", "params": "p1"})
+    locked(packed)
+    assert ship(packed, lock, out, cfg)["commit"] == "abc123"
+    assert out.read_bytes() == packed.read_bytes()
+    pack([start_model], packed, provenance={"commit": "def456", "params": "p1"})   # re-packed, lock not
+    with pytest.raises(ShipError, match="md5 .* records"):
+        ship(packed, lock, out, cfg)
+    assert read(out)["provenance"]["commit"] == "abc123"              # the shipped file untouched
+    pack([start_model], packed)                                       # made by hand
+    locked(packed)
+    with pytest.raises(ShipError, match="provenance"):
+        ship(packed, lock, out, cfg)
+    pack([start_model], packed, provenance={"commit": "abc123", "params": "p1"})
+    locked(packed)
+    with pytest.raises(ShipError, match="image_size"):
+        ship(packed, lock, out, cfg_with("patches.image_size=64"))
+
+
+def test_provenance_counts_a_rewritten_dvc_lock_as_clean_and_other_changes_as_dirty(
+        tmp_path, monkeypatch):
+    """DVC rewrites the lock after every stage of the run that packs the file, so only other
+    uncommitted changes mark its commit ``+dirty``."""
+    import subprocess
+
+    from srcurvann.pipeline import provenance
+
+    def git(*a):
+        subprocess.run(["git", *a], cwd=tmp_path, check=True, capture_output=True)
+
+    git("init", "-q")
+    (tmp_path / "prior").mkdir()
+    (tmp_path / "prior" / "dvc.lock").write_text("a\n")
+    (tmp_path / "code.py").write_text("x = 1\n")
+    git("add", "-A")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "c")
+    monkeypatch.chdir(tmp_path)
+    cfg = cfg_with()
+    assert not provenance(cfg)["commit"].endswith("+dirty")
+    (tmp_path / "prior" / "dvc.lock").write_text("b\n")
+    assert not provenance(cfg)["commit"].endswith("+dirty")
+    (tmp_path / "code.py").write_text("x = 2\n")
+    assert provenance(cfg)["commit"].endswith("+dirty")

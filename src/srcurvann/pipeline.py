@@ -194,7 +194,8 @@ def _cv_table(p, cfg):
 
 def provenance(cfg) -> dict:
     """What made a shipped file: the git commit of the working tree (``+dirty`` when it has
-    uncommitted changes; ``unknown`` outside a checkout) and a digest of the resolved params
+    uncommitted changes other than to a ``dvc.lock``, which DVC rewrites after every stage of
+    the run itself; ``unknown`` outside a checkout) and a digest of the resolved params
     (``params.yaml`` with its presets and overrides)."""
     import hashlib
     import subprocess
@@ -209,7 +210,8 @@ def provenance(cfg) -> dict:
             return None
 
     commit = git("rev-parse", "HEAD") or "unknown"
-    if commit != "unknown" and git("status", "--porcelain", "--untracked-files=no"):
+    changed = (git("status", "--porcelain", "--untracked-files=no") or "").splitlines()
+    if commit != "unknown" and any(not ln.rstrip().endswith("dvc.lock") for ln in changed):
         commit += "+dirty"
     digest = hashlib.sha256(OmegaConf.to_yaml(cfg, resolve=True).encode()).hexdigest()[:16]
     return {"commit": commit, "params": digest}
