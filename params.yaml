@@ -152,7 +152,7 @@ folds:                          # cross-validation by source (the folds stage): 
   hold_out: null                # the fold a run leaves out: train skips its models, cv_repair repairs them
   train_fraction: 1.0           # a CV training keeps this share of the other folds' models (a seeded, nested draw: the learning curve)
 
-cv:                              # the prior's cross-validation (prior/dvc.yaml: cv_repair, cv_table)
+cv:                              # the prior's cross-validation (prior/crossval/dvc.yaml: cv_repair, cv_table)
   arch: curvunet                # the fold models' architecture
   variants: {}                  # NAME: {set: [repair KEY=VALUE], methods, modes}, the rows scored; method `model` is the fold's model (prior/params.yaml: cv)
   models: {}                    # more methods standing for model files: NAME: path, `{fold}` replaced by the held-out fold

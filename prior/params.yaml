@@ -2,7 +2,7 @@
 # file shipped as src/srcurvann/models/curvunet.pt (docs/prior.md). Every stage is a stage of
 # srcurvann.pipeline run on the repository's params.yaml with one section of this file merged on
 # top (`--preset prior/params.yaml:SECTION`); DVC tracks that section as the stage's params.
-# The top-level keys are DVC template variables of prior/dvc.yaml.
+# The top-level keys are DVC template variables of prior/dvc.yaml and prior/crossval/dvc.yaml.
 source: ../shared/meshes/train-real     # the training meshes (never the dev set)
 small_seeds: [0, 1]                     # one small-hole member per seed
 cv_folds: [0, 1, 2]                     # the cross-validation's folds (folds.k of them)

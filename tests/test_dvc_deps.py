@@ -77,7 +77,7 @@ def stage_entry_imports(stage: str) -> set:
     return out
 
 
-PIPELINES = ("dvc.yaml", "prior/dvc.yaml")        # the main pipeline and the prior's recipe
+PIPELINES = ("dvc.yaml", "prior/dvc.yaml", "prior/crossval/dvc.yaml")   # the main pipeline, the prior's recipe, its CV
 
 
 def dvc_stages():
