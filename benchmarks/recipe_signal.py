@@ -5,7 +5,8 @@ of two rows' hole errors beside the mesh's share of sharp edges.
         --selected prior/data/selected --rows model anneal anneal_s1
 
 ``--repairs`` holds a CV table's fold files (``fold-K.json``, as ``stages.cv_repair`` writes
-them); the first of ``--rows`` is the reference. Per mesh of ``--selected`` it measures
+them); the first of ``--rows`` is the reference (a ``VARIANT:ROW`` key, or a variant of one
+row). Per mesh of ``--selected`` it measures
 
 - ``sharp``: the share of the edge length whose dihedral angle exceeds ``--angle`` degrees;
 - ``angle``: the edge-length-weighted mean dihedral angle (radians);
@@ -24,17 +25,20 @@ import numpy as np
 
 
 def row_errors(repairs) -> tuple[dict, dict]:
-    """``({row: {mesh: err / liepa}}, {mesh: fold})`` of every fold file under ``repairs``."""
-    ratio, fold = {}, {}
-    for f in sorted(Path(repairs).glob("fold-*.json")):
-        d = json.loads(f.read_text())
-        for name, v in d["variants"].items():
-            for mesh, pm in v["per_mesh"].items():
-                for row, e in pm["err"].items():
-                    if row != "liepa":
-                        ratio.setdefault(name, {})[mesh] = e / pm["err"]["liepa"]
-        fold.update({m: d["fold"] for m in d["names"]})
+    """``({VARIANT:ROW: {mesh: err / liepa}}, {mesh: fold})`` of every fold file under
+    ``repairs`` (:func:`srcurvann.prior.cv.fold_ratios`)."""
+    from srcurvann.prior.cv import fold_ratios, read_folds
+
+    ratio, _, fold, _ = fold_ratios(read_folds(sorted(Path(repairs).glob("fold-*.json"))))
     return ratio, fold
+
+
+def row_key(ratio: dict, name: str) -> str:
+    """The row ``name`` names: a ``VARIANT:ROW`` key, or a variant of one row."""
+    keys = [name] if name in ratio else [k for k in ratio if k.split(":")[0] == name]
+    if len(keys) != 1:
+        raise SystemExit(f"--rows {name}: not one row of {sorted(ratio)}")
+    return keys[0]
 
 
 def sharpness(V, F, angle_deg: float = 30.0) -> tuple[float, float]:
@@ -72,14 +76,15 @@ def main():
     ap.add_argument("--angle", type=float, default=30.0)
     a = ap.parse_args()
     ratio, fold = row_errors(a.repairs)
-    ref = ratio[a.rows[0]]
+    rows = [row_key(ratio, r) for r in a.rows]
+    ref = ratio[rows[0]]
     meshes = sorted(ref)
     sig = np.array([sharpness(*load_mesh(Path(a.selected) / "meshes" / f"{m}.ply"), a.angle)
                     for m in meshes])                                  # (meshes, 2)
     folds = np.array([fold[m] for m in meshes])
-    for row in a.rows[1:]:
+    for row in rows[1:]:
         gain = np.log([ratio[row][m] / ref[m] for m in meshes])
-        print(f"{row} against {a.rows[0]}: {int((gain < 0).sum())} won, {int((gain > 0).sum())} lost")
+        print(f"{row} against {rows[0]}: {int((gain < 0).sum())} won, {int((gain > 0).sum())} lost")
         for j, name in enumerate(("sharp", "angle")):
             per = "; ".join(f"fold {k} {spearmanr(sig[folds == k, j], gain[folds == k])[0]:+.2f}"
                             for k in sorted(set(folds)))

@@ -133,18 +133,11 @@ def sign_test(wins: int, losses: int) -> float:
     return 1.0 if n == 0 else float(binomtest(int(wins), n, 0.5, alternative="greater").pvalue)
 
 
-def cv_summary(folds: dict, reference: str, *, min_meshes: int = 100, p_max: float = 0.1) -> dict:
-    """Pool the folds' :func:`fold_errors` (``{fold: result}``) into one table (module notes).
-
-    Returns
-    -------
-    dict with ``rows`` (``VARIANT:ROW`` -> figures: ``median``, ``better``, ``worse``, ``meshes``,
-    ``per_fold`` (fold -> median), ``worst_fold`` (fold, median), ``worst_mesh`` (name, ratio),
-    ``secs_median``, ``secs_max``, and against the reference ``wins``, ``losses``, ``p``,
-    ``fold_wins`` (fold -> [wins, losses]), ``other_model`` (its method is another model file
-    than the reference's: a comparison of trainings), ``adopt``: the rule's verdict, for rows of the fold's model only: the identity and the
-    oracle are the floor and the ceiling, not knobs), ``reference``, ``folds`` (fold -> meshes scored) and ``failed`` (name -> reason).
-    """
+def fold_ratios(folds: dict) -> tuple[dict, dict, dict, dict]:
+    """The per-mesh figures of the folds' :func:`fold_errors` (``{fold: result}``), pooled:
+    ``(ratio, secs, fold_of, failed)``, with ``ratio`` and ``secs`` ``{VARIANT:ROW: {mesh:
+    value}}`` (the hole error over Liepa's, the repair's seconds), ``fold_of`` ``{mesh: fold}``
+    and ``failed`` ``{mesh: reason}``."""
     ratio, secs, fold_of, failed = {}, {}, {}, {}
     for f, res in sorted(folds.items(), key=lambda kv: int(kv[0])):
         for vname, v in res["variants"].items():
@@ -157,6 +150,22 @@ def cv_summary(folds: dict, reference: str, *, min_meshes: int = 100, p_max: flo
                     key = f"{vname}:{row}"
                     ratio.setdefault(key, {})[n] = e["err"][row] / max(e["err"]["liepa"], 1e-300)
                     secs.setdefault(key, {})[n] = e["secs"][row]
+    return ratio, secs, fold_of, failed
+
+
+def cv_summary(folds: dict, reference: str, *, min_meshes: int = 100, p_max: float = 0.1) -> dict:
+    """Pool the folds' :func:`fold_errors` (``{fold: result}``) into one table (module notes).
+
+    Returns
+    -------
+    dict with ``rows`` (``VARIANT:ROW`` -> figures: ``median``, ``better``, ``worse``, ``meshes``,
+    ``per_fold`` (fold -> median), ``worst_fold`` (fold, median), ``worst_mesh`` (name, ratio),
+    ``secs_median``, ``secs_max``, and against the reference ``wins``, ``losses``, ``p``,
+    ``fold_wins`` (fold -> [wins, losses]), ``other_model`` (its method is another model file
+    than the reference's: a comparison of trainings), ``adopt``: the rule's verdict, for rows of the fold's model only: the identity and the
+    oracle are the floor and the ceiling, not knobs), ``reference``, ``folds`` (fold -> meshes scored) and ``failed`` (name -> reason).
+    """
+    ratio, secs, fold_of, failed = fold_ratios(folds)
     if reference not in ratio:
         raise ValueError(f"cv.reference '{reference}' is no row of the variants (rows: "
                          f"{sorted(ratio)})")

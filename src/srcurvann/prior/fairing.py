@@ -284,7 +284,7 @@ def collect_rois(selected, out, *, cfg, coarse_model=None, workers: int = 1,
                         write_json(counts, st)
                     shutil.copyfile(kept, stage / sp / f"{name}.pt")
                     stats[f"{sp}/{name}"] = json.loads(counts.read_text())
-        (stage / "stats.json").write_text(json.dumps(stats, indent=1, sort_keys=True) + "\n")
+        write_json(stage / "stats.json", stats)
     shutil.rmtree(resume, ignore_errors=True)
     return stats
 

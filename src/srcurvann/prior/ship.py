@@ -59,6 +59,7 @@ def check_packed(packed, lock, cfg, *, out_in_lock: str = "prior/curvunet.pt") -
     """
     from srcurvann.inpaint.modelfile import CheckpointError, read, render_contract
     from srcurvann.roi.image import RenderSettings
+    from srcurvann.roi.source import render_mismatches
 
     want, have = locked_md5(lock, "pack", out_in_lock), file_md5(packed)
     if want != have:
@@ -71,10 +72,8 @@ def check_packed(packed, lock, cfg, *, out_in_lock: str = "prior/curvunet.pt") -
     prov = ck.get("provenance")
     if not prov or prov.get("commit", "unknown") == "unknown":
         raise ShipError(f"{packed}: records no pipeline provenance (commit and params digest)")
-    render = RenderSettings.from_config(cfg)
     contract = render_contract(ck) or {}
-    bad = [f"{k}: the file's {v!r}, the params' {getattr(render, k)!r}"
-           for k, v in contract.items() if getattr(render, k) != v]
+    bad = render_mismatches(contract, RenderSettings.from_config(cfg))
     if not contract or bad:
         raise ShipError(f"{packed}: its render contract does not match the package's params "
                         f"({'; '.join(bad) or 'none recorded'})")

@@ -47,6 +47,13 @@ SECTION = {"image_size": "patches", "margin": "patches", "param": "patches",
            "transform": "curvature", "scale": "curvature"}
 
 
+def render_mismatches(contract: dict, render: RenderSettings) -> list:
+    """Each key of a model file's render ``contract`` that ``render`` sets otherwise, as
+    ``"section.key=params' value (the model's: value)"``."""
+    return [f"{SECTION[k]}.{k}={getattr(render, k)!r} (the model's: {v!r})"
+            for k, v in contract.items() if getattr(render, k) != v]
+
+
 def check_render(source, render: RenderSettings) -> None:
     """Refuse a repair that would show ``source``'s model images rendered otherwise than its
     training images were: a ``ValueError`` naming the model file and each key that differs (the
@@ -54,8 +61,7 @@ def check_render(source, render: RenderSettings) -> None:
     contract = getattr(source, "render", None)
     if contract is None:
         return
-    bad = [f"{SECTION[k]}.{k}={getattr(render, k)!r} (the model's: {v!r})"
-           for k, v in contract.items() if getattr(render, k) != v]
+    bad = render_mismatches(contract, render)
     if bad:
         where = getattr(source, "source_file", None) or source.name
         raise ValueError(f"{where}: the model was trained on images rendered otherwise than these "
