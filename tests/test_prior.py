@@ -324,3 +324,27 @@ def test_provenance_counts_a_rewritten_dvc_lock_as_clean_and_other_changes_as_di
     assert not provenance(cfg)["commit"].endswith("+dirty")
     (tmp_path / "code.py").write_text("x = 2\n")
     assert provenance(cfg)["commit"].endswith("+dirty")
+
+
+def test_the_shipped_prior_is_the_file_the_pipeline_lock_records_with_the_recipes_steps():
+    """``src/srcurvann/models/curvunet.pt`` is the ``pack`` stage's output that ``prior/dvc.lock``
+    records, byte for byte (``python -m srcurvann.prior.ship``), so the lock names the run that
+    made the package's weights; its members' histories carry ``prior/params.yaml``'s steps."""
+    from srcurvann.inpaint.base import shipped_model
+    from srcurvann.prior.ship import file_md5, locked_md5
+
+    shipped = shipped_model("curvunet")
+    want = locked_md5(REPO / "prior" / "dvc.lock", "pack", "prior/curvunet.pt")
+    assert file_md5(shipped) == want, (
+        f"{shipped} is not the pack output prior/dvc.lock records (md5 {want}): after "
+        f"`dvc repro prior/dvc.yaml`, ship it with `python -m srcurvann.prior.ship`")
+    recipe = yaml.safe_load((REPO / "prior" / "params.yaml").read_text())
+    ck = read(shipped, expect_arch="curvunet")
+    h = ck["history"]
+    steps = lambda s: recipe[s]["train"]["steps"]                               # noqa: E731
+    assert [(r["steps"], r["objective"]) for r in h["members"][0]] == [
+        (steps("base"), "pixels"), (steps("fairing"), "fairing")]
+    assert len(h["small"]) == len(recipe["small_seeds"])
+    assert all([r["steps"] for r in m] == [steps("base"), steps("small")] for m in h["small"])
+    assert ck["small_edges"] == recipe["pack"]["pack"]["small_edges"]
+    assert "+dirty" not in ck["provenance"]["commit"] and ck["provenance"]["params"]
