@@ -341,10 +341,10 @@ def test_the_shipped_prior_is_the_file_the_pipeline_lock_records_with_the_recipe
     recipe = yaml.safe_load((REPO / "prior" / "params.yaml").read_text())
     ck = read(shipped, expect_arch="curvunet")
     h = ck["history"]
-    steps = lambda s: recipe[s]["train"]["steps"]                               # noqa: E731
+    steps = {s: recipe[s]["train"]["steps"] for s in ("base", "small", "fairing")}
     assert [(r["steps"], r["objective"]) for r in h["members"][0]] == [
-        (steps("base"), "pixels"), (steps("fairing"), "fairing")]
+        (steps["base"], "pixels"), (steps["fairing"], "fairing")]
     assert len(h["small"]) == len(recipe["small_seeds"])
-    assert all([r["steps"] for r in m] == [steps("base"), steps("small")] for m in h["small"])
+    assert all([r["steps"] for r in m] == [steps["base"], steps["small"]] for m in h["small"])
     assert ck["small_edges"] == recipe["pack"]["pack"]["small_edges"]
     assert "+dirty" not in ck["provenance"]["commit"] and ck["provenance"]["params"]
