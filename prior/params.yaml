@@ -165,6 +165,18 @@ cv_recipe:              # each fold's meshes repaired by its cv_train model and 
       anneal_s1: {set: [], methods: [anneal_s1], modes: [c2f]}
     reference: "model:model/c2f"
 
+cv_rois:                # the fairing member's CV (cv_fair_*): a fold's ROIs from the other folds' meshes, on-policy after its cv_train model's coarse pass; 5 training perforations instead of 9 for the cost
+  rois: {train_seeds: [7, 8, 9, 10, 11], val_seeds: [0], on_policy: true}
+
+cv_fair:                # the large-hole member under CV: each fold's meshes repaired by its cv_train model, by that model with its fairing member for the large holes (routed as the pack section says), and by the member for every hole
+  cv:
+    models: {fair: "prior/cv/fair/fold{fold}/fair.pt", fair_all: "prior/cv/fair/fold{fold}/fairing/model.pt"}
+    variants:
+      model: {set: [], methods: [model], modes: [c2f]}
+      fair: {set: [], methods: [fair], modes: [c2f]}
+      fair_all: {set: [], methods: [fair_all], modes: [c2f]}
+    reference: "model:model/c2f"
+
 cv_ens:                 # ensembles of the fold's networks (cv_ens_pack: their mean prediction): the annealed recipe's two seeds, and those with cv_train's; seed averaging against the seed noise cv_recipe found
   cv:
     models: {anneal2: "prior/cv/ens/fold{fold}/anneal2.pt", all3: "prior/cv/ens/fold{fold}/all3.pt"}

@@ -124,6 +124,37 @@ def test_rois_hold_what_the_fairing_needs_and_the_truth_beats_liepa(rois):
     assert all(liepa_error(r) > 0 for r in recs)
 
 
+def test_rois_of_a_cross_validation_fold_leave_its_models_out_and_the_others_holes_alone(
+        selected, rois, tmp_path):
+    """The fold's models are perforated with the rest but none of their ROIs is kept, so each
+    other model's records are those of the full run; the stage wants both --folds and
+    folds.hold_out."""
+    import os
+
+    from srcurvann.pipeline import stage_main
+
+    here = os.getcwd()
+    os.chdir(selected.parent)
+    try:
+        stats = collect_rois(selected.name, tmp_path / "fold", cfg=cfg_with(),
+                             exclude=frozenset({"b0"}))
+    finally:
+        os.chdir(here)
+    assert set(stats) == {"train/seed-7", "val/seed-0"}
+    assert stats["train/seed-7"]["meshes"] == 1 and stats["val/seed-0"]["meshes"] == 1
+    got = torch.load(tmp_path / "fold" / "train" / "seed-7.pt", weights_only=True)
+    full = [r for r in torch.load(rois[0] / "train" / "seed-7.pt", weights_only=True)
+            if r["mesh"].endswith("/b1")]
+    assert got and {r["mesh"] for r in got} == {"train-7/b1"} and len(got) == len(full)
+    for a, b in zip(got, full):
+        assert torch.equal(a["d"], b["d"]) and torch.equal(a["free"], b["free"])
+    folds = tmp_path / "folds.csv"
+    folds.write_text("name,group,fold,split\nb0,b0,0,train\nb1,b1,1,train\nb2,b2,1,val\n")
+    assert stage_main("rois", ["--src", str(selected), "--out", str(tmp_path / "x"),
+                               "--folds", str(folds)]) == 2
+    assert not (tmp_path / "x").exists()
+
+
 def test_an_interrupted_rois_run_resumes_its_finished_files_with_the_same_bytes(
         tmp_path, monkeypatch):
     """Each (split, seed, pass) file of the rois stage is kept until the stage is in place; a
@@ -139,7 +170,7 @@ def test_an_interrupted_rois_run_resumes_its_finished_files_with_the_same_bytes(
     model.write_bytes(b"weights")
     calls, fail_at = [], []
 
-    def fake_collect(pdir, selected, *, cfg, coarse_model, workers, scheduler, label):
+    def fake_collect(pdir, selected, *, cfg, coarse_model, workers, scheduler, label, exclude):
         calls.append((label, coarse_model is not None))
         if len(calls) in fail_at:
             raise KeyboardInterrupt

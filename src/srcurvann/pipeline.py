@@ -244,8 +244,13 @@ def _rois(p, cfg):
     from srcurvann.prior.fairing import collect_rois
 
     coarse = p.get("coarse")
+    try:
+        exclude = _held_out(p.get("folds"), cfg)
+    except ValueError as exc:
+        print(f"rois: {exc}", file=sys.stderr)
+        return 2
     stats = collect_rois(p["src"], p["out"], cfg=cfg, coarse_model=coarse or None,
-                         workers=cfg.run.workers, scheduler=cfg.run.scheduler)
+                         workers=cfg.run.workers, scheduler=cfg.run.scheduler, exclude=exclude)
     return 0 if any(v["rois"] for k, v in stats.items() if k.startswith("train/")) else 1
 
 
@@ -342,7 +347,8 @@ STAGES = {
                      {"shards": "data/rois", "out": None, "logs": None}, _fairing,
                      {"arch": "curvunet"}),
     "rois": Stage("fairing ROIs of perforated, repaired meshes (the fairing stage's data)",
-                  {"src": "data/selected", "out": "data/rois"}, _rois, {"coarse": ""}),
+                  {"src": "data/selected", "out": "data/rois", "folds": None}, _rois,
+                  {"coarse": ""}),
     "pack": Stage("pack model files into one ensemble file routed by hole size (pack.*); --large and "
                   "--small take comma-separated files, whose predictions are averaged",
                   {"large": None, "out": None}, _pack, {"small": ""}),

@@ -173,14 +173,14 @@ def collect_mesh(item, *, cfg, coarse_model=None):
 
 
 def collect_cases(perforated, selected, *, cfg, coarse_model=None, workers: int = 1,
-                  scheduler=None, label: str = "") -> tuple[list, dict]:
-    """The ROI records (:func:`collect_mesh`) of every mesh of one perforate output, each named
-    ``label/mesh``; a mesh that fails is reported and skipped. Returns ``(records, {"rois",
-    "meshes", "failed"})``."""
+                  scheduler=None, label: str = "", exclude=frozenset()) -> tuple[list, dict]:
+    """The ROI records (:func:`collect_mesh`) of every mesh of one perforate output but those
+    named in ``exclude``, each named ``label/mesh``; a mesh that fails is reported and skipped.
+    Returns ``(records, {"rois", "meshes", "failed"})``."""
     from srcurvann.core.executor import map_items
 
     perforated, selected = Path(perforated), Path(selected)
-    names = sorted(p.stem for p in (perforated / "meshes").glob("*.ply"))
+    names = sorted(p.stem for p in (perforated / "meshes").glob("*.ply") if p.stem not in exclude)
     items = [(str(perforated), str(selected), n) for n in names]
     res = map_items(collect_mesh, items, names=names, workers=workers, scheduler=scheduler,
                     desc=f"rois {label}".strip(), cfg=cfg,
@@ -197,22 +197,25 @@ def collect_cases(perforated, selected, *, cfg, coarse_model=None, workers: int 
     return recs, {"rois": len(recs), "meshes": len(names) - len(failed), "failed": failed}
 
 
-def rois_fingerprint(selected, cfg, coarse_model=None) -> str:
+def rois_fingerprint(selected, cfg, coarse_model=None, exclude=frozenset()) -> str:
     """A digest of what the ``rois`` stage's records depend on: the resolved params without
-    ``run`` (workers and scheduler do not change a record), every file under ``selected`` and the
-    coarse model's bytes. A finished unit of an interrupted run is reused only under the same
-    digest."""
+    ``run`` (workers and scheduler do not change a record), every file under ``selected``, the
+    coarse model's bytes and the excluded models. A finished unit of an interrupted run is
+    reused only under the same digest."""
     from omegaconf import OmegaConf
 
     from srcurvann.inpaint.train import data_fingerprint, file_digest, fingerprint
 
     params = {k: v for k, v in OmegaConf.to_container(cfg, resolve=True).items() if k != "run"}
-    return fingerprint({"params": params, "selected": data_fingerprint(selected),
-                        "coarse": None if coarse_model is None else file_digest(coarse_model)})
+    fp = {"params": params, "selected": data_fingerprint(selected),
+          "coarse": None if coarse_model is None else file_digest(coarse_model)}
+    if exclude:                       # absent when empty: the recipe's digests stay as they were
+        fp["exclude"] = sorted(exclude)
+    return fingerprint(fp)
 
 
 def collect_rois(selected, out, *, cfg, coarse_model=None, workers: int = 1,
-                 scheduler=None) -> dict:
+                 scheduler=None, exclude=frozenset()) -> dict:
     """The ``rois`` stage: fairing ROIs of the selected meshes for :class:`FairingObjective`.
 
     For each split ``sp`` in ``train``/``val`` and each seed of ``rois.{sp}_seeds``, the split's
@@ -237,6 +240,10 @@ def collect_rois(selected, out, *, cfg, coarse_model=None, workers: int = 1,
         The params; ``rois``, ``perforate`` (its ``splits`` is replaced per split), ``repair``.
     coarse_model : path, optional
         A CurvUNet model or ensemble file for the on-policy coarse pass.
+    exclude : set of str, optional
+        Models whose ROIs are not collected (a cross-validation fold's: the fold's meshes are
+        perforated with the rest, so the others' holes are those of the full run, but none of
+        their ROIs is recorded).
     """
     import io
     import json
@@ -251,7 +258,7 @@ def collect_rois(selected, out, *, cfg, coarse_model=None, workers: int = 1,
 
     selected, out = Path(selected), Path(out)
     resume = out.with_name(f".{out.name}.resume")
-    fp = rois_fingerprint(selected, cfg, coarse_model)
+    fp = rois_fingerprint(selected, cfg, coarse_model, exclude)
     if (resume / "fingerprint").exists() and (resume / "fingerprint").read_text() != fp:
         shutil.rmtree(resume)
     if not resume.exists():
@@ -277,7 +284,7 @@ def collect_rois(selected, out, *, cfg, coarse_model=None, workers: int = 1,
                                               workers=workers, scheduler=scheduler)
                         recs, st = collect_cases(
                             pdir, selected, cfg=cfg, coarse_model=model, workers=workers,
-                            scheduler=scheduler, label=f"{sp}-{seed}")
+                            scheduler=scheduler, label=f"{sp}-{seed}", exclude=exclude)
                         buf = io.BytesIO()
                         torch.save(recs, buf)
                         write_bytes(kept, buf.getvalue())
