@@ -177,6 +177,14 @@ cv_fair:                # the large-hole member under CV: each fold's meshes rep
       fair_all: {set: [], methods: [fair_all], modes: [c2f]}
     reference: "model:model/c2f"
 
+cv_fair2:               # a second on-policy round under CV (cv_fair2_*): the fairing member trained again from the fold's model on the ROIs collected after the one-round file's coarse pass (fair.pt), scored against that file
+  cv:
+    models: {fair: "prior/cv/fair/fold{fold}/fair.pt", fair2: "prior/cv/fair/fold{fold}/fair2.pt"}
+    variants:
+      fair: {set: [], methods: [fair], modes: [c2f]}
+      fair2: {set: [], methods: [fair2], modes: [c2f]}
+    reference: "fair:fair/c2f"
+
 cv_ens:                 # ensembles of the fold's networks (cv_ens_pack: their mean prediction): the annealed recipe's two seeds, and those with cv_train's; seed averaging against the seed noise cv_recipe found
   cv:
     models: {anneal2: "prior/cv/ens/fold{fold}/anneal2.pt", all3: "prior/cv/ens/fold{fold}/all3.pt"}

@@ -102,6 +102,62 @@ def test_the_recipe_presets_are_valid_params():
         load_params(REPO / "params.yaml", [], [f"{REPO}/prior/params.yaml:{section}"])
 
 
+def crossval_stage_instances():
+    """Each instance of ``prior/crossval/dvc.yaml``'s stages as ``(name, cmd, deps, outs)``, its
+    ``foreach`` and ``matrix`` expanded over ``prior/params.yaml``'s lists."""
+    import itertools
+
+    recipe = yaml.safe_load((REPO / "prior" / "params.yaml").read_text())
+    stages = yaml.safe_load((REPO / "prior" / "crossval" / "dvc.yaml").read_text())["stages"]
+    lists = lambda v: recipe[v.strip("${}")] if isinstance(v, str) else v  # noqa: E731
+    out = []
+    for name, st in stages.items():
+        if "foreach" in st:
+            subs = [{"${item}": str(i)} for i in lists(st["foreach"])]
+            st = st["do"]
+        elif "matrix" in st:
+            keys = list(st["matrix"])
+            subs = [{f"${{item.{k}}}": str(v) for k, v in zip(keys, vals)}
+                    for vals in itertools.product(*(lists(st["matrix"][k]) for k in keys))]
+        else:
+            subs = [{}]
+        for sub in subs:
+            sub = {**sub, **{f"${{{k}}}": str(v) for k, v in recipe.items()
+                             if isinstance(v, (int, str))}}
+
+            def fill(x):
+                for a, b in sub.items():
+                    x = x.replace(a, b)
+                return x
+            outs = [fill(o if isinstance(o, str) else next(iter(o))) for o in st.get("outs", [])]
+            out.append((name, fill(st["cmd"]), [fill(d) for d in st["deps"]], outs))
+    return recipe, out
+
+
+def test_every_cv_models_file_is_a_crossval_output_and_a_dep_of_the_repair_that_reads_it():
+    """A ``cv.models`` file a fold's repair scores is made by a stage of the CV pipeline and is
+    a dep of that repair, so ``dvc repro`` of a table re-runs what a changed member moves."""
+    recipe, inst = crossval_stage_instances()
+    outs = [o for *_, os_ in inst for o in os_]
+    under = lambda f, paths: any(f == o or f.startswith(o + "/") for o in paths)  # noqa: E731
+    checked = 0
+    for section, node in recipe.items():
+        models = (node.get("cv") or {}).get("models") if isinstance(node, dict) else None
+        if not models:
+            continue
+        repairs = [(c, d) for n, c, d, _ in inst
+                   if "stages.cv_repair" in c and f"prior/params.yaml:{section} " in c]
+        assert repairs, f"no cv_repair stage runs the preset {section}"
+        for cmd, deps in repairs:
+            fold = cmd.split("folds.hold_out=")[1].split()[0]
+            for label, path in models.items():
+                f = path.format(fold=fold)
+                assert under(f, outs), f"{section}.cv.models.{label}: {f} is no stage's output"
+                assert under(f, deps), f"{section}.cv.models.{label}: {f} is not a dep of: {cmd}"
+                checked += 1
+    assert checked >= 12
+
+
 def test_rois_hold_what_the_fairing_needs_and_the_truth_beats_liepa(rois):
     out, stats = rois
     assert {"train/seed-7", "train/seed-7-onpolicy", "val/seed-0", "val/seed-0-onpolicy"} == set(stats)

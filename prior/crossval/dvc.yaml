@@ -2042,3 +2042,365 @@ stages:
     outs:
     - prior/reports/cv_fair.md:
         cache: false
+  cv_fair2_rois:
+    foreach: ${cv_folds}
+    do:
+      wdir: ../..
+      cmd: python -m stages.rois --src prior/data/selected --coarse prior/cv/fair/fold${item}/fair.pt --folds
+        prior/data/folds.csv --out prior/cv/fair/fold${item}/rois2 --preset prior/params.yaml:rois --preset
+        prior/params.yaml:cv_rois folds.hold_out=${item}
+      deps:
+      - stages/rois.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/core
+      - src/srcurvann/data.py
+      - src/srcurvann/dataset/__init__.py
+      - src/srcurvann/dataset/clean.py
+      - src/srcurvann/dataset/perforate.py
+      - src/srcurvann/dataset/select.py
+      - src/srcurvann/dataset/split.py
+      - src/srcurvann/evaluate/__init__.py
+      - src/srcurvann/evaluate/metrics.py
+      - src/srcurvann/images/__init__.py
+      - src/srcurvann/images/colormap.py
+      - src/srcurvann/images/curvature.py
+      - src/srcurvann/images/parametrize.py
+      - src/srcurvann/images/raster.py
+      - src/srcurvann/images/render.py
+      - src/srcurvann/images/segment.py
+      - src/srcurvann/inpaint/__init__.py
+      - src/srcurvann/inpaint/base.py
+      - src/srcurvann/inpaint/classical.py
+      - src/srcurvann/inpaint/ensemble.py
+      - src/srcurvann/inpaint/factory.py
+      - src/srcurvann/inpaint/learned.py
+      - src/srcurvann/inpaint/modelfile.py
+      - src/srcurvann/inpaint/nets
+      - src/srcurvann/inpaint/train.py
+      - src/srcurvann/inpaint/views.py
+      - src/srcurvann/mesh/__init__.py
+      - src/srcurvann/mesh/grow.py
+      - src/srcurvann/mesh/io.py
+      - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/topology.py
+      - src/srcurvann/pipeline.py
+      - src/srcurvann/prior
+      - src/srcurvann/repair/__init__.py
+      - src/srcurvann/repair/adapt.py
+      - src/srcurvann/repair/attributes.py
+      - src/srcurvann/repair/completion.py
+      - src/srcurvann/repair/core.py
+      - src/srcurvann/repair/defects.py
+      - src/srcurvann/repair/deform.py
+      - src/srcurvann/repair/gate.py
+      - src/srcurvann/repair/hole.py
+      - src/srcurvann/repair/probe.py
+      - src/srcurvann/repair/run.py
+      - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/validate.py
+      - src/srcurvann/roi
+      - src/srcurvann/viz.py
+      - prior/data/selected
+      - prior/data/folds.csv
+      - prior/cv/fair/fold${item}/fair.pt
+      params:
+      - seed
+      - rois
+      - perforate
+      - repair
+      - patches.image_size
+      - patches.margin
+      - patches.param
+      - curvature
+      - folds
+      - prior/params.yaml:
+        - rois
+        - cv_rois
+      outs:
+      - prior/cv/fair/fold${item}/rois2
+  cv_fair2_train:
+    foreach: ${cv_folds}
+    do:
+      wdir: ../..
+      cmd: python -m stages.fairing --shards prior/cv/fair/fold${item}/rois2 --out prior/cv/fair/fold${item}/fairing2
+        --logs prior/cv/fair/train2/fold${item} --preset prior/params.yaml:fairing train.curvunet.init_from=prior/cv/models/fold${item}/model.pt
+      deps:
+      - stages/fairing.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/core
+      - src/srcurvann/data.py
+      - src/srcurvann/dataset/__init__.py
+      - src/srcurvann/dataset/clean.py
+      - src/srcurvann/dataset/perforate.py
+      - src/srcurvann/dataset/select.py
+      - src/srcurvann/dataset/split.py
+      - src/srcurvann/evaluate/__init__.py
+      - src/srcurvann/evaluate/metrics.py
+      - src/srcurvann/images/__init__.py
+      - src/srcurvann/images/colormap.py
+      - src/srcurvann/images/curvature.py
+      - src/srcurvann/images/parametrize.py
+      - src/srcurvann/images/raster.py
+      - src/srcurvann/images/render.py
+      - src/srcurvann/images/segment.py
+      - src/srcurvann/inpaint/__init__.py
+      - src/srcurvann/inpaint/base.py
+      - src/srcurvann/inpaint/classical.py
+      - src/srcurvann/inpaint/ensemble.py
+      - src/srcurvann/inpaint/factory.py
+      - src/srcurvann/inpaint/learned.py
+      - src/srcurvann/inpaint/modelfile.py
+      - src/srcurvann/inpaint/nets
+      - src/srcurvann/inpaint/train.py
+      - src/srcurvann/inpaint/views.py
+      - src/srcurvann/mesh/__init__.py
+      - src/srcurvann/mesh/grow.py
+      - src/srcurvann/mesh/io.py
+      - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/topology.py
+      - src/srcurvann/pipeline.py
+      - src/srcurvann/prior
+      - src/srcurvann/repair/__init__.py
+      - src/srcurvann/repair/adapt.py
+      - src/srcurvann/repair/attributes.py
+      - src/srcurvann/repair/completion.py
+      - src/srcurvann/repair/core.py
+      - src/srcurvann/repair/defects.py
+      - src/srcurvann/repair/deform.py
+      - src/srcurvann/repair/gate.py
+      - src/srcurvann/repair/hole.py
+      - src/srcurvann/repair/probe.py
+      - src/srcurvann/repair/run.py
+      - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/validate.py
+      - src/srcurvann/roi
+      - src/srcurvann/viz.py
+      - prior/cv/fair/fold${item}/rois2
+      - prior/cv/models/fold${item}/model.pt
+      params:
+      - seed
+      - data.skip_corrupt
+      - train
+      - patches.image_size
+      - patches.margin
+      - patches.param
+      - curvature
+      - repair
+      - prior/params.yaml:
+        - fairing
+      outs:
+      - prior/cv/fair/fold${item}/fairing2:
+          persist: true
+      - prior/cv/fair/train2/fold${item}:
+          cache: false
+          persist: true
+  cv_fair2_pack:
+    foreach: ${cv_folds}
+    do:
+      wdir: ../..
+      cmd: python -m stages.pack --large prior/cv/fair/fold${item}/fairing2/model.pt --small prior/cv/models/fold${item}/model.pt
+        --out prior/cv/fair/fold${item}/fair2.pt --preset prior/params.yaml:pack
+      deps:
+      - stages/pack.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/core/__init__.py
+      - src/srcurvann/core/atomic.py
+      - src/srcurvann/core/config.py
+      - src/srcurvann/core/timings.py
+      - src/srcurvann/images/__init__.py
+      - src/srcurvann/images/colormap.py
+      - src/srcurvann/images/raster.py
+      - src/srcurvann/images/render.py
+      - src/srcurvann/inpaint/__init__.py
+      - src/srcurvann/inpaint/base.py
+      - src/srcurvann/inpaint/classical.py
+      - src/srcurvann/inpaint/ensemble.py
+      - src/srcurvann/inpaint/factory.py
+      - src/srcurvann/inpaint/learned.py
+      - src/srcurvann/inpaint/modelfile.py
+      - src/srcurvann/inpaint/nets
+      - src/srcurvann/pipeline.py
+      - prior/cv/fair/fold${item}/fairing2/model.pt
+      - prior/cv/models/fold${item}/model.pt
+      params:
+      - pack
+      - prior/params.yaml:
+        - pack
+      outs:
+      - prior/cv/fair/fold${item}/fair2.pt:
+          cache: false
+  cv_fair2_repair:
+    foreach: ${cv_folds}
+    do:
+      wdir: ../..
+      cmd: python -m stages.cv_repair --data prior/data --folds prior/data/folds.csv --model prior/cv/models/fold${item}/model.pt
+        --out prior/cv/fair2/repairs/fold-${item}.json --preset prior/params.yaml:cv_fair2 folds.hold_out=${item}
+      deps:
+      - stages/cv_repair.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/core/__init__.py
+      - src/srcurvann/core/atomic.py
+      - src/srcurvann/core/config.py
+      - src/srcurvann/core/executor.py
+      - src/srcurvann/core/seeding.py
+      - src/srcurvann/core/timings.py
+      - src/srcurvann/data.py
+      - src/srcurvann/dataset/__init__.py
+      - src/srcurvann/dataset/clean.py
+      - src/srcurvann/dataset/perforate.py
+      - src/srcurvann/dataset/select.py
+      - src/srcurvann/dataset/split.py
+      - src/srcurvann/evaluate/__init__.py
+      - src/srcurvann/evaluate/metrics.py
+      - src/srcurvann/images/__init__.py
+      - src/srcurvann/images/colormap.py
+      - src/srcurvann/images/curvature.py
+      - src/srcurvann/images/parametrize.py
+      - src/srcurvann/images/raster.py
+      - src/srcurvann/images/render.py
+      - src/srcurvann/images/segment.py
+      - src/srcurvann/inpaint/__init__.py
+      - src/srcurvann/inpaint/base.py
+      - src/srcurvann/inpaint/classical.py
+      - src/srcurvann/inpaint/ensemble.py
+      - src/srcurvann/inpaint/factory.py
+      - src/srcurvann/inpaint/learned.py
+      - src/srcurvann/inpaint/modelfile.py
+      - src/srcurvann/inpaint/nets/__init__.py
+      - src/srcurvann/inpaint/nets/aot.py
+      - src/srcurvann/inpaint/nets/common.py
+      - src/srcurvann/inpaint/nets/comodgan.py
+      - src/srcurvann/inpaint/nets/crfill.py
+      - src/srcurvann/inpaint/nets/curvunet.py
+      - src/srcurvann/inpaint/nets/lama.py
+      - src/srcurvann/inpaint/nets/tfill.py
+      - src/srcurvann/inpaint/views.py
+      - src/srcurvann/mesh/__init__.py
+      - src/srcurvann/mesh/grow.py
+      - src/srcurvann/mesh/io.py
+      - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/topology.py
+      - src/srcurvann/pipeline.py
+      - src/srcurvann/prior/__init__.py
+      - src/srcurvann/prior/cv.py
+      - src/srcurvann/repair/__init__.py
+      - src/srcurvann/repair/adapt.py
+      - src/srcurvann/repair/attributes.py
+      - src/srcurvann/repair/completion.py
+      - src/srcurvann/repair/core.py
+      - src/srcurvann/repair/defects.py
+      - src/srcurvann/repair/deform.py
+      - src/srcurvann/repair/gate.py
+      - src/srcurvann/repair/hole.py
+      - src/srcurvann/repair/probe.py
+      - src/srcurvann/repair/ratios.py
+      - src/srcurvann/repair/run.py
+      - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/validate.py
+      - src/srcurvann/roi/__init__.py
+      - src/srcurvann/roi/context.py
+      - src/srcurvann/roi/fill.py
+      - src/srcurvann/roi/holes.py
+      - src/srcurvann/roi/image.py
+      - src/srcurvann/roi/source.py
+      - src/srcurvann/viz.py
+      - prior/data/selected
+      - prior/data/perforated
+      - prior/data/folds.csv
+      - prior/cv/models/fold${item}/model.pt
+      - prior/cv/fair/fold${item}/fair.pt
+      - prior/cv/fair/fold${item}/fair2.pt
+      params:
+      - seed
+      - repair
+      - cv
+      - run.scheduler
+      - prior/params.yaml:
+        - cv_fair2
+      outs:
+      - prior/cv/fair2/repairs/fold-${item}.json:
+          cache: false
+  cv_fair2_table:
+    wdir: ../..
+    cmd: python -m stages.cv_table --src prior/cv/fair2/repairs --out prior/cv/fair2.json --report prior/reports/cv_fair2.md
+      --preset prior/params.yaml:cv_fair2
+    deps:
+    - stages/cv_table.py
+    - src/srcurvann/__init__.py
+    - src/srcurvann/core/__init__.py
+    - src/srcurvann/core/atomic.py
+    - src/srcurvann/core/config.py
+    - src/srcurvann/core/executor.py
+    - src/srcurvann/core/seeding.py
+    - src/srcurvann/core/timings.py
+    - src/srcurvann/data.py
+    - src/srcurvann/dataset/__init__.py
+    - src/srcurvann/dataset/clean.py
+    - src/srcurvann/dataset/perforate.py
+    - src/srcurvann/dataset/select.py
+    - src/srcurvann/dataset/split.py
+    - src/srcurvann/evaluate/__init__.py
+    - src/srcurvann/evaluate/metrics.py
+    - src/srcurvann/images/__init__.py
+    - src/srcurvann/images/colormap.py
+    - src/srcurvann/images/curvature.py
+    - src/srcurvann/images/parametrize.py
+    - src/srcurvann/images/raster.py
+    - src/srcurvann/images/render.py
+    - src/srcurvann/images/segment.py
+    - src/srcurvann/inpaint/__init__.py
+    - src/srcurvann/inpaint/base.py
+    - src/srcurvann/inpaint/classical.py
+    - src/srcurvann/inpaint/ensemble.py
+    - src/srcurvann/inpaint/factory.py
+    - src/srcurvann/inpaint/learned.py
+    - src/srcurvann/inpaint/modelfile.py
+    - src/srcurvann/inpaint/nets/__init__.py
+    - src/srcurvann/inpaint/nets/aot.py
+    - src/srcurvann/inpaint/nets/common.py
+    - src/srcurvann/inpaint/nets/comodgan.py
+    - src/srcurvann/inpaint/nets/crfill.py
+    - src/srcurvann/inpaint/nets/curvunet.py
+    - src/srcurvann/inpaint/nets/lama.py
+    - src/srcurvann/inpaint/nets/tfill.py
+    - src/srcurvann/inpaint/views.py
+    - src/srcurvann/mesh/__init__.py
+    - src/srcurvann/mesh/grow.py
+    - src/srcurvann/mesh/io.py
+    - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/topology.py
+    - src/srcurvann/pipeline.py
+    - src/srcurvann/prior/__init__.py
+    - src/srcurvann/prior/cv.py
+    - src/srcurvann/repair/__init__.py
+    - src/srcurvann/repair/adapt.py
+    - src/srcurvann/repair/attributes.py
+    - src/srcurvann/repair/completion.py
+    - src/srcurvann/repair/core.py
+    - src/srcurvann/repair/defects.py
+    - src/srcurvann/repair/deform.py
+    - src/srcurvann/repair/gate.py
+    - src/srcurvann/repair/hole.py
+    - src/srcurvann/repair/probe.py
+    - src/srcurvann/repair/ratios.py
+    - src/srcurvann/repair/run.py
+    - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/validate.py
+    - src/srcurvann/roi/__init__.py
+    - src/srcurvann/roi/context.py
+    - src/srcurvann/roi/fill.py
+    - src/srcurvann/roi/holes.py
+    - src/srcurvann/roi/image.py
+    - src/srcurvann/roi/source.py
+    - src/srcurvann/viz.py
+    - prior/cv/fair2/repairs
+    params:
+    - cv
+    - prior/params.yaml:
+      - cv_fair2
+    metrics:
+    - prior/cv/fair2.json:
+        cache: false
+    outs:
+    - prior/reports/cv_fair2.md:
+        cache: false
