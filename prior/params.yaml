@@ -185,6 +185,15 @@ cv_fair2:               # a second on-policy round under CV (cv_fair2_*): the fa
       fair2: {set: [], methods: [fair2], modes: [c2f]}
     reference: "fair:fair/c2f"
 
+cv_small:               # the small-hole member under CV (cv_small_*): base fine-tuned from the fold's model on pairs_small as the small stage does (seed 0), packed for the small holes with the fairing member (fs) or the fold's model (bs) for the large, against the fairing member for every hole
+  cv:
+    models: {fair_all: "prior/cv/fair/fold{fold}/fairing/model.pt", fs: "prior/cv/small/fold{fold}/fs.pt", bs: "prior/cv/small/fold{fold}/bs.pt"}
+    variants:
+      fair_all: {set: [], methods: [fair_all], modes: [c2f]}
+      fs: {set: [], methods: [fs], modes: [c2f]}
+      bs: {set: [], methods: [bs], modes: [c2f]}
+    reference: "fair_all:fair_all/c2f"
+
 cv_ens:                 # ensembles of the fold's networks (cv_ens_pack: their mean prediction): the annealed recipe's two seeds, and those with cv_train's; seed averaging against the seed noise cv_recipe found
   cv:
     models: {anneal2: "prior/cv/ens/fold{fold}/anneal2.pt", all3: "prior/cv/ens/fold{fold}/all3.pt"}
