@@ -181,21 +181,15 @@ def test_rois_hold_what_the_fairing_needs_and_the_truth_beats_liepa(rois):
 
 
 def test_rois_of_a_cross_validation_fold_leave_its_models_out_and_the_others_holes_alone(
-        selected, rois, tmp_path):
+        selected, rois, tmp_path, monkeypatch):
     """The fold's models are perforated with the rest but none of their ROIs is kept, so each
     other model's records are those of the full run; the stage wants both --folds and
     folds.hold_out."""
-    import os
-
     from srcurvann.pipeline import stage_main
 
-    here = os.getcwd()
-    os.chdir(selected.parent)
-    try:
-        stats = collect_rois(selected.name, tmp_path / "fold", cfg=cfg_with(),
-                             exclude=frozenset({"b0"}))
-    finally:
-        os.chdir(here)
+    monkeypatch.chdir(selected.parent)            # relative paths, as the rois fixture's run
+    stats = collect_rois(selected.name, tmp_path / "fold", cfg=cfg_with(),
+                         exclude=frozenset({"b0"}))
     assert set(stats) == {"train/seed-7", "val/seed-0"}
     assert stats["train/seed-7"]["meshes"] == 1 and stats["val/seed-0"]["meshes"] == 1
     got = torch.load(tmp_path / "fold" / "train" / "seed-7.pt", weights_only=True)
