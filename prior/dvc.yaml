@@ -1,7 +1,7 @@
 # The prior's recipe (docs/prior.md): `dvc repro prior/dvc.yaml` turns train-real into
 # prior/curvunet.pt. Commands, params and outs by hand; the src deps are the import walk of
-# each stage's entry (tests/test_dvc_deps.py checks them). --small lists one model per
-# prior/params.yaml small_seeds.
+# each stage's entry (tests/test_dvc_deps.py checks them). The shipped file is the fairing
+# member alone, for every hole: the small-hole members lost under cross-validation (cv_small).
 stages:
   select:
     wdir: ..
@@ -91,40 +91,6 @@ stages:
       - pairs_base
     outs:
     - prior/data/pairs_base
-  pairs_small:
-    wdir: ..
-    cmd: python -m stages.roi_pairs --src prior/data/selected --out prior/data/pairs_small --preset prior/params.yaml:pairs_small
-    deps:
-    - stages/roi_pairs.py
-    - src/srcurvann/__init__.py
-    - src/srcurvann/core
-    - src/srcurvann/dataset/__init__.py
-    - src/srcurvann/dataset/augment.py
-    - src/srcurvann/dataset/clean.py
-    - src/srcurvann/dataset/patches.py
-    - src/srcurvann/dataset/perforate.py
-    - src/srcurvann/dataset/roi_pairs.py
-    - src/srcurvann/dataset/select.py
-    - src/srcurvann/dataset/split.py
-    - src/srcurvann/images
-    - src/srcurvann/mesh
-    - src/srcurvann/pipeline.py
-    - src/srcurvann/roi
-    - src/srcurvann/viz.py
-    - prior/data/selected
-    params:
-    - seed
-    - roi_pairs
-    - perforate
-    - repair
-    - patches.image_size
-    - patches.margin
-    - patches.param
-    - curvature
-    - prior/params.yaml:
-      - pairs_small
-    outs:
-    - prior/data/pairs_small
   base:
     wdir: ..
     cmd: python -m stages.train --arch curvunet --shards prior/data/pairs_base --out prior/models/base
@@ -169,88 +135,9 @@ stages:
     - prior/metrics/base:
         cache: false
         persist: true
-  small:
-    foreach: ${small_seeds}
-    do:
-      wdir: ..
-      cmd: python -m stages.train --arch curvunet --shards prior/data/pairs_small --out prior/models/small-${item}
-        --logs prior/metrics/small-${item} --preset prior/params.yaml:small seed=${item}
-      deps:
-      - stages/train.py
-      - src/srcurvann/__init__.py
-      - src/srcurvann/core/__init__.py
-      - src/srcurvann/core/atomic.py
-      - src/srcurvann/core/config.py
-      - src/srcurvann/core/seeding.py
-      - src/srcurvann/core/timings.py
-      - src/srcurvann/data.py
-      - src/srcurvann/images/__init__.py
-      - src/srcurvann/images/colormap.py
-      - src/srcurvann/images/raster.py
-      - src/srcurvann/images/render.py
-      - src/srcurvann/inpaint/__init__.py
-      - src/srcurvann/inpaint/base.py
-      - src/srcurvann/inpaint/classical.py
-      - src/srcurvann/inpaint/ensemble.py
-      - src/srcurvann/inpaint/factory.py
-      - src/srcurvann/inpaint/learned.py
-      - src/srcurvann/inpaint/modelfile.py
-      - src/srcurvann/inpaint/nets
-      - src/srcurvann/inpaint/train.py
-      - src/srcurvann/pipeline.py
-      - prior/data/pairs_small
-      - prior/models/base/model.pt
-      params:
-      - data.skip_corrupt
-      - train
-      - patches.image_size
-      - patches.margin
-      - patches.param
-      - curvature
-      - prior/params.yaml:
-        - small
-      outs:
-      - prior/models/small-${item}:
-          persist: true
-      - prior/metrics/small-${item}:
-          cache: false
-          persist: true
-  draft:
-    wdir: ..
-    cmd: python -m stages.pack --large prior/models/base/model.pt --small prior/models/small-0/model.pt,prior/models/small-1/model.pt
-      --out prior/draft.pt --preset prior/params.yaml:pack
-    deps:
-    - stages/pack.py
-    - src/srcurvann/__init__.py
-    - src/srcurvann/core/__init__.py
-    - src/srcurvann/core/atomic.py
-    - src/srcurvann/core/config.py
-    - src/srcurvann/core/timings.py
-    - src/srcurvann/images/__init__.py
-    - src/srcurvann/images/colormap.py
-    - src/srcurvann/images/raster.py
-    - src/srcurvann/images/render.py
-    - src/srcurvann/inpaint/__init__.py
-    - src/srcurvann/inpaint/base.py
-    - src/srcurvann/inpaint/classical.py
-    - src/srcurvann/inpaint/ensemble.py
-    - src/srcurvann/inpaint/factory.py
-    - src/srcurvann/inpaint/learned.py
-    - src/srcurvann/inpaint/modelfile.py
-    - src/srcurvann/inpaint/nets
-    - src/srcurvann/pipeline.py
-    - prior/models/base/model.pt
-    - prior/models/small-0/model.pt
-    - prior/models/small-1/model.pt
-    params:
-    - pack
-    - prior/params.yaml:
-      - pack
-    outs:
-    - prior/draft.pt
   rois:
     wdir: ..
-    cmd: python -m stages.rois --src prior/data/selected --coarse prior/draft.pt --out prior/data/rois
+    cmd: python -m stages.rois --src prior/data/selected --coarse prior/models/base/model.pt --out prior/data/rois
       --preset prior/params.yaml:rois
     deps:
     - stages/rois.py
@@ -304,7 +191,7 @@ stages:
     - src/srcurvann/roi
     - src/srcurvann/viz.py
     - prior/data/selected
-    - prior/draft.pt
+    - prior/models/base/model.pt
     params:
     - seed
     - rois
@@ -394,7 +281,7 @@ stages:
         persist: true
   pack:
     wdir: ..
-    cmd: python -m stages.pack --large prior/models/fairing/model.pt --small prior/models/small-0/model.pt,prior/models/small-1/model.pt
+    cmd: python -m stages.pack --large prior/models/fairing/model.pt
       --out prior/curvunet.pt --preset prior/params.yaml:pack
     deps:
     - stages/pack.py
@@ -417,8 +304,6 @@ stages:
     - src/srcurvann/inpaint/nets
     - src/srcurvann/pipeline.py
     - prior/models/fairing/model.pt
-    - prior/models/small-0/model.pt
-    - prior/models/small-1/model.pt
     params:
     - pack
     - prior/params.yaml:

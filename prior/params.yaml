@@ -4,7 +4,6 @@
 # top (`--preset prior/params.yaml:SECTION`); DVC tracks that section as the stage's params.
 # The top-level keys are DVC template variables of prior/dvc.yaml and prior/crossval/dvc.yaml.
 source: ../shared/meshes/train-real     # the training meshes (never the dev set)
-small_seeds: [0, 1]                     # one small-hole member per seed
 cv_folds: [0, 1, 2]                     # the cross-validation's folds (folds.k of them)
 cv_seed: 1                              # the training-noise control: cv_train's recipe again at this seed (cv_seed_train)
 cv_fractions: [0.25]                    # the learning curve's points: shares of the other folds' models (1.0 is cv_train's); each needs its cv_curve.models entry
@@ -62,10 +61,10 @@ small:                  # fine-tuned from base on pairs_small, small-hole pairs 
     init_from: null
     curvunet: {init_from: prior/models/base/model.pt}
 
-pack:                   # the routing: holes of at most 30 boundary edges or 0.05 of the diagonal go to the small members
+pack:                   # the routing of a pack with small members (the CV's fair, fs, bs): holes of at most 30 boundary edges or 0.05 of the diagonal go to them; the shipped file has none
   pack: {small_edges: 30, small_diameter: 0.05, gain: 1.0, small_gain: 1.0}
 
-rois:                   # fairing ROIs: the train split perforated with 9 seeds, the val split with 3; on-policy after the draft's coarse pass
+rois:                   # fairing ROIs: the train split perforated with 9 seeds, the val split with 3; on-policy after base's coarse pass
   rois: {train_seeds: [7, 8, 9, 10, 11, 12, 13, 14, 15], val_seeds: [0, 1, 2], on_policy: true}
 
 fairing:                # the large-hole member: base fine-tuned on the fitted fairing loss
