@@ -176,13 +176,13 @@ cv_fair:                # the large-hole member under CV: each fold's meshes rep
       fair_all: {set: [], methods: [fair_all], modes: [c2f]}
     reference: "model:model/c2f"
 
-cv_fair2:               # a second on-policy round under CV (cv_fair2_*): the fairing member trained again from the fold's model on the ROIs collected after the one-round file's coarse pass (fair.pt), scored against that file
+cv_fair2:               # a second on-policy round under CV (cv_fair2_*): the fairing member trained again from the fold's model on the ROIs collected after the one-round member's coarse pass (fair_all, the shipped file's structure), scored against it
   cv:
-    models: {fair: "prior/cv/fair/fold{fold}/fair.pt", fair2: "prior/cv/fair/fold{fold}/fair2.pt"}
+    models: {fair_all: "prior/cv/fair/fold{fold}/fairing/model.pt", fair2: "prior/cv/fair/fold{fold}/fairing2/model.pt"}
     variants:
-      fair: {set: [], methods: [fair], modes: [c2f]}
+      fair_all: {set: [], methods: [fair_all], modes: [c2f]}
       fair2: {set: [], methods: [fair2], modes: [c2f]}
-    reference: "fair:fair/c2f"
+    reference: "fair_all:fair_all/c2f"
 
 cv_small:               # the small-hole member under CV (cv_small_*): base fine-tuned from the fold's model on pairs_small as the small stage does (seed 0), packed for the small holes with the fairing member (fs) or the fold's model (bs) for the large, against the fairing member for every hole
   cv:

@@ -2081,7 +2081,7 @@ stages:
     foreach: ${cv_folds}
     do:
       wdir: ../..
-      cmd: python -m stages.rois --src prior/data/selected --coarse prior/cv/fair/fold${item}/fair.pt --folds
+      cmd: python -m stages.rois --src prior/data/selected --coarse prior/cv/fair/fold${item}/fairing/model.pt --folds
         prior/data/folds.csv --out prior/cv/fair/fold${item}/rois2 --preset prior/params.yaml:rois --preset
         prior/params.yaml:cv_rois folds.hold_out=${item}
       deps:
@@ -2137,7 +2137,7 @@ stages:
       - src/srcurvann/viz.py
       - prior/data/selected
       - prior/data/folds.csv
-      - prior/cv/fair/fold${item}/fair.pt
+      - prior/cv/fair/fold${item}/fairing/model.pt
       params:
       - seed
       - rois
@@ -2229,41 +2229,6 @@ stages:
       - prior/cv/fair/train2/fold${item}:
           cache: false
           persist: true
-  cv_fair2_pack:
-    foreach: ${cv_folds}
-    do:
-      wdir: ../..
-      cmd: python -m stages.pack --large prior/cv/fair/fold${item}/fairing2/model.pt --small prior/cv/models/fold${item}/model.pt
-        --out prior/cv/fair/fold${item}/fair2.pt --preset prior/params.yaml:pack
-      deps:
-      - stages/pack.py
-      - src/srcurvann/__init__.py
-      - src/srcurvann/core/__init__.py
-      - src/srcurvann/core/atomic.py
-      - src/srcurvann/core/config.py
-      - src/srcurvann/core/timings.py
-      - src/srcurvann/images/__init__.py
-      - src/srcurvann/images/colormap.py
-      - src/srcurvann/images/raster.py
-      - src/srcurvann/images/render.py
-      - src/srcurvann/inpaint/__init__.py
-      - src/srcurvann/inpaint/base.py
-      - src/srcurvann/inpaint/classical.py
-      - src/srcurvann/inpaint/ensemble.py
-      - src/srcurvann/inpaint/factory.py
-      - src/srcurvann/inpaint/learned.py
-      - src/srcurvann/inpaint/modelfile.py
-      - src/srcurvann/inpaint/nets
-      - src/srcurvann/pipeline.py
-      - prior/cv/fair/fold${item}/fairing2/model.pt
-      - prior/cv/models/fold${item}/model.pt
-      params:
-      - pack
-      - prior/params.yaml:
-        - pack
-      outs:
-      - prior/cv/fair/fold${item}/fair2.pt:
-          cache: false
   cv_fair2_repair:
     foreach: ${cv_folds}
     do:
@@ -2343,8 +2308,8 @@ stages:
       - prior/data/perforated
       - prior/data/folds.csv
       - prior/cv/models/fold${item}/model.pt
-      - prior/cv/fair/fold${item}/fair.pt
-      - prior/cv/fair/fold${item}/fair2.pt
+      - prior/cv/fair/fold${item}/fairing/model.pt
+      - prior/cv/fair/fold${item}/fairing2/model.pt
       params:
       - seed
       - repair
