@@ -2,8 +2,8 @@
 # `dvc repro prior/crossval/dvc.yaml:cv_table` and the other tables. Its stages read the recipe's
 # data (prior/dvc.yaml: select, folds, pairs_base; pairs_small, for cv_small, is made here) and
 # write under prior/cv/; their values are sections of prior/params.yaml (vars, and each stage's
-# params). A file of its own so that the
-# recipe's lock stays small: DVC reads and rewrites a stage's whole lock file after every stage.
+# params). A file of its own so that the recipe's lock stays small: DVC reads and rewrites a
+# stage's whole lock file after every stage.
 # Commands, params and outs by hand; the src deps are the import walk of each stage's entry
 # (tests/test_dvc_deps.py checks them).
 vars:
