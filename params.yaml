@@ -31,6 +31,7 @@ perforate:
   max_fraction: 0.1
   max_retries: 10
   splits: [test]                # which splits get perforated
+  planar_angle:                 # degrees: planar holes, seeded on flat faces and grown within them up to their sharp edges (null: anywhere)
 
 curvature:                      # per-vertex mean curvature -> [0, 1] -> rainbow (H > 0 convex = blue)
   transform: arctan             # arctan (no clipping) or clip (linear, saturating at +-scale)
@@ -90,6 +91,7 @@ train:                          # one model per architecture (dvc.yaml foreach),
     r1: 0.001                   # R1 penalty on real images (LaMa)
     perceptual: 0.1             # VGG-19 perceptual term, only with perceptual_weights
     aux: 1.0                    # L1 on extra images of two-stage nets (CR-Fill, TFill coarse; CR branch)
+    nll: 0.0                    # Laplace NLL of the truth under a scale head's predicted scale (CurvUNet generator.scale: true)
   perceptual_weights:           # a torchvision vgg19 state dict (.pth) to enable the perceptual loss
   workers: 1                    # DataLoader workers per process
   shuffle_buffer: 1000
@@ -106,6 +108,7 @@ train:                          # one model per architecture (dvc.yaml foreach),
   ema: 0                        # EMA decay of the generator's weights (0: off); model.pt then holds the EMA
   snapshot_every: 0             # model files of the run every N steps (OUT/snapshots/): learning curves
   hole_set_weights:             # pair shards: keep a pair of roi_pairs hole set k with probability w[k]/max(w)
+  scale_only: false             # train a scale head alone, every other weight frozen at init_from (calibrates that network)
   resolution_weights:           # pair shards: [[ratio, weight], ...] the same per roi_pairs resolution (unlisted: 1)
   fairing:                      # the fairing stage's loss (srcurvann.prior.fairing.FairingObjective) on the rois stage's ROIs
     mode: fitted                # fitted: the repair's fairing, gradient at its end; linear: its first step
@@ -212,6 +215,8 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   views: 1                      # the prior's completion averaged over this many dihedral views of each image (1, 2, 4, 8; 1: off); --views
   gain: 1.0                     # the prior's correction of the fill's curvature image times this (1: as predicted; below 1 shrinks it toward the fill's own)
   clip: null                    # the prior's completion of a hole clipped to the q and 1 - q quantiles of the curvature image's known pixels around it (null: off)
+  confidence: 0.0               # shrink each pixel's correction r by its predicted Laplace scale b, r^2 / (r^2 + k 2 b^2) with k this (0: off; needs a model with a scale head, or several members)
+  confidence_gate: 0.0          # a hole whose correction is below this times its predicted error (RMS over the hole) keeps Liepa's curvature, the identity (0: off)
   strict: false                 # true: refuse a mesh with defects other than holes; false: remove what a manifold oriented surface cannot keep, and fill its holes
   min_component_faces: 0        # drop components with fewer faces (0: keep every one; each is repaired on its own)
   time_limit_s: 540             # per mesh and method (the paper allowed 9 minutes)

@@ -85,11 +85,46 @@ fairing:                # the large-hole member: base fine-tuned on the fitted f
     curvunet: {init_from: prior/models/base/model.pt}
     fairing: {mode: fitted, l1: 0.5, eps: 2.0e-5, asym: 0.0, clip: 1.0, min_edges: 30, max_new: 1000}
 
+scale:                  # the confidence head (docs/prior.md, "Confidence"): a trained network's per-pixel Laplace scale, fitted on pairs_base after the fact with every other weight frozen, so the network predicts what it did
+  seed: 0
+  train:
+    steps: 500
+    batch_size: 16
+    lr: 1.0e-3
+    betas: [0.9, 0.999]
+    loss: {l1_hole: 0.0, l1_known: 0.0, nll: 1.0}
+    scale_only: true
+    schedule: cosine
+    lr_min: 1.0e-5
+    warmup: 0
+    ema: 0.0
+    shuffle_buffer: 2000
+    eval_every: 250
+    eval_batches: 16
+    ckpt_every: 100
+    snapshot_every: 0
+    init_from: null
+    curvunet: {generator: {ch: 16, max_ch: 64, levels: 4, scale: true}, init_from: prior/models/fairing/model.pt}
+
+cv_conf:                # the confidence under CV (cv_conf_*): each fold's cv_train model, and the same network with a scale head fitted on the other folds' pairs (cv_conf_train), its correction shrunk per pixel (repair.confidence k) or a hole's kept at the identity (repair.confidence_gate g)
+  cv:
+    models: {scale: "prior/cv/conf/fold{fold}/model.pt"}
+    variants:
+      floor: {set: [], methods: [identity, oracle, offset_oracle], modes: [c2f]}     # the floor, the curvature's ceiling and the offset target's (the fill moved along its normals onto the truth)
+      model: {set: [], methods: [model], modes: [c2f]}
+      conf05: {set: [confidence=0.5], methods: [scale], modes: [c2f]}
+      conf1: {set: [confidence=1.0], methods: [scale], modes: [c2f]}
+      gate03: {set: [confidence_gate=0.3], methods: [scale], modes: [c2f]}     # about the lowest fifth of the holes' snr on the val split's pairs (benchmarks/calibration.py)
+    reference: "model:model/c2f"
+
 folds:                  # cross-validation by source: a SHREC'07 class, YCB, TOSCA (both resolutions), the trimesh CAD parts, VTK, each single model: one group
   folds: {k: 3, pattern: "^(shrec07-[a-z]+|tosca|[a-z0-9]+)"}
 
 cv_perforate:           # the cross-validation's test holes: every selected model perforated (5 holes, 2-10 % of the vertices)
   perforate: {splits: [train, val]}
+
+cv_planar:              # the planar slice's test holes (prior/data/planar): every selected model with a flat face perforated within its flat faces, up to their sharp edges (perforate.planar_angle; a model without one is not in the slice)
+  perforate: {splits: [train, val], planar_angle: 5.0}
 
 cv_train:               # a fold's model: base's recipe (merged first) on the other folds' pairs, at a quarter of its steps
   train: {steps: 1000, eval_every: 250}

@@ -72,3 +72,27 @@ def test_perforate_file_byte_identical_rerun(tmp_path):
     kept = np.setdiff1d(np.arange(len(V)), rec["removed_vertices"])
     assert np.array_equal(Vp, V[kept])
     assert len(topo.boundary_loops(Fp)) == sum(len(h["loops"]) for h in rec["holes"])
+
+
+def _box():
+    """A cube whose six faces are finely triangulated (inner vertices on every face) and meet
+    at sharp edges: the faces a planar perforation takes from."""
+    import trimesh
+
+    b = trimesh.creation.box(extents=(1, 1, 1)).subdivide().subdivide().subdivide()
+    return np.asarray(b.vertices), np.asarray(b.faces)
+
+
+def test_planar_holes_lie_inside_flat_faces_and_a_ball_has_none():
+    V, F = _box()
+    p = perforate(V, F, rng=rng_for(0, "perforate", "box"), **KW, planar_angle=5.0)
+    check_invariants(V, F, p)
+    cross = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    n = cross / np.linalg.norm(cross, axis=1, keepdims=True)
+    for h in p.holes:                   # every removed face of a hole in one plane: a flat truth
+        nf = n[h["faces"]]
+        assert np.allclose(nf, nf[0], atol=1e-9)
+    assert len({tuple(np.round(n[h["faces"][0]], 6)) for h in p.holes}) == len(p.holes)
+    Vs, Fs = icosphere(4)               # finely curved everywhere: no plane, however flat locally
+    with pytest.raises(PerforationError, match="no planar face"):
+        perforate(Vs, Fs, rng=rng_for(0, "perforate", "ball"), **KW, planar_angle=5.0)

@@ -13,7 +13,7 @@ from srcurvann.mesh.normalize import normalize
 from srcurvann.repair.core import repair_mesh
 from srcurvann.repair.run import BASELINES, run_baseline
 from srcurvann.roi.fill import liepa_fill
-from srcurvann.roi.source import ImageInpainting, Oracle
+from srcurvann.roi.source import ImageInpainting, OffsetOracle, Oracle
 from conftest import SHARED, FnSource, icosphere, settings
 
 KW = dict(image_size=64, margin=3, param="harmonic", transform="arctan", scale=8.0, context=1.0,
@@ -74,6 +74,12 @@ def test_oracle_fairing_moves_the_fill_toward_the_truth_over_a_bump():
     c2f = repair_mesh(p.V, p.F, oracle, settings(deform="fairing", **KW | {"image_size": 96, "coarse_density": 0.8}))
     assert np.array_equal(c2f.V[: len(p.V)], p.V) and np.array_equal(c2f.F, r.F)
     assert hole_distance(V, F, p.removed_faces, c2f.V, c2f.F)["mean"] < 0.8 * e0
+    # the offset target's ceiling: the fill moved along its normals onto the truth, closer still
+    off = OffsetOracle(V, F, p.kept, p.removed_faces, settings(image_size=96, margin=3).render)
+    ro = repair_mesh(p.V, p.F, off, settings(deform="fairing", **KW | {"image_size": 96}))
+    assert np.array_equal(ro.V[: len(p.V)], p.V) and np.array_equal(ro.F, r.F)
+    assert hole_distance(V, F, p.removed_faces, ro.V, ro.F)["mean"] < 0.5 * e1
+    assert all(h.get("iterations") == 0 for h in ro.holes if h.get("deformed"))
     # a zero-curvature target is plain fairing: it cannot recover the bump
     flat = repair_mesh(p.V, p.F, FnSource(lambda img: np.full_like(img.rgb, (0, 255, 0))),
                        settings(**KW))

@@ -2669,3 +2669,433 @@ stages:
     outs:
     - prior/reports/cv_small.md:
         cache: false
+  cv_planar_perforate:
+    wdir: ../..
+    cmd: python -m stages.perforate --src prior/data/selected --out prior/data/planar/perforated --preset
+      prior/params.yaml:cv_planar && ln -sfn ../selected prior/data/planar/selected
+    deps:
+    - stages/perforate.py
+    - src/srcurvann/__init__.py
+    - src/srcurvann/core/__init__.py
+    - src/srcurvann/core/atomic.py
+    - src/srcurvann/core/config.py
+    - src/srcurvann/core/executor.py
+    - src/srcurvann/core/seeding.py
+    - src/srcurvann/core/timings.py
+    - src/srcurvann/dataset/__init__.py
+    - src/srcurvann/dataset/clean.py
+    - src/srcurvann/dataset/perforate.py
+    - src/srcurvann/dataset/select.py
+    - src/srcurvann/dataset/split.py
+    - src/srcurvann/mesh/__init__.py
+    - src/srcurvann/mesh/grow.py
+    - src/srcurvann/mesh/io.py
+    - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/topology.py
+    - src/srcurvann/pipeline.py
+    - src/srcurvann/viz.py
+    - prior/data/selected
+    params:
+    - seed
+    - perforate
+    - prior/params.yaml:
+      - cv_planar
+    outs:
+    - prior/data/planar/perforated
+  cv_conf_train:
+    foreach: ${cv_folds}
+    do:
+      wdir: ../..
+      cmd: python -m stages.train --arch curvunet --shards prior/data/pairs_base --folds prior/data/folds.csv
+        --out prior/cv/conf/fold${item} --logs prior/cv/conf/train/fold${item} --preset prior/params.yaml:scale
+        folds.hold_out=${item} train.curvunet.init_from=prior/cv/models/fold${item}/model.pt
+      deps:
+      - stages/train.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/core/__init__.py
+      - src/srcurvann/core/atomic.py
+      - src/srcurvann/core/config.py
+      - src/srcurvann/core/seeding.py
+      - src/srcurvann/core/timings.py
+      - src/srcurvann/data.py
+      - src/srcurvann/images/__init__.py
+      - src/srcurvann/images/colormap.py
+      - src/srcurvann/images/raster.py
+      - src/srcurvann/images/render.py
+      - src/srcurvann/inpaint/__init__.py
+      - src/srcurvann/inpaint/base.py
+      - src/srcurvann/inpaint/classical.py
+      - src/srcurvann/inpaint/ensemble.py
+      - src/srcurvann/inpaint/factory.py
+      - src/srcurvann/inpaint/learned.py
+      - src/srcurvann/inpaint/modelfile.py
+      - src/srcurvann/inpaint/nets
+      - src/srcurvann/inpaint/train.py
+      - src/srcurvann/pipeline.py
+      - prior/data/pairs_base
+      - prior/data/folds.csv
+      - prior/cv/models/fold${item}/model.pt
+      params:
+      - data.skip_corrupt
+      - train
+      - patches.image_size
+      - patches.margin
+      - patches.param
+      - curvature
+      - prior/params.yaml:
+        - scale
+      - folds
+      outs:
+      - prior/cv/conf/fold${item}:
+          persist: true
+      - prior/cv/conf/train/fold${item}:
+          cache: false
+          persist: true
+  cv_conf_repair:
+    foreach: ${cv_folds}
+    do:
+      wdir: ../..
+      cmd: python -m stages.cv_repair --data prior/data --folds prior/data/folds.csv --model prior/cv/models/fold${item}/model.pt
+        --out prior/cv/conf/repairs/fold-${item}.json --preset prior/params.yaml:cv_conf folds.hold_out=${item}
+      deps:
+      - stages/cv_repair.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/core/__init__.py
+      - src/srcurvann/core/atomic.py
+      - src/srcurvann/core/config.py
+      - src/srcurvann/core/executor.py
+      - src/srcurvann/core/seeding.py
+      - src/srcurvann/core/timings.py
+      - src/srcurvann/data.py
+      - src/srcurvann/dataset/__init__.py
+      - src/srcurvann/dataset/clean.py
+      - src/srcurvann/dataset/perforate.py
+      - src/srcurvann/dataset/select.py
+      - src/srcurvann/dataset/split.py
+      - src/srcurvann/evaluate/__init__.py
+      - src/srcurvann/evaluate/metrics.py
+      - src/srcurvann/images/__init__.py
+      - src/srcurvann/images/colormap.py
+      - src/srcurvann/images/curvature.py
+      - src/srcurvann/images/parametrize.py
+      - src/srcurvann/images/raster.py
+      - src/srcurvann/images/render.py
+      - src/srcurvann/images/segment.py
+      - src/srcurvann/inpaint/__init__.py
+      - src/srcurvann/inpaint/base.py
+      - src/srcurvann/inpaint/classical.py
+      - src/srcurvann/inpaint/ensemble.py
+      - src/srcurvann/inpaint/factory.py
+      - src/srcurvann/inpaint/learned.py
+      - src/srcurvann/inpaint/modelfile.py
+      - src/srcurvann/inpaint/nets/__init__.py
+      - src/srcurvann/inpaint/nets/aot.py
+      - src/srcurvann/inpaint/nets/common.py
+      - src/srcurvann/inpaint/nets/comodgan.py
+      - src/srcurvann/inpaint/nets/crfill.py
+      - src/srcurvann/inpaint/nets/curvunet.py
+      - src/srcurvann/inpaint/nets/lama.py
+      - src/srcurvann/inpaint/nets/tfill.py
+      - src/srcurvann/inpaint/views.py
+      - src/srcurvann/mesh/__init__.py
+      - src/srcurvann/mesh/grow.py
+      - src/srcurvann/mesh/io.py
+      - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/topology.py
+      - src/srcurvann/pipeline.py
+      - src/srcurvann/prior/__init__.py
+      - src/srcurvann/prior/cv.py
+      - src/srcurvann/repair/__init__.py
+      - src/srcurvann/repair/adapt.py
+      - src/srcurvann/repair/attributes.py
+      - src/srcurvann/repair/completion.py
+      - src/srcurvann/repair/core.py
+      - src/srcurvann/repair/defects.py
+      - src/srcurvann/repair/deform.py
+      - src/srcurvann/repair/gate.py
+      - src/srcurvann/repair/hole.py
+      - src/srcurvann/repair/probe.py
+      - src/srcurvann/repair/ratios.py
+      - src/srcurvann/repair/run.py
+      - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/validate.py
+      - src/srcurvann/roi/__init__.py
+      - src/srcurvann/roi/context.py
+      - src/srcurvann/roi/fill.py
+      - src/srcurvann/roi/holes.py
+      - src/srcurvann/roi/image.py
+      - src/srcurvann/roi/source.py
+      - src/srcurvann/viz.py
+      - prior/data/selected
+      - prior/data/perforated
+      - prior/data/folds.csv
+      - prior/cv/models/fold${item}/model.pt
+      - prior/cv/conf/fold${item}/model.pt
+      params:
+      - seed
+      - repair
+      - cv
+      - run.scheduler
+      - prior/params.yaml:
+        - cv_conf
+      outs:
+      - prior/cv/conf/repairs/fold-${item}.json:
+          cache: false
+  cv_conf_table:
+    wdir: ../..
+    cmd: python -m stages.cv_table --src prior/cv/conf/repairs --out prior/cv/conf.json --report prior/reports/cv_conf.md
+      --preset prior/params.yaml:cv_conf
+    deps:
+    - stages/cv_table.py
+    - src/srcurvann/__init__.py
+    - src/srcurvann/core/__init__.py
+    - src/srcurvann/core/atomic.py
+    - src/srcurvann/core/config.py
+    - src/srcurvann/core/executor.py
+    - src/srcurvann/core/seeding.py
+    - src/srcurvann/core/timings.py
+    - src/srcurvann/data.py
+    - src/srcurvann/dataset/__init__.py
+    - src/srcurvann/dataset/clean.py
+    - src/srcurvann/dataset/perforate.py
+    - src/srcurvann/dataset/select.py
+    - src/srcurvann/dataset/split.py
+    - src/srcurvann/evaluate/__init__.py
+    - src/srcurvann/evaluate/metrics.py
+    - src/srcurvann/images/__init__.py
+    - src/srcurvann/images/colormap.py
+    - src/srcurvann/images/curvature.py
+    - src/srcurvann/images/parametrize.py
+    - src/srcurvann/images/raster.py
+    - src/srcurvann/images/render.py
+    - src/srcurvann/images/segment.py
+    - src/srcurvann/inpaint/__init__.py
+    - src/srcurvann/inpaint/base.py
+    - src/srcurvann/inpaint/classical.py
+    - src/srcurvann/inpaint/ensemble.py
+    - src/srcurvann/inpaint/factory.py
+    - src/srcurvann/inpaint/learned.py
+    - src/srcurvann/inpaint/modelfile.py
+    - src/srcurvann/inpaint/nets/__init__.py
+    - src/srcurvann/inpaint/nets/aot.py
+    - src/srcurvann/inpaint/nets/common.py
+    - src/srcurvann/inpaint/nets/comodgan.py
+    - src/srcurvann/inpaint/nets/crfill.py
+    - src/srcurvann/inpaint/nets/curvunet.py
+    - src/srcurvann/inpaint/nets/lama.py
+    - src/srcurvann/inpaint/nets/tfill.py
+    - src/srcurvann/inpaint/views.py
+    - src/srcurvann/mesh/__init__.py
+    - src/srcurvann/mesh/grow.py
+    - src/srcurvann/mesh/io.py
+    - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/topology.py
+    - src/srcurvann/pipeline.py
+    - src/srcurvann/prior/__init__.py
+    - src/srcurvann/prior/cv.py
+    - src/srcurvann/repair/__init__.py
+    - src/srcurvann/repair/adapt.py
+    - src/srcurvann/repair/attributes.py
+    - src/srcurvann/repair/completion.py
+    - src/srcurvann/repair/core.py
+    - src/srcurvann/repair/defects.py
+    - src/srcurvann/repair/deform.py
+    - src/srcurvann/repair/gate.py
+    - src/srcurvann/repair/hole.py
+    - src/srcurvann/repair/probe.py
+    - src/srcurvann/repair/ratios.py
+    - src/srcurvann/repair/run.py
+    - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/validate.py
+    - src/srcurvann/roi/__init__.py
+    - src/srcurvann/roi/context.py
+    - src/srcurvann/roi/fill.py
+    - src/srcurvann/roi/holes.py
+    - src/srcurvann/roi/image.py
+    - src/srcurvann/roi/source.py
+    - src/srcurvann/viz.py
+    - prior/cv/conf/repairs
+    params:
+    - cv
+    - prior/params.yaml:
+      - cv_conf
+    metrics:
+    - prior/cv/conf.json:
+        cache: false
+    outs:
+    - prior/reports/cv_conf.md:
+        cache: false
+  cv_conf_planar_repair:
+    foreach: ${cv_folds}
+    do:
+      wdir: ../..
+      cmd: python -m stages.cv_repair --data prior/data/planar --folds prior/data/folds.csv --model prior/cv/models/fold${item}/model.pt
+        --out prior/cv/conf/planar/fold-${item}.json --preset prior/params.yaml:cv_conf folds.hold_out=${item}
+      deps:
+      - stages/cv_repair.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/core/__init__.py
+      - src/srcurvann/core/atomic.py
+      - src/srcurvann/core/config.py
+      - src/srcurvann/core/executor.py
+      - src/srcurvann/core/seeding.py
+      - src/srcurvann/core/timings.py
+      - src/srcurvann/data.py
+      - src/srcurvann/dataset/__init__.py
+      - src/srcurvann/dataset/clean.py
+      - src/srcurvann/dataset/perforate.py
+      - src/srcurvann/dataset/select.py
+      - src/srcurvann/dataset/split.py
+      - src/srcurvann/evaluate/__init__.py
+      - src/srcurvann/evaluate/metrics.py
+      - src/srcurvann/images/__init__.py
+      - src/srcurvann/images/colormap.py
+      - src/srcurvann/images/curvature.py
+      - src/srcurvann/images/parametrize.py
+      - src/srcurvann/images/raster.py
+      - src/srcurvann/images/render.py
+      - src/srcurvann/images/segment.py
+      - src/srcurvann/inpaint/__init__.py
+      - src/srcurvann/inpaint/base.py
+      - src/srcurvann/inpaint/classical.py
+      - src/srcurvann/inpaint/ensemble.py
+      - src/srcurvann/inpaint/factory.py
+      - src/srcurvann/inpaint/learned.py
+      - src/srcurvann/inpaint/modelfile.py
+      - src/srcurvann/inpaint/nets/__init__.py
+      - src/srcurvann/inpaint/nets/aot.py
+      - src/srcurvann/inpaint/nets/common.py
+      - src/srcurvann/inpaint/nets/comodgan.py
+      - src/srcurvann/inpaint/nets/crfill.py
+      - src/srcurvann/inpaint/nets/curvunet.py
+      - src/srcurvann/inpaint/nets/lama.py
+      - src/srcurvann/inpaint/nets/tfill.py
+      - src/srcurvann/inpaint/views.py
+      - src/srcurvann/mesh/__init__.py
+      - src/srcurvann/mesh/grow.py
+      - src/srcurvann/mesh/io.py
+      - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/topology.py
+      - src/srcurvann/pipeline.py
+      - src/srcurvann/prior/__init__.py
+      - src/srcurvann/prior/cv.py
+      - src/srcurvann/repair/__init__.py
+      - src/srcurvann/repair/adapt.py
+      - src/srcurvann/repair/attributes.py
+      - src/srcurvann/repair/completion.py
+      - src/srcurvann/repair/core.py
+      - src/srcurvann/repair/defects.py
+      - src/srcurvann/repair/deform.py
+      - src/srcurvann/repair/gate.py
+      - src/srcurvann/repair/hole.py
+      - src/srcurvann/repair/probe.py
+      - src/srcurvann/repair/ratios.py
+      - src/srcurvann/repair/run.py
+      - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/validate.py
+      - src/srcurvann/roi/__init__.py
+      - src/srcurvann/roi/context.py
+      - src/srcurvann/roi/fill.py
+      - src/srcurvann/roi/holes.py
+      - src/srcurvann/roi/image.py
+      - src/srcurvann/roi/source.py
+      - src/srcurvann/viz.py
+      - prior/data/selected
+      - prior/data/planar/perforated
+      - prior/data/folds.csv
+      - prior/cv/models/fold${item}/model.pt
+      - prior/cv/conf/fold${item}/model.pt
+      params:
+      - seed
+      - repair
+      - cv
+      - run.scheduler
+      - prior/params.yaml:
+        - cv_conf
+      outs:
+      - prior/cv/conf/planar/fold-${item}.json:
+          cache: false
+  cv_conf_planar_table:
+    wdir: ../..
+    cmd: python -m stages.cv_table --src prior/cv/conf/planar --out prior/cv/conf_planar.json --report prior/reports/cv_conf_planar.md
+      --preset prior/params.yaml:cv_conf
+    deps:
+    - stages/cv_table.py
+    - src/srcurvann/__init__.py
+    - src/srcurvann/core/__init__.py
+    - src/srcurvann/core/atomic.py
+    - src/srcurvann/core/config.py
+    - src/srcurvann/core/executor.py
+    - src/srcurvann/core/seeding.py
+    - src/srcurvann/core/timings.py
+    - src/srcurvann/data.py
+    - src/srcurvann/dataset/__init__.py
+    - src/srcurvann/dataset/clean.py
+    - src/srcurvann/dataset/perforate.py
+    - src/srcurvann/dataset/select.py
+    - src/srcurvann/dataset/split.py
+    - src/srcurvann/evaluate/__init__.py
+    - src/srcurvann/evaluate/metrics.py
+    - src/srcurvann/images/__init__.py
+    - src/srcurvann/images/colormap.py
+    - src/srcurvann/images/curvature.py
+    - src/srcurvann/images/parametrize.py
+    - src/srcurvann/images/raster.py
+    - src/srcurvann/images/render.py
+    - src/srcurvann/images/segment.py
+    - src/srcurvann/inpaint/__init__.py
+    - src/srcurvann/inpaint/base.py
+    - src/srcurvann/inpaint/classical.py
+    - src/srcurvann/inpaint/ensemble.py
+    - src/srcurvann/inpaint/factory.py
+    - src/srcurvann/inpaint/learned.py
+    - src/srcurvann/inpaint/modelfile.py
+    - src/srcurvann/inpaint/nets/__init__.py
+    - src/srcurvann/inpaint/nets/aot.py
+    - src/srcurvann/inpaint/nets/common.py
+    - src/srcurvann/inpaint/nets/comodgan.py
+    - src/srcurvann/inpaint/nets/crfill.py
+    - src/srcurvann/inpaint/nets/curvunet.py
+    - src/srcurvann/inpaint/nets/lama.py
+    - src/srcurvann/inpaint/nets/tfill.py
+    - src/srcurvann/inpaint/views.py
+    - src/srcurvann/mesh/__init__.py
+    - src/srcurvann/mesh/grow.py
+    - src/srcurvann/mesh/io.py
+    - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/topology.py
+    - src/srcurvann/pipeline.py
+    - src/srcurvann/prior/__init__.py
+    - src/srcurvann/prior/cv.py
+    - src/srcurvann/repair/__init__.py
+    - src/srcurvann/repair/adapt.py
+    - src/srcurvann/repair/attributes.py
+    - src/srcurvann/repair/completion.py
+    - src/srcurvann/repair/core.py
+    - src/srcurvann/repair/defects.py
+    - src/srcurvann/repair/deform.py
+    - src/srcurvann/repair/gate.py
+    - src/srcurvann/repair/hole.py
+    - src/srcurvann/repair/probe.py
+    - src/srcurvann/repair/ratios.py
+    - src/srcurvann/repair/run.py
+    - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/validate.py
+    - src/srcurvann/roi/__init__.py
+    - src/srcurvann/roi/context.py
+    - src/srcurvann/roi/fill.py
+    - src/srcurvann/roi/holes.py
+    - src/srcurvann/roi/image.py
+    - src/srcurvann/roi/source.py
+    - src/srcurvann/viz.py
+    - prior/cv/conf/planar
+    params:
+    - cv
+    - prior/params.yaml:
+      - cv_conf
+    metrics:
+    - prior/cv/conf_planar.json:
+        cache: false
+    outs:
+    - prior/reports/cv_conf_planar.md:
+        cache: false

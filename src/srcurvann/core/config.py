@@ -72,6 +72,7 @@ class PerforateConfig:
     max_fraction: float = MISSING
     max_retries: int = MISSING
     splits: List[str] = MISSING
+    planar_angle: Optional[float] = MISSING     # planar holes: grown within flat faces (degrees)
 
 
 @dataclass
@@ -129,6 +130,7 @@ class LossConfig:
     r1: float = MISSING
     perceptual: float = MISSING
     aux: float = MISSING
+    nll: float = MISSING                # Laplace NLL of a scale head (CurvUNet generator.scale)
 
 
 @dataclass
@@ -181,6 +183,7 @@ class TrainConfig:
     snapshot_every: int = MISSING       # write OUT/snapshots/step-N.pt every N steps (0: off)
     hole_set_weights: Optional[List[float]] = MISSING   # pair shards: keep probability per hole set
     resolution_weights: Optional[List[List[float]]] = MISSING   # [[ratio, weight], ...]
+    scale_only: bool = MISSING          # train the scale head alone (the rest frozen)
     fairing: FairingLossConfig = field(default_factory=FairingLossConfig)
     lama: ArchSizeConfig = field(default_factory=ArchSizeConfig)
     aot: ArchSizeConfig = field(default_factory=ArchSizeConfig)
@@ -302,6 +305,8 @@ class RepairConfig:
     views: int = MISSING
     gain: float = MISSING
     clip: Optional[float] = MISSING
+    confidence: float = MISSING
+    confidence_gate: float = MISSING
     strict: bool = MISSING
     min_component_faces: int = MISSING
     time_limit_s: float = MISSING

@@ -8,6 +8,17 @@ round. Every face touching a selected vertex is removed, then vertices no face u
 must be one component whose holes are simple boundary loops with no non-manifold vertex; a draw
 that fails this is retried with a new first seed and count, up to ``max_retries`` times.
 
+**Planar holes** (``planar_angle`` set): the holes the prior finds hardest, a flat face taken
+away where it meets the rest at sharp edges (a statue's pedestal, a cut plane, a CAD face). The
+seeds are drawn by farthest-point sampling among the *flat* vertices (:func:`flat_vertices`:
+every face of the vertex and of its neighbours within ``planar_angle`` degrees of the vertex's
+normal), at most one per flat face, and a seed is kept only where its face is a plane, not a
+gently curved cap (:func:`is_plane`). Each hole grows only over its face's vertices (normal
+within the angle, offset from the plane within 0.2 % of the mesh's diagonal), so it stops at
+the face's sharp edges: a hole is a flat face or part of one, its truth is flat, and a mesh
+may get fewer holes than ``n_holes``. A mesh without a flat face has no such perforation (a
+``PerforationError``), so the slice holds the meshes that have planar faces.
+
 Indexing: the perforated mesh keeps the ground truth's surviving vertices in their original order,
 so perforated vertex ``i`` is ground-truth vertex ``kept[i]``, where ``kept`` is the sorted
 complement of ``removed_vertices``.
@@ -19,6 +30,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import scipy.sparse as sp
 
 from srcurvann.core.atomic import staged_dir, write_csv, write_json
 from srcurvann.core.executor import map_items
@@ -110,8 +122,89 @@ def _holes(F, removed_faces, kept, loops):
     return [h for h in holes if h["loops"]]
 
 
+def flat_vertices(V, F, angle_deg: float) -> tuple:
+    """The vertices of ``(V, F)`` that sit inside a flat face, and the unit vertex normals.
+
+    A vertex is flat when every face around it, and around each of its neighbours, has its
+    normal within ``angle_deg`` of the vertex's area-weighted normal (two rings: a single
+    coplanar fan is not a face).
+
+    Returns
+    -------
+    flat : (n,) bool array; N : (n,3) float array, area-weighted unit vertex normals.
+    """
+    V, F = np.asarray(V, np.float64), np.asarray(F, np.int64)
+    n = len(V)
+    cross = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    N = np.zeros((n, 3))
+    for c in range(3):
+        np.add.at(N, F[:, c], cross)
+    N /= np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
+    Nf = cross / np.maximum(np.linalg.norm(cross, axis=1, keepdims=True), 1e-300)
+    worst = np.full(n, 1.0)
+    for c in range(3):                               # the least-aligned face at each vertex
+        np.minimum.at(worst, F[:, c], np.einsum("ij,ij->i", Nf, N[F[:, c]]))
+    cos = np.cos(np.radians(angle_deg))
+    flat1 = worst >= cos
+    A = topo.vertex_adjacency(F, n)
+    ok_nbrs = (A @ (~flat1).astype(np.float64)) == 0
+    return flat1 & ok_nbrs, N
+
+
+def plane_region(V, N, flat, A, seed: int, angle_deg: float, tol: float) -> np.ndarray:
+    """The vertex ids of the flat face around ``seed``: the connected flat vertices (adjacency
+    ``A``) whose normal is within ``angle_deg`` of the seed's and whose distance to the seed's
+    tangent plane is below ``tol``."""
+    from scipy.sparse.csgraph import connected_components
+
+    cos = np.cos(np.radians(angle_deg))
+    ok = flat & (N @ N[seed] >= cos) & (np.abs((V - V[seed]) @ N[seed]) < tol)
+    ok[seed] = True
+    ids = np.flatnonzero(ok)
+    _, comp = connected_components(A[ids][:, ids], directed=False)
+    return ids[comp == comp[np.searchsorted(ids, seed)]]
+
+
+def is_plane(V, N, region, seed: int, flatness: float) -> bool:
+    """Whether ``region`` is a plane, not a gently curved cap: its largest distance to the
+    seed's tangent plane is at most ``flatness`` times its extent (on a ball of radius R a cap
+    of extent L deviates by about L^2 / 2R)."""
+    d = V[region] - V[seed]
+    extent = float(np.sqrt((d * d).sum(1).max()))
+    return len(region) >= 4 and float(np.abs(d @ N[seed]).max()) <= flatness * extent
+
+
+def planar_seeds(V, F, A, n_holes: int, first: int, angle_deg: float, *, tol: float,
+                 flatness: float = 0.01) -> tuple:
+    """Up to ``n_holes`` seeds on distinct flat faces (farthest-point samples of the flat
+    vertices, starting at flat vertex ``first``, kept when their face :func:`is_plane`) and the
+    vertices the holes may grow over (the union of their faces).
+
+    Returns
+    -------
+    seeds : (k,) int array (k may be 0); allowed : (n,) bool array."""
+    flat, N = flat_vertices(V, F, angle_deg)
+    cand = np.flatnonzero(flat)
+    allowed = np.zeros(len(V), bool)
+    seeds = []
+    if len(cand) == 0:
+        return np.zeros(0, np.int64), allowed
+    tries = cand[farthest_point_sampling(V[cand], min(len(cand), 4 * n_holes),
+                                         int(first) % len(cand))]
+    for s in tries:
+        if allowed[s]:
+            continue                                         # on a face already taken
+        region = plane_region(V, N, flat, A, int(s), angle_deg, tol)
+        if is_plane(V, N, region, int(s), flatness):
+            seeds.append(int(s))
+            allowed[region] = True
+            if len(seeds) == n_holes:
+                break
+    return np.asarray(seeds, np.int64), allowed
+
+
 def perforate(V, F, *, rng, n_holes: int, min_fraction: float, max_fraction: float,
-              max_retries: int) -> Perforation:
+              max_retries: int, planar_angle: float | None = None) -> Perforation:
     """Punch ``n_holes`` grown holes into a closed mesh.
 
     Parameters
@@ -126,6 +219,9 @@ def perforate(V, F, *, rng, n_holes: int, min_fraction: float, max_fraction: flo
         The removed-vertex count is drawn in ``[min_fraction, max_fraction)`` of ``n``.
     max_retries : int
         Draws to try before giving up.
+    planar_angle : float, optional
+        Planar holes (module notes): seeds among the flat vertices at this angle (degrees), each
+        hole grown within its seed's plane.
 
     Returns
     -------
@@ -147,11 +243,21 @@ def perforate(V, F, *, rng, n_holes: int, min_fraction: float, max_fraction: flo
     if hi <= lo:
         raise PerforationError(f"mesh too small ({n} vertices) for {n_holes} holes "
                                f"below {max_fraction:.0%} of its vertices")
+    tol = 2e-3 * float(np.linalg.norm(V.max(0) - V.min(0)))
     why = "no attempt"
     for attempt in range(1, max_retries + 1):
-        seeds = farthest_point_sampling(V, n_holes, int(rng.integers(n)))
+        first = int(rng.integers(n))
         target = int(rng.integers(lo, hi))
-        label = grow_holes(V, A, seeds, target)
+        grow_over = A
+        if planar_angle is None:
+            seeds = farthest_point_sampling(V, n_holes, first)
+        else:                                  # on flat faces, grown within their planes only
+            seeds, allowed = planar_seeds(V, F, A, n_holes, first, planar_angle, tol=tol)
+            if len(seeds) == 0:
+                raise PerforationError(f"no planar face at {planar_angle:g} degrees")
+            keep = sp.diags(allowed.astype(np.float64))
+            grow_over = keep @ A @ keep
+        label = grow_holes(V, grow_over, seeds, target)
         gone = label >= 0
         removed_faces = np.flatnonzero(gone[F].any(axis=1))
         V2, F2, kept = topo.remove_unreferenced(V, F[~gone[F].any(axis=1)])
@@ -191,7 +297,7 @@ def write_perforation(out_dir, name, V, F, p: Perforation, *, seed) -> None:
 
 
 def perforate_file(item, *, out_dir, seed, n_holes, min_fraction, max_fraction,
-                   max_retries) -> dict:
+                   max_retries, planar_angle=None) -> dict:
     """Perforate one selected mesh; write ``meshes/NAME.ply`` and ``holes/NAME.json``.
 
     The random stream is ``rng_for(seed, "perforate", name)``: independent of other models,
@@ -200,7 +306,8 @@ def perforate_file(item, *, out_dir, seed, n_holes, min_fraction, max_fraction,
     name, path = item
     V, F = load_mesh(path)
     p = perforate(V, F, rng=rng_for(seed, "perforate", name), n_holes=n_holes,
-                  min_fraction=min_fraction, max_fraction=max_fraction, max_retries=max_retries)
+                  min_fraction=min_fraction, max_fraction=max_fraction, max_retries=max_retries,
+                  planar_angle=planar_angle)
     write_perforation(out_dir, name, V, F, p, seed=seed)
     return {"name": name, "ok": True, "holes": len(p.holes),
             "loops": sum(len(h["loops"]) for h in p.holes),

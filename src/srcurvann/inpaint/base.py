@@ -13,6 +13,10 @@ the scalar networks) also complete ``t`` images directly, without the 8-bit colo
 
     t_out = inpainter.complete_t(t, masks, valid)      # (B,H,W) float in [0, 1]
 
+An inpainter that knows how wrong it may be (a network with a scale head, an ensemble) leaves
+``last_scale``, the per-pixel Laplace scale ``b`` of its last ``complete_t`` (B,H,W): the
+expected absolute error of each completed pixel; None where it has no such estimate.
+
 Names: ``lama``, ``aot`` (and any other architecture in :mod:`srcurvann.inpaint.nets`) load a
 generator checkpoint; ``biharmonic``, ``telea``, ``ns`` are classical and need none;
 ``identity`` returns its input (the neutral source of a repair). The factory that picks one by
@@ -44,6 +48,7 @@ class Inpainter:
     routes = False            # True: :meth:`for_hole` may hand a hole to another inpainter
     render = None             # the model file's render contract (modelfile.render_contract)
     source_file = None        # the model file it was loaded from
+    last_scale = None         # (B,H,W) predicted Laplace scale of the last call's t images, or None
 
     def for_hole(self, edges: int, diameter: float | None = None) -> "Inpainter":
         """The inpainter that serves a hole of ``edges`` boundary edges whose boundary's diameter

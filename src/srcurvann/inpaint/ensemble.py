@@ -28,6 +28,10 @@ many small holes is better there and worse on large ones. The edge count alone d
 mesh's density (the same small hole in a scan subdivided once has twice the edges), so the
 diameter keeps a small hole small at every resolution.
 
+**Scale.** After each call, :attr:`last_scale` holds the mean prediction's per-pixel Laplace
+scale (:func:`combined_scale`: the members' own scale heads and their disagreement), which the
+repair's confidence weighting reads (:class:`srcurvann.roi.source.Confident`).
+
 **Gain.** ``gain`` g scales the (gated) correction: ``t + g w (p - t)``. A network trained on
 the L1 of the image regresses toward the median of what it cannot tell apart and so shrinks its
 corrections; the repair's deformation rewards their full size. ``gain = 1`` is the plain mean.
@@ -46,6 +50,23 @@ from srcurvann.inpaint.base import Inpainter
 
 
 CHECKS = ("agreement", "self")
+
+
+def combined_scale(scales, preds):
+    """The Laplace scale ``b`` (B,H,W) of the members' mean prediction: the law of total
+    variance over the members, ``2 b^2 = mean_i 2 b_i^2 + var_i p_i`` (a Laplace law of scale
+    ``b`` has variance ``2 b^2``), from each member's own scale ``scales[i]`` (B,H,W; None for a
+    member without a scale head, which then adds its disagreement only) and the members'
+    predictions ``preds`` (k,B,H,W). None when no member has a scale and there is one member.
+
+    Why: seeds that disagree about a pixel are a second, independent sign that none of them
+    knows it; the total variance counts both without a parameter."""
+    have = [np.asarray(b, np.float64) for b in scales if b is not None]
+    if not have and len(preds) < 2:
+        return None
+    var = preds.var(0) if len(preds) > 1 else 0.0
+    own = np.mean([b * b for b in have], 0) if have else 0.0
+    return np.sqrt(own + 0.5 * var)
 
 
 class Ensemble(Inpainter):
@@ -92,6 +113,8 @@ class Ensemble(Inpainter):
         preds = np.stack([np.asarray(m._fill_t(t, hole, valid), np.float64)
                           for m in self.members])                       # (k, B, H, W)
         mean = preds.mean(0)
+        self.last_scale = combined_scale([getattr(m, "last_scale", None) for m in self.members],
+                                         preds)
         self.last = []
         if self.gate is None and len(self.members) == 1 and self.gain == 1.0:
             return mean

@@ -23,22 +23,38 @@ class LearnedInpainter(Inpainter):
         self.scalar = self.encoding == "scalar"
 
     @torch.inference_mode()
-    def _run(self, x, hole, valid):
-        """The generator on (B,C,H,W) float inputs in its encoding, in batches."""
+    def _run(self, x, hole, valid, scale: bool = False):
+        """The generator on (B,C,H,W) float inputs in its encoding, in batches; with ``scale``
+        (a network with a scale head) also its Laplace scale ``b`` (B,1,H,W)."""
         from srcurvann.inpaint.nets import generator_input
 
-        out = []
+        out, scales = [], []
         for i in range(0, len(x), self.batch):
             xi = torch.from_numpy(np.ascontiguousarray(x[i:i + self.batch])).float().to(self.device)
             m = torch.from_numpy(hole[i:i + self.batch, None].astype(np.float32)).to(self.device)
             v = torch.from_numpy(valid[i:i + self.batch, None].astype(np.float32)).to(self.device)
             xi = generator_input(self.encoding, xi, m, v).contiguous(memory_format=self.memory)
-            y = self.G(xi).float().clamp(0, 1)
-            out.append(y.cpu().numpy())
-        return np.concatenate(out)
+            if scale:
+                y, log_b = self.G(xi, scale=True)
+                scales.append(torch.exp(log_b.float()).cpu().numpy())
+            else:
+                y = self.G(xi)
+            out.append(y.float().clamp(0, 1).cpu().numpy())
+        return (np.concatenate(out), np.concatenate(scales)) if scale else np.concatenate(out)
+
+    @property
+    def has_scale(self) -> bool:
+        """Whether the network predicts a per-pixel scale of its error (a scale head)."""
+        return bool(getattr(self.G, "has_scale", False))
 
     def _fill_t(self, t, hole, valid):
-        return self._run(np.asarray(t, np.float32)[:, None], hole, valid)[:, 0]
+        x = np.asarray(t, np.float32)[:, None]
+        if not self.has_scale:
+            self.last_scale = None
+            return self._run(x, hole, valid)[:, 0]
+        y, b = self._run(x, hole, valid, scale=True)
+        self.last_scale = b[:, 0]
+        return y[:, 0]
 
     def _fill(self, images, hole, valid):
         if self.scalar:

@@ -79,8 +79,16 @@ def with_render(path, render: dict, out) -> None:
     save(out, {**ck, "render": {k: render[k] for k in RENDER_KEYS}})
 
 
-def load_state(module, state: dict, path, what: str) -> None:
-    """``load_state_dict(strict=True)`` with an error naming the file and the mismatched keys."""
+def load_state(module, state: dict, path, what: str, optional: tuple = ()) -> None:
+    """``load_state_dict(strict=True)`` with an error naming the file and the mismatched keys.
+
+    ``optional``: key prefixes that ``state`` may lack (they keep ``module``'s values): a network
+    given a new head, such as CurvUNet's scale head (``scale_``), fine-tuned from a file made
+    before it."""
+    own = set(module.state_dict())
+    lacking = own - set(state)
+    if optional and lacking and all(k.startswith(tuple(optional)) for k in lacking):
+        state = {**{k: v for k, v in module.state_dict().items() if k in lacking}, **state}
     try:
         module.load_state_dict(state, strict=True)
     except RuntimeError as exc:

@@ -13,6 +13,12 @@ two-stage generator returns in training (coarse results, CR-Fill's auxiliary rec
 plus ``perceptual`` times a VGG-19 perceptual loss when
 ``perceptual_weights`` names a weights file (nothing is downloaded; without it the term is off and
 the log says so). Discriminators see full images; the generated image is the composite.
+With ``nll`` > 0 (a CurvUNet with a scale head, ``generator.scale: true``), plus ``nll`` times the
+Laplace negative log-likelihood of the truth in the hole under the predicted scale
+(:func:`~srcurvann.inpaint.nets.common.laplace_nll`); ``scale_only`` trains the scale head alone,
+every other weight frozen at its ``init_from`` value, so the prediction stays that file's bit for
+bit and the head learns how wrong that very network is (an init file without the head loads, the
+head starting fresh).
 
 Devices: CUDA with AMP (float16 autocast and a GradScaler) when available, CPU otherwise. Under
 ``torchrun`` (``WORLD_SIZE`` > 1) the models are wrapped in DDP (NCCL on CUDA, gloo on CPU), each
@@ -77,9 +83,13 @@ from srcurvann.inpaint.nets.common import (
     VGGPerceptual,
     down_mask,
     feature_matching,
+    laplace_nll,
     masked_l1,
     r1_penalty,
 )
+
+
+SCALE_PREFIX = "scale_"          # CurvUNet's scale head: the weights train.scale_only trains
 
 
 @runtime_checkable
@@ -337,8 +347,13 @@ def train_step(G, D, scheme, img, mask, valid, *, optG, optD, scaler, weights, a
         return torch.autocast("cuda", dtype=torch.float16) if amp else \
             torch.autocast("cpu", enabled=False)
 
+    log_b = None
     with ac():
-        pred, extras = split_output(G(generator_input(encoding, inp, mask, valid)))
+        if w.get("nll"):                 # the scale head's output beside the prediction
+            pred, log_b = G(generator_input(encoding, inp, mask, valid), scale=True)
+            extras = []
+        else:
+            pred, extras = split_output(G(generator_input(encoding, inp, mask, valid)))
     pred = pred.float()
     comp = pred * mask + img * (1 - mask)
     zero = torch.zeros((), device=img.device)
@@ -359,11 +374,16 @@ def train_step(G, D, scheme, img, mask, valid, *, optG, optD, scaler, weights, a
                                                    hole=w["l1_hole"], known=w["l1_known"])
         if perceptual is not None:
             g_loss = g_loss + w["perceptual"] * perceptual(pred, img)
+        nll = zero
+        if log_b is not None:
+            nll = laplace_nll(pred, log_b.float(), img, mask, valid)
+            g_loss = g_loss + w["nll"] * nll
     optG.zero_grad(set_to_none=True)
     scaler.scale(g_loss).backward()
     scaler.step(optG)
     scaler.update()
-    return {"g_loss": g_loss.item(), "d_loss": d_loss.item(), "l1": l1.item(), "adv": adv.item()}
+    return {"g_loss": g_loss.item(), "d_loss": d_loss.item(), "l1": l1.item(), "adv": adv.item(),
+            **({"nll": nll.item()} if w.get("nll") else {})}
 
 
 def objective_step(G, objective: Objective, step: int, size: int, optG) -> tuple[dict, int]:
@@ -444,7 +464,14 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         (("lr", None), ("lr_d", None), ("schedule", "constant"), ("lr_min", 0.0),
          ("warmup", 0), ("ema", 0.0)))
     lr_factor(0, steps=cfg["steps"], schedule=schedule, warmup=warmup, floor=0.0)  # checks the name
-    optG = torch.optim.Adam(G.parameters(), lr=lr, betas=tuple(cfg["betas"]))
+    if cfg.get("scale_only"):      # calibrate a trained network: its own weights stay as loaded
+        if not getattr(G, "has_scale", False) or not cfg["loss"].get("nll"):
+            raise CheckpointError(f"train {arch}: train.scale_only needs a network with a scale "
+                                  f"head (train.{arch}.generator.scale: true) and train.loss.nll > 0")
+        for name, p in G.named_parameters():
+            p.requires_grad_(name.startswith(SCALE_PREFIX))
+    optG = torch.optim.Adam([p for p in G.parameters() if p.requires_grad], lr=lr,
+                            betas=tuple(cfg["betas"]))
     optD = torch.optim.Adam(list(D.parameters()) or [torch.zeros(1, requires_grad=True)],
                             lr=lr_d, betas=tuple(cfg["betas"]))
     scaler = torch.amp.GradScaler("cuda", enabled=use_amp)
@@ -491,7 +518,8 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         src = Path(init_from)
         ck = torch.load(src, map_location=dev, weights_only=True)
         if "G" in ck or "state_dict" in ck:
-            load_state(G, ck.get("G", ck.get("state_dict")), src, "generator")
+            load_state(G, ck.get("G", ck.get("state_dict")), src, "generator",
+                       optional=(SCALE_PREFIX,))
             if "D" in ck:
                 load_state(D, ck["D"], src, "discriminator")
         else:

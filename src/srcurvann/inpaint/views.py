@@ -17,6 +17,7 @@ import numpy as np
 
 from srcurvann.data import dihedral
 from srcurvann.inpaint.base import Inpainter
+from srcurvann.inpaint.ensemble import combined_scale
 
 # transforms of srcurvann.data.dihedral (0-3: quarter turns; 4-7: a mirror, then the turns),
 # ordered so that the first 2, 4 or 8 are closed groups: identity, mirror, half turn, ...
@@ -35,7 +36,8 @@ class DihedralViews(Inpainter):
 
     Every view of a batch goes to ``inner`` in one call, so a network sees ``B * views``
     images at once. Routing by hole size (:meth:`for_hole`) is ``inner``'s; ``last`` holds
-    ``inner``'s record of the untransformed view.
+    ``inner``'s record of the untransformed view, and ``last_scale`` the views' combined scale
+(:func:`~srcurvann.inpaint.ensemble.combined_scale`: the inner scale and the views' spread).
 
     Parameters
     ----------
@@ -71,7 +73,11 @@ class DihedralViews(Inpainter):
         stack = [np.concatenate([dihedral(a, k) for k in ks]) for a in (t, hole, valid)]
         pred = np.asarray(self.inner._fill_t(*stack), np.float64)        # (views * B, H, W)
         self.last = tuple(self.inner.last[:B]) if self.inner.last else ()
-        out = np.zeros(t.shape, np.float64)
-        for j, k in enumerate(ks):
-            out += undo_dihedral(pred[j * B:(j + 1) * B], k)
-        return out / len(ks)
+        back = np.stack([undo_dihedral(pred[j * B:(j + 1) * B], k) for j, k in enumerate(ks)])
+        scale = getattr(self.inner, "last_scale", None)
+        self.last_scale = None
+        if scale is not None or len(ks) > 1:
+            own = None if scale is None else [undo_dihedral(np.asarray(scale)[j * B:(j + 1) * B], k)
+                                              for j, k in enumerate(ks)]
+            self.last_scale = combined_scale(own or [None], back)
+        return back.mean(0)

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 MODEL = "model"          # the method name that stands for the fold's model file
-BOUNDS = ("identity", "oracle")     # the floor and the ceiling: rows, never knobs
+BOUNDS = ("identity", "oracle", "offset_oracle")     # the floor and the ceilings: rows, never knobs
 
 
 def fold_model_files(model, cfg) -> dict:

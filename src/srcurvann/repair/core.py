@@ -41,7 +41,7 @@ from srcurvann.repair.validate import FaceIndex, crossing_faces, output_checks
 from srcurvann.roi.context import hole_context, hole_record, why_keep_coarse
 from srcurvann.roi.fill import liepa_fill
 from srcurvann.roi.holes import hole_table, select_holes
-from srcurvann.roi.source import ImageInpainting, RangeClipped, Scaled, check_render
+from srcurvann.roi.source import Confident, ImageInpainting, RangeClipped, Scaled, check_render
 
 
 @dataclass
@@ -129,6 +129,8 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
                 warnings.append(f"adapt: {adapted['steps']} steps on {adapted['pairs']} pairs "
                                 f"from the mesh's own surface ({adapted['seconds']:.1f} s)")
         source = with_views(source, s.views)
+        if (s.confidence > 0 or s.confidence_gate > 0) and source.probe_ok:
+            source = Confident(source, s.confidence, s.confidence_gate)
         if s.clip is not None and source.probe_ok:
             source = RangeClipped(source, s.clip)
         if s.gain != 1.0 and source.probe_ok:

@@ -5,7 +5,9 @@ A pass (:func:`deform_hole`) cuts the hole's ROI from its context, renders it
 curvature at the new and loop vertices, and deforms the new vertices only
 (:mod:`srcurvann.repair.deform`, ``deform = fairing | paper``); then the band of new vertices next
 to the original surface is smoothed. A pass that fails or diverges keeps the positions it started
-from and says why in the hole's record.
+from and says why in the hole's record. A source of offsets (``field = "offset"``, such as
+:class:`~srcurvann.roi.source.OffsetOracle`) moves each new vertex along its normal by the
+offset decoded at its image position instead, with no curvature fit.
 
 Coarse to fine (:func:`repair_hole` with a coarse context) carries the coarse pass over as a
 *displacement*: the deformed minus the undeformed coarse fill of the same hole, interpolated at the
@@ -21,7 +23,7 @@ from srcurvann.mesh import topology as topo
 from srcurvann.repair import deform as dfm
 from srcurvann.repair.settings import RepairSettings
 from srcurvann.roi.context import HoleContext, hole_roi
-from srcurvann.roi.image import render_roi, target_curvature
+from srcurvann.roi.image import render_roi, sample_field, target_curvature
 
 STAGES = ("coarse", "fine")
 
@@ -31,6 +33,15 @@ def deform_roi(roi, img, source, rec: dict, s: RepairSettings, *, fair_iters: in
     done = source(img)
     if source.last:
         rec["gate"] = source.last
+    if getattr(source, "field", "curvature") == "offset":    # move along the normals instead
+        import igl
+
+        N = np.nan_to_num(igl.per_vertex_normals(np.asarray(roi.V, np.float64), roi.F,
+                                                 igl.PER_VERTEX_NORMALS_WEIGHTING_TYPE_AREA))
+        Vr = np.array(roi.V, np.float64)
+        Vr[roi.free] += sample_field(done, img.uv[roi.free])[:, None] * N[roi.free]
+        rec["iterations"] = 0
+        return Vr
     rows = np.concatenate([roi.free, roi.ring])
     Hs = target_curvature(done, img, s.render, target=s.target)
     if s.deform == "fairing":

@@ -14,7 +14,7 @@ import numpy as np
 from srcurvann.repair.core import repair_mesh
 from srcurvann.repair.settings import RepairSettings
 from srcurvann.roi.image import RenderSettings
-from srcurvann.roi.source import ImageInpainting, Oracle
+from srcurvann.roi.source import ImageInpainting, OffsetOracle, Oracle
 
 BASELINES = ("liepa", "meshfix", "spsr", "pymeshlab_close_holes")
 COMPLETION = ("point2mesh", "sal")          # learned per-mesh shape completion (completion.py)
@@ -91,14 +91,14 @@ def resolve_model(inpainter: str | None = None, checkpoint=None, models=None):
 
 
 def make_source(name: str, render: RenderSettings, *, gt=None, checkpoint=None, models=None):
-    """The image source called ``name``: ``oracle`` (needs ``gt = (Vg, Fg, perforation
-    record)``) or an inpainter, its model found by :func:`resolve_model`."""
+    """The image source called ``name``: ``oracle`` or ``offset_oracle`` (need ``gt = (Vg, Fg,
+    perforation record)``) or an inpainter, its model found by :func:`resolve_model`."""
     from srcurvann.inpaint import get_inpainter
 
-    if name == "oracle":
+    if name in ("oracle", "offset_oracle"):
         if gt is None:
-            raise ValueError("the oracle needs the ground truth (benchmark meshes only)")
-        return Oracle.from_record(*gt, render)
+            raise ValueError(f"the {name} needs the ground truth (benchmark meshes only)")
+        return (Oracle if name == "oracle" else OffsetOracle).from_record(*gt, render)
     name, path, _ = resolve_model(name, checkpoint, models)
     return ImageInpainting(get_inpainter(name, checkpoint=path))
 

@@ -85,6 +85,8 @@ class RepairSettings:
     views: int
     gain: float
     clip: float | None
+    confidence: float
+    confidence_gate: float
 
     def __post_init__(self):
         if self.deform not in DEFORMS:
@@ -108,6 +110,9 @@ class RepairSettings:
                              f"{self.adapt_lr})")
         if not 0 <= self.gain < float("inf"):               # NaN fails too
             raise ValueError(f"repair.gain must be 0 or more (got {self.gain})")
+        if not (0 <= self.confidence < float("inf") and 0 <= self.confidence_gate < float("inf")):
+            raise ValueError(f"repair.confidence and repair.confidence_gate must be 0 or more "
+                             f"(got {self.confidence}, {self.confidence_gate})")
         if self.clip is not None and not 0 <= self.clip < 0.5:     # NaN fails too
             raise ValueError(f"repair.clip must be null or in [0, 0.5) (got {self.clip})")
         if self.views not in VIEWS:
@@ -131,7 +136,8 @@ class RepairSettings:
                   probe_distance=float(r.probe_distance), probe_match=float(r.probe_match),
                   probe_pool=str(r.probe_pool), probe_fallback=str(r.probe_fallback),
                   probe_margin=float(r.probe_margin), adapt_lr=float(r.adapt_lr),
-                  gain=float(r.gain), clip=None if r.clip is None else float(r.clip))
+                  gain=float(r.gain), confidence=float(r.confidence),
+                  confidence_gate=float(r.confidence_gate), clip=None if r.clip is None else float(r.clip))
         return cls(render=RenderSettings.from_config(cfg), clean=CleanSettings.from_config(cfg),
                    **kw)
 

@@ -98,6 +98,15 @@ def sample_curvature(image, uv, render: RenderSettings):
     return -unsquash(ts, transform=render.transform, scale=render.scale)
 
 
+def sample_field(image, uv):
+    """A float image ``(H, W)`` (an offset source's completion) at image positions ``uv``
+    ``(k, 2)`` (column, row), bilinear: ``(k,)``."""
+    from scipy.ndimage import map_coordinates
+
+    coords = np.stack([uv[:, 1] - 0.5, uv[:, 0] - 0.5])
+    return map_coordinates(np.asarray(image, np.float64), coords, order=1, mode="nearest")
+
+
 def target_curvature(done, img: RoiImage, render: RenderSettings, *, target: str):
     """Per-vertex target mean curvature ``(n_local,)`` of a ROI from a completed image ``done``
     (RGB or ``t``; module notes)."""

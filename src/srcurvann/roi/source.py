@@ -2,9 +2,15 @@
 
 Every source satisfies :class:`ImageSource`. :class:`ImageInpainting` wraps any
 :class:`srcurvann.inpaint.Inpainter` (``identity`` among them, the neutral element: its target is
-the fill's own curvature); :class:`Scaled` scales another source's correction, :class:`RangeClipped` keeps its completion
+the fill's own curvature); :class:`Scaled` scales another source's correction, :class:`Confident`
+keeps it where the network is sure of it, :class:`RangeClipped` keeps its completion
 within the curvature seen around the hole; :class:`Oracle`
-renders the ground truth instead (the benchmark's ceiling).
+renders the ground truth instead (the benchmark's ceiling), and :class:`OffsetOracle` the
+truth's signed offset along the fill's normals (the ceiling of a second target, ``field =
+"offset"``: the repair moves the new vertices by the offset instead of fitting a curvature).
+
+A source's ``field`` says what its image holds: ``"curvature"`` (the default, every source but
+one of offsets) or ``"offset"``.
 """
 from __future__ import annotations
 
@@ -76,6 +82,7 @@ class ImageInpainting:
 
     def __init__(self, inpainter):
         self.inpainter = inpainter
+        self.scale = None             # the last call's predicted Laplace scale (H, W), or None
         self.name = inpainter.name
         self.probe_ok = self.name != "identity"
         self.last = None
@@ -88,8 +95,11 @@ class ImageInpainting:
         roi, inp = img.roi, self.inpainter
         if inp.routes:
             inp = inp.for_hole(sum(len(lp) for lp in roi.loops), point_diameter(roi.V[roi.ring]))
+        self.scale = None
         if inp.scalar and img.t is not None:
             out = inp.complete_t(img.t, img.mask, img.valid)
+            if inp.last_scale is not None:
+                self.scale = np.asarray(inp.last_scale)[0]
         else:
             out = inp(img.rgb, img.mask, img.valid)
         self.last = inp.last[0] if inp.last else None
@@ -143,6 +153,52 @@ class Scaled(Wrapped):
         return ref + self.gain * (out - ref)
 
 
+class Confident(Wrapped):
+    """``source``'s correction kept where the network is sure of it and shrunk to the identity
+    where it is not, pixel by pixel: ``t + w (p - t)`` with
+
+        w = r^2 / (r^2 + k 2 b^2),   r = p - t,
+
+    ``b`` the source's predicted Laplace scale at the pixel (its expected absolute error;
+    ``2 b^2`` its variance) and ``k`` the ``shrink``. This is the Wiener (empirical Bayes)
+    shrinkage of a noisy estimate toward zero: a correction well above its own noise is kept,
+    one within it goes, and where the network is unsure the fit falls back to the fill's own
+    curvature, which is the identity (Liepa's answer, faired). ``gate`` g is a per-hole choice at
+    no cost: a hole whose correction is below g times its predicted error, ``sqrt(mean r^2 /
+    mean 2 b^2)`` over the hole's pixels, keeps the identity whole. The record of the last call
+    (:attr:`last`) gives the hole's ``snr`` and its mean ``weight``.
+
+    A source without a scale (no scale head, one member) is passed through unchanged."""
+
+    def __init__(self, source: ImageSource, shrink: float, gate: float = 0.0):
+        if not (0 <= shrink < float("inf") and 0 <= gate < float("inf")):   # NaN fails too
+            raise ValueError(f"confidence shrink and gate must be 0 or more (got {shrink}, {gate})")
+        self.shrink, self.gate = float(shrink), float(gate)
+        super().__init__(source, f"~conf{self.shrink:g}" + (f"g{self.gate:g}" if gate else ""))
+
+    def __call__(self, img: RoiImage):
+        out = self.source(img)
+        self.last = self.source.last
+        b = getattr(self.source, "scale", None)
+        if b is None:
+            return out
+        out, ref = completion_as_t(out, img)
+        hole = img.mask & img.valid
+        if not hole.any():
+            return out
+        r = out - ref
+        var = 2.0 * np.asarray(b, np.float64) ** 2
+        snr = float(np.sqrt((r[hole] ** 2).mean() / max(var[hole].mean(), 1e-12)))
+        w = np.ones_like(r)
+        if self.shrink > 0:
+            w = r * r / np.maximum(r * r + self.shrink * var, 1e-12)
+        if snr < self.gate:
+            w[:] = 0.0
+        self.last = {**(self.last or {}), "snr": round(snr, 4),
+                     "weight": round(float(w[hole].mean()), 4)}
+        return np.where(hole, ref + w * r, out)
+
+
 class RangeClipped(Wrapped):
     """``source``'s completion of the hole's pixels clipped to the range of the rendering's known
     pixels around it: between their ``q`` and ``1 - q`` quantiles (``q = 0``: their minimum and
@@ -170,6 +226,21 @@ class RangeClipped(Wrapped):
         lo, hi = np.quantile(ref[known], [self.q, 1.0 - self.q])
         hole = img.mask & img.valid
         return np.where(hole, np.clip(out, lo, hi), out)
+
+
+def _truth_roi(roi, kept, Fg, removed, n_gt):
+    """The ground-truth faces of a repaired ROI: its original faces in ground-truth ids, plus
+    the truth's removed faces of this hole (those connected to the hole's loop)."""
+    F_roi_global = roi.vid[roi.F]
+    orig = roi.faces < roi.m_original        # new faces may join three original vertices
+    gt_faces_orig = kept[F_roi_global[orig]]                       # GT ids
+    loop_gt = kept[np.unique(np.concatenate([np.asarray(lp) for lp in roi.loops]))]
+    on_loop = np.zeros(n_gt, dtype=bool)
+    on_loop[loop_gt] = True
+    rem = Fg[removed]
+    _, comp = topo.face_components(rem)
+    touching = np.unique(comp[on_loop[rem].any(1)])
+    return np.concatenate([gt_faces_orig, rem[np.isin(comp, touching)]])
 
 
 class Oracle:
@@ -214,18 +285,7 @@ class Oracle:
 
     def __call__(self, img: RoiImage):
         roi = img.roi
-        F_roi_global = roi.vid[roi.F]
-        orig = roi.faces < roi.m_original        # new faces may join three original vertices
-        gt_faces_orig = self.kept[F_roi_global[orig]]                 # GT ids
-        # the ground truth's faces of this hole: removed faces touching this hole's loop
-        loop_gt = self.kept[np.unique(np.concatenate([np.asarray(lp) for lp in roi.loops]))]
-        on_loop = np.zeros(len(self.Vg), dtype=bool)
-        on_loop[loop_gt] = True
-        rem = self.Fg[self.removed]
-        _, comp = topo.face_components(rem)
-        touching = np.unique(comp[on_loop[rem].any(1)])
-        gt_hole = rem[np.isin(comp, touching)]
-        Fg_roi = np.concatenate([gt_faces_orig, gt_hole])
+        Fg_roi = _truth_roi(roi, self.kept, self.Fg, self.removed, len(self.Vg))
         Vs, Fs, vid = topo.remove_unreferenced(self.Vg, Fg_roi)
         start_gt = self.kept[roi.vid[roi.start]]
         loc = np.flatnonzero(vid == start_gt)
@@ -237,3 +297,45 @@ class Oracle:
         out = render_curvature(p.uv, Fs, self.Hg[vid], r.image_size, transform=r.transform,
                                scale=r.scale)
         return np.where(img.mask & (out.valid > 0), out.t, img.t)
+
+
+class OffsetOracle(Oracle):
+    """The truth's signed offset along the repaired ROI's vertex normals, as a float image over
+    the ROI's own disk map (``field = "offset"``; normalized-frame units): the ceiling of a
+    second target that is not bound by the curvature fit.
+
+    Each new vertex's offset is the signed distance along its normal to the truth's surface of
+    this hole (the nearest hit of the line through it, either way; where the line misses, the
+    normal component of the way to the closest point), the original vertices' is 0, and the
+    values are rasterized over the ROI's triangles at their image positions, so the repair
+    decodes them as it decodes a curvature image (bilinear at each vertex)."""
+
+    name = "offset_oracle"
+    field = "offset"
+
+    def __call__(self, img: RoiImage):
+        import igl
+        import trimesh
+
+        from srcurvann.images.raster import rasterize
+
+        roi = img.roi
+        Fg_roi = _truth_roi(roi, self.kept, self.Fg, self.removed, len(self.Vg))
+        truth = trimesh.Trimesh(self.Vg, Fg_roi, process=False)
+        N = np.nan_to_num(igl.per_vertex_normals(
+            np.asarray(roi.V, np.float64), np.asarray(roi.F, np.int64),
+            igl.PER_VERTEX_NORMALS_WEIGHTING_TYPE_AREA))
+        P, Nf = roi.V[roi.free], N[roi.free]
+        off = np.zeros(len(roi.V))
+        q, _, _ = trimesh.proximity.closest_point(truth, P)
+        along = np.einsum("ij,ij->i", q - P, Nf)                    # the miss's fallback
+        best = np.full(len(P), np.inf)
+        for sign in (1.0, -1.0):
+            loc, ray, _ = truth.ray.intersects_location(P, sign * Nf, multiple_hits=False)
+            d = np.linalg.norm(loc - P[ray], axis=1)
+            closer = d < best[ray]
+            best[ray[closer]] = d[closer]
+            along[ray[closer]] = sign * d[closer]
+        off[roi.free] = along
+        image, _ = rasterize(img.uv, roi.F, off, self.settings.image_size)
+        return image

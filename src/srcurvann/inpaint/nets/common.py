@@ -62,6 +62,17 @@ def masked_l1(pred, target, mask, valid, *, hole: float, known: float):
     return (w * (pred - target).abs()).sum() / (w.sum() * pred.shape[1]).clamp_min(1.0)
 
 
+def laplace_nll(pred, log_b, target, mask, valid):
+    """The Laplace negative log-likelihood ``|y - mu| / b + log b`` of the truth ``target`` about
+    the prediction ``pred`` (``mu``, detached: this trains the scale alone) with scale ``b =
+    exp(log_b)``, averaged over the hole's pixels inside the patch (``(B,1,H,W)`` each).
+
+    Minimized per pixel at ``b = |y - mu|``: a calibrated scale is the expected absolute error."""
+    w = valid * mask
+    err = (pred.detach() - target).abs()
+    return (w * (err * torch.exp(-log_b) + log_b)).sum() / w.sum().clamp_min(1.0)
+
+
 def feature_matching(fake_feats, real_feats):
     return sum(F.l1_loss(f, r.detach()) for f, r in zip(fake_feats, real_feats)) / len(fake_feats)
 

@@ -14,6 +14,14 @@ Liepa fill inside) and the target is the ground truth's curvature over the same 
   convolutions down, bilinear upsampling and skip concatenation up; ``ch`` channels at the top,
   doubling per level up to ``max_ch``. Inputs are padded (replicate) to a multiple of
   ``2**(levels-1)`` and cropped back.
+- **Scale head** (``scale=True``): a second output, the per-pixel log scale ``log b`` of a Laplace
+  likelihood of the truth about the prediction (``forward(x, scale=True)`` returns ``(t + r,
+  log b)``; plain ``forward`` returns the prediction alone, so every other caller is unchanged).
+  It is one block on the top level's features *detached* from the trunk, plus the input: training
+  it can never change the prediction, so a scale head fitted after the fact to a trained network
+  calibrates that very network (:mod:`srcurvann.inpaint.train`, ``train.loss.nll``). Its last
+  convolution starts at zero with the bias at ``log 0.05`` (about the trained networks' hole L1 in
+  ``t``), and ``log b`` is clamped to [``LOG_B_MIN``, ``LOG_B_MAX``].
 """
 from __future__ import annotations
 
@@ -35,10 +43,14 @@ class _Block(nn.Sequential):
                          nn.Conv2d(cout, cout, 3, padding=1), _norm(cout), nn.SiLU(inplace=True))
 
 
+LOG_B_MIN, LOG_B_MAX = -9.0, 1.0         # b from about 1e-4 to 2.7, in t units
+LOG_B_INIT = -3.0                          # b = 0.05 before training
+
+
 class CurvUNet(nn.Module):
     in_channels = 3
 
-    def __init__(self, ch: int = 16, max_ch: int = 64, levels: int = 4):
+    def __init__(self, ch: int = 16, max_ch: int = 64, levels: int = 4, scale: bool = False):
         super().__init__()
         if levels < 1:
             raise ValueError("curvunet: levels must be at least 1")
@@ -51,8 +63,18 @@ class CurvUNet(nn.Module):
         self.head = nn.Conv2d(chs[0], 1, 1)
         nn.init.zeros_(self.head.weight)
         nn.init.zeros_(self.head.bias)
+        self.has_scale = bool(scale)
+        if self.has_scale:
+            self.scale_block = _Block(chs[0] + self.in_channels, chs[0])
+            self.scale_head = nn.Conv2d(chs[0], 1, 1)
+            nn.init.zeros_(self.scale_head.weight)
+            nn.init.constant_(self.scale_head.bias, LOG_B_INIT)
 
-    def forward(self, x):
+    def forward(self, x, scale: bool = False):
+        """``(B,3,H,W)`` -> the prediction ``(B,1,H,W)``; with ``scale`` (needs the scale head)
+        ``(prediction, log b)``, both ``(B,1,H,W)``."""
+        if scale and not self.has_scale:
+            raise ValueError("curvunet: this network has no scale head (generator scale: false)")
         t = x[:, :1]
         xp, crop = pad_to_multiple(x, 2 ** (self.levels - 1))
         h = self.inc(xp)
@@ -63,4 +85,8 @@ class CurvUNet(nn.Module):
         for dec, skip in zip(reversed(self.dec), reversed(skips)):
             h = F.interpolate(h, size=skip.shape[-2:], mode="bilinear", align_corners=False)
             h = dec(torch.cat([h, skip], 1))
-        return t + crop(self.head(h))
+        pred = t + crop(self.head(h))
+        if not scale:
+            return pred
+        log_b = self.scale_head(self.scale_block(torch.cat([h.detach(), xp], 1)))
+        return pred, crop(log_b).clamp(LOG_B_MIN, LOG_B_MAX)
