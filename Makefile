@@ -7,7 +7,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 UV_VERSION := 0.13.15
 
-.PHONY: install repro test ci-repro clean
+.PHONY: install repro test test-cluster ci-repro clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -33,7 +33,11 @@ repro: $(STAMP)
 	  $(BIN)/srcurvann times --since $$start --total $$(( $$(date +%s) - start )); exit $$rc
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n $$(( $$(nproc) + 1 )) --dist worksteal
+	$(BIN)/python -m pytest -q -n $$(( $$(nproc) + 1 )) --dist worksteal -m "not cluster"
+
+# a Dask scheduler and workers on loopback, in folders of their own (tests/test_cluster.py; about a minute)
+test-cluster: $(STAMP)
+	$(BIN)/python -m pytest -q -m cluster tests/test_cluster.py
 
 clean:
 	rm -rf data models metrics reports/select .pytest_cache

@@ -253,3 +253,4 @@ evaluate:                       # Hausdorff metrics of the repairs (units: groun
 run:                            # machine settings: no stage lists these, so changing them re-runs nothing
   workers: 2
   scheduler:                    # null: local processes; "local": a Dask LocalCluster; or tcp://host:8786
+  shared_fs: false              # srcurvann repair through a scheduler: false, the client reads and writes every file and ships arrays; true, the workers read and write them (absolute paths; they must see the client's files)

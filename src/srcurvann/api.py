@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from srcurvann.repair.run import BadMesh, RepairError, RepairReport  # noqa: F401
+from srcurvann.repair.run import BadMesh, RepairError, RepairReport, repair_arrays  # noqa: F401
 
 OPTIONS = ("inpainter", "checkpoint", "models", "params", "overrides", "progress")
 SUMMARY_COLUMNS = ("file", "output", "status", "holes_found", "holes_filled", "holes_deformed",
@@ -162,34 +162,57 @@ def holes_of(path, settings):
 def repair_file(item, *, settings, source=None, inpainter=None, checkpoint=None, models=None,
                 progress=False) -> dict:
     """Repair one file ``item = (input, output)``: load with attributes, clean, repair, write
-    atomically. ``source``: a ready ``(image source, description)``, else it is made from
-    ``inpainter``, ``checkpoint`` and ``models`` (:func:`image_source`). Returns a summary row
-    (:data:`SUMMARY_COLUMNS`) plus ``warnings``, ``notes`` and ``error`` (``input``, ``repair``
-    or ``write`` when ``status`` is ``failed``); never raises for a bad mesh."""
-    from srcurvann.mesh.io import MeshError, load_mesh_data, save_mesh
-    from srcurvann.repair.run import repair_arrays
+    atomically (:func:`load_input`, :func:`repair_data`, :func:`write_output`). ``source``: a
+    ready ``(image source, description)``, else it is made from ``inpainter``, ``checkpoint``
+    and ``models`` (:func:`image_source`). Returns a summary row (:data:`SUMMARY_COLUMNS`) plus
+    ``warnings``, ``notes`` and ``error`` (``input``, ``repair`` or ``write`` when ``status`` is
+    ``failed``); never raises for a bad mesh."""
+    t0 = time.perf_counter()
+    loaded = load_input(item)
+    row, out = repair_data(loaded, settings=settings, source=source, inpainter=inpainter,
+                           checkpoint=checkpoint, models=models, progress=progress)
+    row = write_output(row, out)
+    row["seconds"] = round(time.perf_counter() - t0, 3)
+    return row
+
+
+def load_input(item):
+    """``(input, output, MeshData or None, reason)`` of one ``item = (input, output)``: the
+    file read with its attributes, or why it could not be (the half of a repair a Dask client
+    does itself, so workers never need the client's files)."""
+    from srcurvann.mesh.io import MeshError, load_mesh_data
 
     src, dst = Path(item[0]), Path(item[1])
-    row = {"file": str(src), "output": str(dst), "status": "failed", "warnings": [], "notes": []}
-    t0 = time.perf_counter()
     try:
-        d = load_mesh_data(src)
+        return str(src), str(dst), load_mesh_data(src), None
+    except MeshError as exc:
+        return str(src), str(dst), None, str(exc)
+
+
+def repair_data(loaded, *, settings, source=None, inpainter=None, checkpoint=None, models=None,
+                progress=False):
+    """Repair one :func:`load_input` result in memory: ``(row, (V, F, attributes) or None)``;
+    the row as :func:`repair_file`'s, ``output`` not yet written. What a worker runs: no file
+    is read or written here."""
+    from srcurvann.mesh.io import MeshError
+
+    src, dst, d, why = loaded
+    row = {"file": src, "output": dst, "status": "failed", "warnings": [], "notes": []}
+    t0 = time.perf_counter()
+    if d is None:
+        row.update(reason=why, error="input", seconds=0.0)
+        return row, None
+    try:
         source, desc = source or image_source(settings, inpainter=inpainter,
                                               checkpoint=checkpoint, models=models)
         row["source"] = desc
         V, F, attrs, report = repair_arrays(d.V, d.F, source, settings, attributes=d.attributes,
-                                            desc=desc, name=str(src), progress=progress)
-        dropped = save_mesh(dst, V, F, attrs)
+                                            desc=desc, name=src, progress=progress)
     except (MeshError, RepairError) as exc:
         row["reason"] = str(exc)
         row["error"] = "input" if isinstance(exc, (MeshError, BadMesh)) else "repair"
         row["seconds"] = round(time.perf_counter() - t0, 3)
-        return row
-    except OSError as exc:
-        row["reason"] = f"{dst}: cannot write: {exc.strerror or exc}"
-        row["error"] = "write"
-        row["seconds"] = round(time.perf_counter() - t0, 3)
-        return row
+        return row, None
     ck = report.checks
     row.update(status="ok", holes_found=len(report.holes), holes_filled=report.filled,
                holes_deformed=report.count("deformed"), holes_skipped=report.count("skipped"),
@@ -200,6 +223,22 @@ def repair_file(item, *, settings, source=None, inpainter=None, checkpoint=None,
                else "; ".join(k for k in ("manifold", "oriented", "closed") if not ck.get(k)),
                reason="; ".join(f"hole {h['hole']}: {h['reason']}" for h in report.holes
                                 if h["status"] == "skipped"),
-               warnings=report.warnings, notes=list(d.notes) + report.notes + dropped,
+               warnings=report.warnings, notes=list(d.notes) + report.notes,
                holes=report.holes)
+    return row, (V, F, attrs)
+
+
+def write_output(row, out) -> dict:
+    """Write a :func:`repair_data` result's mesh ``out`` to ``row["output"]`` atomically (temp
+    file, then rename); the row, failed with ``error = "write"`` when it cannot be written."""
+    from srcurvann.mesh.io import save_mesh
+
+    if out is None or row["status"] != "ok":
+        return row
+    dst = Path(row["output"])
+    try:
+        row["notes"] = row["notes"] + save_mesh(dst, *out)
+    except OSError as exc:
+        row.update(status="failed", reason=f"{dst}: cannot write: {exc.strerror or exc}",
+                   error="write")
     return row

@@ -239,12 +239,21 @@ def _print_row(row, verbose: bool) -> None:
             print(f"  warning: {w}", file=sys.stderr)
 
 
+def _write_row(item, value) -> dict:
+    """The client's half of a repair through Dask: write a worker's :func:`repair_data` result
+    where the user asked (atomically) and return its summary row."""
+    from srcurvann.api import write_output
+
+    row, out = value
+    return write_output(row, out)
+
+
 def _repair(args) -> int:
-    from srcurvann.api import (SUMMARY_COLUMNS, RepairError, image_source, repair_file,
-                               settings_for)
+    from srcurvann.api import (SUMMARY_COLUMNS, RepairError, image_source, load_input,
+                               repair_data, repair_file, settings_for)
     from srcurvann.roi.source import check_render
     from srcurvann.core.atomic import write_csv
-    from srcurvann.core.executor import map_items
+    from srcurvann.core.executor import SchedulerError, map_client_io, map_items
 
     cfg = _config(args, "repair")
     if cfg is None:
@@ -312,13 +321,29 @@ def _repair(args) -> int:
         _print_row(row, verbose=True)
         return 0 if row["status"] == "ok" else (1 if row.get("error") == "repair" else 2)
     print(f"repair: image source {desc}", file=sys.stderr)
-    res = map_items(repair_file, items, names=[str(s) for s, _ in items],
-                    workers=cfg.run.workers, scheduler=cfg.run.scheduler, desc="repair",
-                    settings=settings, **opts)
+    names = [str(s) for s, _ in items]
+    remote = cfg.run.scheduler not in (None, "local")
+    try:
+        if remote and not cfg.run.shared_fs:      # the client reads and writes every file
+            res = map_client_io(repair_data, items, prepare=load_input, finish=_write_row,
+                                scheduler=cfg.run.scheduler, names=names,
+                                workers=cfg.run.workers, desc="repair", settings=settings,
+                                **opts)
+        else:
+            res = map_items(repair_file, items, names=names, workers=cfg.run.workers,
+                            scheduler=cfg.run.scheduler, desc="repair", settings=settings,
+                            **opts)
+    except SchedulerError as exc:
+        print(f"repair: {exc}", file=sys.stderr)
+        return 2
     rows = []
     for (src, dst), r in zip(items, res):
         row = r.value if r.ok else {"file": str(src), "output": str(dst), "status": "failed",
                                     "reason": f"{src}: {r.error}", "notes": [], "warnings": []}
+        if row["status"] == "ok" and not Path(dst).is_file():     # shared_fs that is not shared
+            row.update(status="failed", reason=f"{dst}: not written where this machine sees "
+                       f"it (the workers' file system is not this one: set run.shared_fs: "
+                       f"false)")
         _print_row(row, verbose=False)
         rows.append(row)
     write_csv(args.output / "summary.csv", rows, SUMMARY_COLUMNS)

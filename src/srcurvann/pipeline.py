@@ -390,7 +390,15 @@ def run_stage(name: str, args: argparse.Namespace) -> int:
     paths = {opt: getattr(args, opt) for opt in (*STAGES[name].paths, *STAGES[name].options)}
     t0 = time.time()
     st = STAGES[name]
-    rc = st.run(paths, cfg, args) if st.wants_args else st.run(paths, cfg)
+    try:
+        rc = st.run(paths, cfg, args) if st.wants_args else st.run(paths, cfg)
+    except RuntimeError as exc:
+        from srcurvann.core.executor import SchedulerError    # (only the stages that map import it)
+
+        if not isinstance(exc, SchedulerError):
+            raise
+        print(f"{name}: {exc}", file=sys.stderr)              # run.scheduler names no scheduler
+        rc = 2
     run = name + (f"-{paths['arch']}" if paths.get("arch") else "")
     write_timings(f"stage-{run}", {"stage": run, "seconds": round(time.time() - t0, 3),
                                    "started": round(t0, 3), "rc": rc})

@@ -327,6 +327,7 @@ class EvaluateConfig:
 class RunConfig:
     workers: int = MISSING
     scheduler: Optional[str] = MISSING
+    shared_fs: bool = MISSING           # Dask workers read and write the files themselves
 
 
 @dataclass

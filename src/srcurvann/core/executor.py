@@ -7,6 +7,16 @@ name and reason and never stops the others; a worker process that dies (a segfau
 native library) costs only the items it held, which are retried one at a time in a fresh pool.
 Results travel back as plain pickled bytes (:func:`_call_packed`), so a long map whose results
 hold tensors cannot run the parent out of file descriptors.
+**Dask.** With a scheduler address the workers may stand on other machines, in other folders:
+every path handed to them (in an item or a keyword) is made absolute first, so a
+worker started anywhere in a checkout of the same layout (or on a shared file system) finds it,
+and a worker that cannot see a path fails that item with one line naming the worker, the path
+and the fix. A worker that dies mid-run costs nothing: the scheduler gives its items to another
+(``retries``). An unreachable scheduler is a :class:`SchedulerError` within
+``connect_timeout`` seconds, not a hang. :func:`map_client_io` is the variant for files the
+client owns: it reads each input here, ships the arrays, and writes each result here, so the
+workers need none of the client's files.
+
 Each local worker gets ``cpu_count // workers`` OpenMP/BLAS threads (unless the environment sets
 them): several processes whose libraries each start a thread per core oversubscribe the machine,
 and spinning OpenMP teams then run many times slower than one thread each.
@@ -19,9 +29,11 @@ import os
 import pickle
 import sys
 import traceback
+import warnings
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Callable, Optional, Sequence
 
 from tqdm import tqdm
@@ -127,19 +139,81 @@ def _isolated(fn, item, kwargs, ctx):
             return False, "worker process died (crash in native code?)"
 
 
-def _run_dask(fn, items, kwargs, workers, scheduler, bar):
-    from distributed import Client, LocalCluster
-    from distributed import as_completed as dask_completed
+class SchedulerError(RuntimeError):
+    """A Dask scheduler that cannot be reached: the message names the address and the fix."""
 
-    cluster = None
+
+CONNECT_TIMEOUT_S = 10.0      # seconds to reach a Dask scheduler before giving up
+RETRIES = 2                   # an item whose worker died goes to another this many times
+
+
+def _absolute(x):
+    """``x`` with every path in it (nested in tuples, lists and dicts) made absolute: each
+    ``Path``, and each string naming a relative path that exists here (the stages hand their
+    folders over as strings)."""
+    if isinstance(x, Path):
+        return x.absolute()
+    if isinstance(x, str) and x and not os.path.isabs(x) and os.path.exists(x):
+        return os.path.abspath(x)
+    if isinstance(x, (tuple, list)):
+        return type(x)(_absolute(v) for v in x)
+    if isinstance(x, dict):
+        return {k: _absolute(v) for k, v in x.items()}
+    return x
+
+
+def _paths(x) -> list:
+    """The absolute paths in ``x`` (``Path`` objects and absolute path strings, nested)."""
+    if isinstance(x, Path) or (isinstance(x, str) and os.path.isabs(x)):
+        return [str(x)]
+    if isinstance(x, (tuple, list)):
+        return [p for v in x for p in _paths(v)]
+    if isinstance(x, dict):
+        return [p for v in x.values() for p in _paths(v)]
+    return []
+
+
+def _call_on_worker(fn, item, kwargs):
+    """:func:`_call` on a Dask worker. When the item fails and a path it was given does not
+    exist here, the reason says so, naming the worker, the path and the fix."""
+    ok, value = _call(fn, item, kwargs)
+    if not ok:
+        missing = [p for p in _paths((item, kwargs)) if not os.path.exists(p)]
+        if missing:
+            from distributed import get_worker
+
+            value = (f"worker {get_worker().address} cannot see {missing[0]}: start the "
+                     f"workers in a checkout of this repository at the same path, or on a "
+                     f"file system the client shares ({value})")
+    return ok, value
+
+
+def _client(scheduler, workers: int, timeout: float):
+    """``(client, cluster or None)``: a ``LocalCluster`` for ``"local"``, else a client of the
+    scheduler at that address (a :class:`SchedulerError` when none answers in ``timeout``)."""
+    from distributed import Client, LocalCluster
+
     if scheduler == "local":
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                dashboard_address=None, silence_logs=logging.ERROR)
-        client = Client(cluster)
-    else:
-        client = Client(scheduler)
+        return Client(cluster), cluster
     try:
-        futures = [client.submit(_call, fn, item, kwargs, pure=False) for item in items]
+        return Client(scheduler, timeout=timeout), None
+    except (OSError, TimeoutError) as exc:
+        raise SchedulerError(f"no Dask scheduler answers at {scheduler} within {timeout:g} s "
+                             f"({type(exc).__name__}); start one (dask scheduler) or fix "
+                             f"run.scheduler") from None
+
+
+def _run_dask(fn, items, kwargs, workers, scheduler, bar, timeout=CONNECT_TIMEOUT_S):
+    from distributed import as_completed as dask_completed
+
+    client, cluster = _client(scheduler, workers, timeout)
+    if scheduler != "local":
+        items, kwargs = _absolute(items), _absolute(kwargs)
+    try:
+        futures = [client.submit(_call_on_worker, fn, item, kwargs, pure=False, retries=RETRIES)
+                   for item in items]
         index = {f.key: i for i, f in enumerate(futures)}
         out: list = [None] * len(items)
         for fut in dask_completed(futures):
@@ -195,6 +269,73 @@ def map_items(fn: Callable, items: Sequence, *, names: Optional[Sequence[str]] =
         else:
             raw = _run_pool(fn, items, kwargs, workers, bar)
     return [ItemResult(n, ok, v if ok else None, None if ok else v) for n, (ok, v) in zip(names, raw)]
+
+
+def map_client_io(fn: Callable, items: Sequence, *, prepare: Callable, finish: Callable,
+                  scheduler: str, names: Optional[Sequence[str]] = None, workers: int = 1,
+                  desc: str = "", timeout: float = CONNECT_TIMEOUT_S,
+                  **kwargs) -> list[ItemResult]:
+    """``finish(item, fn(prepare(item), **kwargs))`` for every item through the Dask scheduler
+    ``scheduler``, with ``prepare`` and ``finish`` run here, on the client, and ``fn`` on the
+    workers: the client reads and writes every file, the workers see arrays only.
+
+    At most one prepared item per worker thread, plus one, is held at a time (each is released
+    once finished), so memory on either side stays near one item per worker however long the
+    list. ``finish``'s return value is the item's result; an exception in ``prepare``, ``fn`` or
+    ``finish`` fails that item alone, with its reason. Results come back in input order.
+
+    Raises
+    ------
+    SchedulerError
+        No scheduler answers at ``scheduler`` within ``timeout`` seconds.
+    """
+    from distributed import as_completed as dask_completed
+
+    items = list(items)
+    names = [str(x) for x in (names if names is not None else items)]
+    out: list = [None] * len(items)
+    client, cluster = _client(scheduler, max(1, workers), timeout)
+    try:
+        slots = max(1, sum(client.nthreads().values())) + 1
+        todo = iter(range(len(items)))
+        running = dask_completed()
+        index = {}
+
+        def submit_next() -> bool:
+            for i in todo:
+                ok, data = _call(prepare, items[i], {})
+                if not ok:
+                    out[i] = (False, data)
+                    bar.update()
+                    continue
+                with warnings.catch_warnings():      # the arrays travel in the task, so the
+                    warnings.simplefilter("ignore")   # scheduler can hand it to another worker
+                    fut = client.submit(_call, fn, data, kwargs, pure=False, retries=RETRIES)
+                index[fut.key] = i
+                running.add(fut)
+                return True
+            return False
+
+        with _bar(len(items), desc) as bar:
+            for _ in range(slots):
+                if not submit_next():
+                    break
+            for fut in running:
+                i = index.pop(fut.key)
+                try:
+                    ok, value = fut.result()
+                except Exception as exc:          # a worker lost too many times
+                    ok, value = False, f"dask worker failed: {type(exc).__name__}: {exc}"
+                fut.release()
+                out[i] = _call(finish, items[i], {"value": value}) if ok else (False, value)
+                bar.update()
+                submit_next()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return [ItemResult(n, ok, v if ok else None, None if ok else v)
+            for n, (ok, v) in zip(names, out)]
 
 
 def report_failures(results: Sequence[ItemResult], what: str, stream=None) -> int:
