@@ -77,6 +77,7 @@ def main():
             local = timed_repair(out, "in", "-o", "local", "--set", f"run.workers={args.workers}")
             dask = timed_repair(out, "in", "-o", "dask", "--set", f"run.scheduler={addr}")
             a, b = tree(out / "local"), tree(out / "dask")
+            sums = [(out / d / "summary.csv").read_text().splitlines() for d in ("local", "dask")]
             left = [p for p in (tmp / "node").rglob("*") if p.suffix in (".ply", ".obj")]
         finally:
             for p in procs:
@@ -88,6 +89,9 @@ def main():
           f"{dask / local:.2f} |")
     print(f"identical bytes: {a == b} ({sum(a[k] == b.get(k) for k in a)} of {len(a)}); "
           f"files left in the workers' folder: {len(left)}")
+    for k in sorted(k for k in a if a[k] != b.get(k)):
+        rows = [next((r for r in rs if Path(k).stem in r), "") for rs in sums]
+        print(f"  differs: {k}\n    local: {rows[0]}\n    dask:  {rows[1]}")
 
 
 if __name__ == "__main__":
