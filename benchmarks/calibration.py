@@ -17,7 +17,8 @@ with the error the prediction makes against the truth, ``|p - o|``:
   equal), and the share of pixels inside the central 50 % and 90 % intervals (a Laplace law puts
   ``|e| <= b ln 2`` and ``b ln 10`` at those shares);
 - **holes**: per image the RMS ``b`` against the RMS error, their Spearman correlation, the
-  same quintile table, and whether the hole's signal-to-noise ``snr = RMS(p - t) / RMS(sqrt2 b)``
+  same quintile table (a Laplace error of scale ``b`` has RMS ``sqrt(2) b``: the table's ratio
+  is divided by it, so 1 is calibrated), and whether the hole's signal-to-noise ``snr = RMS(p - t) / RMS(sqrt2 b)``
   (what :class:`srcurvann.roi.source.Confident`'s gate reads) separates the holes where the
   prediction is nearer the truth than the identity (``t``, the fill's own curvature) from those
   where it is not (AUC);
@@ -159,9 +160,10 @@ def main():
     for mb, me, n in s["pixel_bins"]:
         print(f"| {mb:.4f} | {me:.4f} | {me / mb:.2f} | {n} |")
     print(f"\nper hole: Spearman(RMS b, RMS error) {s['hole_spearman']:.3f}")
-    print("\n| predicted RMS b (hole quintile) | actual RMS error | ratio | holes |\n|---|---|---|---|")
-    for mb, me, n in s["hole_bins"]:
-        print(f"| {mb:.4f} | {me:.4f} | {me / mb:.2f} | {n} |")
+    print("\n| predicted RMS b (hole quintile) | actual RMS error | ratio / sqrt 2 | holes |\n"
+          "|---|---|---|---|")
+    for mb, me, n in s["hole_bins"]:           # a Laplace error of scale b has RMS sqrt(2) b
+        print(f"| {mb:.4f} | {me:.4f} | {me / (np.sqrt(2) * mb):.2f} | {n} |")
     print(f"\nprediction nearer the truth than the identity on {s['pred_better_than_identity']} of "
           f"{s['images']} holes; snr AUC {s['snr_auc']:.3f}")
     print("| snr quintile median | share where the prediction beats the identity |\n|---|---|")
