@@ -45,14 +45,28 @@ def start_cluster(root: Path, workers: int):
     return addr, procs
 
 
-def timed_repair(cwd: Path, *args) -> float:
+def timed_repair(cwd: Path, *args) -> tuple:
+    """``(seconds, peak MB)`` of one ``srcurvann repair`` (the peak: the command's process or
+    the largest process it waited for, a local pool's worker among them)."""
     t0 = time.perf_counter()
-    r = subprocess.run([str(BIN / "srcurvann"), "repair", *map(str, args)], cwd=cwd,
-                       capture_output=True, text=True)
-    if r.returncode != 0:
-        raise SystemExit(f"srcurvann repair {' '.join(map(str, args))}: rc {r.returncode}\n"
-                         f"{r.stderr[-2000:]}")
-    return time.perf_counter() - t0
+    p = subprocess.Popen([str(BIN / "srcurvann"), "repair", *map(str, args)], cwd=cwd,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    err = p.stderr.read()
+    _, status, usage = os.wait4(p.pid, 0)
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise SystemExit(f"srcurvann repair {' '.join(map(str, args))}: rc {status}\n{err[-2000:]}")
+    return time.perf_counter() - t0, usage.ru_maxrss / 1024
+
+
+def worker_peak_mb(addr) -> float:
+    """The largest peak resident memory of the cluster's worker processes, in MB."""
+    import resource
+
+    from distributed import Client
+
+    with Client(addr, timeout=30) as c:
+        peaks = c.run(lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+    return max(peaks.values()) / 1024
 
 
 def tree(folder: Path) -> dict:
@@ -74,8 +88,11 @@ def main():
             out = tmp / "client"
             out.mkdir()
             (out / "in").symlink_to(data)
-            local = timed_repair(out, "in", "-o", "local", "--set", f"run.workers={args.workers}")
-            dask = timed_repair(out, "in", "-o", "dask", "--set", f"run.scheduler={addr}")
+            local, local_mb = timed_repair(out, "in", "-o", "local", "--set",
+                                           f"run.workers={args.workers}")
+            dask, client_mb = timed_repair(out, "in", "-o", "dask", "--set",
+                                           f"run.scheduler={addr}")
+            workers_mb = worker_peak_mb(addr)
             a, b = tree(out / "local"), tree(out / "dask")
             sums = [(out / d / "summary.csv").read_text().splitlines() for d in ("local", "dask")]
             left = [p for p in (tmp / "node").rglob("*") if p.suffix in (".ply", ".obj")]
@@ -83,10 +100,10 @@ def main():
             for p in procs:
                 os.killpg(p.pid, signal.SIGTERM)
     print(f"{len(a)} meshes from {data}, {args.workers} processes each way")
-    print("| executor | seconds | ratio |\n|---|---|---|")
-    print(f"| local pool | {local:.1f} | 1.00 |")
+    print("| executor | seconds | ratio | peak MB |\n|---|---|---|---|")
+    print(f"| local pool | {local:.1f} | 1.00 | {local_mb:.0f} (largest process) |")
     print(f"| Dask, {args.workers} workers on loopback (client-owned files) | {dask:.1f} | "
-          f"{dask / local:.2f} |")
+          f"{dask / local:.2f} | client {client_mb:.0f}, largest worker {workers_mb:.0f} |")
     print(f"identical bytes: {a == b} ({sum(a[k] == b.get(k) for k in a)} of {len(a)}); "
           f"files left in the workers' folder: {len(left)}")
     for k in sorted(k for k in a if a[k] != b.get(k)):

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from srcurvann.repair.run import BadMesh, RepairError, RepairReport, repair_arrays  # noqa: F401
+from srcurvann.repair.run import BadMesh, RepairError, RepairReport  # noqa: F401
 
 OPTIONS = ("inpainter", "checkpoint", "models", "params", "overrides", "progress")
 SUMMARY_COLUMNS = ("file", "output", "status", "holes_found", "holes_filled", "holes_deformed",
@@ -162,57 +162,34 @@ def holes_of(path, settings):
 def repair_file(item, *, settings, source=None, inpainter=None, checkpoint=None, models=None,
                 progress=False) -> dict:
     """Repair one file ``item = (input, output)``: load with attributes, clean, repair, write
-    atomically (:func:`load_input`, :func:`repair_data`, :func:`write_output`). ``source``: a
-    ready ``(image source, description)``, else it is made from ``inpainter``, ``checkpoint``
-    and ``models`` (:func:`image_source`). Returns a summary row (:data:`SUMMARY_COLUMNS`) plus
-    ``warnings``, ``notes`` and ``error`` (``input``, ``repair`` or ``write`` when ``status`` is
-    ``failed``); never raises for a bad mesh."""
-    t0 = time.perf_counter()
-    loaded = load_input(item)
-    row, out = repair_data(loaded, settings=settings, source=source, inpainter=inpainter,
-                           checkpoint=checkpoint, models=models, progress=progress)
-    row = write_output(row, out)
-    row["seconds"] = round(time.perf_counter() - t0, 3)
-    return row
-
-
-def load_input(item):
-    """``(input, output, MeshData or None, reason)`` of one ``item = (input, output)``: the
-    file read with its attributes, or why it could not be (the half of a repair a Dask client
-    does itself, so workers never need the client's files)."""
-    from srcurvann.mesh.io import MeshError, load_mesh_data
+    atomically. ``source``: a ready ``(image source, description)``, else it is made from
+    ``inpainter``, ``checkpoint`` and ``models`` (:func:`image_source`). Returns a summary row
+    (:data:`SUMMARY_COLUMNS`) plus ``warnings``, ``notes`` and ``error`` (``input``, ``repair``
+    or ``write`` when ``status`` is ``failed``); never raises for a bad mesh."""
+    from srcurvann.mesh.io import MeshError, load_mesh_data, save_mesh
+    from srcurvann.repair.run import repair_arrays
 
     src, dst = Path(item[0]), Path(item[1])
-    try:
-        return str(src), str(dst), load_mesh_data(src), None
-    except MeshError as exc:
-        return str(src), str(dst), None, str(exc)
-
-
-def repair_data(loaded, *, settings, source=None, inpainter=None, checkpoint=None, models=None,
-                progress=False):
-    """Repair one :func:`load_input` result in memory: ``(row, (V, F, attributes) or None)``;
-    the row as :func:`repair_file`'s, ``output`` not yet written. What a worker runs: no file
-    is read or written here."""
-    from srcurvann.mesh.io import MeshError
-
-    src, dst, d, why = loaded
-    row = {"file": src, "output": dst, "status": "failed", "warnings": [], "notes": []}
+    row = {"file": str(src), "output": str(dst), "status": "failed", "warnings": [], "notes": []}
     t0 = time.perf_counter()
-    if d is None:
-        row.update(reason=why, error="input", seconds=0.0)
-        return row, None
     try:
+        d = load_mesh_data(src)
         source, desc = source or image_source(settings, inpainter=inpainter,
                                               checkpoint=checkpoint, models=models)
         row["source"] = desc
         V, F, attrs, report = repair_arrays(d.V, d.F, source, settings, attributes=d.attributes,
-                                            desc=desc, name=src, progress=progress)
+                                            desc=desc, name=str(src), progress=progress)
+        dropped = save_mesh(dst, V, F, attrs)
     except (MeshError, RepairError) as exc:
         row["reason"] = str(exc)
         row["error"] = "input" if isinstance(exc, (MeshError, BadMesh)) else "repair"
         row["seconds"] = round(time.perf_counter() - t0, 3)
-        return row, None
+        return row
+    except OSError as exc:
+        row["reason"] = f"{dst}: cannot write: {exc.strerror or exc}"
+        row["error"] = "write"
+        row["seconds"] = round(time.perf_counter() - t0, 3)
+        return row
     ck = report.checks
     row.update(status="ok", holes_found=len(report.holes), holes_filled=report.filled,
                holes_deformed=report.count("deformed"), holes_skipped=report.count("skipped"),
@@ -223,21 +200,58 @@ def repair_data(loaded, *, settings, source=None, inpainter=None, checkpoint=Non
                else "; ".join(k for k in ("manifold", "oriented", "closed") if not ck.get(k)),
                reason="; ".join(f"hole {h['hole']}: {h['reason']}" for h in report.holes
                                 if h["status"] == "skipped"),
-               warnings=report.warnings, notes=list(d.notes) + report.notes,
+               warnings=report.warnings, notes=list(d.notes) + report.notes + dropped,
                holes=report.holes)
-    return row, (V, F, attrs)
+    return row
 
 
-def write_output(row, out) -> dict:
-    """Write a :func:`repair_data` result's mesh ``out`` to ``row["output"]`` atomically (temp
-    file, then rename); the row, failed with ``error = "write"`` when it cannot be written."""
-    from srcurvann.mesh.io import save_mesh
+def read_input(item) -> tuple:
+    """``(input, output, the input file's bytes or None, reason)`` of ``item = (input,
+    output)``: the client's half of a repair through Dask, which ships the file's bytes, so the
+    workers need none of the client's files and the client never holds the parsed mesh."""
+    src, dst = Path(item[0]), Path(item[1])
+    try:
+        return str(src), str(dst), src.read_bytes(), None
+    except OSError as exc:
+        return str(src), str(dst), None, f"{src}: cannot read: {exc.strerror or exc}"
 
+
+def repair_bytes(payload, **kwargs) -> tuple:
+    """A worker's half of a repair through Dask: :func:`repair_file` on a :func:`read_input`
+    payload in a temporary folder of the worker's, the files named by the client's names
+    (errors name the client's files). Returns ``(row, the output file's bytes or None)``;
+    ``kwargs`` are :func:`repair_file`'s."""
+    import tempfile
+
+    src, dst, data, why = payload
+    if data is None:
+        return {"file": src, "output": dst, "status": "failed", "reason": why, "error": "input",
+                "warnings": [], "notes": [], "seconds": 0.0}, None
+    with tempfile.TemporaryDirectory(prefix="srcurvann-") as tmp:
+        tin, tout = Path(tmp) / "in" / Path(src).name, Path(tmp) / "out" / Path(dst).name
+        tin.parent.mkdir()
+        tout.parent.mkdir()
+        tin.write_bytes(data)
+        row = repair_file((tin, tout), **kwargs)
+        out = tout.read_bytes() if row["status"] == "ok" else None
+    for k in ("file", "output", "reason"):
+        if isinstance(row.get(k), str):
+            row[k] = row[k].replace(str(tin), src).replace(str(tout), dst)
+    row["file"], row["output"] = src, dst
+    return row, out
+
+
+def write_output(item, value) -> dict:
+    """The client's last half of a repair through Dask: write the worker's output bytes to the
+    item's output file atomically (temp file, then rename) and return the summary row."""
+    from srcurvann.core.atomic import write_bytes
+
+    row, out = value
     if out is None or row["status"] != "ok":
         return row
-    dst = Path(row["output"])
+    dst = Path(item[1])
     try:
-        row["notes"] = row["notes"] + save_mesh(dst, *out)
+        write_bytes(dst, out)
     except OSError as exc:
         row.update(status="failed", reason=f"{dst}: cannot write: {exc.strerror or exc}",
                    error="write")

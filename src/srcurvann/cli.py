@@ -239,18 +239,9 @@ def _print_row(row, verbose: bool) -> None:
             print(f"  warning: {w}", file=sys.stderr)
 
 
-def _write_row(item, value) -> dict:
-    """The client's half of a repair through Dask: write a worker's :func:`repair_data` result
-    where the user asked (atomically) and return its summary row."""
-    from srcurvann.api import write_output
-
-    row, out = value
-    return write_output(row, out)
-
-
 def _repair(args) -> int:
-    from srcurvann.api import (SUMMARY_COLUMNS, RepairError, image_source, load_input,
-                               repair_data, repair_file, settings_for)
+    from srcurvann.api import (SUMMARY_COLUMNS, RepairError, image_source, read_input,
+                               repair_bytes, repair_file, settings_for, write_output)
     from srcurvann.roi.source import check_render
     from srcurvann.core.atomic import write_csv
     from srcurvann.core.executor import SchedulerError, map_client_io, map_items
@@ -325,7 +316,7 @@ def _repair(args) -> int:
     remote = cfg.run.scheduler not in (None, "local")
     try:
         if remote and not cfg.run.shared_fs:      # the client reads and writes every file
-            res = map_client_io(repair_data, items, prepare=load_input, finish=_write_row,
+            res = map_client_io(repair_bytes, items, prepare=read_input, finish=write_output,
                                 scheduler=cfg.run.scheduler, names=names,
                                 workers=cfg.run.workers, desc="repair", settings=settings,
                                 **opts)

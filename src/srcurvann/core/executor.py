@@ -14,8 +14,8 @@ and a worker that cannot see a path fails that item with one line naming the wor
 and the fix. A worker that dies mid-run costs nothing: the scheduler gives its items to another
 (``retries``). An unreachable scheduler is a :class:`SchedulerError` within
 ``connect_timeout`` seconds, not a hang. :func:`map_client_io` is the variant for files the
-client owns: it reads each input here, ships the arrays, and writes each result here, so the
-workers need none of the client's files.
+client owns: it reads each input here, ships it, and writes each result here, so the workers
+need none of the client's files.
 
 Each local worker gets ``cpu_count // workers`` OpenMP/BLAS threads (unless the environment sets
 them): several processes whose libraries each start a thread per core oversubscribe the machine,
