@@ -147,30 +147,33 @@ CONNECT_TIMEOUT_S = 10.0      # seconds to reach a Dask scheduler before giving 
 RETRIES = 2                   # an item whose worker died goes to another this many times
 
 
-def _absolute(x):
-    """``x`` with every path in it (nested in tuples, lists and dicts) made absolute: each
-    ``Path``, and each string naming a relative path that exists here (the stages hand their
-    folders over as strings)."""
-    if isinstance(x, Path):
-        return x.absolute()
-    if isinstance(x, str) and x and not os.path.isabs(x) and os.path.exists(x):
-        return os.path.abspath(x)
+def _leaves(x, fn):
+    """``x`` with ``fn`` applied to every leaf (nested in tuples, lists and dicts)."""
     if isinstance(x, (tuple, list)):
-        return type(x)(_absolute(v) for v in x)
+        return type(x)(_leaves(v, fn) for v in x)
     if isinstance(x, dict):
-        return {k: _absolute(v) for k, v in x.items()}
-    return x
+        return {k: _leaves(v, fn) for k, v in x.items()}
+    return fn(x)
+
+
+def _absolute(x):
+    """``x`` with every path in it made absolute: each ``Path``, and each string naming a
+    relative path that exists here (the stages hand their folders over as strings)."""
+    def one(v):
+        if isinstance(v, Path):
+            return v.absolute()
+        if isinstance(v, str) and v and not os.path.isabs(v) and os.path.exists(v):
+            return os.path.abspath(v)
+        return v
+    return _leaves(x, one)
 
 
 def _paths(x) -> list:
     """The absolute paths in ``x`` (``Path`` objects and absolute path strings, nested)."""
-    if isinstance(x, Path) or (isinstance(x, str) and os.path.isabs(x)):
-        return [str(x)]
-    if isinstance(x, (tuple, list)):
-        return [p for v in x for p in _paths(v)]
-    if isinstance(x, dict):
-        return [p for v in x.values() for p in _paths(v)]
-    return []
+    found = []
+    _leaves(x, lambda v: found.append(str(v)) if isinstance(v, Path) or (
+        isinstance(v, str) and os.path.isabs(v)) else None)
+    return found
 
 
 def _call_on_worker(fn, item, kwargs):

@@ -174,16 +174,16 @@ def is_plane(V, N, region, seed: int, flatness: float) -> bool:
     return len(region) >= 4 and float(np.abs(d @ N[seed]).max()) <= flatness * extent
 
 
-def planar_seeds(V, F, A, n_holes: int, first: int, angle_deg: float, *, tol: float,
+def planar_seeds(V, N, flat, A, n_holes: int, first: int, angle_deg: float, *, tol: float,
                  flatness: float = 0.01) -> tuple:
-    """Up to ``n_holes`` seeds on distinct flat faces (farthest-point samples of the flat
-    vertices, starting at flat vertex ``first``, kept when their face :func:`is_plane`) and the
-    vertices the holes may grow over (the union of their faces).
+    """Up to ``n_holes`` seeds on distinct flat faces (farthest-point samples of the ``flat``
+    vertices, :func:`flat_vertices` with its normals ``N``, starting at flat vertex ``first``,
+    kept when their face :func:`is_plane`) and the vertices the holes may grow over (the union
+    of their faces).
 
     Returns
     -------
     seeds : (k,) int array (k may be 0); allowed : (n,) bool array."""
-    flat, N = flat_vertices(V, F, angle_deg)
     cand = np.flatnonzero(flat)
     allowed = np.zeros(len(V), bool)
     seeds = []
@@ -244,6 +244,8 @@ def perforate(V, F, *, rng, n_holes: int, min_fraction: float, max_fraction: flo
         raise PerforationError(f"mesh too small ({n} vertices) for {n_holes} holes "
                                f"below {max_fraction:.0%} of its vertices")
     tol = 2e-3 * float(np.linalg.norm(V.max(0) - V.min(0)))
+    if planar_angle is not None:
+        flat, N = flat_vertices(V, F, planar_angle)
     why = "no attempt"
     for attempt in range(1, max_retries + 1):
         first = int(rng.integers(n))
@@ -252,7 +254,7 @@ def perforate(V, F, *, rng, n_holes: int, min_fraction: float, max_fraction: flo
         if planar_angle is None:
             seeds = farthest_point_sampling(V, n_holes, first)
         else:                                  # on flat faces, grown within their planes only
-            seeds, allowed = planar_seeds(V, F, A, n_holes, first, planar_angle, tol=tol)
+            seeds, allowed = planar_seeds(V, N, flat, A, n_holes, first, planar_angle, tol=tol)
             if len(seeds) == 0:
                 raise PerforationError(f"no planar face at {planar_angle:g} degrees")
             keep = sp.diags(allowed.astype(np.float64))

@@ -22,6 +22,16 @@ import numpy as np
 from srcurvann.mesh import topology as topo
 
 
+def vertex_normals(V, F):
+    """Area-weighted unit vertex normals (libigl), 0 where a vertex has none (unreferenced or
+    degenerate). ``(n,3)`` float64."""
+    import igl
+
+    V = np.ascontiguousarray(V, dtype=np.float64)
+    F = np.ascontiguousarray(F, dtype=np.int64)
+    return np.nan_to_num(igl.per_vertex_normals(V, F, igl.PER_VERTEX_NORMALS_WEIGHTING_TYPE_AREA))
+
+
 def mean_curvature(V, F):
     """Signed mean curvature at each vertex of a triangle mesh.
 
@@ -42,11 +52,11 @@ def mean_curvature(V, F):
     F = np.ascontiguousarray(F, dtype=np.int64)
     L = igl.cotmatrix(V, F)
     area = igl.massmatrix(V, F, igl.MASSMATRIX_TYPE_VORONOI).diagonal()
-    N = igl.per_vertex_normals(V, F, igl.PER_VERTEX_NORMALS_WEIGHTING_TYPE_AREA)
+    N = vertex_normals(V, F)
     used = area > 0
     Hn = np.zeros_like(V)
     Hn[used] = -0.5 * (L @ V)[used] / area[used, None]
-    H = np.einsum("ij,ij->i", Hn, np.nan_to_num(N))
+    H = np.einsum("ij,ij->i", Hn, N)
     B = topo.boundary_halfedges(F)
     if len(B):
         on_b = np.zeros(len(V), dtype=bool)

@@ -75,9 +75,7 @@ class DihedralViews(Inpainter):
         self.last = tuple(self.inner.last[:B]) if self.inner.last else ()
         back = np.stack([undo_dihedral(pred[j * B:(j + 1) * B], k) for j, k in enumerate(ks)])
         scale = getattr(self.inner, "last_scale", None)
-        self.last_scale = None
-        if scale is not None or len(ks) > 1:
-            own = None if scale is None else [undo_dihedral(np.asarray(scale)[j * B:(j + 1) * B], k)
-                                              for j, k in enumerate(ks)]
-            self.last_scale = combined_scale(own or [None], back)
+        own = [None] if scale is None else [undo_dihedral(np.asarray(scale)[j * B:(j + 1) * B], k)
+                                            for j, k in enumerate(ks)]
+        self.last_scale = combined_scale(own, back)
         return back.mean(0)

@@ -42,7 +42,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
 from srcurvann.images.colormap import curvature_to_color
-from srcurvann.images.curvature import mean_curvature
+from srcurvann.images.curvature import mean_curvature, vertex_normals
 from srcurvann.mesh import topology as topo
 
 
@@ -51,7 +51,7 @@ def _operators(V, F):
 
     L = igl.cotmatrix(V, F)
     A = igl.massmatrix(V, F, igl.MASSMATRIX_TYPE_VORONOI).diagonal()
-    N = np.nan_to_num(igl.per_vertex_normals(V, F, igl.PER_VERTEX_NORMALS_WEIGHTING_TYPE_AREA))
+    N = vertex_normals(V, F)
     return sp.csr_matrix(L), A, N
 
 
@@ -195,7 +195,7 @@ def paper_deform(V, F, free, H_target, *, transform: str, scale: float, color_th
         if len(ctrl) == 0 or (prev is not None and len(ctrl) >= prev):
             break
         prev = len(ctrl)
-        N = np.nan_to_num(igl.per_vertex_normals(V, F, igl.PER_VERTEX_NORMALS_WEIGHTING_TYPE_AREA))
+        N = vertex_normals(V, F)
         d = np.clip(step * (H_target[ctrl] - H[ctrl]) * lbar ** 2 / 4.0, -0.5 * lbar, 0.5 * lbar)
         c = free[ctrl]
         b = np.concatenate([fixed, c])

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from srcurvann.images.curvature import mean_curvature
+from srcurvann.images.curvature import mean_curvature, vertex_normals
 from srcurvann.mesh import topology as topo
 from srcurvann.repair import deform as dfm
 from srcurvann.repair.settings import RepairSettings
@@ -34,10 +34,7 @@ def deform_roi(roi, img, source, rec: dict, s: RepairSettings, *, fair_iters: in
     if source.last:
         rec["gate"] = source.last
     if getattr(source, "field", "curvature") == "offset":    # move along the normals instead
-        import igl
-
-        N = np.nan_to_num(igl.per_vertex_normals(np.asarray(roi.V, np.float64), roi.F,
-                                                 igl.PER_VERTEX_NORMALS_WEIGHTING_TYPE_AREA))
+        N = vertex_normals(roi.V, roi.F)
         Vr = np.array(roi.V, np.float64)
         Vr[roi.free] += sample_field(done, img.uv[roi.free])[:, None] * N[roi.free]
         rec["iterations"] = 0

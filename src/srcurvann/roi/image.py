@@ -89,13 +89,9 @@ def roi_image(roi, Vc, render: RenderSettings, H=None) -> RoiImage:
 def sample_curvature(image, uv, render: RenderSettings):
     """Decode a completed image, RGB ``(H, W, 3)`` or ``t`` ``(H, W)``, to curvature at image
     positions ``uv`` ``(k, 2)`` (column, row): ``(k,)``."""
-    from scipy.ndimage import map_coordinates
-
     image = np.asarray(image)
-    t = color_to_t(image) if image.ndim == 3 else image.astype(np.float64)
-    coords = np.stack([uv[:, 1] - 0.5, uv[:, 0] - 0.5])
-    ts = map_coordinates(t, coords, order=1, mode="nearest")
-    return -unsquash(ts, transform=render.transform, scale=render.scale)
+    t = color_to_t(image) if image.ndim == 3 else image
+    return -unsquash(sample_field(t, uv), transform=render.transform, scale=render.scale)
 
 
 def sample_field(image, uv):

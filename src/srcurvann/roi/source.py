@@ -19,7 +19,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from srcurvann.images.colormap import color_to_t
-from srcurvann.images.curvature import mean_curvature
+from srcurvann.images.curvature import mean_curvature, vertex_normals
 from srcurvann.images.parametrize import parametrize
 from srcurvann.images.render import render_curvature
 from srcurvann.images.segment import why_not_disk
@@ -314,7 +314,6 @@ class OffsetOracle(Oracle):
     field = "offset"
 
     def __call__(self, img: RoiImage):
-        import igl
         import trimesh
 
         from srcurvann.images.raster import rasterize
@@ -322,9 +321,7 @@ class OffsetOracle(Oracle):
         roi = img.roi
         Fg_roi = _truth_roi(roi, self.kept, self.Fg, self.removed, len(self.Vg))
         truth = trimesh.Trimesh(self.Vg, Fg_roi, process=False)
-        N = np.nan_to_num(igl.per_vertex_normals(
-            np.asarray(roi.V, np.float64), np.asarray(roi.F, np.int64),
-            igl.PER_VERTEX_NORMALS_WEIGHTING_TYPE_AREA))
+        N = vertex_normals(roi.V, roi.F)
         P, Nf = roi.V[roi.free], N[roi.free]
         off = np.zeros(len(roi.V))
         q, _, _ = trimesh.proximity.closest_point(truth, P)
