@@ -353,6 +353,7 @@ stages:
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/stage.py
+    - src/srcurvann/repair/resolve.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi
     - src/srcurvann/viz.py

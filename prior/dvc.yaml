@@ -187,6 +187,7 @@ stages:
     - src/srcurvann/repair/probe.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/resolve.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi
     - src/srcurvann/viz.py
@@ -257,6 +258,7 @@ stages:
     - src/srcurvann/repair/probe.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/resolve.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi
     - src/srcurvann/viz.py

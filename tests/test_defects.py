@@ -10,6 +10,7 @@ from srcurvann.repair.core import repair_mesh
 from srcurvann.repair.defects import make_repairable
 from srcurvann.repair.run import repair_arrays
 from srcurvann.repair.validate import FaceIndex, crossing_faces, triangles_intersect
+from srcurvann.roi.fill import cap_frame
 from srcurvann.roi.source import ImageInpainting
 from srcurvann.inpaint import get_inpainter
 from conftest import SHARED, icosphere, settings
@@ -152,21 +153,88 @@ def test_a_mobius_strip_loses_the_smallest_set_that_orients_it():
     assert rep.checks["manifold"] and rep.checks["oriented"] and rep.checks["closed"]
 
 
-def test_a_fill_that_would_cross_a_nearby_sheet_is_left_open_with_its_reason():
+def card_in_opening():
+    """A sphere with a cap removed and a card (two triangles) standing in the opening: every
+    fill of the sphere's hole crosses the card."""
     V, F = holed_sphere(3)
     z = V[np.unique(topo.boundary_loops(F)[0])][:, 2].mean()
     sheet = np.array([[-0.2, 0, z - 0.3], [0.2, 0, z - 0.3], [0.2, 0, z + 0.3], [-0.2, 0, z + 0.3]])
-    V2 = np.vstack([V, sheet])                              # a card standing in the opening
     n = len(V)
-    F2 = np.vstack([F, [[n, n + 1, n + 2], [n, n + 2, n + 3]]])
-    before = self_crossing(V2, F2)
+    return np.vstack([V, sheet]), np.vstack([F, [[n, n + 1, n + 2], [n, n + 2, n + 3]]])
+
+
+def test_a_fill_that_crosses_a_nearby_sheet_takes_the_faces_it_crosses_and_closes():
+    V2, F2 = card_in_opening()
+    assert self_crossing(V2, F2) == 0
     r = repair_mesh(V2, F2, None, settings(probe=0))
-    sphere_hole = [h for h in r.holes if h["edges"] > 4]
-    assert sphere_hole and all(h.get("open") for h in sphere_hole)
-    assert any("crosses the surface" in s["reason"] for s in r.skipped)
-    assert self_crossing(r.V, r.F) == before               # nothing added
+    assert not r.skipped
+    assert r.removed_faces == 2 and r.m_kept == len(F2) - 2         # the card, and only it
+    assert r.removed_area == pytest.approx(0.4 * 0.6)
+    assert np.array_equal(r.F[:r.m_kept], F2[:-2])                  # the sphere's faces, kept
+    assert self_crossing(r.V, r.F) == 0
     assert r.checks["manifold"] and r.checks["oriented"] and r.checks["closed"]
-    assert np.array_equal(r.V[:len(V2)], V2)
+    assert np.array_equal(r.V[:len(V2)], V2)                        # no vertex moved
+    assert any("input faces around the crossing removed" in h.get("reason", "") for h in r.holes)
+
+
+def test_a_crossing_that_would_take_too_much_of_the_input_leaves_it_whole():
+    """With no rounds allowed the hole stays open, with its reason, and every input face stays."""
+    V2, F2 = card_in_opening()
+    r = repair_mesh(V2, F2, None, settings(probe=0, resolve_rounds=0))
+    assert r.removed_faces == 0 and r.m_kept == len(F2)
+    assert np.array_equal(r.F[:len(F2)], F2)
+    assert any("crosses the surface" in s["reason"] for s in r.skipped)
+    assert self_crossing(r.V, r.F) == 0
+    assert r.checks["manifold"] and r.checks["oriented"] and r.checks["closed"]
+
+
+def terrain(n=40, relief=0.15, seed=0):
+    """A height field over the unit square, normals up: one border loop."""
+    rng = np.random.default_rng(seed)
+    x, y = np.meshgrid(np.linspace(0, 1, n), np.linspace(0, 1, n), indexing="ij")
+    z = sum(relief / k * np.sin(2 * np.pi * k * (rng.normal() * x + rng.normal() * y) + rng.normal())
+            for k in range(1, 5))
+    V = np.stack([x.ravel(), y.ravel(), z.ravel()], 1)
+    idx = np.arange(n * n).reshape(n, n)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
+    return V, np.r_[np.stack([a, b, c], 1), np.stack([a, c, d], 1)]
+
+
+def test_a_terrain_border_is_capped_by_walls_and_a_floor_that_cross_nothing():
+    V, F = terrain()
+    assert len(topo.boundary_loops(F)) == 1
+    r = repair_mesh(V, F, None, settings(probe=0))
+    assert not r.skipped and r.removed_faces == 0
+    assert "floor" in r.holes[0]["reason"]
+    assert r.checks["manifold"] and r.checks["oriented"] and r.checks["closed"]
+    assert self_crossing(r.V, r.F) == 0
+    assert topo.signed_volume(r.V, r.F) > 0                         # a solid, outward
+    d = cap_frame(V[topo.boundary_loops(F)[0]])[0]                   # the cap's direction
+    assert d[2] < -0.9                                               # down, about
+    h = r.V[len(V):] @ d
+    floor = np.isclose(h, h.max(), rtol=0, atol=1e-9)
+    assert floor.sum() > 4 and h.max() > (V @ d).max()               # a floor past it all
+    assert np.array_equal(r.V[:len(V)], V)
+
+
+def test_keep_border_leaves_a_terrain_open_and_untouched():
+    V, F = terrain()
+    r = repair_mesh(V, F, None, settings(probe=0, keep_border=True))
+    assert len(r.skipped) == 1 and "--keep-border" in r.skipped[0]["reason"]
+    assert np.array_equal(r.V, V) and np.array_equal(r.F, F)
+
+
+def test_an_open_shell_is_capped_across_its_border():
+    """A hemisphere: CGAL's fill of its rim is replaced by a cap when it crosses, else kept;
+    either way the shell comes out closed, oriented and free of crossings."""
+    V, F = icosphere(3)
+    keep = V[F].mean(1)[:, 2] > 0
+    F = F[keep]
+    r = repair_mesh(V, F, None, settings(probe=0))
+    assert not r.skipped
+    assert r.checks["manifold"] and r.checks["oriented"] and r.checks["closed"]
+    assert self_crossing(r.V, r.F) == 0
+    assert topo.signed_volume(r.V, r.F) > 0
 
 
 def test_a_lone_triangle_is_dropped_and_the_other_hole_still_filled(tmp_path, capsys):

@@ -193,6 +193,7 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/resolve.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -283,6 +284,7 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/resolve.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -370,6 +372,7 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/resolve.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -454,6 +457,7 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/resolve.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -541,6 +545,7 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/resolve.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -628,6 +633,7 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/resolve.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -715,6 +721,7 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/resolve.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -802,6 +809,7 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/resolve.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -889,6 +897,7 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/resolve.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -976,6 +985,7 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/resolve.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -1164,6 +1174,7 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/resolve.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -1253,6 +1264,7 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/resolve.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -1392,6 +1404,7 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/resolve.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -1480,6 +1493,7 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/resolve.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -1607,6 +1621,7 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/resolve.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -1696,6 +1711,7 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/resolve.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -1770,6 +1786,7 @@ stages:
       - src/srcurvann/repair/probe.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/resolve.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi
       - src/srcurvann/viz.py
@@ -1845,6 +1862,7 @@ stages:
       - src/srcurvann/repair/probe.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/resolve.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi
       - src/srcurvann/viz.py
@@ -1969,6 +1987,7 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/resolve.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -2058,6 +2077,7 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/resolve.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -2132,6 +2152,7 @@ stages:
       - src/srcurvann/repair/probe.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/resolve.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi
       - src/srcurvann/viz.py
@@ -2207,6 +2228,7 @@ stages:
       - src/srcurvann/repair/probe.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/resolve.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi
       - src/srcurvann/viz.py
@@ -2296,6 +2318,7 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/resolve.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -2385,6 +2408,7 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/resolve.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -2560,6 +2584,7 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/resolve.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -2650,6 +2675,7 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/resolve.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -2818,6 +2844,7 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/resolve.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -2906,6 +2933,7 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/resolve.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -2992,6 +3020,7 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/resolve.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -3080,6 +3109,7 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/resolve.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py

@@ -288,6 +288,9 @@ class RepairConfig:
     max_hole_diameter: Optional[float] = MISSING
     keep_border: bool = MISSING
     fill_time_limit_s: float = MISSING
+    resolve_rounds: int = MISSING
+    resolve_ring: int = MISSING
+    resolve_max_share: float = MISSING
     min_new_vertices: int = MISSING
     probe: int = MISSING
     probe_gains: List[float] = MISSING

@@ -173,7 +173,19 @@ def boundary_loops(F):
     LoopError
         When a vertex starts two boundary half-edges (loops are then not simple).
     """
-    B = boundary_halfedges(F)
+    return halfedge_loops(boundary_halfedges(F))
+
+
+def halfedge_loops(B):
+    """The half-edges ``B`` ``(b,2)`` chained into loops (each vertex starting one of them), as
+    :func:`boundary_loops` returns them: longest first, each from its smallest vertex id.
+
+    Raises
+    ------
+    LoopError
+        When a vertex starts two half-edges, or they do not close into loops.
+    """
+    B = np.asarray(B, dtype=np.int64).reshape(-1, 2)
     if len(B) == 0:
         return []
     if len(np.unique(B[:, 0])) != len(B):

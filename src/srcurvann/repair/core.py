@@ -10,9 +10,10 @@ curvature image, its inpainting and a deformation of the new vertices.
    the source, a scaled source, or keep Liepa's fill.
 3. Per hole, its context (:mod:`srcurvann.roi.context`) and its repair on it
    (:func:`srcurvann.repair.hole.repair_hole`: coarse to fine when ``coarse_density`` is set).
-4. A fill that crosses the surface or itself gets Liepa's positions back, or, when those cross
-   too, is removed and its hole left open (:func:`no_crossing_fills`); the output is checked
-   once (manifold, oriented, closed but for the holes left open: ``RepairResult.checks``).
+4. A fill that crosses the surface or itself gets Liepa's positions back, then the
+   triangulation alone, then rounds of removing what it crosses and filling again, as MeshFix
+   does (:func:`srcurvann.repair.resolve.resolve_crossings`); the output is checked once
+   (manifold, oriented, closed but for the holes left open: ``RepairResult.checks``).
 5. Coordinates go back to the input frame, and the original vertices are copied from the input
    exactly, so they never move.
 
@@ -36,8 +37,9 @@ from srcurvann.mesh.normalize import normalize
 from srcurvann.repair.adapt import adapt_source
 from srcurvann.repair.gate import probe_gain
 from srcurvann.repair.hole import repair_hole
+from srcurvann.repair.resolve import resolve_crossings
 from srcurvann.repair.settings import RepairSettings
-from srcurvann.repair.validate import FaceIndex, crossing_faces, output_checks
+from srcurvann.repair.validate import output_checks
 from srcurvann.roi.context import hole_context, hole_record, why_keep_coarse
 from srcurvann.roi.fill import liepa_fill
 from srcurvann.roi.holes import hole_table, select_holes
@@ -57,6 +59,9 @@ class RepairResult:
     table: list = field(default_factory=list)       # every hole's size (roi.holes.hole_table)
     probe: dict | None = None                       # the probe gate's record (gate.probe_gain)
     checks: dict = field(default_factory=dict)      # validate.output_checks of the result
+    m_kept: int = 0                # F[:m_kept] are input faces, the rest the fills'
+    removed_faces: int = 0         # input faces removed to resolve crossing fills
+    removed_area: float = 0.0      # their area, in the input's units
 
 
 def with_views(source, views: int):
@@ -179,79 +184,24 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
                 Vc[ctx.vid[ctx.free]] = pos
             if not rec["deformed"]:
                 warnings.append(f"hole {hi}: coarse fill only: {rec.get('reason', '?')}")
-    Vc, Fout, skipped = no_crossing_fills(fill, Vc, report, warnings)
+    res = resolve_crossings(Vc, fill.F, fill.n_original, fill.m_original, fill.holes, report,
+                            warnings,
+                            fill_positions=fill.V, protected=_open_vertices(fill),
+                            skipped=fill.skipped, rounds=s.resolve_rounds, ring=s.resolve_ring,
+                            max_share=s.resolve_max_share,
+                            time_limit_s=s.fill_time_limit_s)
+    Vc, Fout, skipped = res.V, res.F, res.skipped
     out = Vc / scale + center
     out[:n] = V0                                  # the original vertices, exactly
     checks = output_checks(out, Fout, open_loops=len(skipped))
     return RepairResult(out, Fout, n, report, warnings,
                         {"fill": t_fill, "total": time.perf_counter() - t0},
-                        skipped=skipped, table=table, probe=probed, checks=checks)
+                        skipped=skipped, table=table, probe=probed, checks=checks,
+                        m_kept=res.m_kept, removed_faces=res.removed_faces,
+                        removed_area=res.removed_area / scale ** 2)
 
 
-def no_crossing_fills(fill, Vc, report: list, warnings: list):
-    """Every fill that crosses the surface or itself (:func:`srcurvann.repair.validate.
-    crossing_faces`) is tried again more conservatively: Liepa's positions (no deformation),
-    then the minimum-weight triangulation alone (no refinement, no new vertex); when even that
-    crosses, the hole is left open, with the reason. Returns the positions, faces and skipped
-    holes (``fill.skipped`` plus these); ``report`` records are updated in place. One face index
-    per mesh; each hole's check is local."""
-    if not fill.holes:
-        return Vc, fill.F, list(fill.skipped)
-    index = FaceIndex(Vc, fill.F)
-    drop_faces, drop_verts, add_faces, skipped = [], [], [], list(fill.skipped)
-    vf = None
-    for hi, hole in enumerate(fill.holes):
-        rec, faces = report[hi], np.asarray(hole["faces"], np.int64)
-        if not len(crossing_faces(Vc, fill.F, faces, index)):
-            continue
-        if rec["deformed"]:
-            Vc[hole["vertices"]] = fill.V[hole["vertices"]]
-            if not len(crossing_faces(Vc, fill.F, faces, index)):
-                rec.update(deformed=False, reason="its deformed fill crossed the surface; "
-                                                  "kept Liepa's fill")
-                warnings.append(f"hole {hi}: coarse fill only: {rec['reason']}")
-                continue
-        drop_faces.append(faces)
-        drop_verts.append(np.asarray(hole["vertices"], np.int64))
-        if len(hole["loops"]) == 1:
-            vf = vf if vf is not None else topo.vertex_faces(fill.F[:fill.m_original], len(Vc))
-            flat = _triangulation(Vc, fill.F[:fill.m_original], vf, hole["loops"][0], index)
-            if flat is not None:
-                add_faces.append(flat)
-                rec.update(deformed=False, new_vertices=0, new_faces=len(flat),
-                           reason="its fill crossed the surface; the minimum-weight "
-                                  "triangulation alone")
-                warnings.append(f"hole {hi}: {rec['reason']}")
-                continue
-        why = "its fill crosses the surface or itself; left open"
-        rec.update(deformed=False, reason=why, open=True)
-        warnings.append(f"hole {hi}: {why}")
-        skipped.append({"loop_index": rec["loop_index"], "edges": rec["edges"], "reason": why})
-    if not drop_faces:
-        return Vc, fill.F, skipped
-    keep_f = np.ones(len(fill.F), bool)
-    keep_f[np.concatenate(drop_faces)] = False
-    keep_v = np.ones(len(Vc), bool)
-    keep_v[np.concatenate(drop_verts)] = False
-    new_id = np.cumsum(keep_v) - 1
-    F_out = np.concatenate([new_id[fill.F[keep_f]], *[new_id[f] for f in add_faces]])
-    skipped.sort(key=lambda r: r["loop_index"])
-    return Vc[keep_v], F_out, skipped
-
-
-def _triangulation(V, F, vf, loop, index):
-    """The minimum-weight triangulation of ``loop`` on ``(V, F)`` (the original faces), when
-    CGAL makes one that adds no vertex and crosses nothing; else None."""
-    from srcurvann.roi.fill import FillError, fill_hole
-
-    try:
-        P_new, F_loc, how = fill_hole(V, F, vf, loop, density=2 ** 0.5, refine=False)
-    except FillError:
-        return None
-    if how != "cgal" or len(P_new) or F_loc is None or (F_loc < 0).any():
-        return None
-    Vt = np.asarray(V)
-    Ft = np.concatenate([index.F, F_loc])
-    if len(crossing_faces(Vt, Ft, np.arange(len(index.F), len(Ft)), index)):
-        return None
-    return F_loc
+def _open_vertices(fill):
+    """The vertices of the loops left open on purpose (no removal may reach them)."""
+    ids = [np.asarray(fill.loops[s["loop_index"]], np.int64) for s in fill.skipped]
+    return np.concatenate(ids) if ids else np.zeros(0, np.int64)

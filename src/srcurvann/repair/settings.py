@@ -68,6 +68,9 @@ class RepairSettings:
     max_hole_diameter: float | None
     keep_border: bool
     fill_time_limit_s: float
+    resolve_rounds: int
+    resolve_ring: int
+    resolve_max_share: float
     min_new_vertices: int
     probe: int
     probe_gains: tuple
@@ -117,6 +120,9 @@ class RepairSettings:
             raise ValueError(f"repair.clip must be null or in [0, 0.5) (got {self.clip})")
         if self.views not in VIEWS:
             raise ValueError(f"repair.views must be one of {VIEWS} (got {self.views})")
+        if self.resolve_rounds < 0 or self.resolve_ring < 1:
+            raise ValueError(f"repair.resolve_rounds must be 0 or more and repair.resolve_ring 1 "
+                             f"or more (got {self.resolve_rounds}, {self.resolve_ring})")
         if self.probe < 0 or self.probe_holes < 1:
             raise ValueError(f"repair.probe must be 0 or more and repair.probe_holes 1 or more "
                              f"(got {self.probe}, {self.probe_holes})")
@@ -131,6 +137,8 @@ class RepairSettings:
             raise ValueError(f"repair.min_component_faces must be 0 or more "
                              f"(got {r.min_component_faces})")
         kw.update(fair_accept=bool(r.fair_accept), fill_time_limit_s=float(r.fill_time_limit_s),
+                  resolve_rounds=int(r.resolve_rounds), resolve_ring=int(r.resolve_ring),
+                  resolve_max_share=float(r.resolve_max_share),
                   probe_gains=tuple(float(g) for g in r.probe_gains),
                   probe_threshold=float(r.probe_threshold),
                   probe_distance=float(r.probe_distance), probe_match=float(r.probe_match),

@@ -24,6 +24,8 @@ from scipy.spatial import cKDTree
 from srcurvann.mesh import topology as topo
 
 SHRINK = 1e-6
+NEAREST = 24             # neighbours asked of a tree at once (more: a ball query for that face)
+PIECE_RADIUS = 8.0        # query triangles are cut into pieces of at most this many median radii
 
 
 def _shrink(T, rel: float):
@@ -71,64 +73,155 @@ def triangles_intersect(A, B) -> np.ndarray:
 
 
 class FaceIndex:
-    """k-d trees of a mesh's face centroids, one per size class (built once per mesh).
+    """k-d trees of a mesh's face centroids, one per size class (built once per mesh), that
+    faces can be removed from and added to.
 
     A face can touch a query triangle only when their centroids are within the sum of their
     radii. One tree searched with the largest radius of the mesh would return, around every
     query, every face within the largest sliver's reach; faces are therefore binned by radius in
     factors of two above the median (all below it share one class), and each class is searched
     with its own largest radius: the candidates stay near each query face whatever the spread of
-    face sizes.
+    face sizes. :meth:`add` indexes new faces (or faces that moved) in trees of their own and
+    :meth:`kill` removes faces, so a repair that edits a region keeps one index of the mesh.
     """
 
     def __init__(self, V, F):
         self.F = np.asarray(F, np.int64)
-        T = np.asarray(V, np.float64)[self.F]
-        self.classes = []                     # (face ids, tree, reach)
-        if not len(T):
+        self.alive = np.ones(len(self.F), bool)
+        self.version = np.zeros(len(self.F), np.int64)
+        self.classes = []                     # (face ids, tree, reach, version of each id)
+        self.base = 1.0                       # the median face radius
+        self._index(np.asarray(V, np.float64), np.arange(len(self.F)))
+
+    def _index(self, V, ids):
+        if not len(ids):
             return
+        T = V[self.F[ids]]
         c = T.mean(1)
         rad = np.linalg.norm(T - c[:, None], axis=2).max(1)
         base = max(float(np.median(rad)), 1e-300)
+        if not self.classes:
+            self.base = base
         k = np.floor(np.log2(np.maximum(rad, base) / base)).astype(np.int64)
         for level in np.unique(k):
-            ids = np.flatnonzero(k == level)
-            self.classes.append((ids, cKDTree(c[ids]), float(rad[ids].max())))
+            sel = np.flatnonzero(k == level)
+            self.classes.append((ids[sel], cKDTree(c[sel]), float(rad[sel].max()),
+                                 self.version[ids[sel]].copy()))
+
+    def add(self, V, F, ids=None):
+        """Index the faces ``ids`` of ``F`` (default: the rows beyond the indexed ones) at the
+        positions ``V``; ``F`` extends the indexed faces (same rows first). Faces indexed
+        before under the same ids are replaced (a face that moved)."""
+        F = np.asarray(F, np.int64)
+        old = len(self.F)
+        self.F = F
+        self.alive = np.r_[self.alive, np.ones(len(F) - old, bool)]
+        self.version = np.r_[self.version, np.zeros(len(F) - old, np.int64)]
+        ids = np.arange(old, len(F)) if ids is None else np.asarray(ids, np.int64)
+        self.version[ids] += 1
+        self.alive[ids] = True
+        self._index(np.asarray(V, np.float64), ids)
+
+    def kill(self, ids):
+        """Remove the faces ``ids`` from the index."""
+        self.alive[np.asarray(ids, np.int64)] = False
 
     def near(self, T):
-        """For each triangle of ``T`` ``(k,3,3)``, the indexed faces whose centroid is near enough
-        to touch it (within both faces' radii): ``(i, b)`` candidate pairs, ``i`` into ``T``."""
+        """For each triangle of ``T`` ``(k,3,3)``, the indexed live faces whose centroid is near
+        enough to touch it (within both faces' radii): ``(i, b)`` candidate pairs, ``i`` into
+        ``T``, each pair once. A query triangle much larger than the indexed faces (a needle
+        across a hole, a cap) is cut into pieces first (:func:`pieces`), so its candidates are
+        the faces near the triangle, not every face in its bounding sphere."""
+        T = np.asarray(T, np.float64)
+        if not len(T) or not self.classes:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        P, parent = pieces(T, PIECE_RADIUS * self.base)
+        i, b = self._near(P)
+        if len(P) == len(T):
+            return i, b
+        key = np.unique(parent[i] * len(self.F) + b)
+        return key // len(self.F), key % len(self.F)
+
+    def _near(self, T):
         c = T.mean(1)
         r = np.linalg.norm(T - c[:, None], axis=2).max(1)
         I, B = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
-        for ids, tree, reach in self.classes:
-            near = tree.query_ball_point(c, r + reach)
-            n = np.fromiter((len(x) for x in near), np.int64, len(near))
-            if n.sum():
-                I.append(np.repeat(np.arange(len(T)), n))
-                B.append(ids[np.concatenate([np.asarray(x, np.int64) for x in near if len(x)])])
+        for ids, tree, reach, ver in self.classes:
+            if not (self.alive[ids] & (self.version[ids] == ver)).any():
+                continue                               # (a class of removed faces)
+            k = min(NEAREST, tree.n)
+            dist, j = tree.query(c, k=k, distance_upper_bound=float(r.max()) + reach)
+            dist, j = dist.reshape(len(c), k), j.reshape(len(c), k)
+            hit = dist <= (r + reach)[:, None]
+            rows = np.nonzero(hit)
+            ii, jj = [rows[0]], [j[rows]]
+            over = np.flatnonzero(hit[:, -1]) if k < tree.n else np.zeros(0, np.int64)
+            if len(over):                              # more than k near: all of them
+                near = tree.query_ball_point(c[over], r[over] + reach)
+                n = np.fromiter((len(x) for x in near), np.int64, len(near))
+                keep = ~np.isin(rows[0], over)
+                ii, jj = [rows[0][keep], np.repeat(over, n)], \
+                    [j[rows][keep], np.concatenate([np.asarray(x, np.int64) for x in near])]
+            ii, jj = np.concatenate(ii), np.concatenate(jj)
+            ok = self.alive[ids[jj]] & (self.version[ids[jj]] == ver[jj])
+            I.append(ii[ok])
+            B.append(ids[jj][ok])
         return np.concatenate(I), np.concatenate(B)
 
 
-def crossing_faces(V, F, faces, index: FaceIndex) -> np.ndarray:
-    """The faces of ``faces`` (ids into ``F``) that intersect a face of ``index`` (built on
-    ``index.F`` at the positions ``V``) other than by a shared vertex or edge, themselves
-    excepted: ``(j,)`` ids. Work local to ``faces``."""
+def pieces(T, rmax: float):
+    """Triangles ``T`` ``(k,3,3)`` cut at the midpoint of their longest edge until every piece's
+    radius (largest centroid-to-corner distance) is at most ``rmax``: ``(pieces, parent)``,
+    ``parent[j]`` the row of ``T`` piece ``j`` came from. A needle gives about length / rmax
+    pieces, a fat triangle about area / rmax^2."""
+    T = np.asarray(T, np.float64)
+    parent = np.arange(len(T))
+    done_T, done_p = [], []
+    for _ in range(64):
+        c = T.mean(1)
+        big = np.linalg.norm(T - c[:, None], axis=2).max(1) > rmax
+        done_T.append(T[~big])
+        done_p.append(parent[~big])
+        if not big.any():
+            break
+        T, parent = T[big], parent[big]
+        e = np.linalg.norm(np.roll(T, -1, 1) - T, axis=2)       # edge j: corner j to j+1
+        j = e.argmax(1)
+        rows = np.arange(len(T))
+        a, b, o = T[rows, j], T[rows, (j + 1) % 3], T[rows, (j + 2) % 3]
+        m = (a + b) / 2
+        T = np.concatenate([np.stack([a, m, o], 1), np.stack([m, b, o], 1)])
+        parent = np.r_[parent, parent]
+    else:
+        done_T.append(T)
+        done_p.append(parent)
+    return np.concatenate(done_T), np.concatenate(done_p)
+
+
+def crossing_pairs(V, F, faces, index: FaceIndex):
+    """The pairs ``(a, b)`` of a face ``a`` of ``faces`` and a live face ``b`` of ``index``
+    (``F`` is ``index.F``, at the positions ``V``) that intersect other than by a shared vertex
+    or edge, ``a`` itself excepted: two ``(j,)`` arrays of face ids. Work local to ``faces``."""
     faces = np.asarray(faces, np.int64)
+    none = (np.zeros(0, np.int64), np.zeros(0, np.int64))
     if len(faces) == 0:
-        return faces
+        return none
     V = np.asarray(V, np.float64)
-    i, b = index.near(V[F[faces]])
-    a = faces[i]
-    keep = ~(np.sort(F[a], 1) == np.sort(index.F[b], 1)).all(1)    # (itself)
-    a, b = a[keep], b[keep]
+    Tq = V[F[faces]]
+    i, b = index.near(Tq)
+    keep = faces[i] != b                           # (itself; another face on the same three
+    i, b = i[keep], b[keep]                        # vertices overlaps it, and counts)
+    if len(i) == 0:
+        return none
+    ub, inv = np.unique(b, return_inverse=True)    # bounding boxes, once per face
+    Tb = V[index.F[ub]]
+    lo_b, hi_b = Tb.min(1)[inv], Tb.max(1)[inv]
+    lo_a, hi_a = Tq.min(1)[i], Tq.max(1)[i]
+    boxes = ((lo_a <= hi_b) & (lo_b <= hi_a)).all(1)
+    a, b = faces[i[boxes]], b[boxes]
     if len(a) == 0:
-        return np.zeros(0, np.int64)
+        return none
     TA, TB = V[F[a]], V[index.F[b]]
-    boxes = (TA.min(1) <= TB.max(1)).all(1) & (TB.min(1) <= TA.max(1)).all(1)
-    a, b, TA, TB = a[boxes], b[boxes], TA[boxes], TB[boxes]
-    if len(a) == 0:
-        return np.zeros(0, np.int64)
     # pairs connected through a vertex touch there by construction and are tested shrunk; the
     # others are tested as closed triangles, so touching counts (pymeshlab's test counts it):
     # a fill glued to one copy of a split pinch or edge touches the sheet at the other copy
@@ -136,7 +229,13 @@ def crossing_faces(V, F, faces, index: FaceIndex) -> np.ndarray:
     TA = np.where(common[:, None, None], _shrink(TA, SHRINK), TA)
     TB = np.where(common[:, None, None], _shrink(TB, SHRINK), TB)
     hit = triangles_intersect(TA, TB)
-    return np.unique(a[hit])
+    return a[hit], b[hit]
+
+
+def crossing_faces(V, F, faces, index: FaceIndex) -> np.ndarray:
+    """The faces of ``faces`` that cross a live face of ``index`` (:func:`crossing_pairs`):
+    ``(j,)`` sorted ids."""
+    return np.unique(crossing_pairs(V, F, faces, index)[0])
 
 
 def output_checks(V, F, open_loops: int) -> dict:

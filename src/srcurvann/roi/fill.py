@@ -154,20 +154,20 @@ def fill_local(Vs, Fs, loop, density: float, refine: bool = True):
     return P_new, np.array(tris, dtype=np.int64).reshape(-1, 3)
 
 
-def _fill_child(conn, Vs, Fs, loop, density):
+def _fill_child(conn, Vs, Fs, loop, density, refine):
     try:
-        conn.send(("ok", fill_local(Vs, Fs, loop, density)))
+        conn.send(("ok", fill_local(Vs, Fs, loop, density, refine=refine)))
     except Exception as exc:  # noqa: BLE001 - reported to the parent
         conn.send(("error", f"{type(exc).__name__}: {exc}"))
     conn.close()
 
 
-def _fill_guarded(Vs, Fs, loop, density, time_limit_s: float):
+def _fill_guarded(Vs, Fs, loop, density, time_limit_s: float, refine: bool = True):
     """:func:`fill_local` in a child process killed after ``time_limit_s``; ``None`` on
     timeout."""
     ctx = mp.get_context("spawn")
     parent, child = ctx.Pipe(duplex=False)
-    p = ctx.Process(target=_fill_child, args=(child, Vs, Fs, loop, density), daemon=True)
+    p = ctx.Process(target=_fill_child, args=(child, Vs, Fs, loop, density, refine), daemon=True)
     p.start()
     child.close()
     try:
@@ -205,7 +205,7 @@ def fill_hole(V, F, vf, loop, *, density: float, rings: int = 2, guard_edges: in
     how = "cgal"
     try:
         if len(loop) > guard_edges:
-            res = _fill_guarded(Vs, Fs, loc, density, time_limit_s)
+            res = _fill_guarded(Vs, Fs, loc, density, time_limit_s, refine)
             if res is None:
                 return None, None, "timeout"
         else:
@@ -303,3 +303,173 @@ def liepa_fill(V, F, *, density: float = 2 ** 0.5, holes=None, skip_reasons=None
     F_out = np.concatenate([F, *newF]) if newF else F.copy()
     skipped.sort(key=lambda s: s["loop_index"])
     return Fill(V_out, F_out, n, m, holes_out, warnings, skipped, loops)
+
+
+def polygon_triangulation(Q, spacing: float | None = None):
+    """The constrained Delaunay triangulation of the simple polygon ``Q`` ``(b,2)`` (CGAL's
+    ``Constrained_Delaunay_triangulation_2``), with, when ``spacing`` is given, the points of a
+    triangular lattice of that spacing inside it (none closer than half a spacing to a polygon
+    vertex), so that the triangles are about ``spacing`` wide rather than needles from side to
+    side.
+
+    Returns
+    -------
+    S : (j,2) the interior points added (ids ``b .. b+j-1``)
+    T : (t,3) int64 vertex ids, each triangle counter-clockwise
+    None when the polygon is not simple (its edges cross, or it repeats a point).
+    """
+    from CGAL.CGAL_Kernel import Point_2
+    from CGAL.CGAL_Triangulation_2 import Constrained_Delaunay_triangulation_2
+
+    Q = np.asarray(Q, np.float64)
+    b = len(Q)
+    S = np.zeros((0, 2))
+    if spacing is not None and spacing > 0:
+        lo, hi = Q.min(0), Q.max(0)
+        ys = np.arange(lo[1] + spacing / 2, hi[1], spacing * 3 ** 0.5 / 2)
+        rows = [np.c_[np.arange(lo[0] + (k % 2) * spacing / 2, hi[0], spacing),
+                      np.full(len(np.arange(lo[0] + (k % 2) * spacing / 2, hi[0], spacing)), y)]
+                for k, y in enumerate(ys)]
+        S = np.concatenate(rows) if rows else S
+        if len(S):
+            from scipy.spatial import cKDTree
+
+            S = S[_inside(Q, S)]
+            S = S[cKDTree(Q).query(S)[0] > spacing / 2]
+    pts = np.concatenate([Q, S])
+    key = {(float(x), float(y)): i for i, (x, y) in enumerate(pts.tolist())}
+    if len(key) != len(pts):
+        return None
+    t = Constrained_Delaunay_triangulation_2()
+    vh = [t.insert(Point_2(x, y)) for x, y in Q.tolist()]
+    for i in range(b):
+        t.insert_constraint(vh[i], vh[(i + 1) % b])
+    for x, y in S.tolist():
+        t.insert(Point_2(x, y))
+    if t.number_of_vertices() != len(pts):          # crossing edges got a point of their own
+        return None
+    tri = []
+    for f in t.finite_faces():
+        ids = []
+        for j in range(3):
+            p = f.vertex(j).point()
+            ids.append(key.get((p.x(), p.y()), -1))
+        tri.append(ids)
+    T = np.array(tri, np.int64).reshape(-1, 3)
+    if (T < 0).any():
+        return None
+    T = T[_inside(Q, pts[T].mean(1))]
+    e1, e2 = pts[T[:, 1]] - pts[T[:, 0]], pts[T[:, 2]] - pts[T[:, 0]]
+    cw = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0
+    T[cw] = T[cw][:, ::-1]
+    if len(T) != b - 2 + 2 * len(S):                # (Euler: a disk with j inner points)
+        return None
+    return S, T
+
+
+def _inside(Q, X):
+    """Whether the points ``X`` ``(k,2)`` lie inside the polygon ``Q`` (even-odd rule)."""
+    a, b = Q, np.roll(Q, -1, 0)
+    out = np.zeros(len(X), bool)
+    for s in range(0, len(X), 1024):
+        x, y = X[s:s + 1024, :1], X[s:s + 1024, 1:]
+        up = (a[:, 1] <= y) != (b[:, 1] <= y)
+        xc = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / np.where(
+            b[:, 1] == a[:, 1], 1.0, b[:, 1] - a[:, 1])
+        out[s:s + 1024] = ((up & (x < xc)).sum(1) % 2) == 1
+    return out
+
+
+def cap_frame(P):
+    """The direction a cap of the loop ``P`` ``(b,3)`` faces, away from the surface it bounds,
+    and two axes across it: ``(d, e1, e2)``, unit vectors, ``e1 x e2 = d``. ``d`` is minus the
+    loop's vector area (which equals the surface's, by Stokes), so a height field's border caps
+    downward, below its normals."""
+    P = np.asarray(P, np.float64)
+    a = 0.5 * np.cross(P - P.mean(0), np.roll(P, -1, 0) - P.mean(0)).sum(0)
+    d = -a / max(float(np.linalg.norm(a)), 1e-300)
+    e1 = np.cross(d, [1.0, 0.0, 0.0] if abs(d[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    return d, e1, np.cross(d, e1)
+
+
+def _spacing(P):
+    return float(np.linalg.norm(np.roll(P, -1, 0) - P, axis=1).mean())
+
+
+def planar_cap(P):
+    """A cap of the loop ``P`` ``(b,3)`` over its projection across :func:`cap_frame`'s
+    direction ``d``: the projection triangulated with inner points about one loop edge apart
+    (:func:`polygon_triangulation`), each lifted along ``d`` to the harmonic interpolation of
+    the loop's heights (flat for a planar loop), and oriented as a fill of the loop (each loop
+    edge ``i -> i+1`` run backwards). Returns ``(P_new, T)``: the new vertices (local ids
+    ``b ..``) and the faces; None when the projection is not a simple polygon."""
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import spsolve
+
+    P = np.asarray(P, np.float64)
+    b = len(P)
+    d, e1, e2 = cap_frame(P)
+    got = polygon_triangulation(np.stack([P @ e1, P @ e2], 1), _spacing(P))
+    if got is None:
+        return None
+    S, T = got
+    h = P @ d
+    if len(S):
+        E = np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]])
+        n = b + len(S)
+        A = sp.coo_matrix((np.ones(len(E)), (E[:, 0], E[:, 1])), shape=(n, n)).tocsr()
+        A = ((A + A.T) > 0).astype(np.float64)
+        L = sp.diags(np.asarray(A.sum(1)).ravel()) - A
+        Lii, Lib = L[b:, b:], L[b:, :b]
+        hs = spsolve(Lii.tocsc(), -Lib @ h)
+        P_new = S[:, :1] * e1 + S[:, 1:] * e2 + np.asarray(hs).reshape(-1, 1) * d
+    else:
+        P_new = np.zeros((0, 3))
+    return P_new, _as_fill(T, b)
+
+
+def _as_fill(T, b: int):
+    """``T`` turned, if needed, so that it runs the loop's edge ``0 -> 1`` backwards."""
+    has = lambda u, v: ((T == u) & (np.roll(T, -1, 1) == v)).any()    # noqa: E731
+    return T if has(1, 0) else T[:, ::-1]
+
+
+def extruded_cap(P, level: float, max_levels: int = 32):
+    """A cap of the loop ``P`` ``(b,3)`` that goes down to the plane ``x . d = level`` along
+    :func:`cap_frame`'s direction ``d`` and closes there: walls from each loop edge to its
+    projection, and the projection's triangulation as a floor (a scanned terrain or open shell
+    made a solid, as a slicer would). ``level`` at or beyond the surface's extent along ``d``
+    keeps the walls and the floor off the surface when the surface lies over the loop's
+    projection. The walls are cut in rows about one loop edge high (at most ``max_levels``), and
+    the floor has inner points as far apart (:func:`polygon_triangulation`), so no triangle is a
+    needle.
+
+    Returns
+    -------
+    B : (j,3) new vertices, local ids ``b .. b+j-1``
+    T : (t,3) faces in local ids (the loop ``0 .. b-1``)
+    None when the projection is not a simple polygon.
+    """
+    P = np.asarray(P, np.float64)
+    b = len(P)
+    d, e1, e2 = cap_frame(P)
+    h = _spacing(P)
+    got = polygon_triangulation(np.stack([P @ e1, P @ e2], 1), h)
+    if got is None:
+        return None
+    S, Tf = got
+    depth = level - P @ d                           # (b,) >= 0 below the surface
+    k = int(np.clip(np.ceil(depth.max() / max(h, 1e-300)), 1, max_levels))
+    rows = [P + (depth * (r / k))[:, None] * d for r in range(1, k + 1)]
+    inner = S[:, :1] * e1 + S[:, 1:] * e2 + level * d
+    B = np.concatenate(rows + [inner])
+    i = np.arange(b)
+    j = (i + 1) % b
+    walls = []
+    for r in range(k):                              # row r (the loop for r = 0) to row r + 1
+        top, bot = r * b, (r + 1) * b
+        walls += [np.stack([top + j, top + i, bot + i], 1), np.stack([top + j, bot + i, bot + j], 1)]
+    Tf = _as_fill(Tf, b)
+    floor = np.where(Tf < b, Tf + k * b, Tf - b + (k + 1) * b)   # (the last row, then inner)
+    return B, np.concatenate(walls + [floor])

@@ -1,0 +1,473 @@
+"""Fills that cross the surface or themselves, resolved as MeshFix does (Attene 2010, "A
+lightweight approach to repairing digitized polygon meshes") instead of left open.
+
+A hole whose fill crosses (:func:`srcurvann.repair.validate.crossing_pairs`) is tried in turn:
+
+1. Liepa's positions, when the fill was deformed;
+2. the minimum-weight triangulation of its loop alone (no new vertex), which keeps every input
+   face;
+3. up to ``rounds`` rounds of removal: the fill goes, and with it the input faces it crosses, the
+   faces around its loop, and ``ring`` rings of faces around both; the hole, merged with what
+   was removed, is filled again (Liepa's fill, then its triangulation alone) and checked again.
+   Each round grows the removal from the last one, so a fill that keeps crossing eats further
+   into what it crosses, until it fits.
+
+Removed input faces on another sheet (the fill went through a nearby part of the surface) open a
+hole of their own there, filled in the same round. Holes whose removals touch are merged into one
+*site*, and a site succeeds or fails as a whole: when its last round still crosses, its removed
+input faces are put back and its holes stay open with the reason, so a failure loses nothing.
+The original vertices never move; a vertex whose faces were all removed stays in the vertex
+array (its row, and every attribute row, keeps its id) without faces.
+
+Faces around a loop left open on purpose (``protected``: ``--keep-border``, the size limits, a
+fill that ran over its time limit) are never removed, so such a loop is never merged into a fill.
+A removal whose border would pass twice through a vertex (two fans meeting at a point) also
+takes that vertex's remaining input faces, so every loop is simple. All the work is local to the
+sites: one face index for the mesh (:class:`~srcurvann.repair.validate.FaceIndex`), updated as
+faces go and come.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from srcurvann.mesh import topology as topo
+from srcurvann.repair.validate import FaceIndex, crossing_pairs
+from srcurvann.roi.fill import (FILL_QUANTUM, FillError, cap_frame, extruded_cap, fill_hole,
+                                planar_cap)
+from srcurvann.roi.holes import point_diameter
+
+PINCH_PASSES = 8          # rounds of taking the faces at a pinched vertex of a removal's border
+CAP_MARGIN = 0.05         # an extruded cap's floor lies this share of the loop's diameter past
+#                           the surface
+BORDER_SHARE = 0.25       # a loop whose vector area is this share of the surface's area is a
+#                           border (an open shell's, a terrain's): it may be capped by walls
+
+
+@dataclass
+class Resolved:
+    """What :func:`resolve_crossings` returns (positions in the frame it was given)."""
+    V: np.ndarray                 # (n'',3): the input's vertices first, unchanged, then the new
+    F: np.ndarray                 # (m'',3): the input faces kept, in order, then the new faces
+    m_kept: int                   # how many of F's rows are input faces
+    skipped: list                 # holes left open: loop_index, edges, reason
+    removed_faces: int = 0        # input faces removed to resolve crossings
+    removed_area: float = 0.0     # their area
+    sites: list = field(default_factory=list)   # per resolved site: holes, rounds, removed faces
+
+
+class _Surface:
+    """The editable mesh: faces die and are added, new vertices are appended; ``index`` follows
+    every change, ``owner`` names the hole (its first, for a merged site) of every fill face."""
+
+    def __init__(self, V, F, m0: int, holes: list, quantum: float):
+        self.V = np.asarray(V, np.float64).copy()
+        self.F = np.asarray(F, np.int64).copy()
+        self.m0 = m0
+        self.q = quantum
+        self.index = FaceIndex(self.V, self.F)
+        self._vf = None
+        self._area = None
+        self.n_vertices = len(self.V)
+        self.n_indexed = len(self.F)              # faces the vertex-face index covers
+        self.extra = {}                           # vertex -> faces added since
+        self.owner = np.full(len(self.F), -1, np.int64)
+        for hi, h in enumerate(holes):
+            self.owner[np.asarray(h["faces"], np.int64)] = hi
+
+    @property
+    def alive(self):
+        return self.index.alive
+
+    @property
+    def vf(self):
+        """The vertex-face index of the faces at the start (built when first needed: a mesh
+        whose fills cross nothing never pays for it)."""
+        if self._vf is None:
+            self._vf = topo.vertex_faces(self.F[:self.n_indexed], self.n_vertices)
+        return self._vf
+
+    def faces_at(self, verts):
+        """The live faces with a vertex in ``verts``: sorted ids."""
+        verts = np.unique(np.asarray(verts, np.int64))
+        got = [topo.gather_rows(*self.vf, verts[verts < self.n_vertices])]
+        if self.extra:
+            got += [np.asarray(self.extra[v], np.int64) for v in verts.tolist() if v in self.extra]
+        f = np.unique(np.concatenate(got))
+        return f[self.alive[f]]
+
+    def add(self, P_new, F_glob, owner: int):
+        """Append new vertices ``P_new`` and faces ``F_glob`` (new vertex ``i`` as ``-1 - i``):
+        the new face ids."""
+        nv = len(self.V)
+        P_new = np.round(np.asarray(P_new, np.float64) / self.q) * self.q
+        F_glob = np.where(F_glob < 0, nv + (-1 - F_glob), F_glob)
+        self.V = np.vstack([self.V, P_new])
+        ids = np.arange(len(self.F), len(self.F) + len(F_glob))
+        self.F = np.concatenate([self.F, F_glob])
+        self.owner = np.r_[self.owner, np.full(len(F_glob), owner, np.int64)]
+        for f, tri in zip(ids.tolist(), F_glob.tolist()):
+            for v in tri:
+                self.extra.setdefault(v, []).append(f)
+        self.index.add(self.V, self.F)
+        return ids
+
+    def input_area(self) -> float:
+        """The input faces' total area (computed once)."""
+        if self._area is None:
+            self._area = float(topo.face_areas(self.V, self.F[:self.m0]).sum())
+        return self._area
+
+    def crossing(self, faces):
+        return crossing_pairs(self.V, self.F, faces, self.index)
+
+    def fill(self, loop, density: float, refine: bool, time_limit_s: float, owner: int,
+             rings: int = 2):
+        """Fill ``loop`` on its live neighbourhood (Liepa's fill, or with ``refine`` False the
+        triangulation alone): the new face ids, or None when CGAL cannot."""
+        near = self.faces_at(loop)
+        for _ in range(rings):
+            near = self.faces_at(np.unique(self.F[near]))
+        Vs, Fs, vid = topo.submesh(self.V, self.F, near)
+        vfs = topo.vertex_faces(Fs, len(Vs))
+        try:
+            P_new, F_loc, how = fill_hole(Vs, Fs, vfs, topo.local_ids(vid, loop),
+                                          density=density, rings=rings,
+                                          time_limit_s=time_limit_s, refine=refine)
+        except FillError:
+            return None
+        if how != "cgal" or F_loc is None:
+            return None
+        return self.add(P_new, np.where(F_loc < 0, F_loc, vid[np.maximum(F_loc, 0)]), owner)
+
+    def cap(self, loop, owner: int, extrude: bool):
+        """A cap of ``loop`` that crosses nothing: the one over its projection
+        (:func:`srcurvann.roi.fill.planar_cap`), else, with ``extrude``, walls down to a floor
+        beyond the surface (:func:`srcurvann.roi.fill.extruded_cap`, the floor ``CAP_MARGIN``
+        of the loop's diameter past the last vertex). ``(face ids, how)`` or ``(None, None)``."""
+        P = self.V[loop]
+        b = len(loop)
+        tries = [("a cap over the loop's projection", lambda: planar_cap(P))]
+        if extrude:
+            def walls():
+                d = cap_frame(P)[0]
+                used = np.unique(self.F[self.alive])
+                level = float((self.V[used] @ d).max()) + CAP_MARGIN * point_diameter(P)
+                return extruded_cap(P, level)
+            tries.append(("walls down to a floor beyond the surface (an open border)", walls))
+        for how, make in tries:
+            got = make()
+            if got is None:
+                continue
+            B, T = got
+            ids = self.add(B, np.where(T < b, loop[np.minimum(T, b - 1)], -1 - (T - b)), owner)
+            if not len(self.crossing(ids)[0]):
+                return ids, how
+            self.index.kill(ids)
+        return None, None
+
+    def fill_checked(self, loop, density, time_limit_s, owner):
+        """Liepa's fill of ``loop``, else its triangulation alone, that crosses nothing:
+        ``(face ids, True)``; else the last one tried, left in place, and False (its crossings
+        seed the next round)."""
+        last = None
+        for refine in (True, False):
+            faces = self.fill(loop, density, refine, time_limit_s, owner)
+            if faces is None:
+                continue
+            if not len(self.crossing(faces)[0]):
+                if last is not None:
+                    self.index.kill(last)
+                return faces, True
+            if last is not None:
+                self.index.kill(last)
+            last = faces
+        return (last if last is not None else np.zeros(0, np.int64)), False
+
+
+def _is_border(S: _Surface, loop) -> bool:
+    """Whether ``loop`` bounds most of the surface's projected area: its vector area (the
+    surface's, by Stokes) is at least ``BORDER_SHARE`` of the input's area. A hole in a closed
+    object bounds a small share of it; an open shell's or a terrain's border most of it."""
+    P = S.V[loop]
+    a = 0.5 * np.linalg.norm(np.cross(P - P.mean(0), np.roll(P, -1, 0) - P.mean(0)).sum(0))
+    total = S.input_area()
+    return bool(total > 0 and a >= BORDER_SHARE * total)
+
+
+def _loops_of(S: _Surface, D):
+    """The border loops of the dead faces ``D``: ``(loops, pinched vertices)``; where a vertex
+    starts two border half-edges (a pinch) the loops are not traced."""
+    RV = np.unique(S.F[D])
+    live = S.faces_at(RV)
+    H = topo.halfedges(S.F[live])
+    _, inv, cnt = np.unique(np.sort(H, 1), axis=0, return_inverse=True, return_counts=True)
+    B = H[cnt[inv.reshape(-1)] == 1]
+    B = B[np.isin(B, RV).all(1)]
+    starts, c = np.unique(B[:, 0], return_counts=True)
+    if (c > 1).any():
+        return [], starts[c > 1]
+    try:
+        return topo.halfedge_loops(B), np.zeros(0, np.int64)
+    except topo.LoopError:
+        return [], np.unique(B)
+
+
+def _components(F, D):
+    """Components of the faces ``D`` joined by shared vertices: a label per face of ``D``."""
+    if not len(D):
+        return np.zeros(0, np.int64)
+    verts, inv = np.unique(F[D].reshape(-1), return_inverse=True)
+    rows = np.repeat(np.arange(len(D)), 3)
+    M = sp.coo_matrix((np.ones(len(rows)), (rows, inv.reshape(-1))),
+                      shape=(len(D), len(verts))).tocsr()
+    return connected_components(M @ M.T, directed=False)[1]
+
+
+def _site(hi: int, hole) -> dict:
+    return {"holes": {hi}, "fills": [np.asarray(hole["faces"], np.int64)],
+            "loops": list(hole["loops"]), "removed": np.zeros(0, np.int64)}
+
+
+def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, records: list,
+                      warnings: list, *,
+                      fill_positions=None, protected=None, skipped=None, rounds: int = 4,
+                      ring: int = 1, max_share: float = 0.05, density: float = 2 ** 0.5,
+                      time_limit_s: float = 10.0):
+    """Resolve every fill of ``holes`` that crosses the surface or itself (module notes).
+
+    Parameters
+    ----------
+    V : (n,3) float array, the repaired positions (the input's ``n_original`` vertices, then
+        the fills')
+    F : (m,3) int array, the input's ``m_original`` faces first, then the fills'
+    holes : list of dicts with ``faces``, ``vertices`` (ids into ``F`` and ``V``) and ``loops``
+    records : one repair record per hole (``loop_index``, ``edges``, ``deformed``), updated
+    warnings : list, appended to
+    fill_positions : (n,3) array, optional: Liepa's positions of the fills' vertices, given back
+        to a deformed fill that crosses before anything else is tried
+    protected : (k,) int array, vertices of loops left open on purpose
+    skipped : list of the holes left open before (copied into ``Resolved.skipped``)
+    rounds, ring : rounds of removal, and the rings of faces each round after the first adds
+        around what was removed
+    max_share : a site removes at most this share of the input's area (beyond its first round)
+    density, time_limit_s : the refill's CGAL density and its time limit for long loops
+
+    Returns
+    -------
+    Resolved
+    """
+    V = np.asarray(V, np.float64)
+    skipped = list(skipped or [])
+    if not holes:
+        return Resolved(V, np.asarray(F, np.int64), m_original, skipped)
+    S = _Surface(V, F, m_original, holes,
+                 FILL_QUANTUM * float(np.linalg.norm(np.ptp(V, 0)) or 1.0))
+    guard = np.zeros(len(V), bool)
+    if protected is not None and len(protected):
+        guard[np.asarray(protected, np.int64)] = True
+    bad = []
+    for hi, hole in enumerate(holes):
+        rec, faces = records[hi], np.asarray(hole["faces"], np.int64)
+        if not len(S.crossing(faces)[0]):
+            continue
+        if rec.get("deformed") and fill_positions is not None:
+            vs = np.asarray(hole["vertices"], np.int64)
+            S.V[vs] = fill_positions[vs]
+            S.index.add(S.V, S.F, faces)
+            if not len(S.crossing(faces)[0]):
+                rec.update(deformed=False, reason="its deformed fill crossed the surface; "
+                                                  "kept Liepa's fill")
+                warnings.append(f"hole {hi}: coarse fill only: {rec['reason']}")
+                continue
+        rec["deformed"] = False
+        if len(hole["loops"]) == 1:                # the triangulation alone keeps every face
+            S.index.kill(faces)
+            flat = S.fill(hole["loops"][0], density, False, time_limit_s, hi)
+            if flat is not None and not len(S.crossing(flat)[0]):
+                rec.update(new_vertices=0, new_faces=len(flat),
+                           reason="its fill crossed the surface; the minimum-weight "
+                                  "triangulation alone")
+                warnings.append(f"hole {hi}: {rec['reason']}")
+                continue
+            if flat is not None:
+                S.index.kill(flat)
+            lp = np.asarray(hole["loops"][0], np.int64)
+            capped, how = S.cap(lp, hi, _is_border(S, lp))
+            if capped is not None:
+                rec.update(new_vertices=int((np.unique(S.F[capped]) >= len(V)).sum()),
+                           new_faces=len(capped), reason=f"its fill crossed the surface; {how}")
+                warnings.append(f"hole {hi}: {rec['reason']}")
+                continue
+            S.index.alive[faces] = True            # (back: its crossings seed the first round)
+        bad.append(_site(hi, hole))
+    done = []
+    cap = max_share * S.input_area()
+    for r in range(1, rounds + 1):
+        if not bad:
+            break
+        bad = _round(S, bad, done, holes, guard, ring, cap, density, time_limit_s, r)
+    for site in bad:                               # every round failed: put the input back
+        for f in site["fills"]:
+            S.index.kill(f)
+        S.index.alive[site["removed"]] = True
+        for hi in sorted(site["holes"]):
+            rec = records[hi]
+            why = (f"its fill crosses the surface or itself, also after {rounds} rounds of "
+                   f"removing what it crosses; left open")
+            rec.update(deformed=False, reason=why, open=True, new_vertices=0, new_faces=0)
+            warnings.append(f"hole {hi}: {why}")
+            skipped.append({"loop_index": rec["loop_index"], "edges": rec["edges"],
+                            "reason": why})
+    removed = np.flatnonzero(~S.alive[:m_original])
+    area = float(topo.face_areas(S.V, S.F[removed]).sum()) if len(removed) else 0.0
+    for site in done:
+        first = min(site["holes"])
+        fills = np.concatenate(site["fills"])
+        nv = int((np.unique(S.F[fills]) >= len(V)).sum()) if len(fills) else 0
+        for hi in sorted(site["holes"]):
+            why = (f"its fill crossed the surface; {len(site['removed'])} input faces around "
+                   f"the crossing removed and the hole filled again (round {site['round']})")
+            if hi != first:
+                why += f", merged with hole {first}"
+            records[hi].update(deformed=False, reason=why, resolved=True,
+                               new_vertices=nv if hi == first else 0,
+                               new_faces=len(fills) if hi == first else 0)
+            warnings.append(f"hole {hi}: {why}")
+    Vo, Fo, m_kept = _compact(S, n_original, m_original)
+    skipped.sort(key=lambda s: s["loop_index"])
+    return Resolved(Vo, Fo, m_kept, skipped, int(len(removed)), area,
+                    [{"holes": sorted(s["holes"]), "round": s["round"],
+                      "removed_faces": int(len(s["removed"]))} for s in done])
+
+
+def _pull_in(S: _Surface, bad: list, done: list, holes: list):
+    """Sites whose fills a crossing fill of ``bad`` goes through join ``bad`` (so the two are
+    removed and merged together); returns each bad site's crossing pairs."""
+    pairs = {}
+    queue = list(range(len(bad)))
+    while queue:
+        i = queue.pop()
+        fills = np.concatenate(bad[i]["fills"]) if bad[i]["fills"] else np.zeros(0, np.int64)
+        a, b = S.crossing(fills[S.alive[fills]])
+        pairs[i] = (a, b)
+        mine = set().union(*(s["holes"] for s in bad))
+        for o in np.unique(S.owner[b[b >= S.m0]]).tolist():
+            if o < 0 or o in mine:
+                continue
+            hit = [s for s in done if o in s["holes"]]
+            if hit:
+                done.remove(hit[0])
+                bad.append(hit[0])
+            else:
+                bad.append(_site(o, holes[o]))
+            mine |= bad[-1]["holes"]
+            queue.append(len(bad) - 1)
+    return pairs
+
+
+def _round(S: _Surface, bad: list, done: list, holes: list, guard, ring: int, cap: float,
+           density: float, time_limit_s: float, r: int) -> list:
+    """One round of removal and refill over the sites ``bad``: returns the sites that still
+    cross (resolved ones go to ``done``). The first round removes the input faces a fill
+    crosses (or, where it crosses only fills, those around its loops); each later one adds
+    ``ring`` rings around everything removed so far, up to ``cap`` of the input's area per site."""
+    m0 = S.m0
+    pairs = _pull_in(S, bad, done, holes)
+    tag_faces, tag_holes, holes_of, failed = [], [], {}, []
+    for i, site in enumerate(bad):
+        a, b = pairs[i]
+        fills = np.concatenate(site["fills"]) if site["fills"] else np.zeros(0, np.int64)
+        hit = np.unique(np.r_[a, b])
+        loops = np.concatenate(site["loops"]) if site["loops"] else np.zeros(0, np.int64)
+        seeds = b[b < m0]                          # the input faces it crosses
+        if not len(seeds):                         # it crosses itself or another fill
+            seeds = S.faces_at(loops)
+        grown = np.r_[site["removed"], seeds[seeds < m0]]
+        for _ in range(ring if r > 1 else 0):
+            grown = np.r_[grown, S.faces_at(np.unique(S.F[grown]))]
+        grown = np.unique(np.r_[site["removed"], grown[grown < m0]])
+        grown = grown[~guard[S.F[grown]].any(1)]
+        if r > 1 and topo.face_areas(S.V, S.F[grown]).sum() > cap:   # too much of the input
+            failed.append(site)
+            continue
+        key = min(site["holes"])
+        holes_of[key] = site["holes"]
+        tag_faces += [fills, grown]
+        tag_holes.append(np.full(len(fills) + len(grown), key))
+    if not tag_faces:
+        return failed
+    D = np.concatenate(tag_faces)
+    tags = np.concatenate(tag_holes)
+    S.index.kill(D)
+    loops, pinch = _loops_of(S, D)
+    for _ in range(PINCH_PASSES):                 # a pinched border takes the vertex's faces
+        if not len(pinch):
+            break
+        more = S.faces_at(pinch)
+        more = more[(more < m0) & ~guard[S.F[more]].any(1)]
+        if not len(more):
+            break
+        S.index.kill(more)
+        D, tags = np.r_[D, more], np.r_[tags, np.full(len(more), -1)]
+        loops, pinch = _loops_of(S, D)
+    label = _components(S.F, D)
+    parent = np.arange(int(label.max()) + 1 if len(label) else 0)
+
+    def find(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    first_of = {}
+    for lab, t in zip(label.tolist(), tags.tolist()):   # one site per hole, whatever it reaches
+        if t < 0:
+            continue
+        if t in first_of:
+            parent[find(lab)] = find(first_of[t])
+        else:
+            first_of[t] = lab
+    root = np.array([find(x) for x in range(len(parent))], np.int64)[label]
+    sites, vert_site = {}, {}
+    for f, lab, t in zip(D.tolist(), root.tolist(), tags.tolist()):
+        s = sites.setdefault(lab, {"holes": set(), "removed": [], "fills": [], "loops": []})
+        if t >= 0:
+            s["holes"] |= holes_of[t]
+        if f < m0:
+            s["removed"].append(f)
+        for v in S.F[f].tolist():
+            vert_site[v] = lab
+    for lp in loops:
+        lab = vert_site.get(int(lp[0]))
+        if lab is not None:
+            sites[lab]["loops"].append(lp)
+    still = []
+    for s in sites.values():
+        if not s["holes"]:                         # (a pinch's faces alone: joins its site)
+            continue
+        s["removed"] = np.unique(np.asarray(s["removed"], np.int64))
+        ok = bool(s["loops"]) and not len(pinch)
+        for lp in s["loops"]:
+            faces, fine = S.fill_checked(lp, density, time_limit_s, min(s["holes"]))
+            ok &= fine
+            s["fills"].append(faces)
+        if ok:
+            s["round"] = r
+            done.append(s)
+        else:
+            still.append(s)
+    return still + failed
+def _compact(S: _Surface, n0: int, m0: int):
+    """The live faces (input faces first, in order) and the vertices they use, the input's
+    ``n0`` vertices always kept at their ids: ``(V, F, input faces kept)``."""
+    alive = S.alive
+    F = np.concatenate([S.F[:m0][alive[:m0]], S.F[m0:][alive[m0:]]])
+    keep = np.zeros(len(S.V), bool)
+    keep[:n0] = True
+    keep[F.reshape(-1)] = True
+    new_id = np.cumsum(keep) - 1
+    return S.V[keep], new_id[F], int(alive[:m0].sum())
