@@ -88,3 +88,24 @@ def test_perforating_real_meshes(selected, name):
     assert rep.components == 1 and rep.nonmanifold_vertices == 0
     assert len(topo.boundary_loops(p.F)) == sum(len(h["loops"]) for h in p.holes)
     assert p.fraction < 0.1 and np.array_equal(p.V, V[p.kept])
+
+
+@pytest.mark.parametrize("name", ["dev__3holes", "dev__camel_b", "dev__spot", "dev__fertility"])
+def test_the_local_coarse_fill_is_cgals_whole_mesh_fill(selected, name):
+    """Each hole filled on its own neighbourhood gives what CGAL's
+    ``triangulate_refine_and_fair_hole`` gives on the whole mesh: the same new vertices, the
+    same faces, and so the same error against the truth (benchmarks/coarse_fill.py measures
+    every dev mesh)."""
+    from srcurvann.evaluate.metrics import hole_distance
+    from srcurvann.roi.fill import liepa_fill, whole_mesh_fill
+
+    out, _ = selected
+    V, F = load_mesh(out / "meshes" / f"{name}.ply")
+    p = perforate(V, F, rng=rng_for(0, "perforate", name), n_holes=5, min_fraction=0.02,
+                  max_fraction=0.1, max_retries=10)
+    local = liepa_fill(p.V, p.F)
+    Vw, Fw = whole_mesh_fill(p.V, p.F)
+    assert len(local.V) == len(Vw) and len(local.F) == len(Fw)
+    e_local = hole_distance(V, F, p.removed_faces, local.V, local.F)["mean"]
+    e_whole = hole_distance(V, F, p.removed_faces, Vw, Fw)["mean"]
+    assert abs(e_local / e_whole - 1) < 0.01, (e_local, e_whole)

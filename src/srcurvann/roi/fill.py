@@ -99,6 +99,19 @@ def _border_halfedge(v, b: int):
     return None
 
 
+def _first_border_halfedge(P, loop):
+    """The border half-edge of ``loop`` (ids as set by :func:`fill_local`) that CGAL created
+    first: where a whole-mesh fill, walking the half-edges in order, starts this hole. The
+    triangulation's ties and the refinement follow the start, so the local fill starts there
+    too."""
+    b = len(loop)
+    want = {(int(loop[(i + 1) % b]), int(loop[i])) for i in range(b)}   # border: i+1 -> i
+    for h in P.halfedges():
+        if h.is_border() and (h.opposite().vertex().id(), h.vertex().id()) in want:
+            return h
+    return None
+
+
 def fill_local(Vs, Fs, loop, density: float, refine: bool = True):
     """Fill one hole of a small mesh with CGAL (module notes).
 
@@ -135,7 +148,7 @@ def fill_local(Vs, Fs, loop, density: float, refine: bool = True):
     for i, v in enumerate(handles):
         v.set_id(i)
     k = len(Vs)
-    h = _border_halfedge(handles[int(loop[0])], int(loop[1]))
+    h = _first_border_halfedge(P, loop)
     if h is None:
         raise FillError("the hole's boundary is not a border of its surroundings")
     faces_out, verts_out = [], []
@@ -473,3 +486,47 @@ def extruded_cap(P, level: float, max_levels: int = 32):
     Tf = _as_fill(Tf, b)
     floor = np.where(Tf < b, Tf + k * b, Tf - b + (k + 1) * b)   # (the last row, then inner)
     return B, np.concatenate(walls + [floor])
+
+
+def whole_mesh_fill(V, F, density: float = 2 ** 0.5):
+    """The reference coarse fill: CGAL's ``triangulate_refine_and_fair_hole`` on the whole mesh,
+    every border filled in turn (each later hole sees the earlier ones' fills), as a user of CGAL
+    would call it. Minutes on a scan (the Polyhedron of the whole mesh); :func:`liepa_fill` is
+    the fast fill, this is what it is measured against.
+
+    Returns
+    -------
+    V2 : (n+k,3) the input's vertices first, then the new ones
+    F2 : (m',3) every face, the input's and the fills' (CGAL's order)
+    """
+    import CGAL.CGAL_Polygon_mesh_processing as pmp
+    from CGAL.CGAL_Kernel import Point_3
+    from CGAL.CGAL_Polyhedron_3 import Polyhedron_3
+
+    V = np.asarray(V, np.float64)
+    P = Polyhedron_3()
+    pmp.polygon_soup_to_polygon_mesh([Point_3(*p) for p in V.tolist()],
+                                     np.asarray(F, np.int64).tolist(), P)
+    if P.size_of_vertices() != len(V):
+        raise FillError("CGAL could not read the mesh as a polyhedral surface")
+    for i, v in enumerate(P.vertices()):
+        v.set_id(i)
+    n = len(V)
+    new = []
+    while True:
+        h = next((h for h in P.halfedges() if h.is_border()), None)
+        if h is None:
+            break
+        faces_out, verts_out = [], []
+        pmp.triangulate_refine_and_fair_hole(P, h, faces_out, verts_out, float(density))
+        if not faces_out:
+            raise FillError("CGAL could not fill a hole of the mesh")
+        for v in verts_out:
+            v.set_id(n + len(new))
+            new.append([v.point().x(), v.point().y(), v.point().z()])
+    tris = []
+    for f in P.facets():
+        e = f.halfedge()
+        tris.append((e.vertex().id(), e.next().vertex().id(), e.next().next().vertex().id()))
+    V2 = np.vstack([V, np.array(new, np.float64).reshape(-1, 3)])
+    return V2, np.array(tris, np.int64).reshape(-1, 3)
