@@ -1,12 +1,13 @@
 """Repair at scan scale: wall seconds and peak memory against mesh size and hole count.
 
     python benchmarks/scale.py --out /tmp/scale [--mesh ../shared/meshes/dev/armadillo.obj]
-        [--tree before=/tmp/baseline] [--cases 86k-5 86k-100 346k-5 346k-100 1.4m-100]
+        [--tree before=/tmp/baseline] [--cases 86k-5 86k-100 346k-5 346k-100 1.4m-100 5.5m-1000]
 
-Inputs (made once into ``--out/inputs``, seeded): the mesh Loop-subdivided 0, 1 and 2 times
-(``86k``, ``346k``, ``1.4m`` faces for the dev armadillo), perforated by the benchmark rule with
-5 holes (2-10 % of the vertices, the ``perforate`` defaults) or 100 holes (1-2 % of the vertices
-in all: 8 to 30 boundary edges each).
+Inputs (made once into ``--out/inputs``, seeded): the mesh Loop-subdivided 0, 1, 2 and 3 times
+(``86k``, ``346k``, ``1.4m``, ``5.5m`` faces for the dev armadillo), perforated by the benchmark
+rule with 5 holes (2-10 % of the vertices, the ``perforate`` defaults), 100 or 1,000 holes (1-2 %
+of the vertices in all: 8 to 30 boundary edges each at 1.4m and 5.5m). ``5.5m-1000`` runs only
+when ``--cases`` names it (minutes, and about 20 GB to make its input).
 
 Per case and per source tree (``--tree NAME=PATH``: a checkout whose ``src/`` is put first on
 ``PYTHONPATH``; ``after`` is this checkout and always runs), two child processes:
@@ -40,8 +41,9 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parents[1]
 CASES = {"86k-5": (0, 5), "86k-100": (0, 100), "346k-5": (1, 5), "346k-100": (1, 100),
-         "1.4m-100": (2, 100)}
-FRACTIONS = {5: (0.02, 0.1), 100: (0.01, 0.02)}
+         "1.4m-100": (2, 100), "5.5m-1000": (3, 1000)}
+DEFAULT_CASES = ("86k-5", "86k-100", "346k-5", "346k-100", "1.4m-100")   # (5.5m-1000: --cases)
+FRACTIONS = {5: (0.02, 0.1), 100: (0.01, 0.02), 1000: (0.01, 0.02)}
 
 LIEPA = """
 import json, sys, time
@@ -169,7 +171,7 @@ def main():
     ap.add_argument("--mesh", type=Path, default=HERE.parent / "shared/meshes/dev/armadillo.obj")
     ap.add_argument("--tree", action="append", default=[], metavar="NAME=PATH",
                     help="another checkout to measure beside this one (cached by commit)")
-    ap.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
+    ap.add_argument("--cases", nargs="+", default=list(DEFAULT_CASES), choices=list(CASES))
     ap.add_argument("--fresh", action="store_true", help="ignore cached baseline results")
     ap.add_argument("--skip-after", action="store_true", help="measure only the --tree checkouts")
     ap.add_argument("--giant", action="store_true", help="also time a 3,000-edge hole")

@@ -9,7 +9,7 @@ from srcurvann.mesh.io import load_mesh, save_mesh
 from srcurvann.repair.core import repair_mesh
 from srcurvann.repair.defects import make_repairable
 from srcurvann.repair.run import repair_arrays
-from srcurvann.repair.validate import FaceIndex, crossing_faces, triangles_intersect
+from srcurvann.repair.validate import FaceIndex, crossing_faces, output_checks, triangles_intersect
 from srcurvann.roi.fill import cap_frame
 from srcurvann.roi.source import ImageInpainting
 from srcurvann.inpaint import get_inpainter
@@ -51,6 +51,7 @@ def repaired(V, F, **kw):
     src = ImageInpainting(get_inpainter("identity"))
     V2, F2, _, rep = repair_arrays(V, F, src, s, name="fixture")
     assert fill_crossings(np.asarray(V, float), np.asarray(F), V2, F2) == 0
+    assert rep.checks == output_checks(V2, F2, rep.count("skipped"))   # local = whole-mesh check
     return V2, F2, rep
 
 
@@ -173,6 +174,7 @@ def test_a_fill_that_crosses_a_nearby_sheet_takes_the_faces_it_crosses_and_close
     assert np.array_equal(r.F[:r.m_kept], F2[:-2])                  # the sphere's faces, kept
     assert self_crossing(r.V, r.F) == 0
     assert r.checks["manifold"] and r.checks["oriented"] and r.checks["closed"]
+    assert r.checks == output_checks(r.V, r.F, 0)
     assert np.array_equal(r.V[:len(V2)], V2)                        # no vertex moved
     assert any("input faces around the crossing removed" in h.get("reason", "") for h in r.holes)
 

@@ -60,7 +60,12 @@ def weld_vertices(V, F, tolerance: float):
         key = np.round(V / tolerance).astype(np.int64)
     else:
         key = V
-    _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    srt = np.lexsort((key[:, 2], key[:, 1], key[:, 0]))   # stable: each group's first first
+    new = np.ones(len(srt), bool)
+    new[1:] = (key[srt[1:]] != key[srt[:-1]]).any(1)
+    first = srt[new]                                  # (np.unique(key, axis=0)'s, row-sorted)
+    inv = np.empty(len(srt), np.int64)
+    inv[srt] = np.cumsum(new) - 1
     order = np.argsort(first, kind="stable")          # unique groups in first-seen order
     rank = np.empty_like(order)
     rank[order] = np.arange(len(order))

@@ -36,10 +36,30 @@ def unique_edges(F):
     inv : (3m,) int64 array, the edge of each half-edge (as in :func:`halfedges`).
     count : (k,) int64 array, how many half-edges use each edge.
     """
+    return edge_index(F)[:3]
+
+
+def edge_index(F):
+    """:func:`unique_edges` plus ``order``, the half-edges sorted by edge (``np.argsort(inv,
+    kind="stable")``), from one sort: what the fans, the components and the report all need.
+
+    Returns
+    -------
+    E, inv, count : as :func:`unique_edges`
+    order : (3m,) int64 array
+    """
     H = np.sort(halfedges(F), axis=1)
     n = int(H.max()) + 1 if len(H) else 1
-    keys, inv, count = np.unique(pair_keys(H, n), return_inverse=True, return_counts=True)
-    return np.stack([keys // n, keys % n], 1), inv.reshape(-1), count
+    keys = pair_keys(H, n)
+    order = np.argsort(keys, kind="stable")
+    sk = keys[order]
+    first = np.ones(len(sk), bool)
+    first[1:] = sk[1:] != sk[:-1]
+    inv = np.empty(len(sk), np.int64)
+    inv[order] = np.cumsum(first) - 1
+    uniq = sk[first]
+    count = np.diff(np.r_[np.flatnonzero(first), len(sk)]).astype(np.int64)
+    return np.stack([uniq // n, uniq % n], 1), inv, count, order
 
 
 def pair_keys(P, n: int):
@@ -50,13 +70,14 @@ def pair_keys(P, n: int):
     return P[:, 0] * np.int64(n) + P[:, 1]
 
 
-def boundary_halfedges(F):
-    """Half-edges whose undirected edge belongs to one face only, ``(b,2)`` in face order."""
-    _, inv, count = unique_edges(F)
+def boundary_halfedges(F, edges=None):
+    """Half-edges whose undirected edge belongs to one face only, ``(b,2)`` in face order
+    (``edges``: :func:`unique_edges` of ``F``, when known)."""
+    _, inv, count = (unique_edges(F) if edges is None else edges)[:3]
     return halfedges(F)[count[inv] == 1]
 
 
-def _corner_fans(F, inv=None):
+def _corner_fans(F, inv=None, order=None):
     """Fan label of every corner ``3f+j``: corners ``(f, v)`` and ``(g, v)`` share a label when
     faces ``f`` and ``g`` are joined around ``v`` by a chain of edges through ``v``."""
     F = np.asarray(F, dtype=np.int64)
@@ -66,7 +87,7 @@ def _corner_fans(F, inv=None):
     h = np.arange(3 * m)
     corner_a = h                                       # corner holding H[h, 0]
     corner_b = (h // 3) * 3 + (h % 3 + 1) % 3          # corner holding H[h, 1]
-    order = np.argsort(inv, kind="stable")
+    order = np.argsort(inv, kind="stable") if order is None else order
     inv_sorted = inv[order]
     same = inv_sorted[1:] == inv_sorted[:-1]           # consecutive half-edges of one edge
     h0, h1 = order[:-1][same], order[1:][same]
@@ -78,15 +99,15 @@ def _corner_fans(F, inv=None):
     return connected_components(g, directed=False)[1]
 
 
-def vertex_fans(F, n_vertices: int, inv=None):
+def vertex_fans(F, n_vertices: int, inv=None, order=None):
     """How many face fans meet at each vertex (0 for an unreferenced vertex, 1 when manifold)."""
     F = np.asarray(F, dtype=np.int64)
     if len(F) == 0:
         return np.zeros(n_vertices, dtype=np.int64)
-    labels = _corner_fans(F, inv)
-    L = int(labels.max()) + 1
-    keys = np.unique(pair_keys(np.stack([F.reshape(-1), labels], 1), L))
-    return np.bincount(keys // L, minlength=n_vertices)
+    labels = _corner_fans(F, inv, order)
+    owner = np.zeros(int(labels.max()) + 1, np.int64)   # a fan's corners share its vertex
+    owner[labels] = F.reshape(-1)
+    return np.bincount(owner, minlength=n_vertices)
 
 
 def split_nonmanifold_vertices(V, F):
@@ -123,7 +144,7 @@ def split_nonmanifold_vertices(V, F):
     return V[source], new_id[inv].reshape(-1, 3), source
 
 
-def face_components(F, n_vertices: Optional[int] = None, inv=None):
+def face_components(F, n_vertices: Optional[int] = None, inv=None, order=None):
     """Label faces by connected component, faces sharing an edge being connected.
 
     Faces that touch only at a vertex are separate components (the pinch is a non-manifold
@@ -139,7 +160,7 @@ def face_components(F, n_vertices: Optional[int] = None, inv=None):
     if m == 0:
         return 0, np.zeros(0, np.int64)
     inv = unique_edges(F)[1] if inv is None else inv
-    order = np.argsort(inv, kind="stable")
+    order = np.argsort(inv, kind="stable") if order is None else order
     same = inv[order][1:] == inv[order][:-1]
     f0, f1 = order[:-1][same] // 3, order[1:][same] // 3
     g = sp.coo_matrix((np.ones(len(f0)), (f0, f1)), shape=(m, m))
@@ -161,8 +182,9 @@ class LoopError(ValueError):
     """Boundary half-edges that do not form simple loops (a vertex where two holes touch)."""
 
 
-def boundary_loops(F):
-    """The boundary as ordered vertex loops, each following the face orientation.
+def boundary_loops(F, edges=None):
+    """The boundary as ordered vertex loops, each following the face orientation (``edges``:
+    :func:`unique_edges` of ``F``, when known).
 
     Returns
     -------
@@ -173,7 +195,7 @@ def boundary_loops(F):
     LoopError
         When a vertex starts two boundary half-edges (loops are then not simple).
     """
-    return halfedge_loops(boundary_halfedges(F))
+    return halfedge_loops(boundary_halfedges(F, edges))
 
 
 def halfedge_loops(B):
@@ -235,18 +257,23 @@ class TopologyReport:
         return asdict(self)
 
 
-def topology_report(F, n_vertices: int) -> TopologyReport:
-    """Count boundary, non-manifold and inconsistently wound elements of ``F``."""
+def topology_report(F, n_vertices: int, edges=None) -> TopologyReport:
+    """Count boundary, non-manifold and inconsistently wound elements of ``F``; ``edges`` is
+    :func:`edge_index` (or :func:`unique_edges`) of ``F`` when the caller has it: one sort of
+    the edges serves the report, the fans, the components and the boundary loops."""
     F = np.asarray(F, dtype=np.int64)
-    E, inv, count = unique_edges(F)
+    if edges is None:
+        edges = edge_index(F)
+    E, inv, count = edges[:3]
+    order = edges[3] if len(edges) == 4 else np.argsort(inv, kind="stable")
     H = halfedges(F)
     twins = count[inv] == 2
     # with two faces on an edge, consistent winding means opposite directions
     key = H[twins]
     dup = np.unique(pair_keys(key, n_vertices), return_counts=True)[1]
     inconsistent = int((dup > 1).sum())
-    fans = vertex_fans(F, n_vertices, inv)
-    ncomp, _ = face_components(F, n_vertices, inv)
+    fans = vertex_fans(F, n_vertices, inv, order)
+    ncomp, _ = face_components(F, n_vertices, inv, order)
     euler = int(n_vertices - (fans == 0).sum()) - len(E) + len(F)
     closed = bool((count == 1).sum() == 0 and (count > 2).sum() == 0)
     genus = (2 - euler) // 2 if closed and ncomp == 1 and (fans > 1).sum() == 0 else None

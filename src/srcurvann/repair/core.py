@@ -13,7 +13,8 @@ curvature image, its inpainting and a deformation of the new vertices.
 4. A fill that crosses the surface or itself gets Liepa's positions back, then the
    triangulation alone, then rounds of removing what it crosses and filling again, as MeshFix
    does (:func:`srcurvann.repair.resolve.resolve_crossings`); the output is checked once
-   (manifold, oriented, closed but for the holes left open: ``RepairResult.checks``).
+   (manifold, oriented, closed but for the holes left open: ``RepairResult.checks``), where
+   it changed (:func:`srcurvann.repair.validate.output_checks_local`).
 5. Coordinates go back to the input frame, and the original vertices are copied from the input
    exactly, so they never move.
 
@@ -39,7 +40,7 @@ from srcurvann.repair.gate import probe_gain
 from srcurvann.repair.hole import repair_hole
 from srcurvann.repair.resolve import resolve_crossings
 from srcurvann.repair.settings import RepairSettings
-from srcurvann.repair.validate import output_checks
+from srcurvann.repair.validate import output_checks_local
 from srcurvann.roi.context import hole_context, hole_record, why_keep_coarse
 from srcurvann.roi.fill import liepa_fill
 from srcurvann.roi.holes import hole_table, select_holes
@@ -75,7 +76,7 @@ def with_views(source, views: int):
 
 
 def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
-                progress: bool = False) -> RepairResult:
+                progress: bool = False, loops=None) -> RepairResult:
     """Repair the holes of ``(V, F)`` (module notes).
 
     Parameters
@@ -89,6 +90,8 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
         settings must be the source's model's (:func:`srcurvann.roi.source.check_render`).
     progress : bool
         A progress bar over the holes (stderr, terminals only).
+    loops : list of arrays, optional
+        ``topology.boundary_loops(F)``, when the caller has them (the cleaning does).
 
     Raises
     ------
@@ -112,7 +115,7 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
     Vn, center, scale = normalize(V0)
     if source is not None:
         source.set_frame(center, scale)
-    loops = topo.boundary_loops(F0)
+    loops = topo.boundary_loops(F0) if loops is None else loops
     table = hole_table(V0, loops)
     chosen, skip = select_holes(table, max_edges=s.max_hole_edges,
                                 max_diameter=s.max_hole_diameter, keep_border=s.keep_border)
@@ -193,7 +196,8 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
     Vc, Fout, skipped = res.V, res.F, res.skipped
     out = Vc / scale + center
     out[:n] = V0                                  # the original vertices, exactly
-    checks = output_checks(out, Fout, open_loops=len(skipped))
+    checks = output_checks_local(Fout, len(out), res.m_kept, res.changed, loops,
+                                 open_loops=len(skipped))
     return RepairResult(out, Fout, n, report, warnings,
                         {"fill": t_fill, "total": time.perf_counter() - t0},
                         skipped=skipped, table=table, probe=probed, checks=checks,

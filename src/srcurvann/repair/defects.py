@@ -52,6 +52,7 @@ class Repairable:
     notes: list = field(default_factory=list)
     removed: dict = field(default_factory=dict)      # kind -> faces removed
     touched: np.ndarray | None = None                # (k,) output vertices of removed faces
+    loops: list | None = None                        # its boundary loops (topology.boundary_loops)
 
 
 def _edge_faces(F):
@@ -196,9 +197,9 @@ def make_repairable(V, F, *, merge_tolerance: float, min_face_area: float,
         notes.append(f"welded {n1 - len(V)} duplicate vertices")
     drop((F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 0] == F[:, 2]), "degenerate")
     S = np.sort(F, 1)
-    _, first = np.unique(S, axis=0, return_index=True)
-    dup = np.ones(len(F), bool)
-    dup[first] = False
+    order = np.lexsort((S[:, 2], S[:, 1], S[:, 0]))        # stable: the first of a run first
+    dup = np.zeros(len(F), bool)
+    dup[order[1:][(S[order[1:]] == S[order[:-1]]).all(1)]] = True
     drop(dup, "duplicate")
     drop(topo.face_areas(V, F) < min_face_area * diag ** 2, "zero-area")
     for _ in range(4):                                  # removals can uncover new ones
@@ -210,14 +211,16 @@ def make_repairable(V, F, *, merge_tolerance: float, min_face_area: float,
         raise Rejected(["nothing left after removing the defective faces"])
     V, F, kept = topo.remove_unreferenced(V, F)
     src = src[kept]
-    rep_F = None                        # the faces ``rep`` describes
+    rep_F = None                        # the faces ``rep`` (and ``edges``) describe
     for _ in range(8):
-        rep, rep_F = topo.topology_report(F, len(V)), F
+        edges = topo.edge_index(F)
+        rep, rep_F = topo.topology_report(F, len(V), edges), F
         if rep.nonmanifold_vertices:
             V, F, kept = topo.split_nonmanifold_vertices(V, F)
             src = src[kept]
             notes.append(f"split {rep.nonmanifold_vertices} non-manifold (pinched) vertices")
-            rep, rep_F = topo.topology_report(F, len(V)), F
+            edges = topo.edge_index(F)
+            rep, rep_F = topo.topology_report(F, len(V), edges), F
         if rep.inconsistent_edges == 0:
             break
         F2 = _orient(V, F)
@@ -231,7 +234,7 @@ def make_repairable(V, F, *, merge_tolerance: float, min_face_area: float,
         drop(bad, "inconsistent winding")
         V, F, kept = topo.remove_unreferenced(V, F)
         src = src[kept]
-    _, label = topo.face_components(F, len(V))
+    _, label = topo.face_components(F, len(V), *(edges[1::2] if rep_F is F else ()))
     drop(np.bincount(label)[label] == 1, "isolated face")        # (all three edges open)
     if min_component_faces > 0 and len(F):
         _, label = topo.face_components(F, len(V))
@@ -242,7 +245,8 @@ def make_repairable(V, F, *, merge_tolerance: float, min_face_area: float,
     if rep_F is not F:                  # (a clean mesh reaches here unchanged)
         V, F, kept = topo.remove_unreferenced(V, F)
         src = src[kept]
-        rep = topo.topology_report(F, len(V))
+        edges = topo.edge_index(F)
+        rep = topo.topology_report(F, len(V), edges)
     if rep.nonmanifold_edges or rep.inconsistent_edges or rep.nonmanifold_vertices:
         raise Rejected([f"could not make it manifold and oriented ({rep.nonmanifold_edges} "
                         f"non-manifold edges, {rep.inconsistent_edges} inconsistent edges left)"])
@@ -254,4 +258,5 @@ def make_repairable(V, F, *, merge_tolerance: float, min_face_area: float,
     lookup[src] = np.arange(len(src))
     t = np.fromiter(touched, np.int64, len(touched))
     t = lookup[t[t < len(lookup)]]
-    return Repairable(V, np.ascontiguousarray(F), src, notes, gone, np.unique(t[t >= 0]))
+    loops = topo.boundary_loops(F, edges) if rep.boundary_edges else []
+    return Repairable(V, np.ascontiguousarray(F), src, notes, gone, np.unique(t[t >= 0]), loops)

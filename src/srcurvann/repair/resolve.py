@@ -57,6 +57,8 @@ class Resolved:
     removed_faces: int = 0        # input faces removed to resolve crossings
     removed_area: float = 0.0     # their area
     sites: list = field(default_factory=list)   # per resolved site: holes, rounds, removed faces
+    changed: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # vertices of
+    #                                                        the input faces removed
 
 
 class _Surface:
@@ -153,7 +155,10 @@ class _Surface:
         tries = [("a cap over the loop's projection", lambda: planar_cap(P))]
         if extrude:
             def walls():
-                d = cap_frame(P)[0]
+                frame = cap_frame(P)
+                if frame is None:
+                    return None
+                d = frame[0]
                 used = np.unique(self.F[self.alive])
                 level = float((self.V[used] @ d).max()) + CAP_MARGIN * point_diameter(P)
                 return extruded_cap(P, level)
@@ -341,7 +346,8 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
     skipped.sort(key=lambda s: s["loop_index"])
     return Resolved(Vo, Fo, m_kept, skipped, int(len(removed)), area,
                     [{"holes": sorted(s["holes"]), "round": s["round"],
-                      "removed_faces": int(len(s["removed"]))} for s in done])
+                      "removed_faces": int(len(s["removed"]))} for s in done],
+                    np.unique(S.F[removed]))
 
 
 def _pull_in(S: _Surface, bad: list, done: list, holes: list):

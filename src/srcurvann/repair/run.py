@@ -159,7 +159,7 @@ def repair_arrays(V, F, source, settings: RepairSettings, *, attributes=None, na
     cl = clean_input(V, F, settings, name=name)
     attrs = {k: np.asarray(a)[cl.source] for k, a in (attributes or {}).items()}
     try:
-        r = repair_mesh(cl.V, cl.F, source, settings, progress=progress)
+        r = repair_mesh(cl.V, cl.F, source, settings, progress=progress, loops=cl.loops)
     except (ValueError, RuntimeError) as exc:
         raise RepairError(f"{name}: {exc}") from exc
     attrs2 = extend_attributes(attrs, r.V, r.F, r.n_original)
@@ -171,7 +171,8 @@ def repair_arrays(V, F, source, settings: RepairSettings, *, attributes=None, na
 
         on = np.zeros(len(cl.V), bool)
         on[cl.touched] = True
-        report.defect_holes = int(sum(bool(on[lp].any()) for lp in topo.boundary_loops(cl.F)))
+        loops = cl.loops if cl.loops is not None else topo.boundary_loops(cl.F)
+        report.defect_holes = int(sum(bool(on[lp].any()) for lp in loops))
     by_loop = {h["loop_index"]: h for h in r.holes if not h.get("open")}
     skipped = {s["loop_index"]: s["reason"] for s in r.skipped}
     for row in r.table:

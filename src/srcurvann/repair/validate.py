@@ -248,3 +248,41 @@ def output_checks(V, F, open_loops: int) -> dict:
             "closed": loops <= open_loops,
             "open_loops": int(loops), "nonmanifold_edges": rep.nonmanifold_edges,
             "inconsistent_edges": rep.inconsistent_edges}
+
+
+def output_checks_local(F, n_vertices: int, m_kept: int, changed, loops, open_loops: int) -> dict:
+    """:func:`output_checks` of a repair of a manifold, consistently oriented mesh, in work
+    proportional to what the repair changed. ``F[:m_kept]`` are input faces, the rest new;
+    ``changed`` the vertices of the input faces removed; ``loops`` the input's boundary loops.
+
+    Only edges and vertices next to a change can differ from the input: an edge with both ends
+    in ``R`` (the new faces' vertices and ``changed``) has all its faces among those touching
+    ``R``, so its counts there are exact, and every other edge and vertex is as it was
+    (manifold, consistently oriented). The loops left are the input's that ``R`` does not touch
+    and those traced through ``R``.
+    """
+    F = np.asarray(F, np.int64)
+    inR = np.zeros(n_vertices, bool)
+    inR[F[m_kept:].reshape(-1)] = True
+    inR[np.asarray(changed, np.int64)] = True
+    sub = F[inR[F].any(1)]
+    E, inv, count = topo.unique_edges(sub)
+    inner = inR[E].all(1)
+    H = topo.halfedges(sub)
+    twins = (count[inv] == 2) & inner[inv]
+    dup = np.unique(topo.pair_keys(H[twins], n_vertices), return_counts=True)[1]
+    fans = topo.vertex_fans(sub, n_vertices, inv)
+    bad_v = int(((fans > 1) & inR).sum())
+    B = H[(count[inv] == 1) & inner[inv]]
+    try:
+        traced = len(topo.halfedge_loops(B))
+    except topo.LoopError:
+        traced = len(B)                                   # (not simple: not closed either)
+    kept_loops = sum(1 for lp in loops if not inR[np.asarray(lp, np.int64)].any())
+    n_loops = traced + kept_loops
+    nm = int(((count > 2) & inner).sum())
+    inc = int((dup > 1).sum())
+    return {"manifold": nm == 0 and bad_v == 0, "oriented": inc == 0,
+            "closed": n_loops <= open_loops, "open_loops": int(n_loops), "nonmanifold_edges": nm,
+            "inconsistent_edges": inc}
+

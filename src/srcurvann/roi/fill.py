@@ -397,10 +397,13 @@ def cap_frame(P):
     """The direction a cap of the loop ``P`` ``(b,3)`` faces, away from the surface it bounds,
     and two axes across it: ``(d, e1, e2)``, unit vectors, ``e1 x e2 = d``. ``d`` is minus the
     loop's vector area (which equals the surface's, by Stokes), so a height field's border caps
-    downward, below its normals."""
+    downward, below its normals. None when the loop has no vector area (folded onto itself)."""
     P = np.asarray(P, np.float64)
     a = 0.5 * np.cross(P - P.mean(0), np.roll(P, -1, 0) - P.mean(0)).sum(0)
-    d = -a / max(float(np.linalg.norm(a)), 1e-300)
+    size = float(np.ptp(P, 0).max()) if len(P) else 0.0
+    if not np.isfinite(a).all() or not np.linalg.norm(a) > 1e-12 * size ** 2:
+        return None                                 # a loop folded onto itself
+    d = -a / float(np.linalg.norm(a))
     e1 = np.cross(d, [1.0, 0.0, 0.0] if abs(d[0]) < 0.9 else [0.0, 1.0, 0.0])
     e1 /= np.linalg.norm(e1)
     return d, e1, np.cross(d, e1)
@@ -422,7 +425,10 @@ def planar_cap(P):
 
     P = np.asarray(P, np.float64)
     b = len(P)
-    d, e1, e2 = cap_frame(P)
+    frame = cap_frame(P)
+    if frame is None:
+        return None
+    d, e1, e2 = frame
     got = polygon_triangulation(np.stack([P @ e1, P @ e2], 1), _spacing(P))
     if got is None:
         return None
@@ -466,7 +472,10 @@ def extruded_cap(P, level: float, max_levels: int = 32):
     """
     P = np.asarray(P, np.float64)
     b = len(P)
-    d, e1, e2 = cap_frame(P)
+    frame = cap_frame(P)
+    if frame is None:
+        return None
+    d, e1, e2 = frame
     h = _spacing(P)
     got = polygon_triangulation(np.stack([P @ e1, P @ e2], 1), h)
     if got is None:
