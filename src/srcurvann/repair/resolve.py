@@ -307,7 +307,7 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
                            new_faces=len(capped), reason=f"its fill crossed the surface; {how}")
                 warnings.append(f"hole {hi}: {rec['reason']}")
                 continue
-            S.index.alive[faces] = True            # (back: its crossings seed the first round)
+            S.index.revive(S.V, faces)             # (back: its crossings seed the first round)
         bad.append(_site(hi, hole))
     done = []
     cap = max_share * S.input_area()
@@ -318,7 +318,7 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
     for site in bad:                               # every round failed: put the input back
         for f in site["fills"]:
             S.index.kill(f)
-        S.index.alive[site["removed"]] = True
+        S.index.revive(S.V, site["removed"])
         for hi in sorted(site["holes"]):
             rec = records[hi]
             why = (f"its fill crosses the surface or itself, also after {rounds} rounds of "

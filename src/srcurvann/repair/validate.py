@@ -81,50 +81,84 @@ class FaceIndex:
     query, every face within the largest sliver's reach; faces are therefore binned by radius in
     factors of two above the median (all below it share one class), and each class is searched
     with its own largest radius: the candidates stay near each query face whatever the spread of
-    face sizes. :meth:`add` indexes new faces (or faces that moved) in trees of their own and
-    :meth:`kill` removes faces, so a repair that edits a region keeps one index of the mesh.
+    face sizes. :meth:`kill` removes faces and :meth:`add` indexes new faces (or faces that
+    moved) in *runs* of their own, merged as a binary counter merges (a run absorbs the runs
+    before it that are no larger), so a repair that edits many regions keeps one index of the
+    mesh at a logarithmic number of runs and a cost proportional to what it adds.
     """
 
     def __init__(self, V, F):
         self.F = np.asarray(F, np.int64)
-        self.alive = np.ones(len(self.F), bool)
-        self.version = np.zeros(len(self.F), np.int64)
-        self.classes = []                     # (face ids, tree, reach, version of each id)
+        m = len(self.F)
+        self._alive = np.ones(max(m, 1), bool)
+        self._version = np.zeros(max(m, 1), np.int64)
+        self.n = m
         self.base = 1.0                       # the median face radius
-        self._index(np.asarray(V, np.float64), np.arange(len(self.F)))
+        self.classes = self._classes(np.asarray(V, np.float64), np.arange(m), first=True)
+        self.runs = []                        # (face ids, their classes)
 
-    def _index(self, V, ids):
+    @property
+    def alive(self):
+        return self._alive[:self.n]
+
+    @property
+    def version(self):
+        return self._version[:self.n]
+
+    def _classes(self, V, ids, first: bool = False):
+        """``[(face ids, tree, reach, version of each id)]`` of the faces ``ids``."""
         if not len(ids):
-            return
+            return []
         T = V[self.F[ids]]
         c = T.mean(1)
-        rad = np.linalg.norm(T - c[:, None], axis=2).max(1)
+        rad = np.sqrt(((T - c[:, None]) ** 2).sum(2).max(1))
         base = max(float(np.median(rad)), 1e-300)
-        if not self.classes:
+        if first:
             self.base = base
         k = np.floor(np.log2(np.maximum(rad, base) / base)).astype(np.int64)
+        out = []
         for level in np.unique(k):
             sel = np.flatnonzero(k == level)
-            self.classes.append((ids[sel], cKDTree(c[sel]), float(rad[sel].max()),
-                                 self.version[ids[sel]].copy()))
+            out.append((ids[sel], cKDTree(c[sel], balanced_tree=False, compact_nodes=False),
+                        float(rad[sel].max()), self._version[ids[sel]].copy()))
+        return out
+
+    def _grow(self, m: int):
+        if m > len(self._alive):
+            cap = max(m, 2 * len(self._alive))
+            self._alive = np.r_[self._alive, np.zeros(cap - len(self._alive), bool)]
+            self._version = np.r_[self._version, np.zeros(cap - len(self._version), np.int64)]
+        self._alive[self.n:m] = True
+        self.n = m
 
     def add(self, V, F, ids=None):
         """Index the faces ``ids`` of ``F`` (default: the rows beyond the indexed ones) at the
         positions ``V``; ``F`` extends the indexed faces (same rows first). Faces indexed
         before under the same ids are replaced (a face that moved)."""
         F = np.asarray(F, np.int64)
-        old = len(self.F)
+        old = self.n
         self.F = F
-        self.alive = np.r_[self.alive, np.ones(len(F) - old, bool)]
-        self.version = np.r_[self.version, np.zeros(len(F) - old, np.int64)]
+        self._grow(len(F))
         ids = np.arange(old, len(F)) if ids is None else np.asarray(ids, np.int64)
-        self.version[ids] += 1
-        self.alive[ids] = True
-        self._index(np.asarray(V, np.float64), ids)
+        self._version[ids] += 1
+        self._alive[ids] = True
+        V = np.asarray(V, np.float64)
+        while self.runs and len(self.runs[-1][0]) <= len(ids):
+            prev = self.runs.pop()[0]
+            ids = np.union1d(prev[self._alive[prev]], ids)      # (the stale copies drop out)
+        self.runs.append((ids, self._classes(V, ids)))
 
     def kill(self, ids):
-        """Remove the faces ``ids`` from the index."""
-        self.alive[np.asarray(ids, np.int64)] = False
+        """Remove the faces ``ids`` from the index (:meth:`revive` puts them back)."""
+        self._alive[np.asarray(ids, np.int64)] = False
+
+    def revive(self, V, ids):
+        """Put back faces killed before, at the positions ``V``."""
+        ids = np.asarray(ids, np.int64)
+        moved = self._version[ids] > 0                 # (in a run, which may have dropped them)
+        self._alive[ids[~moved]] = True
+        if moved.any():
+            self.add(V, self.F, ids[moved])
 
     def near(self, T):
         """For each triangle of ``T`` ``(k,3,3)``, the indexed live faces whose centroid is near
@@ -146,9 +180,7 @@ class FaceIndex:
         c = T.mean(1)
         r = np.linalg.norm(T - c[:, None], axis=2).max(1)
         I, B = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
-        for ids, tree, reach, ver in self.classes:
-            if not (self.alive[ids] & (self.version[ids] == ver)).any():
-                continue                               # (a class of removed faces)
+        for ids, tree, reach, ver in self.classes + [c for run in self.runs for c in run[1]]:
             k = min(NEAREST, tree.n)
             dist, j = tree.query(c, k=k, distance_upper_bound=float(r.max()) + reach)
             dist, j = dist.reshape(len(c), k), j.reshape(len(c), k)
