@@ -13,7 +13,9 @@ non-manifold fin, a zero-area sliver and a few faces removed, seeded). Each goes
 ``srcurvann.repair.run.repair_arrays`` (the command's path, probe gate off for speed). Scored
 independently by pymeshlab: boundary loops, non-manifold edges and vertices, and faces its
 per-face self-intersection test selects, in the cleaned input and in the output. Prints one row
-per mesh and the totals.
+per mesh (``crossed``: input faces removed because a fill crossed them,
+:mod:`srcurvann.repair.resolve`) and the totals: faces removed by reason, holes left open by
+reason.
 """
 from __future__ import annotations
 
@@ -23,6 +25,13 @@ from collections import Counter
 from pathlib import Path
 
 import numpy as np
+
+
+def _why(reason: str) -> str:
+    """A hole's reason without its numbers, to count reasons."""
+    import re
+
+    return re.sub(r"\d+(\.\d+)?", "N", reason.split(";")[0])[:70]
 
 
 def pymeshlab_scores(V, F) -> dict:
@@ -104,8 +113,9 @@ def main():
                        and p.suffix.lower().lstrip(".") in MESH_EXTENSIONS)[:args.limit]
         cases += [(f"{d.name}/{p.name}+damage", p, "damage") for p in files]
     totals, kinds = Counter(), Counter()
-    print(f"{'mesh':<48} {'faces':>7} {'removed':>8} {'holes':>6} {'open':>5} {'nm':>4} "
-          f"{'winding':>7} {'x in':>5} {'x out':>5} {'s':>6}")
+    reasons = Counter()
+    print(f"{'mesh':<48} {'faces':>7} {'removed':>8} {'holes':>6} {'open':>5} {'crossed':>7} "
+          f"{'nm':>4} {'winding':>7} {'x in':>5} {'x out':>5} {'s':>6}")
     for label, path, ratio in cases:
         try:
             if ratio == "damage":
@@ -134,9 +144,13 @@ def main():
         totals["nonmanifold_out"] += bool(out["nonmanifold_edges"])
         totals["added_crossing"] += out["self_intersecting"] > x_in
         totals["left_open"] += rep.count("skipped")
+        totals["left_open_outside_soup"] += rep.count("skipped") * ("cube-soup" not in label)
         kinds.update(rep.removed)
+        crossed = rep.crossed.get("faces", 0)
+        kinds.update({"crossed by a fill": crossed})
+        reasons.update(_why(h["reason"]) for h in rep.holes if h["status"] == "skipped")
         print(f"{label[:48]:<48} {len(F):>7} {sum(rep.removed.values()):>8} {len(rep.holes):>6} "
-              f"{rep.count('skipped'):>5} {out['nonmanifold_edges']:>4} "
+              f"{rep.count('skipped'):>5} {crossed:>7} {out['nonmanifold_edges']:>4} "
               f"{ck['inconsistent_edges']:>7} {x_in:>5} {out['self_intersecting']:>5} {secs:>6.1f}")
     print(f"\n{totals['meshes']} meshes ({totals['unreadable']} unreadable): {totals['repaired']} "
           f"repaired, {totals['refused']} refused; {totals['clean']} checked closed (but for "
@@ -144,6 +158,8 @@ def main():
           f"{totals['nonmanifold_out']} with a non-manifold edge; {totals['added_crossing']} with "
           f"more self-intersecting faces than their cleaned input")
     print("faces removed: " + ", ".join(f"{k} {v}" for k, v in kinds.most_common()))
+    print(f"holes left open: {totals['left_open']} ({totals['left_open_outside_soup']} outside "
+          f"the cube soup), by reason: " + "; ".join(f"{k}: {v}" for k, v in reasons.most_common()))
 
 
 if __name__ == "__main__":

@@ -194,7 +194,10 @@ def repair_file(item, *, settings, source=None, inpainter=None, checkpoint=None,
     row.update(status="ok", holes_found=len(report.holes), holes_filled=report.filled,
                holes_deformed=report.count("deformed"), holes_skipped=report.count("skipped"),
                new_vertices=report.new_vertices, seconds=round(time.perf_counter() - t0, 3),
-               removed_faces="; ".join(f"{k}: {v}" for k, v in report.removed.items()),
+               removed_faces="; ".join([f"{k}: {v}" for k, v in report.removed.items()] + (
+                   [f"crossed by a fill: {report.crossed['faces']} (area "
+                    f"{report.crossed['area']:.4g})"] if report.crossed.get("faces") else [])),
+               crossed=report.crossed,
                defect_holes=report.defect_holes, removed=report.removed,
                checked="ok" if ck.get("manifold") and ck.get("oriented") and ck.get("closed")
                else "; ".join(k for k in ("manifold", "oriented", "closed") if not ck.get(k)),

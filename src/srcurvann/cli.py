@@ -224,6 +224,10 @@ def _print_row(row, verbose: bool) -> None:
     removed = sum(row.get("removed", {}).values())
     defects = (f"{removed} defective faces removed ({row['removed_faces']}) into "
                f"{row['defect_holes']} holes, " if removed else "")
+    crossed = row.get("crossed", {}).get("faces", 0)
+    if crossed:
+        defects += (f"{crossed} input faces that fills crossed removed (area "
+                    f"{row['crossed']['area']:.4g}), ")
     print(f"repair: {row['file']} -> {row['output']}: {defects}{row['holes_found']} holes, "
           f"{row['holes_deformed']} deformed with {row['source'].split(' ')[0]}, "
           f"{row['holes_filled'] - row['holes_deformed']} with the coarse fill kept, "

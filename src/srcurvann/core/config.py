@@ -291,6 +291,7 @@ class RepairConfig:
     resolve_rounds: int = MISSING
     resolve_ring: int = MISSING
     resolve_max_share: float = MISSING
+    hole_workers: int = MISSING
     min_new_vertices: int = MISSING
     probe: int = MISSING
     probe_gains: List[float] = MISSING

@@ -79,9 +79,9 @@ def _unpack(result):
     return (ok, pickle.loads(value)) if ok else (ok, value)
 
 
-def _bar(total, desc):
+def _bar(total, desc, show: bool = True):
     return tqdm(total=total, desc=desc, unit="item", file=sys.stderr, mininterval=1.0,
-                dynamic_ncols=True, leave=True)
+                dynamic_ncols=True, leave=True, disable=not show)
 
 
 def _run_inline(fn, items, kwargs, bar):
@@ -95,29 +95,45 @@ def _run_inline(fn, items, kwargs, bar):
 _THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
 
 
-def _init_worker(threads: int):
+_SHARED: dict = {}          # a worker's copy of map_items(shared=...), unpickled once
+
+
+def _init_worker(threads: int, shared: bytes | None = None):
     """Runs first in each spawned worker, normally before torch or numpy are imported there
-    (they read the variables at import); a torch already imported is told directly."""
+    (they read the variables at import); a torch already imported is told directly. ``shared``
+    (pickled) is unpickled once here for every item the worker runs."""
     user = next((os.environ[v] for v in _THREAD_VARS if os.environ.get(v, "").isdigit()), None)
     threads = int(user) if user else threads          # a count the user set applies to all
     for var in _THREAD_VARS:
         os.environ.setdefault(var, str(threads))
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(threads)
+    if shared is not None:
+        if "torch" in sys.modules or b"torch" in shared:
+            import torch
+
+            torch.set_num_threads(threads)
+        _SHARED["value"] = pickle.loads(shared)
 
 
-def _pool(workers, ctx):
+def _call_shared(fn, item, kwargs):
+    """``_call_packed`` with the worker's shared object as ``fn``'s ``shared`` keyword."""
+    return _call_packed(fn, item, dict(kwargs, shared=_SHARED["value"]))
+
+
+def _pool(workers, ctx, shared: bytes | None = None):
     threads = max(1, (os.cpu_count() or 1) // workers)
     return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
-                               initargs=(threads,))
+                               initargs=(threads, shared))
 
 
-def _run_pool(fn, items, kwargs, workers, bar):
+def _run_pool(fn, items, kwargs, workers, bar, shared: bytes | None = None):
     out: list = [None] * len(items)
     ctx = mp.get_context("spawn")
     died = []
-    with _pool(min(workers, len(items)), ctx) as pool:
-        futures = {pool.submit(_call_packed, fn, item, kwargs): i
+    call = _call_packed if shared is None else _call_shared
+    with _pool(min(workers, len(items)), ctx, shared) as pool:
+        futures = {pool.submit(call, fn, item, kwargs): i
                    for i, item in enumerate(items)}
         for fut in as_completed(futures):
             try:
@@ -126,15 +142,16 @@ def _run_pool(fn, items, kwargs, workers, bar):
             except BrokenProcessPool:
                 died.append(futures[fut])
     for i in sorted(died):  # one at a time, so only the item that kills its worker is lost
-        out[i] = _isolated(fn, items[i], kwargs, ctx)
+        out[i] = _isolated(fn, items[i], kwargs, ctx, shared)
         bar.update()
     return out
 
 
-def _isolated(fn, item, kwargs, ctx):
-    with _pool(1, ctx) as pool:
+def _isolated(fn, item, kwargs, ctx, shared: bytes | None = None):
+    with _pool(1, ctx, shared) as pool:
         try:
-            return _unpack(pool.submit(_call_packed, fn, item, kwargs).result())
+            call = _call_packed if shared is None else _call_shared
+            return _unpack(pool.submit(call, fn, item, kwargs).result())
         except BrokenProcessPool:
             return False, "worker process died (crash in native code?)"
 
@@ -235,7 +252,7 @@ def _run_dask(fn, items, kwargs, workers, scheduler, bar, timeout=CONNECT_TIMEOU
 
 def map_items(fn: Callable, items: Sequence, *, names: Optional[Sequence[str]] = None,
               workers: int = 1, scheduler: Optional[str] = None, desc: str = "",
-              **kwargs) -> list[ItemResult]:
+              shared: Any = None, show_progress: bool = True, **kwargs) -> list[ItemResult]:
     """Apply ``fn(item, **kwargs)`` to every item and collect the outcomes.
 
     Parameters
@@ -253,6 +270,12 @@ def map_items(fn: Callable, items: Sequence, *, names: Optional[Sequence[str]] =
         workers; any other string is a Dask scheduler address such as ``tcp://host:8786``.
     desc : str
         Progress-bar label.
+    shared : object, optional
+        Given to ``fn`` as its ``shared`` keyword, sent to each local worker once (pickled in
+        its initializer) rather than with every item: a model the items all need. Local
+        processes only (no ``scheduler``).
+    show_progress : bool
+        The progress bar (stderr).
 
     Returns
     -------
@@ -262,15 +285,19 @@ def map_items(fn: Callable, items: Sequence, *, names: Optional[Sequence[str]] =
     names = [str(x) for x in (names if names is not None else items)]
     if len(names) != len(items):
         raise ValueError("map_items: names and items differ in length")
-    with _bar(len(items), desc) as bar:
+    if shared is not None and scheduler:
+        raise ValueError("map_items: shared= runs on local processes only")
+    with _bar(len(items), desc, show_progress) as bar:
         if not items:
             raw = []
         elif scheduler:
             raw = _run_dask(fn, items, kwargs, max(1, workers), scheduler, bar)
         elif workers <= 1 or len(items) == 1:
-            raw = _run_inline(fn, items, kwargs, bar)
+            raw = _run_inline(fn, items, kwargs if shared is None else dict(kwargs, shared=shared),
+                              bar)
         else:
-            raw = _run_pool(fn, items, kwargs, workers, bar)
+            packed = None if shared is None else pickle.dumps(shared, pickle.HIGHEST_PROTOCOL)
+            raw = _run_pool(fn, items, kwargs, workers, bar, packed)
     return [ItemResult(n, ok, v if ok else None, None if ok else v) for n, (ok, v) in zip(names, raw)]
 
 

@@ -32,12 +32,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from srcurvann.core.executor import map_items
 from srcurvann.inpaint.views import DihedralViews
 from srcurvann.mesh import topology as topo
 from srcurvann.mesh.normalize import normalize
 from srcurvann.repair.adapt import adapt_source
 from srcurvann.repair.gate import probe_gain
-from srcurvann.repair.hole import repair_hole
+from srcurvann.repair.hole import repair_hole_task
 from srcurvann.repair.resolve import resolve_crossings
 from srcurvann.repair.settings import RepairSettings
 from srcurvann.repair.validate import output_checks_local
@@ -160,13 +161,8 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
                                 holes=[h["loop_index"] for h in fill.holes], **fkw)
             vfc = topo.vertex_faces(coarse.F, len(coarse.V))
             by_loop = {h["loop_index"]: h for h in coarse.holes}
-        holes = enumerate(fill.holes)
-        if progress:
-            from tqdm import tqdm
-
-            holes = tqdm(holes, total=len(fill.holes), desc="holes", unit="hole", leave=False,
-                         mininterval=1.0, disable=None)      # (None: off when not a terminal)
-        for hi, hole in holes:
+        tasks = []                                      # (hole, fine context, coarse context)
+        for hi, hole in enumerate(fill.holes):
             rec = report[hi]
             why = why_keep_coarse(hole, n, s.max_hole_fraction, s.min_new_vertices)
             if why is None and src is None:             # (one warning for the mesh, above)
@@ -182,11 +178,20 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
                 ch = by_loop[hole["loop_index"]]
                 if why_keep_coarse(ch, n, s.max_hole_fraction) is None:
                     cctx = hole_context(coarse, coarse.V, ch, vfc, s.rings)
-            pos = repair_hole(ctx, cctx, src, rec, s)
+            tasks.append((hi, ctx, cctx))
+        done = map_items(repair_hole_task, [(c, cc, report[hi]) for hi, c, cc in tasks],
+                         names=[f"hole {hi}" for hi, _, _ in tasks],
+                         workers=hole_workers(s.hole_workers, len(tasks)), shared=(src, s),
+                         desc="holes", show_progress=progress)
+        for (hi, ctx, _), r in zip(tasks, done):
+            if not r.ok:
+                raise RuntimeError(f"hole {hi}: {r.error}")
+            pos, report[hi] = r.value
             if pos is not None:
                 Vc[ctx.vid[ctx.free]] = pos
-            if not rec["deformed"]:
-                warnings.append(f"hole {hi}: coarse fill only: {rec.get('reason', '?')}")
+            if not report[hi]["deformed"]:
+                warnings.append(f"hole {hi}: coarse fill only: "
+                                f"{report[hi].get('reason', '?')}")
     res = resolve_crossings(Vc, fill.F, fill.n_original, fill.m_original, fill.holes, report,
                             warnings,
                             fill_positions=fill.V, protected=_open_vertices(fill),
@@ -203,6 +208,24 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
                         skipped=skipped, table=table, probe=probed, checks=checks,
                         m_kept=res.m_kept, removed_faces=res.removed_faces,
                         removed_area=res.removed_area / scale ** 2)
+
+
+PARALLEL_HOLES = 64        # holes from which a mesh's per-hole work goes to several processes
+
+
+def hole_workers(setting: int, holes: int) -> int:
+    """Processes for a mesh's per-hole work: ``setting`` when positive; 0 (auto) gives every
+    core (up to 4) to a mesh of at least ``PARALLEL_HOLES`` holes repaired in a main process,
+    and 1 otherwise: a mesh repaired inside a pool worker (a folder over ``run.workers``, a
+    Dask worker) keeps to its process, so pools never nest."""
+    import multiprocessing as mp
+    import os
+
+    if setting > 0:
+        return setting
+    if holes < PARALLEL_HOLES or mp.parent_process() is not None:
+        return 1
+    return max(1, min(os.cpu_count() or 1, 4))
 
 
 def _open_vertices(fill):

@@ -138,3 +138,12 @@ def repair_hole(fine: HoleContext, coarse: HoleContext | None, source, rec: dict
     if out is None:
         return None if V is fine.V else V[fine.free]      # the carried coarse pass, if any
     return out[fine.free]
+
+
+def repair_hole_task(task, *, shared):
+    """:func:`repair_hole` as an item of :func:`srcurvann.core.executor.map_items`: ``task =
+    (fine, coarse, rec)``, ``shared = (source, settings)``; returns ``(positions or None,
+    rec)``."""
+    fine, coarse, rec = task
+    source, s = shared
+    return repair_hole(fine, coarse, source, rec, s), rec

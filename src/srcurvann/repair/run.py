@@ -41,7 +41,8 @@ class RepairReport:
     (:class:`srcurvann.repair.core.RepairResult`). ``removed``: the faces the input's defects
     cost, by kind (:mod:`srcurvann.repair.defects`), and ``defect_holes`` the holes they opened.
     ``checks``: the output's one check (manifold, oriented, closed but for the holes left
-    open). ``probe``: the probe gate's record
+    open). ``crossed``: the input faces removed because fills crossed them (``faces``,
+    ``area``; :mod:`srcurvann.repair.resolve`). ``probe``: the probe gate's record
     (:func:`srcurvann.repair.gate.probe_gain`), None when it did not run."""
 
     holes: list = field(default_factory=list)
@@ -55,6 +56,8 @@ class RepairReport:
     removed: dict = field(default_factory=dict)     # faces removed as defects, by kind
     defect_holes: int = 0                           # holes those removals opened
     checks: dict = field(default_factory=dict)      # the output's check (validate.output_checks)
+    crossed: dict = field(default_factory=dict)     # input faces removed where fills crossed
+    #                                                 them: "faces", "area" (input units)
 
     def count(self, status: str) -> int:
         return sum(1 for h in self.holes if h["status"] == status)
@@ -165,7 +168,8 @@ def repair_arrays(V, F, source, settings: RepairSettings, *, attributes=None, na
     attrs2 = extend_attributes(attrs, r.V, r.F, r.n_original)
     report = RepairReport(source=desc, warnings=list(r.warnings), notes=list(cl.notes),
                           new_vertices=int(len(r.V) - r.n_original), probe=r.probe,
-                          records=r.holes, removed=dict(cl.removed), checks=dict(r.checks))
+                          records=r.holes, removed=dict(cl.removed), checks=dict(r.checks),
+                          crossed={"faces": r.removed_faces, "area": r.removed_area})
     if cl.removed and len(cl.touched):
         from srcurvann.mesh import topology as topo
 

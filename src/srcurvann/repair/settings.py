@@ -71,6 +71,7 @@ class RepairSettings:
     resolve_rounds: int
     resolve_ring: int
     resolve_max_share: float
+    hole_workers: int
     min_new_vertices: int
     probe: int
     probe_gains: tuple
@@ -120,6 +121,8 @@ class RepairSettings:
             raise ValueError(f"repair.clip must be null or in [0, 0.5) (got {self.clip})")
         if self.views not in VIEWS:
             raise ValueError(f"repair.views must be one of {VIEWS} (got {self.views})")
+        if self.hole_workers < 0:
+            raise ValueError(f"repair.hole_workers must be 0 (auto) or more (got {self.hole_workers})")
         if self.resolve_rounds < 0 or self.resolve_ring < 1:
             raise ValueError(f"repair.resolve_rounds must be 0 or more and repair.resolve_ring 1 "
                              f"or more (got {self.resolve_rounds}, {self.resolve_ring})")
