@@ -3,14 +3,17 @@ lightweight approach to repairing digitized polygon meshes") instead of left ope
 
 A hole whose fill crosses (:func:`srcurvann.repair.validate.crossing_pairs`) is tried in turn:
 
-1. Liepa's positions, when the fill was deformed;
+1. Liepa's positions, when the fill was deformed; a fill that crosses only itself (a faired fill
+   folded over) is smoothed (:meth:`_Surface.untangle`);
 2. the minimum-weight triangulation of its loop alone (no new vertex), which keeps every input
-   face;
-3. up to ``rounds`` rounds of removal: the fill goes, and with it the input faces it crosses, the
-   faces around its loop, and ``ring`` rings of faces around both; the hole, merged with what
-   was removed, is filled again (Liepa's fill, then its triangulation alone) and checked again.
-   Each round grows the removal from the last one, so a fill that keeps crossing eats further
-   into what it crosses, until it fits.
+   face; then a cap over the loop's projection, and for an open border (a loop bounding a
+   quarter or more of the surface's area) walls down to a floor past the surface;
+3. up to ``rounds`` rounds of removal: the fill goes, and with it the input faces it crosses
+   (the faces around its loop when it crosses only fills); the hole, merged with what was
+   removed, is filled again (:meth:`_Surface.fill_checked`) and checked again. Each later round
+   adds ``ring`` rings of faces around everything removed so far, so a fill that keeps crossing
+   eats further into what it crosses, until it fits or the removal reaches ``max_share`` of
+   the input's area.
 
 Removed input faces on another sheet (the fill went through a nearby part of the surface) open a
 hole of their own there, filled in the same round. Holes whose removals touch are merged into one
@@ -40,6 +43,8 @@ from srcurvann.roi.fill import (FILL_QUANTUM, FillError, cap_frame, extruded_cap
                                 planar_cap)
 from srcurvann.roi.holes import point_diameter
 
+UNTANGLE_ITERS = 10      # smoothing half steps for a fill folded onto itself
+COARSER = 0.8            # the second density a refill tries (the coarse-to-fine repair's)
 PINCH_PASSES = 8          # rounds of taking the faces at a pinched vertex of a removal's border
 CAP_MARGIN = 0.05         # an extruded cap's floor lies this share of the loop's diameter past
 #                           the surface
@@ -66,8 +71,9 @@ class _Surface:
     every change, ``owner`` names the hole (its first, for a merged site) of every fill face."""
 
     def __init__(self, V, F, m0: int, holes: list, quantum: float):
-        self.V = np.asarray(V, np.float64).copy()
-        self.F = np.asarray(F, np.int64).copy()
+        self._V = np.asarray(V, np.float64).copy()   # (buffers that grow by doubling: a scan
+        self._F = np.asarray(F, np.int64).copy()     # with many crossing holes copies nothing
+        self.nV, self.nF = len(self._V), len(self._F)  # per fill)
         self.m0 = m0
         self.q = quantum
         self.index = FaceIndex(self.V, self.F)
@@ -76,9 +82,13 @@ class _Surface:
         self.n_vertices = len(self.V)
         self.n_indexed = len(self.F)              # faces the vertex-face index covers
         self.extra = {}                           # vertex -> faces added since
-        self.owner = np.full(len(self.F), -1, np.int64)
+        self._owner = np.full(len(self.F), -1, np.int64)
         for hi, h in enumerate(holes):
-            self.owner[np.asarray(h["faces"], np.int64)] = hi
+            self._owner[np.asarray(h["faces"], np.int64)] = hi
+
+    V = property(lambda self: self._V[:self.nV])
+    F = property(lambda self: self._F[:self.nF])
+    owner = property(lambda self: self._owner[:self.nF])
 
     @property
     def alive(self):
@@ -104,13 +114,17 @@ class _Surface:
     def add(self, P_new, F_glob, owner: int):
         """Append new vertices ``P_new`` and faces ``F_glob`` (new vertex ``i`` as ``-1 - i``):
         the new face ids."""
-        nv = len(self.V)
-        P_new = np.round(np.asarray(P_new, np.float64) / self.q) * self.q
+        nv = self.nV
+        P_new = np.round(np.asarray(P_new, np.float64).reshape(-1, 3) / self.q) * self.q
         F_glob = np.where(F_glob < 0, nv + (-1 - F_glob), F_glob)
-        self.V = np.vstack([self.V, P_new])
-        ids = np.arange(len(self.F), len(self.F) + len(F_glob))
-        self.F = np.concatenate([self.F, F_glob])
-        self.owner = np.r_[self.owner, np.full(len(F_glob), owner, np.int64)]
+        ids = np.arange(self.nF, self.nF + len(F_glob))
+        self._V = _grown(self._V, nv + len(P_new))
+        self._F = _grown(self._F, self.nF + len(F_glob))
+        self._owner = _grown(self._owner, self.nF + len(F_glob))
+        self._V[nv:nv + len(P_new)] = P_new
+        self._F[self.nF:self.nF + len(F_glob)] = F_glob
+        self._owner[self.nF:self.nF + len(F_glob)] = owner
+        self.nV, self.nF = nv + len(P_new), self.nF + len(F_glob)
         for f, tri in zip(ids.tolist(), F_glob.tolist()):
             for v in tri:
                 self.extra.setdefault(v, []).append(f)
@@ -174,23 +188,62 @@ class _Surface:
             self.index.kill(ids)
         return None, None
 
+    def untangle(self, faces, free=None, iters: int = UNTANGLE_ITERS):
+        """Uniform Laplacian smoothing of the vertices ``free`` (default: those the fill
+        ``faces`` added) over the fill, its loop fixed, ``iters`` half steps: a faired fill
+        folded onto itself unfolds."""
+        Fs = self.F[faces]
+        free = np.unique(Fs[Fs >= self.n_vertices] if free is None else free)
+        if not len(free):
+            return
+        E = np.concatenate([Fs[:, [0, 1]], Fs[:, [1, 2]], Fs[:, [2, 0]]])
+        E = np.concatenate([E, E[:, ::-1]])
+        E = E[np.isin(E[:, 0], free)]
+        row = np.searchsorted(free, E[:, 0])
+        deg = np.bincount(row, minlength=len(free)).astype(np.float64)
+        for _ in range(iters):
+            mean = np.zeros((len(free), 3))
+            np.add.at(mean, row, self.V[E[:, 1]])
+            self.V[free] = 0.5 * self.V[free] + 0.5 * mean / deg[:, None]
+        self.index.add(self.V, self.F, faces)
+
     def fill_checked(self, loop, density, time_limit_s, owner):
-        """Liepa's fill of ``loop``, else its triangulation alone, that crosses nothing:
-        ``(face ids, True)``; else the last one tried, left in place, and False (its crossings
+        """A fill of ``loop`` that crosses nothing, the first of: Liepa's, Liepa's at the
+        coarse density ``COARSER`` (fewer, larger faces: a faired fill that folds onto itself
+        often does not at that density), the triangulation alone, the cap over its projection.
+        ``(face ids, True)``; else the first one tried, left in place, and False (its crossings
         seed the next round)."""
-        last = None
-        for refine in (True, False):
-            faces = self.fill(loop, density, refine, time_limit_s, owner)
+        first = None
+        tries = [lambda: self.fill(loop, density, True, time_limit_s, owner),
+                 lambda: self.fill(loop, COARSER, True, time_limit_s, owner),
+                 lambda: self.fill(loop, density, False, time_limit_s, owner),
+                 lambda: self.cap(loop, owner, False)[0]]
+        for make in tries:
+            faces = make()
             if faces is None:
                 continue
-            if not len(self.crossing(faces)[0]):
-                if last is not None:
-                    self.index.kill(last)
+            a, b = self.crossing(faces)
+            if len(a) and np.isin(b, faces).all():       # a fold of its own: smooth it out
+                self.untangle(faces)
+                a, b = self.crossing(faces)
+            if not len(a):
+                if first is not None:
+                    self.index.kill(first)
                 return faces, True
-            if last is not None:
-                self.index.kill(last)
-            last = faces
-        return (last if last is not None else np.zeros(0, np.int64)), False
+            if first is None:
+                first = faces
+            else:
+                self.index.kill(faces)
+        return (first if first is not None else np.zeros(0, np.int64)), False
+
+
+def _grown(a, n: int):
+    """``a`` with room for ``n`` rows (doubling), its rows kept."""
+    if n <= len(a):
+        return a
+    out = np.zeros((max(n, 2 * len(a)),) + a.shape[1:], a.dtype)
+    out[:len(a)] = a
+    return out
 
 
 def _is_border(S: _Surface, loop) -> bool:
@@ -289,6 +342,17 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
                 warnings.append(f"hole {hi}: coarse fill only: {rec['reason']}")
                 continue
         rec["deformed"] = False
+        a, b = S.crossing(faces)
+        if np.isin(b, faces).all():                # a fold of its own: smooth it out
+            vs = np.asarray(hole["vertices"], np.int64)
+            before = S.V[vs].copy()
+            S.untangle(faces, vs)
+            if not len(S.crossing(faces)[0]):
+                rec.update(reason="its fill folded onto itself; smoothed out")
+                warnings.append(f"hole {hi}: coarse fill only: {rec['reason']}")
+                continue
+            S.V[vs] = before
+            S.index.add(S.V, S.F, faces)
         if len(hole["loops"]) == 1:                # the triangulation alone keeps every face
             S.index.kill(faces)
             flat = S.fill(hole["loops"][0], density, False, time_limit_s, hi)
@@ -315,7 +379,16 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
         if not bad:
             break
         bad = _round(S, bad, done, holes, guard, ring, cap, density, time_limit_s, r)
+    parts = None
     for site in bad:                               # every round failed: put the input back
+        other = False
+        if len(site["removed"]):                   # did it reach into another part?
+            if parts is None:
+                parts = topo.face_components(S.F[:m_original])[1]
+            first = np.concatenate([np.concatenate(holes[hi]["loops"]) for hi in site["holes"]])
+            near = topo.gather_rows(*S.vf, first)          # (the input faces at its loops)
+            own = parts[near[near < m_original]]
+            other = bool(len(own)) and not np.isin(parts[site["removed"]], own).all()
         for f in site["fills"]:
             S.index.kill(f)
         S.index.revive(S.V, site["removed"])
@@ -323,6 +396,10 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
             rec = records[hi]
             why = (f"its fill crosses the surface or itself, also after {rounds} rounds of "
                    f"removing what it crosses; left open")
+            if other:
+                why = (f"its fill crosses another part of the mesh (a component of its own that "
+                       f"runs through this one), also after {rounds} rounds of removing what "
+                       f"it crosses; left open (join the parts first, e.g. a boolean union)")
             rec.update(deformed=False, reason=why, open=True, new_vertices=0, new_faces=0)
             warnings.append(f"hole {hi}: {why}")
             skipped.append({"loop_index": rec["loop_index"], "edges": rec["edges"],
@@ -414,7 +491,8 @@ def _round(S: _Surface, bad: list, done: list, holes: list, guard, ring: int, ca
         if not len(pinch):
             break
         more = S.faces_at(pinch)
-        more = more[(more < m0) & ~guard[S.F[more]].any(1)]
+        more = more[more < m0]
+        more = more[~guard[S.F[more]].any(1)]
         if not len(more):
             break
         S.index.kill(more)
