@@ -413,6 +413,18 @@ def _spacing(P):
     return float(np.linalg.norm(np.roll(P, -1, 0) - P, axis=1).mean())
 
 
+def _projected(P):
+    """The loop ``P`` projected across :func:`cap_frame`'s direction and triangulated with inner
+    points one mean loop edge apart: ``(d, e1, e2, S, T)`` as :func:`cap_frame` and
+    :func:`polygon_triangulation` give them, or None."""
+    frame = cap_frame(P)
+    if frame is None:
+        return None
+    d, e1, e2 = frame
+    got = polygon_triangulation(np.stack([P @ e1, P @ e2], 1), _spacing(P))
+    return None if got is None else (d, e1, e2, *got)
+
+
 def planar_cap(P):
     """A cap of the loop ``P`` ``(b,3)`` over its projection across :func:`cap_frame`'s
     direction ``d``: the projection triangulated with inner points about one loop edge apart
@@ -425,14 +437,10 @@ def planar_cap(P):
 
     P = np.asarray(P, np.float64)
     b = len(P)
-    frame = cap_frame(P)
-    if frame is None:
-        return None
-    d, e1, e2 = frame
-    got = polygon_triangulation(np.stack([P @ e1, P @ e2], 1), _spacing(P))
+    got = _projected(P)
     if got is None:
         return None
-    S, T = got
+    d, e1, e2, S, T = got
     h = P @ d
     if len(S):
         E = np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]])
@@ -472,15 +480,11 @@ def extruded_cap(P, level: float, max_levels: int = 32):
     """
     P = np.asarray(P, np.float64)
     b = len(P)
-    frame = cap_frame(P)
-    if frame is None:
-        return None
-    d, e1, e2 = frame
-    h = _spacing(P)
-    got = polygon_triangulation(np.stack([P @ e1, P @ e2], 1), h)
+    got = _projected(P)
     if got is None:
         return None
-    S, Tf = got
+    d, e1, e2, S, Tf = got
+    h = _spacing(P)
     depth = level - P @ d                           # (b,) >= 0 below the surface
     k = int(np.clip(np.ceil(depth.max() / max(h, 1e-300)), 1, max_levels))
     rows = [P + (depth * (r / k))[:, None] * d for r in range(1, k + 1)]
