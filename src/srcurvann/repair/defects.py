@@ -74,10 +74,15 @@ def manifold_components(F, n: int):
     return connected_components(A, directed=False)[1]
 
 
-def nonmanifold_edge_faces(V, F):
+def nonmanifold_edge_faces(V, F, edges=None):
     """The faces to remove so that no edge has more than two faces (module notes, step 5):
-    ``(k,)`` face ids."""
-    E, inv, count, fid = _edge_faces(F)
+    ``(k,)`` face ids (``edges``: :func:`srcurvann.mesh.topology.edge_index` of ``F``, when
+    known)."""
+    if edges is None:
+        E, inv, count, fid = _edge_faces(F)
+    else:
+        E, inv, count = edges[:3]
+        fid = np.repeat(np.arange(len(F)), 3)
     bad = np.flatnonzero(count > 2)
     if len(bad) == 0:
         return np.zeros(0, np.int64)
@@ -202,18 +207,24 @@ def make_repairable(V, F, *, merge_tolerance: float, min_face_area: float,
     dup[order[1:][(S[order[1:]] == S[order[:-1]]).all(1)]] = True
     drop(dup, "duplicate")
     drop(topo.face_areas(V, F) < min_face_area * diag ** 2, "zero-area")
+    edges = None                                        # (the edge index of F, while valid)
     for _ in range(4):                                  # removals can uncover new ones
-        nm = nonmanifold_edge_faces(V, F)
+        edges = topo.edge_index(F)
+        nm = nonmanifold_edge_faces(V, F, edges)
         if len(nm) == 0:
             break
         drop(nm, "non-manifold edge")
+        edges = None
     if len(F) == 0:
         raise Rejected(["nothing left after removing the defective faces"])
+    n2 = len(V)
     V, F, kept = topo.remove_unreferenced(V, F)
     src = src[kept]
+    if len(V) != n2:                                    # (renumbered: the keys changed)
+        edges = None
     rep_F = None                        # the faces ``rep`` (and ``edges``) describe
     for _ in range(8):
-        edges = topo.edge_index(F)
+        edges = topo.edge_index(F) if edges is None else edges
         rep, rep_F = topo.topology_report(F, len(V), edges), F
         if rep.nonmanifold_vertices:
             V, F, kept = topo.split_nonmanifold_vertices(V, F)
@@ -223,6 +234,7 @@ def make_repairable(V, F, *, merge_tolerance: float, min_face_area: float,
             rep, rep_F = topo.topology_report(F, len(V), edges), F
         if rep.inconsistent_edges == 0:
             break
+        edges = None
         F2 = _orient(V, F)
         flipped = int((F2 != F).any(1).sum())
         if flipped:
