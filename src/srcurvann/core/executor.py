@@ -109,11 +109,9 @@ def _init_worker(threads: int, shared: bytes | None = None):
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(threads)
     if shared is not None:
-        if "torch" in sys.modules or b"torch" in shared:
-            import torch
-
-            torch.set_num_threads(threads)
         _SHARED["value"] = pickle.loads(shared)
+        if "torch" in sys.modules:                    # (imported by the unpickling)
+            sys.modules["torch"].set_num_threads(threads)
 
 
 def _call_shared(fn, item, kwargs):

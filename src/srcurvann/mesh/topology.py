@@ -259,13 +259,10 @@ class TopologyReport:
 
 def topology_report(F, n_vertices: int, edges=None) -> TopologyReport:
     """Count boundary, non-manifold and inconsistently wound elements of ``F``; ``edges`` is
-    :func:`edge_index` (or :func:`unique_edges`) of ``F`` when the caller has it: one sort of
+    :func:`edge_index` of ``F`` when the caller has it: one sort of
     the edges serves the report, the fans, the components and the boundary loops."""
     F = np.asarray(F, dtype=np.int64)
-    if edges is None:
-        edges = edge_index(F)
-    E, inv, count = edges[:3]
-    order = edges[3] if len(edges) == 4 else np.argsort(inv, kind="stable")
+    E, inv, count, order = edge_index(F) if edges is None else edges
     H = halfedges(F)
     twins = count[inv] == 2
     # with two faces on an edge, consistent winding means opposite directions

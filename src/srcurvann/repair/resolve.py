@@ -41,7 +41,7 @@ from srcurvann.mesh import topology as topo
 from srcurvann.repair.validate import FaceIndex, crossing_pairs
 from srcurvann.roi.fill import (FILL_QUANTUM, FillError, cap_frame, extruded_cap, fill_hole,
                                 planar_cap)
-from srcurvann.roi.holes import point_diameter
+from srcurvann.roi.holes import point_diameter, vector_area
 
 UNTANGLE_ITERS = 10      # smoothing half steps for a fill folded onto itself
 COARSER = 0.8            # the second density a refill tries (the coarse-to-fine repair's)
@@ -250,8 +250,7 @@ def _is_border(S: _Surface, loop) -> bool:
     """Whether ``loop`` bounds most of the surface's projected area: its vector area (the
     surface's, by Stokes) is at least ``BORDER_SHARE`` of the input's area. A hole in a closed
     object bounds a small share of it; an open shell's or a terrain's border most of it."""
-    P = S.V[loop]
-    a = 0.5 * np.linalg.norm(np.cross(P - P.mean(0), np.roll(P, -1, 0) - P.mean(0)).sum(0))
+    a = float(np.linalg.norm(vector_area(S.V[loop])))
     total = S.input_area()
     return bool(total > 0 and a >= BORDER_SHARE * total)
 
@@ -260,10 +259,7 @@ def _loops_of(S: _Surface, D):
     """The border loops of the dead faces ``D``: ``(loops, pinched vertices)``; where a vertex
     starts two border half-edges (a pinch) the loops are not traced."""
     RV = np.unique(S.F[D])
-    live = S.faces_at(RV)
-    H = topo.halfedges(S.F[live])
-    _, inv, cnt = np.unique(np.sort(H, 1), axis=0, return_inverse=True, return_counts=True)
-    B = H[cnt[inv.reshape(-1)] == 1]
+    B = topo.boundary_halfedges(S.F[S.faces_at(RV)])
     B = B[np.isin(B, RV).all(1)]
     starts, c = np.unique(B[:, 0], return_counts=True)
     if (c > 1).any():
@@ -330,19 +326,20 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
     bad = []
     for hi, hole in enumerate(holes):
         rec, faces = records[hi], np.asarray(hole["faces"], np.int64)
-        if not len(S.crossing(faces)[0]):
+        a, b = S.crossing(faces)
+        if not len(a):
             continue
         if rec.get("deformed") and fill_positions is not None:
             vs = np.asarray(hole["vertices"], np.int64)
             S.V[vs] = fill_positions[vs]
             S.index.add(S.V, S.F, faces)
-            if not len(S.crossing(faces)[0]):
+            a, b = S.crossing(faces)
+            if not len(a):
                 rec.update(deformed=False, reason="its deformed fill crossed the surface; "
                                                   "kept Liepa's fill")
                 warnings.append(f"hole {hi}: coarse fill only: {rec['reason']}")
                 continue
         rec["deformed"] = False
-        a, b = S.crossing(faces)
         if np.isin(b, faces).all():                # a fold of its own: smooth it out
             vs = np.asarray(hole["vertices"], np.int64)
             before = S.V[vs].copy()
@@ -462,17 +459,16 @@ def _round(S: _Surface, bad: list, done: list, holes: list, guard, ring: int, ca
     pairs = _pull_in(S, bad, done, holes)
     tag_faces, tag_holes, holes_of, failed = [], [], {}, []
     for i, site in enumerate(bad):
-        a, b = pairs[i]
+        b = pairs[i][1]
         fills = np.concatenate(site["fills"]) if site["fills"] else np.zeros(0, np.int64)
-        hit = np.unique(np.r_[a, b])
         loops = np.concatenate(site["loops"]) if site["loops"] else np.zeros(0, np.int64)
         seeds = b[b < m0]                          # the input faces it crosses
         if not len(seeds):                         # it crosses itself or another fill
             seeds = S.faces_at(loops)
-        grown = np.r_[site["removed"], seeds[seeds < m0]]
+        grown = np.r_[site["removed"], seeds]
         for _ in range(ring if r > 1 else 0):
             grown = np.r_[grown, S.faces_at(np.unique(S.F[grown]))]
-        grown = np.unique(np.r_[site["removed"], grown[grown < m0]])
+        grown = np.unique(grown[grown < m0])
         grown = grown[~guard[S.F[grown]].any(1)]
         if r > 1 and topo.face_areas(S.V, S.F[grown]).sum() > cap:   # too much of the input
             failed.append(site)
@@ -516,24 +512,22 @@ def _round(S: _Surface, bad: list, done: list, holes: list, guard, ring: int, ca
         else:
             first_of[t] = lab
     root = np.array([find(x) for x in range(len(parent))], np.int64)[label]
-    sites, vert_site = {}, {}
-    for f, lab, t in zip(D.tolist(), root.tolist(), tags.tolist()):
-        s = sites.setdefault(lab, {"holes": set(), "removed": [], "fills": [], "loops": []})
-        if t >= 0:
-            s["holes"] |= holes_of[t]
-        if f < m0:
-            s["removed"].append(f)
-        for v in S.F[f].tolist():
-            vert_site[v] = lab
+    sites = {}
+    for lab in np.unique(root).tolist():
+        mine = root == lab
+        keys = np.unique(tags[mine & (tags >= 0)]).tolist()
+        removed = D[mine]
+        sites[lab] = {"holes": set().union(*(holes_of[k] for k in keys)),
+                      "removed": np.unique(removed[removed < m0]), "fills": [], "loops": []}
+    verts, first = np.unique(S.F[D].reshape(-1), return_index=True)   # vertex -> its site
     for lp in loops:
-        lab = vert_site.get(int(lp[0]))
-        if lab is not None:
-            sites[lab]["loops"].append(lp)
+        j = np.searchsorted(verts, lp[0])
+        if j < len(verts) and verts[j] == lp[0]:
+            sites[int(root[first[j] // 3])]["loops"].append(lp)
     still = []
     for s in sites.values():
         if not s["holes"]:                         # (a pinch's faces alone: joins its site)
             continue
-        s["removed"] = np.unique(np.asarray(s["removed"], np.int64))
         ok = bool(s["loops"]) and not len(pinch)
         for lp in s["loops"]:
             faces, fine = S.fill_checked(lp, density, time_limit_s, min(s["holes"]))

@@ -298,12 +298,12 @@ def output_checks_local(F, n_vertices: int, m_kept: int, changed, loops, open_lo
     inR[F[m_kept:].reshape(-1)] = True
     inR[np.asarray(changed, np.int64)] = True
     sub = F[inR[F].any(1)]
-    E, inv, count = topo.unique_edges(sub)
+    E, inv, count, order = topo.edge_index(sub)
     inner = inR[E].all(1)
     H = topo.halfedges(sub)
     twins = (count[inv] == 2) & inner[inv]
     dup = np.unique(topo.pair_keys(H[twins], n_vertices), return_counts=True)[1]
-    fans = topo.vertex_fans(sub, n_vertices, inv)
+    fans = topo.vertex_fans(sub, n_vertices, inv, order)
     bad_v = int(((fans > 1) & inR).sum())
     B = H[(count[inv] == 1) & inner[inv]]
     try:

@@ -48,6 +48,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from srcurvann.mesh import topology as topo
+from srcurvann.roi.holes import vector_area
 
 FILL_QUANTUM = 2.0 ** -26
 
@@ -86,17 +87,6 @@ def fan_fill(V, loop):
     k = len(V)
     a, b = loop, np.roll(loop, -1)
     return c, np.stack([b, a, np.full(len(loop), k)], 1)
-
-
-def _border_halfedge(v, b: int):
-    """CGAL's border half-edge ``b -> a`` opposite the mesh half-edge ``a -> b``, ``v`` being
-    vertex ``a``'s handle (ids as set by :func:`fill_local`), found by circulating around ``a``."""
-    h = v.halfedge()
-    for _ in range(v.vertex_degree() + 1):
-        if h.is_border() and h.opposite().vertex().id() == b:
-            return h
-        h = h.next_on_vertex()
-    return None
 
 
 def _first_border_halfedge(P, loop):
@@ -340,10 +330,8 @@ def polygon_triangulation(Q, spacing: float | None = None):
     if spacing is not None and spacing > 0:
         lo, hi = Q.min(0), Q.max(0)
         ys = np.arange(lo[1] + spacing / 2, hi[1], spacing * 3 ** 0.5 / 2)
-        rows = [np.c_[np.arange(lo[0] + (k % 2) * spacing / 2, hi[0], spacing),
-                      np.full(len(np.arange(lo[0] + (k % 2) * spacing / 2, hi[0], spacing)), y)]
-                for k, y in enumerate(ys)]
-        S = np.concatenate(rows) if rows else S
+        xs = [np.arange(lo[0] + (k % 2) * spacing / 2, hi[0], spacing) for k in range(len(ys))]
+        S = np.c_[np.concatenate(xs), np.repeat(ys, [len(x) for x in xs])] if len(ys) else S
         if len(S):
             from scipy.spatial import cKDTree
 
@@ -399,7 +387,7 @@ def cap_frame(P):
     loop's vector area (which equals the surface's, by Stokes), so a height field's border caps
     downward, below its normals. None when the loop has no vector area (folded onto itself)."""
     P = np.asarray(P, np.float64)
-    a = 0.5 * np.cross(P - P.mean(0), np.roll(P, -1, 0) - P.mean(0)).sum(0)
+    a = vector_area(P)
     size = float(np.ptp(P, 0).max()) if len(P) else 0.0
     if not np.isfinite(a).all() or not np.linalg.norm(a) > 1e-12 * size ** 2:
         return None                                 # a loop folded onto itself

@@ -44,6 +44,16 @@ def point_diameter(P) -> float:
     return best ** 0.5
 
 
+def vector_area(P):
+    """The vector area ``1/2 sum p_i x p_{i+1}`` of the closed polygon ``P`` ``(b,3)`` (taken
+    about its centroid): ``(3,)``, along the normal its order turns around, as long as the area
+    of its projection on the plane across it. By Stokes, a surface bounded by the loop has the
+    same vector area."""
+    P = np.asarray(P, np.float64)
+    c = P.mean(0) if len(P) else np.zeros(3)
+    return 0.5 * np.cross(P - c, np.roll(P, -1, 0) - c).sum(0)
+
+
 def hole_table(V, loops) -> list:
     """One row (a dict of :data:`COLUMNS`) per loop, in the loops' order.
 
@@ -59,7 +69,7 @@ def hole_table(V, loops) -> list:
         P = V[np.asarray(lp, dtype=np.int64)]
         Q = np.roll(P, -1, axis=0)
         perimeter = float(np.linalg.norm(Q - P, axis=1).sum())
-        area = 0.5 * float(np.linalg.norm(np.cross(P - P.mean(0), Q - P.mean(0)).sum(0)))
+        area = float(np.linalg.norm(vector_area(P)))
         diameter = point_diameter(P)
         rows.append({"hole": i, "edges": int(len(lp)), "perimeter": perimeter,
                      "diameter": diameter, "area": area, "diameter_rel": diameter / diag,
