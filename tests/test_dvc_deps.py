@@ -124,7 +124,7 @@ LAYERS = (
     ("evaluate",),
     ("repair",),
     ("prior",),
-    ("api",),
+    ("api", "report"),
     ("pipeline",),
     ("cli",),
 )

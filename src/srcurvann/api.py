@@ -75,7 +75,8 @@ def repair(mesh, **options):
         ``vertex_attributes`` are carried into the fill (module :mod:`srcurvann.repair.attributes`).
     inpainter : str, optional
         The image source: ``curvunet`` (default: the shipped prior), ``lama``, ``aot``,
-        ``comodgan``, ``crfill``, ``tfill``, ``biharmonic``, ``telea``, ``ns``, ``identity``.
+        ``comodgan``, ``crfill``, ``tfill``, ``biharmonic``, ``telea``, ``ns``, ``identity``, or
+        ``none`` (the coarse fill alone).
     checkpoint : path, optional
         A model file for a learned inpainter.
     models : path, optional
@@ -92,8 +93,11 @@ def repair(mesh, **options):
 
     Returns
     -------
-    repaired : the same kind as ``mesh`` (a new Trimesh, or ``(V, F)``)
-    report : RepairReport
+    repaired : the same kind as ``mesh`` (a new Trimesh, or ``(V, F)``); a Trimesh carries the
+        masks of what the repair made as ``vertex_attributes["new"]`` and
+        ``face_attributes["filled"]``
+    report : RepairReport, with the same masks as ``report.new_vertex`` ``(n',)`` and
+        ``report.filled_face`` ``(m',)``
 
     Raises
     ------
@@ -129,7 +133,8 @@ def repair(mesh, **options):
                                                desc=desc, progress=progress)
         color = attrs2.pop("color", None)
         out = trimesh.Trimesh(V2, F2, process=False, vertex_colors=color,
-                              vertex_attributes=attrs2)
+                              vertex_attributes={**attrs2, "new": report.new_vertex},
+                              face_attributes={"filled": report.filled_face})
         return out, report
     try:
         V, F = mesh
@@ -160,16 +165,24 @@ def holes_of(path, settings):
 
 
 def repair_file(item, *, settings, source=None, inpainter=None, checkpoint=None, models=None,
-                progress=False) -> dict:
-    """Repair one file ``item = (input, output)``: load with attributes, clean, repair, write
-    atomically. ``source``: a ready ``(image source, description)``, else it is made from
-    ``inpainter``, ``checkpoint`` and ``models`` (:func:`image_source`). Returns a summary row
+                progress=False, fill_color=None) -> dict:
+    """Repair one file ``item = (input, output[, report folder])``: load with attributes,
+    clean, repair, write atomically. ``source``: a ready ``(image source, description)``, else it is made from
+    ``inpainter``, ``checkpoint`` and ``models`` (:func:`image_source`).
+
+    The output marks what the repair made: a per-vertex ``new`` and a per-face ``filled``
+    property in PLY, the groups and materials of :func:`srcurvann.mesh.io.save_mesh` in OBJ.
+    ``fill_color`` ``(r, g, b)`` 0..255 paints the new vertices (the originals keep their colors,
+    white where the input had none), for viewers that show colors only. A report folder, when the
+    item names one, gets the repair's page and pictures (:mod:`srcurvann.report`); the row's
+    ``report`` is the page. Returns a summary row
     (:data:`SUMMARY_COLUMNS`) plus ``warnings``, ``notes`` and ``error`` (``input``, ``repair``
     or ``write`` when ``status`` is ``failed``); never raises for a bad mesh."""
     from srcurvann.mesh.io import MeshError, load_mesh_data, save_mesh
     from srcurvann.repair.run import repair_arrays
 
     src, dst = Path(item[0]), Path(item[1])
+    report_dir = Path(item[2]) if len(item) > 2 and item[2] is not None else None
     row = {"file": str(src), "output": str(dst), "status": "failed", "warnings": [], "notes": []}
     t0 = time.perf_counter()
     try:
@@ -178,8 +191,12 @@ def repair_file(item, *, settings, source=None, inpainter=None, checkpoint=None,
                                               checkpoint=checkpoint, models=models)
         row["source"] = desc
         V, F, attrs, report = repair_arrays(d.V, d.F, source, settings, attributes=d.attributes,
-                                            desc=desc, name=str(src), progress=progress)
-        dropped = save_mesh(dst, V, F, attrs)
+                                            desc=desc, name=str(src), progress=progress,
+                                            images=report_dir is not None)
+        if fill_color is not None:
+            attrs["color"] = paint_new(attrs.get("color"), report.new_vertex, fill_color)
+        dropped = save_mesh(dst, V, F, attrs, filled=report.filled_face, new=report.new_vertex,
+                            fill_color=fill_color)
     except (MeshError, RepairError) as exc:
         row["reason"] = str(exc)
         row["error"] = "input" if isinstance(exc, (MeshError, BadMesh)) else "repair"
@@ -205,7 +222,26 @@ def repair_file(item, *, settings, source=None, inpainter=None, checkpoint=None,
                                 if h["status"] == "skipped"),
                warnings=report.warnings, notes=list(d.notes) + report.notes + dropped,
                holes=report.holes)
+    if report_dir is not None:
+        from srcurvann.report import write_mesh_report
+
+        try:
+            row["report"] = str(write_mesh_report(report_dir, row, V, F, report,
+                                                  fill_color=fill_color))
+        except OSError as exc:
+            row["warnings"].append(f"report: cannot write in {report_dir}: "
+                                   f"{exc.strerror or exc}")
     return row
+
+
+def paint_new(color, new, fill_color):
+    """Per-vertex colors ``(n, 3|4)`` uint8 with the ``new`` vertices ``(n,)`` bool painted
+    ``fill_color`` ``(r, g, b)``; ``color`` None (an uncolored input) starts all white."""
+    c = np.full((len(new), 3), 255, np.uint8) if color is None else np.array(color, np.uint8)
+    c[new, :3] = np.asarray(fill_color, np.uint8)
+    if c.shape[1] > 3:
+        c[new, 3] = 255
+    return c
 
 
 def read_input(item) -> tuple:

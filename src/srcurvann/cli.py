@@ -47,6 +47,20 @@ def _count(text: str) -> int:
     return n
 
 
+def _rgb(text: str) -> tuple:
+    """An argparse type: ``R,G,B``, three whole numbers 0..255."""
+    import argparse
+
+    parts = text.replace(" ", "").split(",")
+    try:
+        rgb = tuple(int(p) for p in parts)
+    except ValueError:
+        rgb = ()
+    if len(rgb) != 3 or not all(0 <= c <= 255 for c in rgb):
+        raise argparse.ArgumentTypeError(f"expected R,G,B with each 0..255, got '{text}'")
+    return rgb
+
+
 def _config(args, what: str):
     """The params of ``repair``, ``holes`` and ``check`` (``--params`` or the package's), or
     None after printing why they do not load (exit code 2)."""
@@ -264,7 +278,7 @@ def _repair(args) -> int:
                 raise UsageError(f"{inp}: no such file or folder")
         if single:
             check_output(args.output, args.inputs[0])
-            items = [(args.inputs[0], args.output)]
+            items = [(args.inputs[0], args.output, args.report)]
         else:
             from srcurvann.mesh.io import MESH_EXTENSIONS
 
@@ -286,6 +300,18 @@ def _repair(args) -> int:
             if clash:
                 raise UsageError(f"{clash[0]}: is an input file; write the repairs to another "
                                  f"folder")
+            # each mesh's report in a folder of its own, named as its output is under -o
+            items = [(s_, d, None if args.report is None else
+                      args.report / d.relative_to(args.output).with_suffix(""))
+                     for s_, d in items]
+        if args.report is not None:
+            if args.report.exists() and not args.report.is_dir():
+                raise UsageError(f"--report {args.report}: is a file; give a folder")
+            if cfg.run.scheduler not in (None, "local") and not cfg.run.shared_fs:
+                raise UsageError(f"--report {args.report}: the workers write the pictures, so "
+                                 f"--report needs run.shared_fs: true (or a local run)")
+            args.report.mkdir(parents=True, exist_ok=True)
+            _probe(args.report, "report.html")
     except UsageError as exc:
         print(f"repair: {exc}", file=sys.stderr)
         return 2
@@ -312,27 +338,30 @@ def _repair(args) -> int:
         print(f"repair: {exc}", file=sys.stderr)
         return 2
     if single:
-        row = repair_file(items[0], settings=settings, progress=True, source=src)
+        row = repair_file(items[0], settings=settings, progress=True, source=src,
+                          fill_color=args.fill_color)
         _print_row(row, verbose=True)
+        if row.get("report"):
+            print(f"repair: report in {row['report']}", file=sys.stderr)
         return 0 if row["status"] == "ok" else (1 if row.get("error") == "repair" else 2)
     print(f"repair: image source {desc}", file=sys.stderr)
-    names = [str(s) for s, _ in items]
+    names = [str(it[0]) for it in items]
     remote = cfg.run.scheduler not in (None, "local")
     try:
         if remote and not cfg.run.shared_fs:      # the client reads and writes every file
             res = map_client_io(repair_bytes, items, prepare=read_input, finish=write_output,
                                 scheduler=cfg.run.scheduler, names=names,
                                 workers=cfg.run.workers, desc="repair", settings=settings,
-                                **opts)
+                                fill_color=args.fill_color, **opts)
         else:
             res = map_items(repair_file, items, names=names, workers=cfg.run.workers,
                             scheduler=cfg.run.scheduler, desc="repair", settings=settings,
-                            **opts)
+                            fill_color=args.fill_color, **opts)
     except SchedulerError as exc:
         print(f"repair: {exc}", file=sys.stderr)
         return 2
     rows = []
-    for (src, dst), r in zip(items, res):
+    for (src, dst, _), r in zip(items, res):
         row = r.value if r.ok else {"file": str(src), "output": str(dst), "status": "failed",
                                     "reason": f"{src}: {r.error}", "notes": [], "warnings": []}
         if row["status"] == "ok" and not Path(dst).is_file():     # shared_fs that is not shared
@@ -342,6 +371,11 @@ def _repair(args) -> int:
         _print_row(row, verbose=False)
         rows.append(row)
     write_csv(args.output / "summary.csv", rows, SUMMARY_COLUMNS)
+    if args.report is not None:
+        from srcurvann.report import write_index
+
+        page = write_index(args.report, rows, [r.get("report") for r in rows])
+        print(f"repair: report in {page}", file=sys.stderr)
     failed = sum(r["status"] != "ok" for r in rows)
     print(f"repair: {len(rows) - failed} of {len(rows)} meshes repaired into {args.output}; "
           f"summary in {args.output / 'summary.csv'}" + (f"; {failed} failed" if failed else ""),
@@ -406,7 +440,7 @@ def main(argv=None) -> int:
                     "(default: the input's, PLY for STL/GLB)")
     rp.add_argument("--inpainter", default=None,
                     help="curvunet, lama, aot, comodgan, crfill, tfill, biharmonic, telea, ns, "
-                         "identity (default: curvunet)")
+                         "identity, or none: the coarse fill alone (default: curvunet)")
     rp.add_argument("--checkpoint", type=Path, default=None,
                     help="a model file for the inpainter (default: the shipped weights)")
     rp.add_argument("--deform", choices=["fairing", "paper"], default=None)
@@ -430,6 +464,13 @@ def main(argv=None) -> int:
     rp.add_argument("--strict", action="store_true",
                     help="refuse a mesh with defects other than holes (repair.strict) instead of "
                          "removing what a manifold surface cannot keep and filling its holes")
+    rp.add_argument("--fill-color", type=_rgb, default=None, metavar="R,G,B",
+                    help="paint the new vertices this color (0..255 each; the input's vertices "
+                         "keep theirs, white where it had none), for viewers that show colors "
+                         "only; also the OBJ fill material's color")
+    rp.add_argument("--report", type=Path, default=None, metavar="DIR",
+                    help="write report.html and pictures of every hole before and after, and "
+                         "its curvature images, into DIR (a page per mesh and one for all)")
     rp.add_argument("--models", type=Path, default=None,
                     help="a folder of trained models (NAME/model.pt or NAME.pt) to take the "
                          "inpainter's from, instead of the shipped weights")
@@ -477,6 +518,9 @@ def main(argv=None) -> int:
         if args.command == "holes":
             return _holes(args)
         if args.command == "curve":
+            from srcurvann.core.extras import require
+
+            require("srcurvann curve")
             return _curve(args)
         if args.command == "repair":
             return _repair(args)
@@ -485,6 +529,12 @@ def main(argv=None) -> int:
         print("srcurvann: interrupted", file=sys.stderr)
         return 130
     except Exception as exc:           # never a traceback: one line, naming the input
+        from srcurvann.core.extras import hint
+
+        why = hint(exc)                # an extra's package missing: how to install it
+        if why is not None:
+            print(f"srcurvann {args.command}: {why}", file=sys.stderr)
+            return 2
         where = " ".join(str(p) for p in getattr(args, "inputs", None) or [])
         print(f"srcurvann {args.command}: {where}{': ' if where else ''}internal error: "
               f"{type(exc).__name__}: {str(exc).strip().splitlines()[0] if str(exc).strip() else ''}"

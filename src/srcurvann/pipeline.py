@@ -381,7 +381,15 @@ def add_stage_arguments(parser: argparse.ArgumentParser, name: str) -> None:
 
 
 def run_stage(name: str, args: argparse.Namespace) -> int:
-    """Load params with overrides and run stage ``name``; a config error exits with code 2."""
+    """Load params with overrides and run stage ``name``; a config error, or an install without
+    the pipeline extra (:mod:`srcurvann.core.extras`), exits with code 2."""
+    from srcurvann.core.extras import MissingExtra, require
+
+    try:
+        require(f"the {name} stage")
+    except MissingExtra as exc:
+        print(f"{name}: {exc}", file=sys.stderr)
+        return 2
     try:
         cfg = load_params(args.params, args.overrides, getattr(args, "preset", ()))
     except ConfigError as exc:

@@ -1,8 +1,11 @@
-"""Quick offscreen pictures of meshes (matplotlib, no OpenGL): for reports and for looking.
+"""Quick offscreen pictures of meshes, no OpenGL: for reports and for looking.
 
-Faces are projected orthographically after a view rotation, sorted back to front (painter's
-algorithm) and drawn as flat polygons, shaded by a headlight and optionally colored by a
-per-vertex scalar. Good enough to see creases, flipped normals and holes.
+Two renderers. :func:`render_faces` is numpy alone (the light install's, for the repair's
+report): a z-buffer of the faces projected orthographically along a view direction, flat shaded
+by a headlight, supersampled twice, written by :func:`png_bytes` (zlib, no imaging library; equal
+arrays give equal bytes). :func:`draw_mesh` draws into a matplotlib axis (the pipeline's plots):
+faces sorted back to front (painter's algorithm) as flat polygons, optionally colored by a
+per-vertex scalar. Both are good enough to see creases, flipped normals and holes.
 """
 from __future__ import annotations
 
@@ -19,6 +22,114 @@ def _view(azim, elev):
     Rx = np.array([[1, 0, 0], [0, np.cos(e), -np.sin(e)], [0, np.sin(e), np.cos(e)]])
     # look along -y of the rotated frame: screen x = X, screen y = Z, depth = Y
     return Rx @ Rz
+
+
+def look_at(direction, up=(0.0, 0.0, 1.0)) -> np.ndarray:
+    """The rotation ``(3,3)`` whose rows are the screen's x, y (up) and the depth axis, for a
+    camera looking along ``direction`` ``(3,)`` (toward the scene)."""
+    d = np.asarray(direction, np.float64)
+    d = d / (np.linalg.norm(d) + 1e-300)
+    u = np.asarray(up, np.float64)
+    if abs(float(d @ u)) > 0.95:                      # looking along the up axis: take another
+        u = np.array([0.0, 1.0, 0.0]) if abs(d[1]) < 0.95 else np.array([1.0, 0.0, 0.0])
+    x = np.cross(d, u)
+    x /= np.linalg.norm(x)
+    y = np.cross(x, d)
+    return np.stack([x, y, d])
+
+
+def render_faces(V, F, face_colors, *, direction=(0.0, 1.0, 0.0), center=None, radius=None,
+                 size: int = 256, background=(255, 255, 255)) -> np.ndarray:
+    """A z-buffered picture of the triangles ``(V, F)`` (module notes).
+
+    Parameters
+    ----------
+    V : (n,3) float, F : (m,3) int
+    face_colors : (m,3) uint8 or float 0..255, each face's color before shading
+    direction : (3,) the view direction (from the camera into the scene)
+    center : (3,) the point at the picture's middle (default: the faces' bounding-box center)
+    radius : float, the half width shown (default: the faces' extent around ``center``)
+    size : int, the picture is ``size x size``
+
+    Returns
+    -------
+    (size, size, 3) uint8; faces seen from behind are tinted red, as in :func:`draw_mesh`.
+    """
+    V = np.asarray(V, np.float64)
+    F = np.asarray(F, np.int64).reshape(-1, 3)
+    ss = 2 * int(size)                                   # supersampled twice, then averaged
+    img = np.empty((ss * ss, 3))
+    img[:] = background
+    if len(F) == 0:
+        return _downsample(img.reshape(ss, ss, 3))
+    R = look_at(direction)
+    used = V[np.unique(F)]
+    c = (used.min(0) + used.max(0)) / 2 if center is None else np.asarray(center, np.float64)
+    W = (V - c) @ R.T                                    # screen x, y, depth
+    r = float(np.abs(W[np.unique(F), :2]).max()) * 1.05 if radius is None else float(radius)
+    r = max(r, 1e-12)
+    uv = np.stack([(W[:, 0] / r + 1) * ss / 2, (1 - W[:, 1] / r) * ss / 2], 1)
+    T = W[F]
+    Tw = V[F]                                            # normals in the world (the screen
+    n = np.cross(Tw[:, 1] - Tw[:, 0], Tw[:, 2] - Tw[:, 0])   # frame is left-handed)
+    n /= np.linalg.norm(n, axis=1, keepdims=True) + 1e-300
+    facing = -(n @ R[2])                                 # toward the camera
+    shade = 0.3 + 0.7 * np.abs(facing)
+    col = np.asarray(face_colors, np.float64)[:, :3] * shade[:, None]
+    col[facing < 0] *= np.array([1.0, 0.55, 0.55])
+    P = uv[F]
+    lo = np.clip(np.floor(P.min(1) - 0.5).astype(np.int64), 0, ss - 1)
+    hi = np.clip(np.ceil(P.max(1) - 0.5).astype(np.int64), 0, ss - 1)
+    keep = (P.max(1) >= 0).all(1) & (P.min(1) <= ss).all(1)
+    w = np.where(keep, hi[:, 0] - lo[:, 0] + 1, 0)
+    h = np.where(keep, hi[:, 1] - lo[:, 1] + 1, 0)
+    cnt = w * h
+    tri = np.repeat(np.arange(len(F)), cnt)
+    k = np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    cx = lo[tri, 0] + k % w[tri]
+    cy = lo[tri, 1] + k // w[tri]
+    a, b, e = P[tri, 0], P[tri, 1], P[tri, 2]
+    px, py = cx + 0.5, cy + 0.5
+    den = (b[:, 0] - a[:, 0]) * (e[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (e[:, 0] - a[:, 0])
+    ok = np.abs(den) > 1e-300
+    den = np.where(ok, den, 1.0)
+    l1 = ((px - a[:, 0]) * (e[:, 1] - a[:, 1]) - (py - a[:, 1]) * (e[:, 0] - a[:, 0])) / den
+    l2 = ((b[:, 0] - a[:, 0]) * (py - a[:, 1]) - (b[:, 1] - a[:, 1]) * (px - a[:, 0])) / den
+    l0 = 1.0 - l1 - l2
+    inside = ok & (l0 >= -1e-9) & (l1 >= -1e-9) & (l2 >= -1e-9)
+    tri, pix = tri[inside], (cy * ss + cx)[inside]
+    z = (l0[inside] * T[tri, 0, 2] + l1[inside] * T[tri, 1, 2] + l2[inside] * T[tri, 2, 2])
+    order = np.lexsort((tri, z, pix))                    # per pixel the nearest, then lowest id
+    first = np.r_[True, pix[order][1:] != pix[order][:-1]][: len(order)]
+    sel = order[first]
+    img[pix[sel]] = col[tri[sel]]
+    return _downsample(img.reshape(ss, ss, 3))
+
+
+def _downsample(img) -> np.ndarray:
+    h, w = img.shape[0] // 2, img.shape[1] // 2
+    out = img.reshape(h, 2, w, 2, 3).mean((1, 3))
+    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+
+
+def png_bytes(rgb) -> bytes:
+    """An ``(H, W, 3)`` uint8 image as PNG bytes (8-bit RGB, no metadata: equal images, equal
+    bytes)."""
+    import struct
+    import zlib
+
+    a = np.ascontiguousarray(rgb, np.uint8)
+    if a.ndim != 3 or a.shape[2] != 3:
+        raise ValueError(f"png_bytes: expected an (H, W, 3) image, got {a.shape}")
+    h, w = a.shape[:2]
+    raw = np.concatenate([np.zeros((h, 1), np.uint8), a.reshape(h, w * 3)], 1).tobytes()
+
+    def chunk(tag: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + tag + data + \
+            struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
+
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
 
 
 def draw_mesh(ax, V, F, values=None, *, azim=30.0, elev=20.0, cmap="jet", vlim=None):

@@ -19,9 +19,13 @@ from __future__ import annotations
 import numpy as np
 from scipy.ndimage import distance_transform_edt
 
+from srcurvann.core.extras import require
 from srcurvann.images.colormap import color_to_t, t_to_color
 from srcurvann.images.render import T_SCALE
 from srcurvann.inpaint.base import CLASSICAL, Inpainter
+
+# the pipeline extra's package each classical method imports (srcurvann.core.extras)
+NEEDS = {"biharmonic": ("skimage",), "telea": ("cv2",), "ns": ("cv2",)}
 
 
 def fill_outside(image, known):
@@ -38,6 +42,8 @@ class ClassicalInpainter(Inpainter):
     def __init__(self, name: str, radius: int = 5):
         if name not in CLASSICAL:
             raise ValueError(f"unknown classical inpainter '{name}' (expected one of {CLASSICAL})")
+        if name in NEEDS:                     # before any work: a missing extra is one line
+            require(f"the {name} inpainter", NEEDS[name])
         self.name, self.radius = name, radius
 
     def _one_t(self, t, hole, valid):

@@ -291,17 +291,22 @@ def _ply_columns(attributes: dict, n: int):
     return cols
 
 
-def ply_bytes(V, F, attributes=None) -> bytes:
+def ply_bytes(V, F, attributes=None, face_attributes=None) -> bytes:
     """Binary little-endian PLY with float64 vertices, the per-vertex ``attributes``
-    (:class:`MeshData`) as further vertex properties, and int32 triangle lists."""
+    (:class:`MeshData`) as further vertex properties, int32 triangle lists, and the per-face
+    ``face_attributes`` (name -> (m,) or (m, k) array, as :func:`_ply_columns` names them) after
+    each face's list."""
     V = np.ascontiguousarray(V, dtype="<f8").reshape(-1, 3)
     F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
     cols = _ply_columns(attributes, len(V))
+    fcols = _ply_columns(face_attributes, len(F))
     props = "".join(f"property {_PLY_TYPES[dt[1:]]} {nm}\n" for nm, dt, _ in cols)
+    fprops = "".join(f"property {_PLY_TYPES[dt[1:]]} {nm}\n" for nm, dt, _ in fcols)
     header = (
         "ply\nformat binary_little_endian 1.0\n"
         f"element vertex {len(V)}\nproperty double x\nproperty double y\nproperty double z\n"
-        f"{props}element face {len(F)}\nproperty list uchar int vertex_indices\nend_header\n"
+        f"{props}element face {len(F)}\nproperty list uchar int vertex_indices\n{fprops}"
+        "end_header\n"
     ).encode("ascii")
     if cols:
         verts = np.zeros(len(V), dtype=[("x", "<f8"), ("y", "<f8"), ("z", "<f8")]
@@ -312,21 +317,41 @@ def ply_bytes(V, F, attributes=None) -> bytes:
         vbytes = verts.tobytes()
     else:
         vbytes = V.tobytes()
-    faces = np.zeros(len(F), dtype=[("n", "u1"), ("idx", "<i4", (3,))])
+    faces = np.zeros(len(F), dtype=[("n", "u1"), ("idx", "<i4", (3,))]
+                     + [(nm, dt) for nm, dt, _ in fcols])
     faces["n"] = 3
     faces["idx"] = F
+    for nm, _, col in fcols:
+        faces[nm] = col
     return header + vbytes + faces.tobytes()
 
 
-def save_ply(path, V, F, attributes=None) -> None:
-    """Write ``(V, F)`` (and per-vertex ``attributes``) to ``path`` as binary PLY, atomically."""
-    write_bytes(path, ply_bytes(V, F, attributes))
+def save_ply(path, V, F, attributes=None, face_attributes=None) -> None:
+    """Write ``(V, F)`` (and per-vertex ``attributes``, per-face ``face_attributes``) to
+    ``path`` as binary PLY, atomically."""
+    write_bytes(path, ply_bytes(V, F, attributes, face_attributes))
 
 
-def text_bytes(V, F, fmt: str, color=None) -> bytes:
+FILL_GROUP = "srcurvann_fill"          # the OBJ group and material of a repair's new faces
+SCAN_GROUP = "srcurvann_input"         # ... and of the input's faces
+FILL_COLOR = (255, 0, 255)             # the fill's marker color unless the user gives one
+
+
+def mtl_bytes(fill_color=FILL_COLOR) -> bytes:
+    """The MTL file of :func:`text_bytes`'s OBJ groups: a neutral grey for the input's faces
+    and ``fill_color`` (RGB 0..255) for the fill's, so that any viewer shows what was made."""
+    kd = " ".join(f"{c / 255.0:.6g}" for c in fill_color)
+    return (f"# srcurvann: the repair's faces ({FILL_GROUP}) and the input's ({SCAN_GROUP})\n"
+            f"newmtl {SCAN_GROUP}\nKd 0.8 0.8 0.8\nKa 0 0 0\nKs 0 0 0\nillum 1\n\n"
+            f"newmtl {FILL_GROUP}\nKd {kd}\nKa 0 0 0\nKs 0 0 0\nillum 1\n").encode("ascii")
+
+
+def text_bytes(V, F, fmt: str, color=None, filled=None, mtllib: str | None = None) -> bytes:
     """OBJ or OFF text with round-trip (17 significant digit) coordinates; ``color`` ((n,3|4)
     uint8) becomes OBJ's ``v x y z r g b`` (floats in [0, 1], which read back to the same
-    bytes) or a COFF file (``x y z r g b a``, integers)."""
+    bytes) or a COFF file (``x y z r g b a``, integers). ``filled`` ((m,) bool, OBJ only) puts
+    the faces in the groups and materials :data:`SCAN_GROUP` and :data:`FILL_GROUP` (face order
+    kept: a group line wherever the mark changes), with ``mtllib`` naming the MTL file."""
     import io
 
     V = np.asarray(V, dtype=np.float64).reshape(-1, 3)
@@ -334,12 +359,22 @@ def text_bytes(V, F, fmt: str, color=None) -> bytes:
     buf = io.StringIO()
     if fmt == "obj":
         buf.write("# srcurvann\n")
+        if mtllib and filled is not None:
+            buf.write(f"mtllib {mtllib}\n")
         if color is not None:
             np.savetxt(buf, np.c_[V, np.asarray(color, np.float64)[:, :3] / 255.0],
                        fmt="v %.17g %.17g %.17g %.17g %.17g %.17g")
         else:
             np.savetxt(buf, V, fmt="v %.17g %.17g %.17g")
-        np.savetxt(buf, F + 1, fmt="f %d %d %d")
+        if filled is None:
+            np.savetxt(buf, F + 1, fmt="f %d %d %d")
+        else:
+            mark = np.asarray(filled, bool)
+            cuts = np.flatnonzero(np.diff(mark.astype(np.int8))) + 1
+            for a, b in zip(np.r_[0, cuts], np.r_[cuts, len(F)]):
+                name = FILL_GROUP if mark[a] else SCAN_GROUP
+                buf.write(f"g {name}\nusemtl {name}\n")
+                np.savetxt(buf, F[a:b] + 1, fmt="f %d %d %d")
     else:
         if color is not None:
             c = np.asarray(color, np.int64)
@@ -354,12 +389,15 @@ def text_bytes(V, F, fmt: str, color=None) -> bytes:
     return buf.getvalue().encode("ascii")
 
 
-def save_mesh(path, V, F, attributes=None) -> list:
+def save_mesh(path, V, F, attributes=None, *, filled=None, new=None, fill_color=None) -> list:
     """Write ``(V, F)`` in the format of ``path``'s extension, atomically.
 
     PLY uses :func:`ply_bytes` (every attribute), OBJ and OFF :func:`text_bytes` (vertex
     colors only; all coordinates exact); other formats go through trimesh (STL, GLB: float32,
-    no attributes).
+    no attributes). ``filled`` ((m,) bool) marks a repair's faces: PLY's per-face ``filled``
+    property, OBJ's groups and materials in an MTL file beside it (``NAME.mtl``, the fill in
+    ``fill_color`` or :data:`FILL_COLOR`); ``new`` ((n,) bool) its vertices, PLY's per-vertex
+    ``new`` property (OBJ's groups already tell them).
 
     Returns
     -------
@@ -369,15 +407,28 @@ def save_mesh(path, V, F, attributes=None) -> list:
     ext = path.suffix.lower()
     attributes = dict(attributes or {})
     if ext == ".ply":
-        save_ply(path, V, F, attributes)
+        if new is not None:
+            attributes["new"] = np.asarray(new, bool)
+        save_ply(path, V, F, attributes,
+                 None if filled is None else {"filled": np.asarray(filled, bool)})
         return []
     color = attributes.pop("color", None) if ext in (".obj", ".off") else None
     dropped = sorted(attributes) + (["alpha"] if ext == ".obj" and color is not None
                                     and np.asarray(color).shape[1] > 3 else [])
     notes = [f"{path.suffix} keeps no per-vertex {', '.join(dropped)}: write PLY to keep them"] \
         if dropped else []
-    if ext in (".obj", ".off"):
-        write_bytes(path, text_bytes(V, F, ext[1:], color=color))
+    if filled is not None and ext not in (".obj",):
+        notes.append(f"{path.suffix} keeps no mark of the filled faces: write PLY or OBJ to "
+                     f"keep it")
+    if ext == ".obj":
+        mtl = path.with_suffix(".mtl") if filled is not None else None
+        if mtl is not None:
+            write_bytes(mtl, mtl_bytes(fill_color or FILL_COLOR))
+        write_bytes(path, text_bytes(V, F, "obj", color=color, filled=filled,
+                                     mtllib=mtl.name if mtl is not None else None))
+        return notes
+    if ext == ".off":
+        write_bytes(path, text_bytes(V, F, "off", color=color))
         return notes
     import trimesh
 

@@ -64,6 +64,7 @@ class RepairResult:
     m_kept: int = 0                # F[:m_kept] are input faces, the rest the fills'
     removed_faces: int = 0         # input faces removed to resolve crossing fills
     removed_area: float = 0.0      # their area, in the input's units
+    loops: list = field(default_factory=list)       # the input's boundary loops (vertex ids)
 
 
 def with_views(source, views: int):
@@ -77,7 +78,7 @@ def with_views(source, views: int):
 
 
 def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
-                progress: bool = False, loops=None) -> RepairResult:
+                progress: bool = False, loops=None, images: bool = False) -> RepairResult:
     """Repair the holes of ``(V, F)`` (module notes).
 
     Parameters
@@ -93,6 +94,9 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
         A progress bar over the holes (stderr, terminals only).
     loops : list of arrays, optional
         ``topology.boundary_loops(F)``, when the caller has them (the cleaning does).
+    images : bool
+        Keep each deformed hole's curvature images in its record (``images``: per pass,
+        :func:`srcurvann.repair.hole.roi_pictures`), for a report.
 
     Raises
     ------
@@ -127,6 +131,9 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
     n = len(V0)
     Vc = fill.V.copy()
     report = [hole_record(hi, h) for hi, h in enumerate(fill.holes)]
+    if images:
+        for rec in report:
+            rec["images"] = {}
     probed = None
     if source is not None and fill.holes:
         vf = topo.vertex_faces(fill.F, len(fill.V))
@@ -204,7 +211,7 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
     checks = output_checks_local(Fout, len(out), res.m_kept, res.changed, loops,
                                  open_loops=len(skipped))
     return RepairResult(out, Fout, n, report, warnings,
-                        {"fill": t_fill, "total": time.perf_counter() - t0},
+                        {"fill": t_fill, "total": time.perf_counter() - t0}, loops=loops,
                         skipped=skipped, table=table, probe=probed, checks=checks,
                         m_kept=res.m_kept, removed_faces=res.removed_faces,
                         removed_area=res.removed_area / scale ** 2)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from srcurvann.images.colormap import t_to_color
 from srcurvann.images.curvature import mean_curvature, vertex_normals
 from srcurvann.mesh import topology as topo
 from srcurvann.repair import deform as dfm
@@ -28,11 +29,29 @@ from srcurvann.roi.image import render_roi, sample_field, target_curvature
 STAGES = ("coarse", "fine")
 
 
+HOLE_GREY = np.array([96, 96, 96], np.uint8)      # the hole's pixels as the source is shown them
+
+
+def roi_pictures(img, done) -> dict:
+    """A pass's images for a report, ``(H, W, 3)`` uint8 each: ``fill`` the rendering of the
+    coarse fill's curvature, ``input`` the same with the pixels to inpaint grey (what the source
+    is asked to complete), ``inpainted`` the source's completion (a ``t`` image colored
+    through the rainbow), black outside the disk."""
+    done = np.asarray(done)
+    out = t_to_color(np.clip(done, 0.0, 1.0)) if done.ndim == 2 else done
+    out = np.where(img.valid[..., None], out, 0).astype(np.uint8)
+    shown = np.where(img.mask[..., None] & img.valid[..., None], HOLE_GREY, img.rgb)
+    return {"fill": np.asarray(img.rgb, np.uint8), "input": shown.astype(np.uint8),
+            "inpainted": out}
+
+
 def deform_roi(roi, img, source, rec: dict, s: RepairSettings, *, fair_iters: int):
     """Inpaint one rendered ROI and deform it; returns its new local positions ``(n_local, 3)``."""
     done = source(img)
     if source.last:
         rec["gate"] = source.last
+    if "images" in rec:                       # asked for by a report (repair_mesh(images=True))
+        rec["images"][img.stage] = roi_pictures(img, done)
     if getattr(source, "field", "curvature") == "offset":    # move along the normals instead
         N = vertex_normals(roi.V, roi.F)
         Vr = np.array(roi.V, np.float64)
@@ -144,6 +163,11 @@ def repair_hole_task(task, *, shared):
     """:func:`repair_hole` as an item of :func:`srcurvann.core.executor.map_items`: ``task =
     (fine, coarse, rec)``, ``shared = (source, settings)``; returns ``(positions or None,
     rec)``."""
+    import time
+
     fine, coarse, rec = task
     source, s = shared
-    return repair_hole(fine, coarse, source, rec, s), rec
+    t0 = time.perf_counter()
+    pos = repair_hole(fine, coarse, source, rec, s)
+    rec["seconds"] = round(time.perf_counter() - t0, 4)
+    return pos, rec

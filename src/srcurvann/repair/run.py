@@ -19,6 +19,7 @@ from srcurvann.roi.source import ImageInpainting, OffsetOracle, Oracle
 BASELINES = ("liepa", "meshfix", "spsr", "pymeshlab_close_holes")
 COMPLETION = ("point2mesh", "sal")          # learned per-mesh shape completion (completion.py)
 DEFAULT_INPAINTER = "curvunet"
+NONE = "none"          # no image source: the coarse fill alone (Liepa's, CGAL), checked the same
 
 
 class RepairError(ValueError):
@@ -58,6 +59,9 @@ class RepairReport:
     checks: dict = field(default_factory=dict)      # the output's check (validate.output_checks)
     crossed: dict = field(default_factory=dict)     # input faces removed where fills crossed
     #                                                 them: "faces", "area" (input units)
+    new_vertex: np.ndarray | None = None            # (n',) bool, the output's new vertices
+    filled_face: np.ndarray | None = None           # (m',) bool, the output's fill faces
+    loops: list = field(default_factory=list)       # each hole's boundary loop (by hole id)
 
     def count(self, status: str) -> int:
         return sum(1 for h in self.holes if h["status"] == status)
@@ -73,11 +77,14 @@ def resolve_model(inpainter: str | None = None, checkpoint=None, models=None):
 
     ``checkpoint`` when given; else, for a learned ``inpainter`` (default ``curvunet``), its model
     in the ``models`` folder when one is named (:func:`srcurvann.inpaint.base.model_file`), else
-    the shipped weights. Never what the working directory holds. Without any shipped model the
+    the shipped weights. Never what the working directory holds. ``none`` is no source at all:
+    the coarse fill alone. Without any shipped model the
     default is the identity source; a named network without weights is an error."""
     from srcurvann.inpaint.base import CLASSICAL, model_file, shipped_model
 
     name = inpainter or DEFAULT_INPAINTER
+    if name == NONE:
+        return name, None, "none (the coarse fill alone)"
     if name in CLASSICAL:
         return name, None, name
     if checkpoint is not None:
@@ -95,7 +102,8 @@ def resolve_model(inpainter: str | None = None, checkpoint=None, models=None):
 
 def make_source(name: str, render: RenderSettings, *, gt=None, checkpoint=None, models=None):
     """The image source called ``name``: ``oracle`` or ``offset_oracle`` (need ``gt = (Vg, Fg,
-    perforation record)``) or an inpainter, its model found by :func:`resolve_model`."""
+    perforation record)``), an inpainter, its model found by :func:`resolve_model`, or None for
+    ``none`` (the coarse fill alone)."""
     from srcurvann.inpaint import get_inpainter
 
     if name in ("oracle", "offset_oracle"):
@@ -103,6 +111,8 @@ def make_source(name: str, render: RenderSettings, *, gt=None, checkpoint=None, 
             raise ValueError(f"the {name} needs the ground truth (benchmark meshes only)")
         return (Oracle if name == "oracle" else OffsetOracle).from_record(*gt, render)
     name, path, _ = resolve_model(name, checkpoint, models)
+    if name == NONE:
+        return None
     return ImageInpainting(get_inpainter(name, checkpoint=path))
 
 
@@ -133,7 +143,7 @@ def clean_input(V, F, settings: RepairSettings, *, name: str = "mesh"):
 
 
 def repair_arrays(V, F, source, settings: RepairSettings, *, attributes=None, name: str = "mesh",
-                  desc: str = "", progress: bool = False):
+                  desc: str = "", progress: bool = False, images: bool = False):
     """Clean, repair and extend the per-vertex attributes of one mesh: the one repair path.
 
     Parameters
@@ -144,6 +154,7 @@ def repair_arrays(V, F, source, settings: RepairSettings, *, attributes=None, na
     attributes : dict of (n, ...) arrays, optional; they follow the cleaning's vertex mapping
         and are extended to the new vertices (:mod:`srcurvann.repair.attributes`)
     name : str, the mesh's name in error messages
+    images : bool, keep each hole's curvature images in its record (for a report)
 
     Returns
     -------
@@ -162,14 +173,17 @@ def repair_arrays(V, F, source, settings: RepairSettings, *, attributes=None, na
     cl = clean_input(V, F, settings, name=name)
     attrs = {k: np.asarray(a)[cl.source] for k, a in (attributes or {}).items()}
     try:
-        r = repair_mesh(cl.V, cl.F, source, settings, progress=progress, loops=cl.loops)
+        r = repair_mesh(cl.V, cl.F, source, settings, progress=progress, loops=cl.loops,
+                        images=images)
     except (ValueError, RuntimeError) as exc:
         raise RepairError(f"{name}: {exc}") from exc
     attrs2 = extend_attributes(attrs, r.V, r.F, r.n_original)
     report = RepairReport(source=desc, warnings=list(r.warnings), notes=list(cl.notes),
                           new_vertices=int(len(r.V) - r.n_original), probe=r.probe,
                           records=r.holes, removed=dict(cl.removed), checks=dict(r.checks),
-                          crossed={"faces": r.removed_faces, "area": r.removed_area})
+                          crossed={"faces": r.removed_faces, "area": r.removed_area},
+                          new_vertex=np.arange(len(r.V)) >= r.n_original,
+                          filled_face=np.arange(len(r.F)) >= r.m_kept, loops=list(r.loops))
     if cl.removed and len(cl.touched):
         from srcurvann.mesh import topology as topo
 
@@ -186,7 +200,8 @@ def repair_arrays(V, F, source, settings: RepairSettings, *, attributes=None, na
             rec.update(status="skipped", reason=skipped.get(row["hole"], ""), new_vertices=0)
         else:
             rec.update(status="deformed" if h["deformed"] else "filled",
-                       reason=h.get("reason", ""), new_vertices=h["new_vertices"])
+                       reason=h.get("reason", ""), new_vertices=h["new_vertices"],
+                       seconds=h.get("seconds", 0.0))
         report.holes.append(rec)
     report.seconds = time.perf_counter() - t0
     return r.V, r.F, attrs2, report
