@@ -165,7 +165,7 @@ def holes_of(path, settings):
 
 
 def repair_file(item, *, settings, source=None, inpainter=None, checkpoint=None, models=None,
-                progress=False, fill_color=None) -> dict:
+                progress=False, fill_color=None, touching=None) -> dict:
     """Repair one file ``item = (input, output[, report folder])``: load with attributes,
     clean, repair, write atomically. ``source``: a ready ``(image source, description)``, else it is made from
     ``inpainter``, ``checkpoint`` and ``models`` (:func:`image_source`).
@@ -175,7 +175,8 @@ def repair_file(item, *, settings, source=None, inpainter=None, checkpoint=None,
     ``fill_color`` ``(r, g, b)`` 0..255 paints the new vertices (the originals keep their colors,
     white where the input had none), for viewers that show colors only. A report folder, when the
     item names one, gets the repair's page and pictures (:mod:`srcurvann.report`); the row's
-    ``report`` is the page. Returns a summary row
+    ``report`` is the page. ``touching``: a per-vertex property's name; only the holes touching
+    a vertex where it is nonzero are repaired (:func:`srcurvann.repair.run.repair_arrays`). Returns a summary row
     (:data:`SUMMARY_COLUMNS`) plus ``warnings``, ``notes`` and ``error`` (``input``, ``repair``
     or ``write`` when ``status`` is ``failed``); never raises for a bad mesh."""
     from srcurvann.mesh.io import MeshError, load_mesh_data, save_mesh
@@ -192,7 +193,7 @@ def repair_file(item, *, settings, source=None, inpainter=None, checkpoint=None,
         row["source"] = desc
         V, F, attrs, report = repair_arrays(d.V, d.F, source, settings, attributes=d.attributes,
                                             desc=desc, name=str(src), progress=progress,
-                                            images=report_dir is not None)
+                                            images=report_dir is not None, touching=touching)
         if fill_color is not None:
             attrs["color"] = paint_new(attrs.get("color"), report.new_vertex, fill_color)
         dropped = save_mesh(dst, V, F, attrs, filled=report.filled_face, new=report.new_vertex,

@@ -339,7 +339,7 @@ def _repair(args) -> int:
         return 2
     if single:
         row = repair_file(items[0], settings=settings, progress=True, source=src,
-                          fill_color=args.fill_color)
+                          fill_color=args.fill_color, touching=args.holes_touching)
         _print_row(row, verbose=True)
         if row.get("report"):
             print(f"repair: report in {row['report']}", file=sys.stderr)
@@ -352,11 +352,12 @@ def _repair(args) -> int:
             res = map_client_io(repair_bytes, items, prepare=read_input, finish=write_output,
                                 scheduler=cfg.run.scheduler, names=names,
                                 workers=cfg.run.workers, desc="repair", settings=settings,
-                                fill_color=args.fill_color, **opts)
+                                fill_color=args.fill_color, touching=args.holes_touching,
+                                **opts)
         else:
             res = map_items(repair_file, items, names=names, workers=cfg.run.workers,
                             scheduler=cfg.run.scheduler, desc="repair", settings=settings,
-                            fill_color=args.fill_color, **opts)
+                            fill_color=args.fill_color, touching=args.holes_touching, **opts)
     except SchedulerError as exc:
         print(f"repair: {exc}", file=sys.stderr)
         return 2
@@ -471,6 +472,10 @@ def main(argv=None) -> int:
     rp.add_argument("--report", type=Path, default=None, metavar="DIR",
                     help="write report.html and pictures of every hole before and after, and "
                          "its curvature images, into DIR (a page per mesh and one for all)")
+    rp.add_argument("--holes-touching", default=None, metavar="NAME",
+                    help="repair only the holes whose boundary touches a vertex where the "
+                         "input's per-vertex property NAME (a PLY property) is nonzero, such "
+                         "as a selection; the others stay open")
     rp.add_argument("--models", type=Path, default=None,
                     help="a folder of trained models (NAME/model.pt or NAME.pt) to take the "
                          "inpainter's from, instead of the shipped weights")

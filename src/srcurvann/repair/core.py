@@ -78,7 +78,8 @@ def with_views(source, views: int):
 
 
 def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
-                progress: bool = False, loops=None, images: bool = False) -> RepairResult:
+                progress: bool = False, loops=None, images: bool = False,
+                touching=None) -> RepairResult:
     """Repair the holes of ``(V, F)`` (module notes).
 
     Parameters
@@ -94,6 +95,9 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
         A progress bar over the holes (stderr, terminals only).
     loops : list of arrays, optional
         ``topology.boundary_loops(F)``, when the caller has them (the cleaning does).
+    touching : (n,) bool array, optional
+        Repair only the holes whose boundary touches a True vertex; the others stay open
+        (:func:`srcurvann.roi.holes.select_holes`).
     images : bool
         Keep each deformed hole's curvature images in its record (``images``: per pass,
         :func:`srcurvann.repair.hole.roi_pictures`), for a report.
@@ -123,7 +127,9 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
     loops = topo.boundary_loops(F0) if loops is None else loops
     table = hole_table(V0, loops)
     chosen, skip = select_holes(table, max_edges=s.max_hole_edges,
-                                max_diameter=s.max_hole_diameter, keep_border=s.keep_border)
+                                max_diameter=s.max_hole_diameter, keep_border=s.keep_border,
+                                touching=None if touching is None else np.asarray(touching, bool),
+                                loops=loops)
     fkw = dict(loops=loops, time_limit_s=s.fill_time_limit_s)
     fill = liepa_fill(Vn, F0, holes=chosen, skip_reasons=skip, **fkw)
     t_fill = time.perf_counter() - t0

@@ -143,7 +143,8 @@ def clean_input(V, F, settings: RepairSettings, *, name: str = "mesh"):
 
 
 def repair_arrays(V, F, source, settings: RepairSettings, *, attributes=None, name: str = "mesh",
-                  desc: str = "", progress: bool = False, images: bool = False):
+                  desc: str = "", progress: bool = False, images: bool = False,
+                  touching: str | None = None):
     """Clean, repair and extend the per-vertex attributes of one mesh: the one repair path.
 
     Parameters
@@ -155,6 +156,9 @@ def repair_arrays(V, F, source, settings: RepairSettings, *, attributes=None, na
         and are extended to the new vertices (:mod:`srcurvann.repair.attributes`)
     name : str, the mesh's name in error messages
     images : bool, keep each hole's curvature images in its record (for a report)
+    touching : str, optional, the name of a per-vertex attribute: only the holes whose boundary
+        has a vertex where it is nonzero are repaired, the others stay open (a selection made
+        in another tool, as the Blender add-on sends it); the attribute is not written back
 
     Returns
     -------
@@ -172,9 +176,15 @@ def repair_arrays(V, F, source, settings: RepairSettings, *, attributes=None, na
     t0 = time.perf_counter()
     cl = clean_input(V, F, settings, name=name)
     attrs = {k: np.asarray(a)[cl.source] for k, a in (attributes or {}).items()}
+    sel = None
+    if touching is not None:
+        if touching not in attrs:
+            raise BadMesh(f"{name}: no per-vertex property '{touching}' to choose the holes by "
+                          f"(it has {', '.join(sorted(attrs)) or 'none'})")
+        sel = np.asarray(attrs.pop(touching)).reshape(len(cl.V), -1).any(1)
     try:
         r = repair_mesh(cl.V, cl.F, source, settings, progress=progress, loops=cl.loops,
-                        images=images)
+                        images=images, touching=sel)
     except (ValueError, RuntimeError) as exc:
         raise RepairError(f"{name}: {exc}") from exc
     attrs2 = extend_attributes(attrs, r.V, r.F, r.n_original)

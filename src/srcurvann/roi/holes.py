@@ -77,7 +77,8 @@ def hole_table(V, loops) -> list:
     return rows
 
 
-def select_holes(table, *, max_edges=None, max_diameter=None, keep_border: bool = False):
+def select_holes(table, *, max_edges=None, max_diameter=None, keep_border: bool = False,
+                 touching=None, loops=None):
     """Which holes to fill.
 
     Parameters
@@ -89,6 +90,9 @@ def select_holes(table, *, max_edges=None, max_diameter=None, keep_border: bool 
         Leave holes wider than this fraction of the bounding-box diagonal open.
     keep_border : bool
         Leave the hole with the longest perimeter open (an open scan's border).
+    touching : (n,) bool array, optional
+        Fill only the holes whose boundary (``loops``, by hole id) has a vertex where it is
+        True, such as a selection in a modelling tool; the others stay open.
 
     Returns
     -------
@@ -103,7 +107,9 @@ def select_holes(table, *, max_edges=None, max_diameter=None, keep_border: bool 
     for r in table:
         if r["hole"] in skipped:
             continue
-        if max_edges is not None and r["edges"] > max_edges:
+        if touching is not None and not touching[loops[r["hole"]]].any():
+            skipped[r["hole"]] = "not touching the selection (--holes-touching)"
+        elif max_edges is not None and r["edges"] > max_edges:
             skipped[r["hole"]] = f"{r['edges']} boundary edges, more than max_hole_edges={max_edges}"
         elif max_diameter is not None and r["diameter_rel"] > max_diameter:
             skipped[r["hole"]] = (f"diameter {r['diameter_rel']:.4g} of the diagonal, more than "
