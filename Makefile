@@ -7,7 +7,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 UV_VERSION := 0.13.15
 
-.PHONY: install repro test test-cluster ci-repro clean
+.PHONY: install repro test test-cluster test-blender blender-addon ci-repro clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -38,6 +38,19 @@ test: $(STAMP)
 # a Dask scheduler and workers on loopback, in folders of their own (tests/test_cluster.py; about a minute)
 test-cluster: $(STAMP)
 	$(BIN)/python -m pytest -q -m cluster tests/test_cluster.py
+
+# the Blender add-on (tests/test_blender.py) in real Blender: bpy, Blender as a Python module
+# (4.5 for Python 3.11), in an environment of its own (about 1 GB), driving this one's srcurvann
+BLENDER_VENV := .venv-blender
+test-blender: $(STAMP)
+	test -x $(BLENDER_VENV)/bin/python || $(PYTHON) -m venv $(BLENDER_VENV)
+	$(BLENDER_VENV)/bin/python -m pip install --quiet 'bpy==4.5.*' 'pytest>=8'
+	HOME=$(CURDIR)/$(BLENDER_VENV)/home SRCURVANN_ENGINE=$(CURDIR)/$(BIN)/srcurvann \
+	  $(BLENDER_VENV)/bin/python -m pytest -q --noconftest -p no:cacheprovider tests/test_blender.py
+
+# the add-on's installable zip (Blender: Edit > Preferences > Get Extensions > Install from Disk)
+blender-addon:
+	$(PYTHON) src/srcurvann/blender/build.py
 
 clean:
 	rm -rf data models metrics reports/select .pytest_cache

@@ -169,6 +169,7 @@ stages:
     - src/srcurvann/core/__init__.py
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/images/__init__.py
@@ -222,6 +223,7 @@ stages:
       - src/srcurvann/core/__init__.py
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/images/__init__.py
@@ -276,6 +278,7 @@ stages:
     - src/srcurvann/core/__init__.py
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/images/__init__.py
@@ -380,6 +383,7 @@ stages:
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/evaluate
     - src/srcurvann/mesh/__init__.py

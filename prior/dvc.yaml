@@ -101,6 +101,7 @@ stages:
     - src/srcurvann/core/__init__.py
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -291,6 +292,7 @@ stages:
     - src/srcurvann/core/__init__.py
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/images/__init__.py
     - src/srcurvann/images/colormap.py

@@ -127,6 +127,7 @@ LAYERS = (
     ("api", "report"),
     ("pipeline",),
     ("cli",),
+    ("blender",),          # the Blender add-on: it imports no other srcurvann module
 )
 
 

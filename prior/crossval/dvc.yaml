@@ -54,6 +54,7 @@ stages:
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/dataset/__init__.py
@@ -89,6 +90,7 @@ stages:
       - src/srcurvann/core/__init__.py
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -139,6 +141,7 @@ stages:
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -230,6 +233,7 @@ stages:
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -318,6 +322,7 @@ stages:
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -403,6 +408,7 @@ stages:
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -491,6 +497,7 @@ stages:
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -579,6 +586,7 @@ stages:
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -667,6 +675,7 @@ stages:
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -755,6 +764,7 @@ stages:
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -843,6 +853,7 @@ stages:
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -931,6 +942,7 @@ stages:
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -1019,6 +1031,7 @@ stages:
       - src/srcurvann/core/__init__.py
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -1070,6 +1083,7 @@ stages:
     - src/srcurvann/core/__init__.py
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -1120,6 +1134,7 @@ stages:
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -1210,6 +1225,7 @@ stages:
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -1299,6 +1315,7 @@ stages:
     - src/srcurvann/core/__init__.py
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -1350,6 +1367,7 @@ stages:
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -1439,6 +1457,7 @@ stages:
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -1528,6 +1547,7 @@ stages:
       - src/srcurvann/core/__init__.py
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/images/__init__.py
       - src/srcurvann/images/colormap.py
@@ -1567,6 +1587,7 @@ stages:
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -1657,6 +1678,7 @@ stages:
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -1897,6 +1919,7 @@ stages:
       - src/srcurvann/core/__init__.py
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/images/__init__.py
       - src/srcurvann/images/colormap.py
@@ -1933,6 +1956,7 @@ stages:
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -2023,6 +2047,7 @@ stages:
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -2264,6 +2289,7 @@ stages:
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -2354,6 +2380,7 @@ stages:
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -2441,6 +2468,7 @@ stages:
       - src/srcurvann/core/__init__.py
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -2491,6 +2519,7 @@ stages:
       - src/srcurvann/core/__init__.py
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/images/__init__.py
       - src/srcurvann/images/colormap.py
@@ -2530,6 +2559,7 @@ stages:
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -2621,6 +2651,7 @@ stages:
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -2706,6 +2737,7 @@ stages:
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/dataset/__init__.py
@@ -2741,6 +2773,7 @@ stages:
       - src/srcurvann/core/__init__.py
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -2790,6 +2823,7 @@ stages:
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -2879,6 +2913,7 @@ stages:
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -2966,6 +3001,7 @@ stages:
       - src/srcurvann/core/atomic.py
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
+      - src/srcurvann/core/extras.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -3055,6 +3091,7 @@ stages:
     - src/srcurvann/core/atomic.py
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
+    - src/srcurvann/core/extras.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py

@@ -17,7 +17,10 @@ The library is organized in layers; a module imports only from its own layer and
 - ``srcurvann.repair``: the curvature-guided repair, its settings, probe gate and baselines;
   callable as the API, ``srcurvann.repair(mesh, **options)`` (:func:`srcurvann.api.repair`).
 - ``srcurvann.prior``: how the shipped prior is fine-tuned on the repair's own fairing.
-- ``srcurvann.api``, ``srcurvann.pipeline``, ``srcurvann.cli``: the entry points.
+- ``srcurvann.api``, ``srcurvann.report``, ``srcurvann.pipeline``, ``srcurvann.cli``: the entry
+  points, and the repair's pictures.
+- ``srcurvann.blender``: the Blender add-on, which drives the ``srcurvann`` command from Blender
+  and imports nothing else of the package.
 
     import srcurvann, trimesh
     repaired, report = srcurvann.repair(trimesh.load("scan.ply"), max_hole_edges=200)

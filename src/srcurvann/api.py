@@ -95,7 +95,7 @@ def repair(mesh, **options):
     -------
     repaired : the same kind as ``mesh`` (a new Trimesh, or ``(V, F)``); a Trimesh carries the
         masks of what the repair made as ``vertex_attributes["new"]`` and
-        ``face_attributes["filled"]``
+        ``face_attributes["filled"]`` (uint8 0/1, which trimesh's PLY export writes)
     report : RepairReport, with the same masks as ``report.new_vertex`` ``(n',)`` and
         ``report.filled_face`` ``(m',)``
 
@@ -133,8 +133,9 @@ def repair(mesh, **options):
                                                desc=desc, progress=progress)
         color = attrs2.pop("color", None)
         out = trimesh.Trimesh(V2, F2, process=False, vertex_colors=color,
-                              vertex_attributes={**attrs2, "new": report.new_vertex},
-                              face_attributes={"filled": report.filled_face})
+                              vertex_attributes={**attrs2,
+                                                 "new": report.new_vertex.astype(np.uint8)},
+                              face_attributes={"filled": report.filled_face.astype(np.uint8)})
         return out, report
     try:
         V, F = mesh

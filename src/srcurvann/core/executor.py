@@ -79,7 +79,38 @@ def _unpack(result):
     return (ok, pickle.loads(value)) if ok else (ok, value)
 
 
+PROGRESS_ENV = "SRCURVANN_PROGRESS"     # "lines": progress as lines for a front end to read
+
+
+class LineProgress:
+    """Progress as one stderr line per step, ``srcurvann-progress DESC DONE/TOTAL``, for a
+    program that drives the command (the Blender add-on) rather than a terminal; chosen by
+    ``SRCURVANN_PROGRESS=lines`` in the environment."""
+
+    def __init__(self, total, desc):
+        self.total, self.desc, self.n = int(total), desc or "items", 0
+        self._say()
+
+    def _say(self):
+        print(f"srcurvann-progress {self.desc} {self.n}/{self.total}", file=sys.stderr,
+              flush=True)
+
+    def update(self, k: int = 1):
+        self.n += k
+        self._say()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+
 def _bar(total, desc, show: bool = True):
+    import os
+
+    if show and os.environ.get(PROGRESS_ENV) == "lines":
+        return LineProgress(total, desc)
     return tqdm(total=total, desc=desc, unit="item", file=sys.stderr, mininterval=1.0,
                 dynamic_ncols=True, leave=True, disable=not show)
 

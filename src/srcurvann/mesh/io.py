@@ -127,11 +127,32 @@ def _points_in(path: Path) -> int:
     return len(geom.vertices) if isinstance(geom, trimesh.PointCloud) else 0
 
 
+_USEMTL = None
+
+
+def _obj_without_materials(path: Path):
+    """An OBJ file's bytes without its ``usemtl`` lines, as a file object: trimesh splits a mesh
+    by material and concatenates the parts, which reorders and duplicates vertices (materials
+    are not read anyway); its groups and everything else stay."""
+    import io
+    import re
+
+    global _USEMTL
+    if _USEMTL is None:
+        _USEMTL = re.compile(rb"(?m)^[ \t]*usemtl\b[^\n]*\n?")
+    return io.BytesIO(_USEMTL.sub(b"", path.read_bytes()))
+
+
 def _read_trimesh(path: Path):
     import trimesh
 
-    try:
-        mesh = trimesh.load(str(path), force="mesh", process=False, skip_materials=True)
+    obj = _obj_without_materials(path) if path.suffix.lower() == ".obj" else None  # (OSError:
+    try:                                                           # the caller's "cannot read")
+        if obj is not None:
+            mesh = trimesh.load(obj, file_type="obj", force="mesh", process=False,
+                                skip_materials=True)
+        else:
+            mesh = trimesh.load(str(path), force="mesh", process=False, skip_materials=True)
     except IndexError as exc:   # trimesh indexes vertices with the file's face indices
         raise MeshError(path, "face indices outside the vertex list") from exc
     except Exception as exc:  # trimesh raises many types on bad files
