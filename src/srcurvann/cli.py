@@ -20,7 +20,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from srcurvann.inpaint.views import VIEWS
+from srcurvann.inpaint.base import VIEWS
 from srcurvann.pipeline import STAGES, add_stage_arguments, format_stage_times, run_stage, stage_times
 
 EXIT_CODES = {0: "done", 1: "rejected mesh or failed repair", 2: "bad input, output path or params",

@@ -29,6 +29,9 @@ from pathlib import Path
 import numpy as np
 
 CLASSICAL = ("biharmonic", "telea", "ns", "identity")
+# the numbers of test-time dihedral views (srcurvann.inpaint.views), here so that the command's
+# argument parser and the settings check them without importing torch
+VIEWS = (1, 2, 4, 8)
 # weights trained by the project and shipped with the package (see models/MODEL_CARD.md)
 SHIPPED = Path(__file__).resolve().parents[1] / "models"
 

@@ -16,13 +16,12 @@ from __future__ import annotations
 import numpy as np
 
 from srcurvann.data import dihedral
-from srcurvann.inpaint.base import Inpainter
+from srcurvann.inpaint.base import VIEWS, Inpainter  # noqa: F401 (VIEWS: its home is base)
 from srcurvann.inpaint.ensemble import combined_scale
 
 # transforms of srcurvann.data.dihedral (0-3: quarter turns; 4-7: a mirror, then the turns),
 # ordered so that the first 2, 4 or 8 are closed groups: identity, mirror, half turn, ...
 ORDER = (0, 4, 2, 6, 1, 5, 3, 7)
-VIEWS = (1, 2, 4, 8)
 
 
 def undo_dihedral(a, k: int):

@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from srcurvann.inpaint.views import VIEWS
+from srcurvann.inpaint.base import VIEWS
 from srcurvann.roi.image import TARGETS, RenderSettings
 
 DEFORMS = ("fairing", "paper")
