@@ -184,3 +184,38 @@ def test_an_engine_failure_is_reported_and_changes_nothing(addon, tmp_path):
     V1, P1 = arrays(ob)
     assert np.array_equal(V1, V0) and P1 == P0
     _engine(addon)
+
+
+def _ui():
+    import importlib
+
+    return importlib.import_module(MODULE + ".ui")
+
+
+def test_progress_reaches_the_status_line(addon):
+    """What the modal operator shows in the status bar each tick (the event loop itself needs a
+    window, which bpy in the background has not)."""
+    ui = _ui()
+    ob = holed_sphere(holes=((0.0, 0.0, 1.0), (0.0, 0.0, -1.0)))
+    job = ui.Job(ob, dict(max_hole_edges=0, max_hole_diameter=0.0, keep_border=False,
+                          inpainter="identity", strict=False, selected_only=False), ENGINE)
+    assert job.status().startswith("srcurvann: repairing scan")
+    job.wait()
+    assert job.state == ("holes", 2, 2) and job.fraction() == 1.0
+    assert job.status().startswith("srcurvann: holes 2/2") and "Esc to cancel" in job.status()
+    plan, summary = job.result()
+    assert "2 holes" in summary and len(plan.new_coords) > 0
+    job.cleanup()
+    assert not os.path.exists(job.dir)
+
+
+def test_cancel_stops_the_engine_and_leaves_nothing(addon):
+    ui = _ui()
+    ob = holed_sphere()
+    V0, P0 = arrays(ob)
+    job = ui.Job(ob, dict(max_hole_edges=0, max_hole_diameter=0.0, keep_border=False,
+                          inpainter="curvunet", strict=False, selected_only=False), ENGINE)
+    job.cancel()                                           # as Esc does
+    assert job.proc.poll() is not None and not os.path.exists(job.dir)
+    V1, P1 = arrays(ob)
+    assert np.array_equal(V1, V0) and P1 == P0

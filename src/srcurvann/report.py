@@ -94,9 +94,10 @@ def hole_pictures(V, F, filled, loops, records, *, fill_color=FILL_COLOR, size=P
 
 CSS = ("body{font-family:sans-serif;margin:1.5em;color:#222}table{border-collapse:collapse}"
        "td,th{border:1px solid #ccc;padding:4px 6px;vertical-align:top;font-size:13px}"
-       "th{background:#f2f2f2}td:first-child{min-width:14em}img{display:block}.open{color:#b00}.fig td{border:none;"
-       "padding:0 4px}")
-COLUMNS = (("before", "before"), ("after", "after (fill marked)"),
+       "th{background:#f2f2f2}td:first-child{min-width:17em}img{display:block;width:220px;"
+       "height:auto;image-rendering:pixelated}.open{color:#b00}.fig td{border:none;"
+       "padding:0 4px}.fig td:first-child{min-width:0;white-space:nowrap}")
+COLUMNS = (("before", "before (the input's faces kept)"), ("after", "after (fill marked)"),
            ("fill", "curvature of the coarse fill"), ("input", "shown to the source"),
            ("inpainted", "inpainted"))
 
