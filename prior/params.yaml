@@ -7,7 +7,7 @@ source: ../shared/meshes/train-real     # the training meshes (never the dev set
 cv_folds: [0, 1, 2]                     # the cross-validation's folds (folds.k of them)
 cv_seed: 1                              # the training-noise control: cv_train's recipe again at this seed (cv_seed_train)
 cv_fractions: [0.25]                    # the learning curve's points: shares of the other folds' models (1.0 is cv_train's); each needs its cv_curve.models entry
-cv_recipes: [anneal, anneal_s1]         # cv_train's recipe changed by one `recipe` section each (cv_recipe_train), scored against it by cv_recipe_repair; each needs its cv_recipe.models entry
+cv_recipes: [anneal, anneal_s1, ema, ema_s1]         # cv_train's recipe changed by one `recipe` section each (cv_recipe_train), scored against it by cv_recipe_repair; each needs its cv_recipe.models entry
 
 select:                 # train-real, up to 200k faces, 10 % of the models held out to validate
   select: {max_faces: 200000}
@@ -132,6 +132,8 @@ cv_train:               # a fold's model: base's recipe (merged first) on the ot
 recipe:                 # training-recipe variants: merged on cv_train's (base's at 1,000 steps); at its seed 0 a fold's model differs from cv_train's only here
   anneal: {train: {schedule: cosine, lr_min: 1.0e-5}}     # the learning rate decayed to 1e-5 by a cosine instead of held at 1e-3: the last iterate's noise
   anneal_s1: {seed: 1, train: {schedule: cosine, lr_min: 1.0e-5}}     # the same at another seed: a second draw of the change (one training per fold moves all its meshes together)
+  ema: {train: {ema: 0.998}}                  # weight averaging (issue 52): an exponential moving average of the weights over about the last 500 steps, what validation and model.pt use
+  ema_s1: {seed: 1, train: {ema: 0.998}}      # the same at another seed: does averaging make two trainings agree per fold?
 
 cv:                     # each fold's meshes repaired by its model: the rows scored (cv.variants), sign-tested against cv.reference
   cv:
@@ -192,11 +194,14 @@ cv_curve:               # the learning curve over training meshes: each fold's m
 
 cv_recipe:              # each fold's meshes repaired by its cv_train model and by each recipe variant's (cv_recipe_train), coarse to fine at the defaults
   cv:
-    models: {anneal: "prior/cv/recipe/fold{fold}/anneal/model.pt", anneal_s1: "prior/cv/recipe/fold{fold}/anneal_s1/model.pt"}
+    models: {anneal: "prior/cv/recipe/fold{fold}/anneal/model.pt", anneal_s1: "prior/cv/recipe/fold{fold}/anneal_s1/model.pt",
+             ema: "prior/cv/recipe/fold{fold}/ema/model.pt", ema_s1: "prior/cv/recipe/fold{fold}/ema_s1/model.pt"}
     variants:
       model: {set: [], methods: [model], modes: [c2f]}
       anneal: {set: [], methods: [anneal], modes: [c2f]}
       anneal_s1: {set: [], methods: [anneal_s1], modes: [c2f]}
+      ema: {set: [], methods: [ema], modes: [c2f]}
+      ema_s1: {set: [], methods: [ema_s1], modes: [c2f]}
     reference: "model:model/c2f"
 
 cv_rois:                # the fairing member's CV (cv_fair_*): a fold's ROIs from the other folds' meshes, on-policy after its cv_train model's coarse pass; 5 training perforations instead of 9 for the cost

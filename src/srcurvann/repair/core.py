@@ -141,6 +141,7 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
         for rec in report:
             rec["images"] = {}
     probed = None
+    hole_secs = {}                                      # per deformed hole: its seconds
     if source is not None and fill.holes:
         vf = topo.vertex_faces(fill.F, len(fill.V))
         eligible = [h for h in fill.holes
@@ -199,7 +200,7 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
         for (hi, ctx, _), r in zip(tasks, done):
             if not r.ok:
                 raise RuntimeError(f"hole {hi}: {r.error}")
-            pos, report[hi] = r.value
+            pos, report[hi], hole_secs[hi] = r.value
             if pos is not None:
                 Vc[ctx.vid[ctx.free]] = pos
             if not report[hi]["deformed"]:
@@ -217,7 +218,8 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
     checks = output_checks_local(Fout, len(out), res.m_kept, res.changed, loops,
                                  open_loops=len(skipped))
     return RepairResult(out, Fout, n, report, warnings,
-                        {"fill": t_fill, "total": time.perf_counter() - t0}, loops=loops,
+                        {"fill": t_fill, "total": time.perf_counter() - t0,
+                         "holes": hole_secs}, loops=loops,
                         skipped=skipped, table=table, probe=probed, checks=checks,
                         m_kept=res.m_kept, removed_faces=res.removed_faces,
                         removed_area=res.removed_area / scale ** 2)

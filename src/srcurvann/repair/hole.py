@@ -161,13 +161,12 @@ def repair_hole(fine: HoleContext, coarse: HoleContext | None, source, rec: dict
 
 def repair_hole_task(task, *, shared):
     """:func:`repair_hole` as an item of :func:`srcurvann.core.executor.map_items`: ``task =
-    (fine, coarse, rec)``, ``shared = (source, settings)``; returns ``(positions or None,
-    rec)``."""
+    (fine, coarse, rec)``, ``shared = (source, settings)``; returns ``(positions or None, rec,
+    seconds)`` (the seconds apart from the record, which must stay the same bytes run to run)."""
     import time
 
     fine, coarse, rec = task
     source, s = shared
     t0 = time.perf_counter()
     pos = repair_hole(fine, coarse, source, rec, s)
-    rec["seconds"] = round(time.perf_counter() - t0, 4)
-    return pos, rec
+    return pos, rec, time.perf_counter() - t0

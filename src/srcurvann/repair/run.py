@@ -202,6 +202,7 @@ def repair_arrays(V, F, source, settings: RepairSettings, *, attributes=None, na
         loops = cl.loops if cl.loops is not None else topo.boundary_loops(cl.F)
         report.defect_holes = int(sum(bool(on[lp].any()) for lp in loops))
     by_loop = {h["loop_index"]: h for h in r.holes if not h.get("open")}
+    secs = r.seconds.get("holes", {})
     skipped = {s["loop_index"]: s["reason"] for s in r.skipped}
     for row in r.table:
         rec = dict(row)
@@ -211,7 +212,7 @@ def repair_arrays(V, F, source, settings: RepairSettings, *, attributes=None, na
         else:
             rec.update(status="deformed" if h["deformed"] else "filled",
                        reason=h.get("reason", ""), new_vertices=h["new_vertices"],
-                       seconds=h.get("seconds", 0.0))
+                       seconds=round(secs.get(h["hole"], 0.0), 4))
         report.holes.append(rec)
     report.seconds = time.perf_counter() - t0
     return r.V, r.F, attrs2, report
