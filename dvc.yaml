@@ -12,6 +12,7 @@ stages:
     - src/srcurvann/dataset/synthetic.py
     - src/srcurvann/mesh/__init__.py
     - src/srcurvann/mesh/io.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     params:
     - data.synthetic
@@ -32,6 +33,7 @@ stages:
     - src/srcurvann/mesh/__init__.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - ${data.source}
     params:
@@ -66,6 +68,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - data/selected
     params:
@@ -91,6 +94,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - data/selected
     params:
@@ -121,6 +125,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - data/patches
     params:
@@ -341,6 +346,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/repair/__init__.py
@@ -388,6 +394,7 @@ stages:
     - src/srcurvann/evaluate
     - src/srcurvann/mesh/__init__.py
     - src/srcurvann/mesh/io.py
+    - src/srcurvann/mesh/texture.py
     - data/perforated
     - data/selected
     - data/repaired

@@ -17,6 +17,11 @@ Per case and per source tree (``--tree NAME=PATH``: a checkout whose ``src/`` is
 - ``repair``: the whole ``srcurvann repair IN -o OUT`` command as a user runs it (load, clean,
   fill, render, inpaint, deform, write), with the default image source of that tree.
 
+With ``--uv``, each case is also written as OBJ twice, untextured and textured (box-projected
+corner UVs in six tiles of a 2,048-pixel atlas, as a photogrammetry scan has charts), and this
+tree repairs both: the seconds and memory the texture adds (reading ``vt``, carrying the corners,
+charting and painting the fill, writing the MTL and the atlas).
+
 A giant hole (``--giant``): a 3,000-edge loop on a tube, repaired by the command; it must come
 back in seconds, filled or left open with the reason.
 
@@ -101,6 +106,74 @@ def make_inputs(mesh: Path, out: Path, cases, seed: int = 0) -> dict:
     return paths
 
 
+def box_uv(V, F):
+    """Box-projected corner UVs: each face in the tile of its normal's main axis and sign
+    (a 3 x 2 grid), its corners projected on the other two axes. ``(uv (3m,2), fuv (m,3))``."""
+    T = V[F]
+    n = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
+    axis = np.abs(n).argmax(1)
+    tile = axis * 2 + (n[np.arange(len(F)), axis] > 0)
+    lo, hi = V.min(0), V.max(0)
+    span = (hi - lo).max()
+    other = np.array([[1, 2], [0, 2], [0, 1]])[axis]                     # (m,2)
+    P = (T - lo) / span                                                  # (m,3,3) in [0,1]
+    uvl = np.take_along_axis(P, other[:, None, :].repeat(3, 1), 2)       # (m,3,2)
+    origin = np.stack([tile % 3, tile // 3], 1)[:, None, :]
+    uv = ((origin + 0.02 + 0.96 * uvl) / np.array([3.0, 2.0])).reshape(-1, 2)
+    return uv, np.arange(3 * len(F)).reshape(-1, 3)
+
+
+def make_uv_inputs(paths: dict, out: Path) -> dict:
+    """``{case: (untextured OBJ, textured OBJ)}`` of each case's input (written once)."""
+    import io
+
+    from PIL import Image
+
+    from srcurvann.core.atomic import write_bytes
+    from srcurvann.mesh.io import load_mesh, text_bytes
+    from srcurvann.mesh.texture import Material, Texture, obj_text
+
+    res = {}
+    y, x = np.mgrid[0:2048, 0:2048]
+    atlas = np.stack([(x // 64 * 37) % 256, (y // 64 * 53) % 256,
+                      np.where((x // 64 + y // 64) % 2, 200, 40)], -1).astype(np.uint8)
+    for case, path in paths.items():
+        plain, textured = out / f"{path.stem}.obj", out / f"{path.stem}-uv.obj"
+        res[case] = (plain, textured)
+        if plain.is_file() and textured.is_file():
+            continue
+        V, F = load_mesh(path)
+        write_bytes(plain, text_bytes(V, F, "obj"))
+        uv, fuv = box_uv(V, F)
+        buf = io.BytesIO()
+        Image.fromarray(atlas).save(buf, format="PNG")
+        write_bytes(out / "atlas.png", buf.getvalue())
+        write_bytes(out / f"{path.stem}-uv.mtl", b"newmtl scan\nKd 1 1 1\nmap_Kd atlas.png\n")
+        tex = Texture(uv, fuv, np.zeros(len(F), np.int64), [Material("scan")])
+        write_bytes(textured, obj_text(V, F, tex, mtllib=f"{path.stem}-uv.mtl").encode())
+    return res
+
+
+def uv_table(paths: dict, out: Path) -> None:
+    """This tree's repair of each case as untextured and as textured OBJ, side by side."""
+    pairs = make_uv_inputs(paths, out / "inputs")
+    env = dict(os.environ, PYTHONPATH=str(HERE / "src"))
+    print(f"\n{'case':>9} {'OBJ s':>8} {'MB':>7} {'OBJ+uv s':>9} {'MB':>7} {'s ratio':>8} {'MB ratio':>9}")
+    with tempfile.TemporaryDirectory() as tmp:
+        for case, (plain, textured) in pairs.items():
+            row = []
+            for src in (plain, textured):
+                cmd = [sys.executable, "-m", "srcurvann.cli", "repair", str(src), "-o",
+                       str(Path(tmp) / src.name)]
+                wall, peak, _, err, rc = _run(cmd, env, HERE)
+                if rc:
+                    raise SystemExit(f"{src}: rc {rc}: {err[-1500:]}")
+                row.append((wall, peak))
+            (a, pa), (b, pb) = row
+            print(f"{case:>9} {a:>8.1f} {pa:>7.0f} {b:>9.1f} {pb:>7.0f} {b / a:>8.2f} "
+                  f"{pb / pa:>9.2f}", flush=True)
+
+
 def _run(cmd, env, cwd):
     """``(wall seconds, peak MB of the process tree, stdout, stderr, returncode)``."""
     import psutil
@@ -175,7 +248,12 @@ def main():
     ap.add_argument("--fresh", action="store_true", help="ignore cached baseline results")
     ap.add_argument("--skip-after", action="store_true", help="measure only the --tree checkouts")
     ap.add_argument("--giant", action="store_true", help="also time a 3,000-edge hole")
+    ap.add_argument("--uv", action="store_true",
+                    help="only the textured-against-untextured OBJ table of the cases")
     args = ap.parse_args()
+    if args.uv:
+        uv_table(make_inputs(args.mesh, args.out / "inputs", args.cases), args.out)
+        return
     if args.giant:
         path = giant_hole(args.out)
         with tempfile.TemporaryDirectory() as tmp:

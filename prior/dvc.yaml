@@ -18,6 +18,7 @@ stages:
     - src/srcurvann/mesh/__init__.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/viz.py
@@ -46,6 +47,7 @@ stages:
     - src/srcurvann/mesh/__init__.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/viz.py
@@ -173,6 +175,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/prior
@@ -244,6 +247,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/prior

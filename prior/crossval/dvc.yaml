@@ -66,6 +66,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/viz.py
@@ -179,6 +180,7 @@ stages:
       - src/srcurvann/mesh/grow.py
       - src/srcurvann/mesh/io.py
       - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/texture.py
       - src/srcurvann/mesh/topology.py
       - src/srcurvann/pipeline.py
       - src/srcurvann/prior/__init__.py
@@ -271,6 +273,7 @@ stages:
       - src/srcurvann/mesh/grow.py
       - src/srcurvann/mesh/io.py
       - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/texture.py
       - src/srcurvann/mesh/topology.py
       - src/srcurvann/pipeline.py
       - src/srcurvann/prior/__init__.py
@@ -360,6 +363,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/prior/__init__.py
@@ -446,6 +450,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/prior/__init__.py
@@ -535,6 +540,7 @@ stages:
       - src/srcurvann/mesh/grow.py
       - src/srcurvann/mesh/io.py
       - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/texture.py
       - src/srcurvann/mesh/topology.py
       - src/srcurvann/pipeline.py
       - src/srcurvann/prior/__init__.py
@@ -624,6 +630,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/prior/__init__.py
@@ -713,6 +720,7 @@ stages:
       - src/srcurvann/mesh/grow.py
       - src/srcurvann/mesh/io.py
       - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/texture.py
       - src/srcurvann/mesh/topology.py
       - src/srcurvann/pipeline.py
       - src/srcurvann/prior/__init__.py
@@ -802,6 +810,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/prior/__init__.py
@@ -891,6 +900,7 @@ stages:
       - src/srcurvann/mesh/grow.py
       - src/srcurvann/mesh/io.py
       - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/texture.py
       - src/srcurvann/mesh/topology.py
       - src/srcurvann/pipeline.py
       - src/srcurvann/prior/__init__.py
@@ -980,6 +990,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/prior/__init__.py
@@ -1172,6 +1183,7 @@ stages:
       - src/srcurvann/mesh/grow.py
       - src/srcurvann/mesh/io.py
       - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/texture.py
       - src/srcurvann/mesh/topology.py
       - src/srcurvann/pipeline.py
       - src/srcurvann/prior/__init__.py
@@ -1263,6 +1275,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/prior/__init__.py
@@ -1405,6 +1418,7 @@ stages:
       - src/srcurvann/mesh/grow.py
       - src/srcurvann/mesh/io.py
       - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/texture.py
       - src/srcurvann/mesh/topology.py
       - src/srcurvann/pipeline.py
       - src/srcurvann/prior/__init__.py
@@ -1495,6 +1509,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/prior/__init__.py
@@ -1625,6 +1640,7 @@ stages:
       - src/srcurvann/mesh/grow.py
       - src/srcurvann/mesh/io.py
       - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/texture.py
       - src/srcurvann/mesh/topology.py
       - src/srcurvann/pipeline.py
       - src/srcurvann/prior/__init__.py
@@ -1716,6 +1732,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/prior/__init__.py
@@ -1793,6 +1810,7 @@ stages:
       - src/srcurvann/mesh/grow.py
       - src/srcurvann/mesh/io.py
       - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/texture.py
       - src/srcurvann/mesh/topology.py
       - src/srcurvann/pipeline.py
       - src/srcurvann/prior
@@ -1869,6 +1887,7 @@ stages:
       - src/srcurvann/mesh/grow.py
       - src/srcurvann/mesh/io.py
       - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/texture.py
       - src/srcurvann/mesh/topology.py
       - src/srcurvann/pipeline.py
       - src/srcurvann/prior
@@ -1994,6 +2013,7 @@ stages:
       - src/srcurvann/mesh/grow.py
       - src/srcurvann/mesh/io.py
       - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/texture.py
       - src/srcurvann/mesh/topology.py
       - src/srcurvann/pipeline.py
       - src/srcurvann/prior/__init__.py
@@ -2085,6 +2105,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/prior/__init__.py
@@ -2162,6 +2183,7 @@ stages:
       - src/srcurvann/mesh/grow.py
       - src/srcurvann/mesh/io.py
       - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/texture.py
       - src/srcurvann/mesh/topology.py
       - src/srcurvann/pipeline.py
       - src/srcurvann/prior
@@ -2238,6 +2260,7 @@ stages:
       - src/srcurvann/mesh/grow.py
       - src/srcurvann/mesh/io.py
       - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/texture.py
       - src/srcurvann/mesh/topology.py
       - src/srcurvann/pipeline.py
       - src/srcurvann/prior
@@ -2327,6 +2350,7 @@ stages:
       - src/srcurvann/mesh/grow.py
       - src/srcurvann/mesh/io.py
       - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/texture.py
       - src/srcurvann/mesh/topology.py
       - src/srcurvann/pipeline.py
       - src/srcurvann/prior/__init__.py
@@ -2418,6 +2442,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/prior/__init__.py
@@ -2597,6 +2622,7 @@ stages:
       - src/srcurvann/mesh/grow.py
       - src/srcurvann/mesh/io.py
       - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/texture.py
       - src/srcurvann/mesh/topology.py
       - src/srcurvann/pipeline.py
       - src/srcurvann/prior/__init__.py
@@ -2689,6 +2715,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/prior/__init__.py
@@ -2749,6 +2776,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/viz.py
@@ -2861,6 +2889,7 @@ stages:
       - src/srcurvann/mesh/grow.py
       - src/srcurvann/mesh/io.py
       - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/texture.py
       - src/srcurvann/mesh/topology.py
       - src/srcurvann/pipeline.py
       - src/srcurvann/prior/__init__.py
@@ -2951,6 +2980,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/prior/__init__.py
@@ -3039,6 +3069,7 @@ stages:
       - src/srcurvann/mesh/grow.py
       - src/srcurvann/mesh/io.py
       - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/texture.py
       - src/srcurvann/mesh/topology.py
       - src/srcurvann/pipeline.py
       - src/srcurvann/prior/__init__.py
@@ -3129,6 +3160,7 @@ stages:
     - src/srcurvann/mesh/grow.py
     - src/srcurvann/mesh/io.py
     - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
     - src/srcurvann/mesh/topology.py
     - src/srcurvann/pipeline.py
     - src/srcurvann/prior/__init__.py

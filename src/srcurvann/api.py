@@ -197,8 +197,14 @@ def repair_file(item, *, settings, source=None, inpainter=None, checkpoint=None,
                                             images=report_dir is not None, touching=touching)
         if fill_color is not None:
             attrs["color"] = paint_new(attrs.get("color"), report.new_vertex, fill_color)
+        tex = None
+        if d.texture is not None:
+            from srcurvann.repair.texture import carry_texture
+
+            tex = carry_texture(d.V, d.F, d.texture, V, F, report, fill_color=fill_color)
+            report.notes += [n for n in tex.notes if n not in d.notes]
         dropped = save_mesh(dst, V, F, attrs, filled=report.filled_face, new=report.new_vertex,
-                            fill_color=fill_color)
+                            fill_color=fill_color, texture=tex)
     except (MeshError, RepairError) as exc:
         row["reason"] = str(exc)
         row["error"] = "input" if isinstance(exc, (MeshError, BadMesh)) else "repair"

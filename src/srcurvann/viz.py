@@ -39,7 +39,8 @@ def look_at(direction, up=(0.0, 0.0, 1.0)) -> np.ndarray:
 
 
 def render_faces(V, F, face_colors, *, direction=(0.0, 1.0, 0.0), center=None, radius=None,
-                 size: int = 256, background=(255, 255, 255)) -> np.ndarray:
+                 size: int = 256, background=(255, 255, 255), corner_uv=None,
+                 images=(), face_image=None) -> np.ndarray:
     """A z-buffered picture of the triangles ``(V, F)`` (module notes).
 
     Parameters
@@ -50,6 +51,10 @@ def render_faces(V, F, face_colors, *, direction=(0.0, 1.0, 0.0), center=None, r
     center : (3,) the point at the picture's middle (default: the faces' bounding-box center)
     radius : float, the half width shown (default: the faces' extent around ``center``)
     size : int, the picture is ``size x size``
+    corner_uv : (m,3,2) float, optional, texture coordinates per corner (OBJ's: v up), with
+        ``images`` (a list of (H,W,3|4) uint8 textures) and ``face_image`` (m,) each face's
+        index into them (-1: none): a textured face's pixels take the texel under them
+        (nearest, shaded) instead of its color
 
     Returns
     -------
@@ -98,11 +103,23 @@ def render_faces(V, F, face_colors, *, direction=(0.0, 1.0, 0.0), center=None, r
     l0 = 1.0 - l1 - l2
     inside = ok & (l0 >= -1e-9) & (l1 >= -1e-9) & (l2 >= -1e-9)
     tri, pix = tri[inside], (cy * ss + cx)[inside]
-    z = (l0[inside] * T[tri, 0, 2] + l1[inside] * T[tri, 1, 2] + l2[inside] * T[tri, 2, 2])
+    lam = np.stack([l0[inside], l1[inside], l2[inside]], 1)
+    z = (lam[:, 0] * T[tri, 0, 2] + lam[:, 1] * T[tri, 1, 2] + lam[:, 2] * T[tri, 2, 2])
     order = np.lexsort((tri, z, pix))                    # per pixel the nearest, then lowest id
     first = np.r_[True, pix[order][1:] != pix[order][:-1]][: len(order)]
     sel = order[first]
     img[pix[sel]] = col[tri[sel]]
+    if corner_uv is not None and len(images):
+        cuv = np.asarray(corner_uv, np.float64)
+        fim = np.asarray(face_image, np.int64)
+        t = tri[sel]
+        for i, image in enumerate(images):
+            ok = (fim[t] == i) & np.isfinite(cuv[t]).all((1, 2))
+            uvp = np.einsum("kj,kjc->kc", lam[sel][ok], cuv[t[ok]])
+            H, Wd = image.shape[:2]
+            x = np.clip((uvp[:, 0] * Wd).astype(np.int64), 0, Wd - 1)
+            y = np.clip(((1.0 - uvp[:, 1]) * H).astype(np.int64), 0, H - 1)
+            img[pix[sel][ok]] = np.asarray(image, np.float64)[y, x, :3] * shade[t[ok]][:, None]
     return _downsample(img.reshape(ss, ss, 3))
 
 

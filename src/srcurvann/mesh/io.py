@@ -143,6 +143,23 @@ def _obj_without_materials(path: Path):
     return io.BytesIO(_USEMTL.sub(b"", path.read_bytes()))
 
 
+def _read_obj_textured(path: Path):
+    """``(V, F, attrs, notes, texture)`` of an OBJ whose faces reference ``vt``, by
+    :func:`srcurvann.mesh.texture.read_obj` (trimesh would split its vertices at every seam);
+    None for any other OBJ."""
+    from srcurvann.mesh.texture import has_obj_texture, read_obj
+
+    data = path.read_bytes()
+    if not has_obj_texture(data):
+        return None
+    try:
+        V, F, color, tex = read_obj(path, data)
+    except (ValueError, IndexError) as exc:
+        raise MeshError(path, f"unreadable: {exc}") from exc
+    attrs = {} if color is None else {"color": color}
+    return V, F, attrs, list(tex.notes), tex
+
+
 def _read_trimesh(path: Path):
     import trimesh
 
@@ -151,6 +168,9 @@ def _read_trimesh(path: Path):
         if obj is not None:
             mesh = trimesh.load(obj, file_type="obj", force="mesh", process=False,
                                 skip_materials=True)
+        elif path.suffix.lower() == ".ply":     # texcoords read per corner: no seam splits
+            mesh = trimesh.load(str(path), force="mesh", process=False, skip_materials=True,
+                                fix_texture=False)
         else:
             mesh = trimesh.load(str(path), force="mesh", process=False, skip_materials=True)
     except IndexError as exc:   # trimesh indexes vertices with the file's face indices
@@ -165,7 +185,23 @@ def _read_trimesh(path: Path):
         raise MeshError(path, "no triangle geometry in file (point cloud or empty scene)")
     V, F = np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)
     attrs, notes = _trimesh_attributes(mesh, len(V))
-    return V, F, attrs, notes
+    tex = None
+    if path.suffix.lower() == ".ply":
+        from srcurvann.mesh.texture import attach_ply_images, ply_texture
+
+        try:
+            tex = ply_texture(mesh, len(F))
+        except ValueError as exc:
+            notes.append(f"texture coordinates not read: {exc}")
+        if tex is not None:
+            with open(path, "rb") as fh:
+                attach_ply_images(path, tex, fh.read(65536).split(b"end_header")[0])
+            notes += tex.notes
+            for k in ("s", "t", "texture_u", "texture_v"):
+                attrs.pop(k, None)
+    if tex is not None:
+        notes = [n for n in notes if not n.startswith("texture coordinates and materials")]
+    return V, F, attrs, notes, tex
 
 
 _PLY_COLOR = (("red", "green", "blue", "alpha"), ("r", "g", "b", "a"),
@@ -215,12 +251,14 @@ class MeshData:
     ``color`` ((n,3) or (n,4), usually uint8: PLY red/green/blue/alpha, OBJ ``v x y z r g b``,
     COFF), ``normal`` ((n,3): PLY nx/ny/nz, NOFF) and any other PLY vertex property by its name
     (``quality``, ``confidence``, ...). ``notes`` says what the file holds that is not read
-    (textures, face colors)."""
+    (face colors, missing images). ``texture``: the per-corner texture coordinates and
+    materials of a textured OBJ or PLY (:class:`srcurvann.mesh.texture.Texture`), or None."""
 
     V: np.ndarray
     F: np.ndarray
     attributes: dict = field(default_factory=dict)
     notes: list = field(default_factory=list)
+    texture: object = None
 
 
 def load_mesh(path):
@@ -262,7 +300,10 @@ def load_mesh_data(path) -> MeshData:
     if ext not in MESH_EXTENSIONS:
         raise MeshError(path, f"unsupported extension '.{ext}'")
     try:
-        V, F, attrs, notes = _read_off(path) if ext == "off" else _read_trimesh(path)
+        got = _read_obj_textured(path) if ext == "obj" else None
+        if got is None:
+            got = (*_read_off(path), None) if ext == "off" else _read_trimesh(path)
+        V, F, attrs, notes, tex = got
     except OSError as exc:
         raise MeshError(path, f"cannot read: {exc.strerror or exc}") from exc
     V = np.ascontiguousarray(V, dtype=np.float64).reshape(-1, 3)
@@ -274,7 +315,7 @@ def load_mesh_data(path) -> MeshData:
     if F.min() < 0 or F.max() >= len(V):
         raise MeshError(path, "face indices outside the vertex list")
     attrs = {k: np.ascontiguousarray(a) for k, a in attrs.items() if len(a) == len(V)}
-    return MeshData(V, F, attrs, list(notes))
+    return MeshData(V, F, attrs, list(notes), tex)
 
 
 _PLY_TYPES = {"u1": "uchar", "i1": "char", "u2": "ushort", "i2": "short", "u4": "uint",
@@ -312,19 +353,30 @@ def _ply_columns(attributes: dict, n: int):
     return cols
 
 
-def ply_bytes(V, F, attributes=None, face_attributes=None) -> bytes:
+def ply_bytes(V, F, attributes=None, face_attributes=None, *, texcoord=None,
+              comments=()) -> bytes:
     """Binary little-endian PLY with float64 vertices, the per-vertex ``attributes``
-    (:class:`MeshData`) as further vertex properties, int32 triangle lists, and the per-face
-    ``face_attributes`` (name -> (m,) or (m, k) array, as :func:`_ply_columns` names them) after
-    each face's list."""
+    (:class:`MeshData`) as further vertex properties, int32 triangle lists, ``texcoord``
+    ((m,6) per-face corner UVs, MeshLab's list: float where every value is a float32, else
+    double), and the per-face ``face_attributes`` (name -> (m,) or (m, k) array, as
+    :func:`_ply_columns` names them) after each face's list; ``comments`` as header comments
+    (``TextureFile NAME``)."""
     V = np.ascontiguousarray(V, dtype="<f8").reshape(-1, 3)
     F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
     cols = _ply_columns(attributes, len(V))
     fcols = _ply_columns(face_attributes, len(F))
     props = "".join(f"property {_PLY_TYPES[dt[1:]]} {nm}\n" for nm, dt, _ in cols)
-    fprops = "".join(f"property {_PLY_TYPES[dt[1:]]} {nm}\n" for nm, dt, _ in fcols)
+    tc_type = None
+    if texcoord is not None:
+        texcoord = np.asarray(texcoord, np.float64).reshape(len(F), 6)
+        tc_type = "<f4" if np.array_equal(texcoord.astype(np.float32), texcoord) else "<f8"
+        props_tc = f"property list uchar {_PLY_TYPES[tc_type[1:]]} texcoord\n"
+    else:
+        props_tc = ""
+    fprops = props_tc + "".join(f"property {_PLY_TYPES[dt[1:]]} {nm}\n" for nm, dt, _ in fcols)
+    head_comments = "".join(f"comment {c}\n" for c in comments)
     header = (
-        "ply\nformat binary_little_endian 1.0\n"
+        f"ply\nformat binary_little_endian 1.0\n{head_comments}"
         f"element vertex {len(V)}\nproperty double x\nproperty double y\nproperty double z\n"
         f"{props}element face {len(F)}\nproperty list uchar int vertex_indices\n{fprops}"
         "end_header\n"
@@ -338,19 +390,23 @@ def ply_bytes(V, F, attributes=None, face_attributes=None) -> bytes:
         vbytes = verts.tobytes()
     else:
         vbytes = V.tobytes()
-    faces = np.zeros(len(F), dtype=[("n", "u1"), ("idx", "<i4", (3,))]
+    tc = [("tn", "u1"), ("tc", tc_type, (6,))] if tc_type else []
+    faces = np.zeros(len(F), dtype=[("n", "u1"), ("idx", "<i4", (3,))] + tc
                      + [(nm, dt) for nm, dt, _ in fcols])
     faces["n"] = 3
     faces["idx"] = F
+    if tc_type:
+        faces["tn"] = 6
+        faces["tc"] = texcoord
     for nm, _, col in fcols:
         faces[nm] = col
     return header + vbytes + faces.tobytes()
 
 
-def save_ply(path, V, F, attributes=None, face_attributes=None) -> None:
-    """Write ``(V, F)`` (and per-vertex ``attributes``, per-face ``face_attributes``) to
-    ``path`` as binary PLY, atomically."""
-    write_bytes(path, ply_bytes(V, F, attributes, face_attributes))
+def save_ply(path, V, F, attributes=None, face_attributes=None, **kw) -> None:
+    """Write ``(V, F)`` (and per-vertex ``attributes``, per-face ``face_attributes``, the
+    keywords of :func:`ply_bytes`) to ``path`` as binary PLY, atomically."""
+    write_bytes(path, ply_bytes(V, F, attributes, face_attributes, **kw))
 
 
 FILL_GROUP = "srcurvann_fill"          # the OBJ group and material of a repair's new faces
@@ -410,7 +466,8 @@ def text_bytes(V, F, fmt: str, color=None, filled=None, mtllib: str | None = Non
     return buf.getvalue().encode("ascii")
 
 
-def save_mesh(path, V, F, attributes=None, *, filled=None, new=None, fill_color=None) -> list:
+def save_mesh(path, V, F, attributes=None, *, filled=None, new=None, fill_color=None,
+              texture=None) -> list:
     """Write ``(V, F)`` in the format of ``path``'s extension, atomically.
 
     PLY uses :func:`ply_bytes` (every attribute), OBJ and OFF :func:`text_bytes` (vertex
@@ -418,7 +475,10 @@ def save_mesh(path, V, F, attributes=None, *, filled=None, new=None, fill_color=
     no attributes). ``filled`` ((m,) bool) marks a repair's faces: PLY's per-face ``filled``
     property, OBJ's groups and materials in an MTL file beside it (``NAME.mtl``, the fill in
     ``fill_color`` or :data:`FILL_COLOR`); ``new`` ((n,) bool) its vertices, PLY's per-vertex
-    ``new`` property (OBJ's groups already tell them).
+    ``new`` property (OBJ's groups already tell them). ``texture``
+    (:class:`srcurvann.mesh.texture.Texture`) goes with it: OBJ ``vt`` corners, ``usemtl`` and
+    the materials' MTL, PLY ``texcoord`` lists with ``texnumber``; its images are written
+    beside, named ``STEM_IMAGE`` (:func:`srcurvann.mesh.texture.image_names`).
 
     Returns
     -------
@@ -427,6 +487,8 @@ def save_mesh(path, V, F, attributes=None, *, filled=None, new=None, fill_color=
     path = Path(path)
     ext = path.suffix.lower()
     attributes = dict(attributes or {})
+    if texture is not None and ext in (".ply", ".obj"):
+        return _save_textured(path, V, F, attributes, texture, filled=filled, new=new)
     if ext == ".ply":
         if new is not None:
             attributes["new"] = np.asarray(new, bool)
@@ -438,6 +500,8 @@ def save_mesh(path, V, F, attributes=None, *, filled=None, new=None, fill_color=
                                     and np.asarray(color).shape[1] > 3 else [])
     notes = [f"{path.suffix} keeps no per-vertex {', '.join(dropped)}: write PLY to keep them"] \
         if dropped else []
+    if texture is not None:
+        notes.append(f"{path.suffix} keeps no texture: write OBJ or PLY to keep it")
     if filled is not None and ext not in (".obj",):
         notes.append(f"{path.suffix} keeps no mark of the filled faces: write PLY or OBJ to "
                      f"keep it")
@@ -455,4 +519,42 @@ def save_mesh(path, V, F, attributes=None, *, filled=None, new=None, fill_color=
 
     data = trimesh.Trimesh(V, F, process=False).export(file_type=ext.lstrip("."))
     write_bytes(path, data if isinstance(data, bytes) else data.encode("utf-8"))
+    return notes
+
+
+def _save_textured(path: Path, V, F, attributes: dict, tex, *, filled=None, new=None) -> list:
+    """:func:`save_mesh` of a textured mesh as OBJ (with its MTL) or PLY, images beside."""
+    from srcurvann.mesh.texture import image_names, mtl_text, obj_text
+
+    names = image_names(path.stem, tex.materials)
+    for (i, key), name in names.items():
+        write_bytes(path.parent / name, tex.materials[i].images[key][1])
+    notes = []
+    if path.suffix.lower() == ".obj":
+        color = attributes.pop("color", None)
+        if attributes:
+            notes.append(f".obj keeps no per-vertex {', '.join(sorted(attributes))}: write PLY "
+                         f"to keep them")
+        mtl = path.with_suffix(".mtl")
+        write_bytes(mtl, mtl_text(tex.materials, names).encode("utf-8"))
+        groups = None if filled is None else np.where(np.asarray(filled, bool), FILL_GROUP,
+                                                      SCAN_GROUP)
+        write_bytes(path, obj_text(V, F, tex, mtllib=mtl.name, groups=groups,
+                                   color=color).encode("utf-8"))
+        return notes
+    if new is not None:
+        attributes["new"] = np.asarray(new, bool)
+    fuv = np.asarray(tex.fuv, np.int64)
+    tc = np.where((fuv >= 0)[..., None], tex.uv[np.maximum(fuv, 0)], 0.0).reshape(len(F), 6)
+    files = [names.get((i, "map_Kd")) for i in range(len(tex.materials))]
+    fattr = {} if filled is None else {"filled": np.asarray(filled, bool)}
+    comments = []
+    if any(files):
+        used = [f for f in files if f]
+        comments = [f"TextureFile {f}" for f in used]
+        number = {i: used.index(f) for i, f in enumerate(files) if f}
+        if len(used) > 1:
+            lut = np.array([number.get(i, 0) for i in range(len(files))], np.int32)
+            fattr["texnumber"] = lut[np.maximum(np.asarray(tex.material, np.int64), 0)]
+    save_ply(path, V, F, attributes, fattr or None, texcoord=tc, comments=comments)
     return notes

@@ -96,3 +96,17 @@ def _harmonic(Vs, Fs, vid, n: int, values):
     sol = splu(Luu).solve(np.asarray(rhs))
     lo, hi = x_b.min(0), x_b.max(0)
     return np.clip(sol, lo, hi)
+
+
+def harmonic_values(V, F, known, values):
+    """Values at the unknown vertices of the triangles ``(V, F)`` harmonic from the known ones:
+    ``known`` (n,) bool, ``values`` (n, c) (rows of unknown vertices ignored); returns
+    ``(n_unknown, c)``, clamped to the known values' range (the maximum principle)."""
+    V = np.asarray(V, np.float64)
+    F = np.asarray(F, np.int64)
+    known = np.asarray(known, bool)
+    values = np.asarray(values, np.float64).reshape(len(V), -1)
+    vid = np.where(known, 0, 1) * len(V) + np.arange(len(V))    # unknown ids >= len(V)
+    vals = np.zeros((2 * len(V), values.shape[1]))
+    vals[np.arange(len(V))[known]] = values[known]
+    return _harmonic(V, F, vid, len(V), vals)

@@ -1,0 +1,464 @@
+"""A textured scan's texture carried through its repair: the originals' corners kept bit for bit,
+texture coordinates and texels for the fill.
+
+1. **Kept faces** (:func:`kept_corners`): each output face the repair kept is found among the
+   input's faces by its corners' exact positions (the repair never moves a vertex; the cleaning
+   may reorder, re-wind, weld or drop faces), and takes that face's corner UVs and material, each
+   corner by its position, so re-wound faces keep theirs too.
+2. **The fill** (:func:`fill_texture`), per connected piece of fill faces:
+   - *inside one chart*: the faces around its boundary share one material and give every
+     boundary vertex one UV (no seam on the boundary). The new vertices get the harmonic
+     interpolation of the boundary UVs (:func:`srcurvann.repair.attributes.harmonic_values`),
+     kept only if no UV triangle flips against the chart's orientation and every new UV stays
+     inside the boundary's UV polygon and in ``[0, 1]``;
+   - *a chart of its own* otherwise (a seam on the boundary, a fold): the piece's harmonic disk
+     map (:func:`srcurvann.images.parametrize.parametrize`; a planar projection for a piece that
+     is no disk), packed into a cell of a texture of the fill's own (``srcurvann_fill``), so that
+     no original corner's UV and no atlas pixel an original face uses changes.
+3. **Texels** (:func:`paint`): the fill's texels are a harmonic blend of the colors around the
+   hole (sampled from the atlas at the boundary's UVs, interpolated over the fill like the UVs,
+   then barycentrically per texel): smooth, never black, never a smear. In the atlas only texels
+   that no original face's UV triangle covers are painted. ``fill_color`` paints them flat.
+   Decoding and encoding atlases needs Pillow (the ``texture`` extra, also in ``pipeline``);
+   without it the UVs are made and the images copied, unpainted, with a note.
+"""
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+
+import numpy as np
+
+from srcurvann.mesh import topology as topo
+from srcurvann.mesh.texture import Material, Texture
+from srcurvann.repair.attributes import harmonic_values
+
+FILL_MATERIAL = "srcurvann_fill"     # the material of fill charts of their own (own image)
+FILL_IMAGE = "srcurvann_fill.png"
+CELL = 64                            # texels per side of a fill chart's cell
+
+
+def _corner_keys(P):
+    """A void key per face from its three corner positions ``(m,3,3)``, order-free."""
+    s = np.ascontiguousarray(P, np.float64).reshape(len(P), 3, 3)
+    flat = s.view(np.dtype((np.void, 24))).reshape(len(P), 3)
+    flat = np.sort(flat, axis=1)
+    return np.ascontiguousarray(flat).view(np.dtype((np.void, 72))).ravel()
+
+
+def kept_corners(V_in, F_in, tex: Texture, V_out, F_out, kept):
+    """Corner UV indices ``(m_out,3)`` and materials ``(m_out,)`` of the output faces
+    ``kept`` (bool) from the input face with the same corner positions (-1 where none)."""
+    V_in, V_out = np.asarray(V_in, np.float64), np.asarray(V_out, np.float64)
+    F_in, F_out = np.asarray(F_in, np.int64), np.asarray(F_out, np.int64)
+    fuv = np.full((len(F_out), 3), -1, np.int64)
+    mat = np.full(len(F_out), -1, np.int64)
+    ki = np.flatnonzero(kept)
+    if not len(ki):
+        return fuv, mat
+    a = _corner_keys(V_in[F_in])
+    b = _corner_keys(V_out[F_out[ki]])
+    order = np.argsort(a, kind="stable")
+    pos = np.minimum(np.searchsorted(a[order], b), len(a) - 1)
+    hit = a[order][pos] == b
+    g = order[pos[hit]]
+    f = ki[hit]
+    Pin, Pout = V_in[F_in[g]], V_out[F_out[f]]                   # (k,3,3)
+    same = (Pout[:, :, None, :] == Pin[:, None, :, :]).all(-1)   # (k, out corner, in corner)
+    c = np.argmax(same, axis=2)
+    fuv[f] = np.take_along_axis(tex.fuv[g], c, 1)
+    mat[f] = tex.material[g]
+    return fuv, mat
+
+
+@dataclass
+class FillResult:
+    """What :func:`fill_texture` made: the output's texture and how each piece was charted."""
+    texture: Texture
+    shared: int                 # pieces in the chart around them
+    own: int                    # pieces in a chart of their own
+    painted: bool
+
+
+def _pieces(F, filled):
+    """Connected pieces of the fill faces (through shared edges): a label per fill face."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
+    fi = np.flatnonzero(filled)
+    E = np.sort(F[fi][:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), 1)
+    key = E[:, 0] * (int(F.max()) + 1) + E[:, 1]
+    owner = np.repeat(np.arange(len(fi)), 3)
+    order = np.argsort(key, kind="stable")
+    ks, os_ = key[order], owner[order]
+    same = np.flatnonzero(ks[1:] == ks[:-1])
+    A = sp.coo_matrix((np.ones(len(same)), (os_[same], os_[same + 1])),
+                      shape=(len(fi), len(fi)))
+    _, lab = connected_components(A, directed=False)
+    return fi, lab
+
+
+def _signed_area(uv, T):
+    a, b, c = uv[T[:, 0]], uv[T[:, 1]], uv[T[:, 2]]
+    return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+
+
+def _inside(points, seg_a, seg_b):
+    """Even-odd: whether each point ``(k,2)`` lies inside the polygon of segments."""
+    px, py = points[:, 0][:, None], points[:, 1][:, None]
+    ax, ay, bx, by = seg_a[:, 0][None], seg_a[:, 1][None], seg_b[:, 0][None], seg_b[:, 1][None]
+    cross = (ay > py) != (by > py)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = ax + (py - ay) * (bx - ax) / (by - ay)
+    return ((cross & (px < x)).sum(1) % 2) == 1
+
+
+def fill_texture(V, F, filled, new, fuv_kept, mat_kept, tex: Texture, *, fill_color=None):
+    """The output's :class:`Texture` (module notes): the kept faces' corners as
+    :func:`kept_corners` gave them, each fill piece charted and its texels painted.
+
+    Parameters
+    ----------
+    V : (n,3), F : (m,3) the repaired mesh; ``filled`` (m,) bool its fill faces, ``new`` (n,)
+        bool its new vertices
+    fuv_kept, mat_kept : :func:`kept_corners`' output
+    tex : the input's texture (its ``uv`` rows are kept first, unchanged)
+    fill_color : (r, g, b), optional, the fill's texels flat in this color
+    """
+    V = np.asarray(V, np.float64)
+    F = np.asarray(F, np.int64)
+    filled = np.asarray(filled, bool)
+    fuv = fuv_kept.copy()
+    mat = mat_kept.copy()
+    uv_rows = [np.asarray(tex.uv, np.float64)]
+    n_uv = len(tex.uv)
+    materials = list(tex.materials)
+    images = _decode_images(materials)
+    shared = own = 0
+    own_pieces = []
+    paint_jobs = []                        # (material, fill faces, corner colors source)
+    if filled.any():
+        fi, lab = _pieces(F, filled)
+        # every kept face's corners, by vertex: edge -> kept face lookup for the boundaries
+        kept_idx = np.flatnonzero(~filled)
+        KE = np.sort(F[kept_idx][:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), 1)
+        kkey = KE[:, 0] * (len(V) + 1) + KE[:, 1]
+        kface = np.repeat(kept_idx, 3)
+        korder = np.argsort(kkey, kind="stable")
+        kkey_s = kkey[korder]
+        by_piece = np.argsort(lab, kind="stable")
+        starts = np.r_[0, np.flatnonzero(np.diff(lab[by_piece])) + 1, len(lab)]
+        for p in range(len(starts) - 1):
+            faces = fi[by_piece[starts[p]:starts[p + 1]]]
+            T = F[faces]
+            E = np.sort(T[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), 1)
+            ekey = E[:, 0] * (len(V) + 1) + E[:, 1]
+            pos = np.minimum(np.searchsorted(kkey_s, ekey), len(kkey_s) - 1)
+            hit = kkey_s[pos] == ekey if len(kkey_s) else np.zeros(len(ekey), bool)
+            j = korder[pos[hit]]
+            g = kface[j]                                   # the kept face across each edge
+            ends = E[hit]
+            Fg = F[g]
+            # the UV index each boundary end has in the kept face across the edge
+            ia = np.where(Fg == ends[:, [0]], fuv[g], -1).max(1)
+            ib = np.where(Fg == ends[:, [1]], fuv[g], -1).max(1)
+            verts = np.unique(T)
+            res = _chart_in_place(V, T, verts, new, ends, ia, ib, mat[g], uv_rows[0])
+            if res is not None:
+                vid, vuv, m = res
+                rows = np.full(len(V), -1, np.int64)
+                keep_b = ~new[vid]
+                rows[vid[keep_b]] = vuv[keep_b][:, 0].astype(np.int64)
+                add = vid[~keep_b]
+                rows[add] = n_uv + np.arange(len(add))
+                uv_rows.append(vuv[~keep_b][:, 1:])
+                n_uv += len(add)
+                fuv[faces] = rows[T]
+                mat[faces] = m
+                shared += 1
+                paint_jobs.append((m, faces, ends, ia, ib))
+            else:
+                mg = mat[g][mat[g] >= 0]                    # the material mostly around it
+                own_pieces.append((faces, ends, ia, ib,
+                                   int(np.bincount(mg).argmax()) if len(mg) else None))
+                own += 1
+    if own_pieces:
+        k = int(np.ceil(np.sqrt(len(own_pieces))))
+        fill_m = len(materials)
+        materials.append(Material(FILL_MATERIAL, [f"Kd 1 1 1", f"map_Kd {FILL_IMAGE}"],
+                                  {"map_Kd": (FILL_IMAGE, None)}))
+        for q, (faces, ends, ia, ib, mg) in enumerate(own_pieces):
+            T = F[faces]
+            cell = np.array([q % k, q // k], np.float64)
+            loc = _own_chart(V, T)                            # (n_local,2) in [0,1], local ids
+            verts = np.unique(T)
+            uvq = (cell + 0.08 + 0.84 * loc) / k
+            uvq[:, 1] = 1.0 - uvq[:, 1]                       # OBJ's v grows upwards
+            rows = np.full(len(V), -1, np.int64)
+            rows[verts] = n_uv + np.arange(len(verts))
+            uv_rows.append(uvq)
+            n_uv += len(verts)
+            fuv[faces] = rows[T]
+            mat[faces] = fill_m
+        paint_own = (k, own_pieces)
+    else:
+        paint_own = None
+    out = Texture(np.concatenate(uv_rows), fuv, mat, materials, list(tex.notes))
+    painted = paint(V, F, out, images, paint_jobs, paint_own, fill_color=fill_color)
+    return FillResult(out, shared, own, painted)
+
+
+def _chart_in_place(V, T, verts, new, ends, ia, ib, mats, uv):
+    """The piece's UVs inside the chart around it, or None (module notes): ``(vertex ids,
+    rows (k,3): UV index or -1, u, v, material)``."""
+    if len(ends) == 0 or (ia < 0).any() or (ib < 0).any():
+        return None
+    if len(np.unique(mats)) != 1 or mats[0] < 0:
+        return None
+    bv = np.concatenate([ends[:, 0], ends[:, 1]])
+    bi = np.concatenate([ia, ib])
+    order = np.argsort(bv, kind="stable")
+    bv, bi = bv[order], bi[order]
+    first = np.r_[True, bv[1:] != bv[:-1]]
+    vals = uv[bi]
+    # one UV per boundary vertex: every corner of it across the boundary gives the same value
+    grp = np.cumsum(first) - 1
+    ref = vals[first][grp]
+    if not np.array_equal(vals, ref):
+        return None
+    b_ids, b_uv, b_idx = bv[first], vals[first], bi[first]
+    if new[b_ids].any():
+        return None
+    lookup = {int(v): i for i, v in enumerate(verts)}
+    T_local = np.vectorize(lookup.get)(T)
+    known = ~new[verts]
+    values = np.zeros((len(verts), 2))
+    pos = np.searchsorted(b_ids, verts[known])
+    if (pos >= len(b_ids)).any() or (b_ids[np.minimum(pos, len(b_ids) - 1)] != verts[known]).any():
+        return None                               # an original vertex off the boundary
+    values[known] = b_uv[pos]
+    new_uv = harmonic_values(V[verts], T_local, known, values)
+    full = values.copy()
+    full[~known] = new_uv
+    # checks: no flip against the chart, inside the boundary polygon, inside [0, 1]
+    area = _signed_area(full, T_local)
+    seg_a = uv[ia]
+    seg_b = uv[ib]
+    orient = np.sign(np.median(area)) if len(area) else 0.0
+    if orient == 0 or (np.sign(area) != orient).any() or (np.abs(area) < 1e-14).any():
+        return None
+    inner = full[~known]
+    if len(inner) and (((inner < 0) | (inner > 1)).any() or not _inside(inner, seg_a, seg_b).all()):
+        return None
+    rows = np.c_[np.where(known, 0, -1).astype(np.float64), full]
+    rows[known, 0] = b_idx[pos]
+    return verts, rows, int(mats[0])
+
+
+def _own_chart(V, T):
+    """The piece's own chart in ``[0, 1]^2`` (local vertex order ``np.unique(T)``): its
+    harmonic disk map, or a planar projection when it is no disk."""
+    from srcurvann.images.parametrize import parametrize
+
+    verts = np.unique(T)
+    lookup = np.full(int(verts.max()) + 1, -1, np.int64)
+    lookup[verts] = np.arange(len(verts))
+    Tl = lookup[T]
+    Vl = V[verts]
+    try:
+        p = parametrize(Vl, Tl, method="harmonic", size=1, margin=0)
+        uv = np.asarray(p.uv, np.float64)
+    except (ValueError, RuntimeError, np.linalg.LinAlgError):
+        c = Vl - Vl.mean(0)
+        _, _, Wt = np.linalg.svd(c, full_matrices=False)
+        uv = c @ Wt[:2].T
+    lo, hi = uv.min(0), uv.max(0)
+    return (uv - lo) / max(float((hi - lo).max()), 1e-300)
+
+
+def _decode_images(materials) -> dict:
+    """``{material index: (H, W, C) uint8}`` of the diffuse images Pillow can decode."""
+    try:
+        from PIL import Image
+    except ImportError:
+        return {}
+    out = {}
+    for i, m in enumerate(materials):
+        data = m.diffuse
+        if data:
+            try:
+                out[i] = np.array(Image.open(io.BytesIO(data)).convert("RGBA"))
+            except Exception:  # noqa: BLE001 - an undecodable image is left as it is
+                continue
+    return out
+
+
+def _sample(img, uv):
+    """Bilinear samples ``(k, C)`` of an image at OBJ UVs ``(k,2)`` (v up)."""
+    h, w = img.shape[:2]
+    x = np.clip(uv[:, 0] * w - 0.5, 0, w - 1)
+    y = np.clip((1.0 - uv[:, 1]) * h - 0.5, 0, h - 1)
+    x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
+    x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
+    fx, fy = (x - x0)[:, None], (y - y0)[:, None]
+    im = img.astype(np.float64)
+    return ((im[y0, x0] * (1 - fx) + im[y0, x1] * fx) * (1 - fy)
+            + (im[y1, x0] * (1 - fx) + im[y1, x1] * fx) * fy)
+
+
+def _raster(img_shape, uvT, colors):
+    """Pixels ``(rows, cols, colors)`` covered by UV triangles ``(t,3,2)`` with per-corner
+    colors ``(t,3,C)``, barycentric (:func:`srcurvann.images.raster` logic, pixel centers)."""
+    h, w = img_shape[:2]
+    P = np.stack([uvT[..., 0] * w, (1.0 - uvT[..., 1]) * h], -1)
+    lo = np.clip(np.floor(P.min(1) - 0.5).astype(np.int64), 0, [w - 1, h - 1])
+    hi = np.clip(np.ceil(P.max(1) - 0.5).astype(np.int64), 0, [w - 1, h - 1])
+    cw, ch = hi[:, 0] - lo[:, 0] + 1, hi[:, 1] - lo[:, 1] + 1
+    n = cw * ch
+    tri = np.repeat(np.arange(len(P)), n)
+    k = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
+    cx, cy = lo[tri, 0] + k % cw[tri], lo[tri, 1] + k // cw[tri]
+    a, b, c = P[tri, 0], P[tri, 1], P[tri, 2]
+    px, py = cx + 0.5, cy + 0.5
+    den = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    ok = np.abs(den) > 1e-300
+    den = np.where(ok, den, 1.0)
+    l1 = ((px - a[:, 0]) * (c[:, 1] - a[:, 1]) - (py - a[:, 1]) * (c[:, 0] - a[:, 0])) / den
+    l2 = ((b[:, 0] - a[:, 0]) * (py - a[:, 1]) - (b[:, 1] - a[:, 1]) * (px - a[:, 0])) / den
+    l0 = 1 - l1 - l2
+    ins = ok & (l0 >= -1e-9) & (l1 >= -1e-9) & (l2 >= -1e-9)
+    lam = np.stack([l0, l1, l2], 1)[ins]
+    t = tri[ins]
+    col = None if colors is None else np.einsum("kj,kjc->kc", lam, colors[t])
+    return cy[ins], cx[ins], col
+
+
+def _corner_colors(V, T, img, ends, ia, ib, uv):
+    """Per vertex of the piece ``T`` a color: the atlas at the boundary's UVs, harmonic inside."""
+    verts = np.unique(T)
+    lookup = np.full(int(verts.max()) + 1, -1, np.int64)
+    lookup[verts] = np.arange(len(verts))
+    bv = np.concatenate([ends[:, 0], ends[:, 1]])
+    bi = np.concatenate([ia, ib])
+    ok = bi >= 0
+    C = img.shape[2]
+    vals = np.zeros((len(verts), C))
+    known = np.zeros(len(verts), bool)
+    if ok.any():
+        s = _sample(img, uv[bi[ok]])
+        loc = lookup[bv[ok]]
+        np.add.at(vals, loc, s)
+        cnt = np.bincount(loc, minlength=len(verts)).astype(np.float64)
+        known = cnt > 0
+        vals[known] /= cnt[known][:, None]
+    if not known.any():
+        vals[:] = 128.0
+        return verts, vals
+    vals[~known] = harmonic_values(V[verts], lookup[T], known, vals)
+    return verts, vals
+
+
+def paint(V, F, tex: Texture, images: dict, jobs, own, *, fill_color=None) -> bool:
+    """Paint the fill's texels (module notes); returns whether any image was painted (False
+    without Pillow or decodable images). Updates ``tex.materials``' image bytes in place."""
+    try:
+        from PIL import Image
+    except ImportError:
+        if jobs or own:
+            tex.notes.append("the fill's texels are not painted: pip install "
+                             "'srcurvann[texture]' (Pillow)")
+        return False
+    painted = False
+    uv0 = tex.uv
+    covered = {}                       # per material: the texels the kept faces use (once)
+    for m, faces, ends, ia, ib in jobs:
+        img = images.get(m)
+        if img is None:
+            continue
+        if m not in covered:
+            covered[m] = _covered(img.shape, uv0, tex, m, np.asarray(
+                np.concatenate([j[1] for j in jobs if j[0] == m])))
+        T = F[faces]
+        verts, colors = _corner_colors(V, T, img, ends, ia, ib, uv0)
+        if fill_color is not None:
+            colors[:, :3] = fill_color
+        lookup = np.full(len(V), -1, np.int64)
+        lookup[verts] = np.arange(len(verts))
+        r, c, col = _raster(img.shape, uv0[tex.fuv[faces]], colors[lookup[T]])
+        keep = ~covered[m][r, c]
+        img[r[keep], c[keep], :col.shape[1]] = np.clip(np.rint(col[keep]), 0, 255)
+        painted = True
+    for i, arr in images.items():
+        if painted:
+            mtr = tex.materials[i]
+            name = mtr.images["map_Kd"][0]
+            buf = io.BytesIO()
+            Image.fromarray(arr).save(buf, format="PNG")
+            png = name if name.lower().endswith(".png") else name.rsplit(".", 1)[0] + ".png"
+            mtr.images["map_Kd"] = (png, buf.getvalue())
+            mtr.statements = [(" ".join(st.split()[:-1] + [png]) if st.split()[0] == "map_Kd"
+                               else st) for st in mtr.statements]
+    if own is not None:
+        k, pieces = own
+        size = k * CELL
+        canvas = np.zeros((size, size, 4), np.float64)
+        have = np.zeros((size, size), bool)
+        for faces, ends, ia, ib, mg in pieces:
+            T = F[faces]
+            img = images.get(int(mg)) if mg is not None else None
+            if img is None:
+                verts = np.unique(T)
+                colors = np.full((len(verts), 4), 160.0)
+            else:
+                verts, colors = _corner_colors(V, T, img, ends, ia, ib, uv0)
+            if colors.shape[1] == 3:
+                colors = np.c_[colors, np.full(len(colors), 255.0)]
+            if fill_color is not None:
+                colors[:, :3] = fill_color
+            lookup = np.full(len(V), -1, np.int64)
+            lookup[verts] = np.arange(len(verts))
+            r, c, col = _raster((size, size), tex.uv[tex.fuv[faces]], colors[lookup[T]])
+            canvas[r, c] = col
+            have[r, c] = True
+        if have.any():
+            from scipy.ndimage import distance_transform_edt
+
+            _, (ri, ci) = distance_transform_edt(~have, return_indices=True)
+            canvas = canvas[ri, ci]                  # the cells' margins: the nearest texel
+        buf = io.BytesIO()
+        Image.fromarray(np.clip(np.rint(canvas), 0, 255).astype(np.uint8)).save(buf, format="PNG")
+        fm = next(m for m in tex.materials if m.name == FILL_MATERIAL)
+        fm.images["map_Kd"] = (FILL_IMAGE, buf.getvalue())
+        painted = True
+    return painted
+
+
+def _covered(shape, uv, tex: Texture, m: int, fill_faces):
+    """Texels of material ``m``'s image that the kept faces' UV triangles cover."""
+    h, w = shape[:2]
+    mask = np.zeros((h, w), bool)
+    sel = (tex.material == m) & (tex.fuv >= 0).all(1)
+    sel[fill_faces] = False
+    if sel.any():
+        r, c, _ = _raster(shape, uv[tex.fuv[sel]], None)
+        mask[r, c] = True
+    return mask
+
+
+def carry_texture(V_in, F_in, tex: Texture, V, F, report, *, fill_color=None) -> Texture:
+    """The repaired mesh's texture from the input's (module notes): ``report`` is the repair's
+    :class:`~srcurvann.repair.run.RepairReport` (its ``filled_face`` and ``new_vertex``). A
+    note in the texture says how the fill was charted."""
+    filled = np.asarray(report.filled_face, bool)
+    fuv, mat = kept_corners(V_in, F_in, tex, V, F, ~filled)
+    lost = int(((fuv < 0).any(1) & ~filled & (tex.fuv >= 0).all(1).any()).sum())
+    res = fill_texture(V, F, filled, np.asarray(report.new_vertex, bool), fuv, mat, tex,
+                       fill_color=fill_color)
+    out = res.texture
+    if lost:
+        out.notes.append(f"{lost} kept faces without texture coordinates")
+    if res.shared or res.own:
+        out.notes.append(f"texture: {res.shared} fill pieces in the chart around them, "
+                         f"{res.own} in a chart of their own"
+                         + ("" if res.painted else " (texels not painted)"))
+    return out
