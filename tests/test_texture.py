@@ -255,3 +255,58 @@ def test_spot_perforated_keeps_its_texture(tmp_path):
     fill = np.array([k not in before for k in after])
     assert fill.any() and ((d1.texture.uv[d1.texture.fuv[fill]] >= 0)
                            & (d1.texture.uv[d1.texture.fuv[fill]] <= 1)).all()
+
+
+def test_fill_color_paints_the_fill_texels_flat_and_ply_names_both_textures(tmp_path):
+    V, F, uv, C = capped_cylinder()
+    keep = ~near(V, F, np.array([0.5, 0.0, 0.0]), 0.4)
+    src = write_textured(tmp_path / "in", "tube", V, F, uv, C, keep, checker())
+    out = tmp_path / "out" / "tube.ply"
+    out.parent.mkdir()
+    assert cli_main(["repair", str(src), "-o", str(out), "--inpainter", "none",
+                     "--fill-color", "0,255,0"]) == 0
+    head = out.read_bytes().split(b"end_header")[0].decode()
+    assert "comment TextureFile tube_skin.png" in head
+    assert "comment TextureFile tube_srcurvann_fill.png" in head and "texnumber" in head
+    fill_png = np.array(Image.open(tmp_path / "out" / "tube_srcurvann_fill.png").convert("RGB"))
+    assert (fill_png.reshape(-1, 3) == [0, 255, 0]).all(1).mean() > 0.5
+    raw = trimesh.load(out, process=False).metadata["_ply_raw"]["face"]["data"]
+    filled = raw["filled"].astype(bool)
+    assert (raw["texnumber"][filled] == 1).all() and (raw["texnumber"][~filled] == 0).all()
+
+
+NO_PILLOW = r"""
+import sys
+sys.path.insert(0, "tests")
+import numpy as np
+from pathlib import Path
+from test_texture import capped_cylinder, near, Material, Texture, mtl_text, obj_text
+sys.modules["PIL"] = None                                 # the light install: no Pillow
+from srcurvann.cli import main
+root = Path(sys.argv[1])
+V, F, uv, C = capped_cylinder()
+keep = ~near(V, F, np.array([0.5, 0, 0]), 0.4)
+tex = Texture(uv, C[keep], np.zeros(int(keep.sum()), np.int64),
+              [Material("skin", ["map_Kd skin.png"], {"map_Kd": ("skin.png", b"x")})])
+(root / "skin.png").write_bytes(b"not decoded")
+(root / "t.mtl").write_text(mtl_text(tex.materials, {}))
+(root / "t.obj").write_text(obj_text(V, F[keep], tex, mtllib="t.mtl"))
+sys.exit(main(["repair", str(root / "t.obj"), "-o", str(root / "o.obj"), "--inpainter", "none"]))
+"""
+
+
+def test_without_pillow_the_uvs_are_made_and_the_images_copied(tmp_path):
+    import subprocess
+    import sys
+
+    from conftest import REPO
+
+    r = subprocess.run([sys.executable, "-c", NO_PILLOW, str(tmp_path)], capture_output=True,
+                       text=True, cwd=REPO)
+    assert r.returncode == 0, r.stderr
+    assert "pip install 'srcurvann[texture]'" in r.stderr
+    assert (tmp_path / "o_skin.png").read_bytes() == b"not decoded"    # copied as it was
+    fill = tmp_path / "o_srcurvann_fill.png"
+    assert fill.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    d = load_mesh_data(tmp_path / "o.obj")
+    assert (d.texture.fuv >= 0).all() and topo.topology_report(d.F, len(d.V)).boundary_edges == 0

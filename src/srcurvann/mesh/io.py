@@ -431,6 +431,8 @@ def text_bytes(V, F, fmt: str, color=None, filled=None, mtllib: str | None = Non
     kept: a group line wherever the mark changes), with ``mtllib`` naming the MTL file."""
     import io
 
+    from srcurvann.mesh.texture import write_rows
+
     V = np.asarray(V, dtype=np.float64).reshape(-1, 3)
     F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
     buf = io.StringIO()
@@ -439,19 +441,19 @@ def text_bytes(V, F, fmt: str, color=None, filled=None, mtllib: str | None = Non
         if mtllib and filled is not None:
             buf.write(f"mtllib {mtllib}\n")
         if color is not None:
-            np.savetxt(buf, np.c_[V, np.asarray(color, np.float64)[:, :3] / 255.0],
-                       fmt="v %.17g %.17g %.17g %.17g %.17g %.17g")
+            write_rows(buf, "v %.17g %.17g %.17g %.17g %.17g %.17g\n",
+                       np.c_[V, np.asarray(color, np.float64)[:, :3] / 255.0])
         else:
-            np.savetxt(buf, V, fmt="v %.17g %.17g %.17g")
+            write_rows(buf, "v %.17g %.17g %.17g\n", V)
         if filled is None:
-            np.savetxt(buf, F + 1, fmt="f %d %d %d")
+            write_rows(buf, "f %d %d %d\n", F + 1)
         else:
             mark = np.asarray(filled, bool)
             cuts = np.flatnonzero(np.diff(mark.astype(np.int8))) + 1
             for a, b in zip(np.r_[0, cuts], np.r_[cuts, len(F)]):
                 name = FILL_GROUP if mark[a] else SCAN_GROUP
                 buf.write(f"g {name}\nusemtl {name}\n")
-                np.savetxt(buf, F[a:b] + 1, fmt="f %d %d %d")
+                write_rows(buf, "f %d %d %d\n", F[a:b] + 1)
     else:
         if color is not None:
             c = np.asarray(color, np.int64)
@@ -461,8 +463,8 @@ def text_bytes(V, F, fmt: str, color=None, filled=None, mtllib: str | None = Non
                 buf.write("%.17g %.17g %.17g %d %d %d %d\n" % (*row, *ci))
         else:
             buf.write(f"OFF\n{len(V)} {len(F)} 0\n")
-            np.savetxt(buf, V, fmt="%.17g %.17g %.17g")
-        np.savetxt(buf, np.c_[np.full(len(F), 3), F], fmt="%d %d %d %d")
+            write_rows(buf, "%.17g %.17g %.17g\n", V)
+        write_rows(buf, "%d %d %d %d\n", np.c_[np.full(len(F), 3), F])
     return buf.getvalue().encode("ascii")
 
 

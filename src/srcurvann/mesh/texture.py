@@ -87,10 +87,100 @@ def has_obj_texture(data: bytes) -> bool:
     return b"/" in line and not re.search(rb"\s\d+//", line)
 
 
+_V = re.compile(rb"(?m)^[ \t]*v[ \t]+([^\n]*)")
+_VT = re.compile(rb"(?m)^[ \t]*vt[ \t]+([^\n]*)")
+_F_OR_MTL = re.compile(rb"(?m)^[ \t]*(f|usemtl|mtllib)[ \t]+([^\n]*)")
+
+
+def _numbers(lines, dtype=np.float64):
+    """The rows of whitespace-separated numbers in ``lines`` as ``(n, k)`` when every line has
+    ``k`` of them, else None."""
+    if not lines:
+        return np.zeros((0, 0), dtype)
+    k = len(lines[0].split())
+    vals = np.array(b" ".join(lines).split(), dtype=dtype)
+    if len(vals) != k * len(lines) or any(len(ln.split()) != k for ln in lines[:: max(1, len(lines) // 64)]):
+        return None
+    return vals.reshape(len(lines), k)
+
+
 def read_obj(path: Path, data: bytes):
     """A textured OBJ (faces referencing ``vt``): ``(V (n,3), F (m,3), colors (n,3) uint8 or
     None, Texture)``, polygons fan-triangulated (``(0, i, i + 1)``) with their corners, negative
-    (relative) indices resolved. Raises ``ValueError`` naming what is wrong."""
+    (relative) indices resolved. Raises ``ValueError`` naming what is wrong.
+
+    The common file (triangles written ``a/b`` or ``a/b/c`` throughout, positive indices) is
+    parsed in numpy at a few seconds per million faces; any other takes the line-by-line
+    reader, :func:`_read_obj_lines`."""
+    fast = _read_obj_fast(data)
+    if fast is None:
+        return _read_obj_lines(path, data)
+    V, color, uv, F, fuv, fmat, names, libs = fast
+    return V, F, color, _texture(path, uv, fuv, fmat, names, libs, len(V))
+
+
+def _read_obj_fast(data: bytes):
+    vrows = _numbers(_V.findall(data))
+    uvrows = _numbers(_VT.findall(data))
+    if vrows is None or uvrows is None or vrows.shape[1] not in (3, 4, 6, 7) \
+            or uvrows.shape[1] not in (2, 3):
+        return None
+    items = _F_OR_MTL.findall(data)
+    kinds = np.array([k == b"f" for k, _ in items], bool)
+    flines = [r for k, r in items if k == b"f"]
+    if not flines:
+        return None
+    first = flines[0].split()
+    per = first[0].count(b"/") + 1
+    if len(first) != 3 or per not in (2, 3) or b"//" in flines[0] or b"-" in b"".join(flines[:64]):
+        return None
+    ints = np.array(b" ".join(flines).replace(b"/", b" ").split(), np.int64)
+    if len(ints) != 3 * per * len(flines) or (ints <= 0).any():
+        return None
+    ints = ints.reshape(len(flines), 3, per) - 1
+    names, libs, fmat, cur = {}, [], np.full(len(flines), -1, np.int64), -1
+    mtl_at = np.flatnonzero(~kinds)
+    f_index = np.cumsum(kinds) - 1                       # each item's face count so far - 1
+    for i in mtl_at:
+        k, rest = items[i]
+        if k == b"usemtl":
+            cur = names.setdefault(rest.decode("utf-8", "replace").strip(), len(names))
+            fmat[f_index[i] + 1:] = cur
+        else:
+            libs += rest.decode("utf-8", "replace").split()
+    V = vrows[:, :3].copy()
+    color = None
+    if vrows.shape[1] >= 6:
+        color = np.clip(np.rint(vrows[:, 3:6] * 255.0), 0, 255).astype(np.uint8)
+    return (V, color, uvrows[:, :2].copy(), ints[:, :, 0], ints[:, :, 1], fmat, names, libs)
+
+
+def _texture(path, uv, fuv, fmat, names, libs, n_vertices):
+    """The :class:`Texture` of parsed OBJ arrays, its material libraries read."""
+    notes = []
+    mats_by_name = {}
+    for lib in libs:
+        p = path.parent / lib
+        if p.is_file():
+            for m in parse_mtl(p):
+                mats_by_name.setdefault(m.name, m)
+        else:
+            notes.append(f"material library {lib} not found beside {path.name}")
+    materials = [mats_by_name.get(name, Material(name))
+                 for name, _ in sorted(names.items(), key=lambda kv: kv[1])]
+    for m in materials:
+        for key, (img, content) in m.images.items():
+            if content is None:
+                notes.append(f"material {m.name}: {key} image {img} not found")
+    uv = np.asarray(uv, np.float64).reshape(-1, 2)
+    fuv = np.asarray(fuv, np.int64).reshape(-1, 3)
+    if (fuv >= len(uv)).any() or (fuv < -1).any():
+        raise ValueError("texture coordinate indices outside the vt list")
+    return Texture(uv, fuv, np.asarray(fmat, np.int64), materials, notes)
+
+
+def _read_obj_lines(path: Path, data: bytes):
+    """:func:`read_obj` line by line: polygons, relative indices, mixed corner forms."""
     V, cols, uv, F, fuv, fmat, names, libs = [], [], [], [], [], [], {}, []
     cur = -1
     for raw in data.decode("utf-8", "replace").splitlines():
@@ -125,31 +215,12 @@ def read_obj(path: Path, data: bytes):
             cur = names.setdefault(rest.strip(), len(names))
         elif head == "mtllib":
             libs += rest.split()
-    notes = []
-    mats_by_name = {}
-    for lib in libs:
-        p = path.parent / lib
-        if p.is_file():
-            for m in parse_mtl(p):
-                mats_by_name.setdefault(m.name, m)
-        else:
-            notes.append(f"material library {lib} not found beside {path.name}")
-    materials = [mats_by_name.get(name, Material(name))
-                 for name, _ in sorted(names.items(), key=lambda kv: kv[1])]
-    for m in materials:
-        for key, (img, content) in m.images.items():
-            if content is None:
-                notes.append(f"material {m.name}: {key} image {img} not found")
     V = np.asarray(V, np.float64).reshape(-1, 3)
     F = np.asarray(F, np.int64).reshape(-1, 3)
-    uv = np.asarray(uv, np.float64).reshape(-1, 2)
-    fuv = np.asarray(fuv, np.int64).reshape(-1, 3)
-    if (fuv >= len(uv)).any() or (fuv < -1).any():
-        raise ValueError("texture coordinate indices outside the vt list")
     color = None
     if cols and len(cols) == len(V):
         color = np.clip(np.rint(np.asarray(cols) * 255.0), 0, 255).astype(np.uint8)
-    return V, F, color, Texture(uv, fuv, np.asarray(fmat, np.int64), materials, notes)
+    return V, F, color, _texture(path, uv, fuv, fmat, names, libs, len(V))
 
 
 def ply_texture(mesh, n_faces: int):
@@ -228,6 +299,16 @@ def mtl_text(materials, names: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def write_rows(buf, fmt: str, rows, chunk: int = 65536) -> None:
+    """``rows`` ``(n, k)`` written with the one-row format ``fmt`` (with its newline), a
+    chunk of rows per formatting call: numpy's savetxt formats row by row, several times
+    slower on scan-sized files."""
+    rows = np.asarray(rows)
+    for a in range(0, len(rows), chunk):
+        part = rows[a:a + chunk]
+        buf.write((fmt * len(part)) % tuple(part.ravel().tolist()))
+
+
 def obj_text(V, F, tex: Texture, *, mtllib: str, groups=None, color=None) -> str:
     """OBJ text of ``(V, F)`` with the texture's ``vt`` (round-trip digits) and corners, a
     ``usemtl`` wherever the material changes, and ``groups`` ``(m,)`` of group names (a ``g``
@@ -239,11 +320,11 @@ def obj_text(V, F, tex: Texture, *, mtllib: str, groups=None, color=None) -> str
     buf = io.StringIO()
     buf.write(f"# srcurvann\nmtllib {mtllib}\n")
     if color is not None:
-        np.savetxt(buf, np.c_[V, np.asarray(color, np.float64)[:, :3] / 255.0],
-                   fmt="v %.17g %.17g %.17g %.17g %.17g %.17g")
+        write_rows(buf, "v %.17g %.17g %.17g %.17g %.17g %.17g\n",
+                   np.c_[V, np.asarray(color, np.float64)[:, :3] / 255.0])
     else:
-        np.savetxt(buf, V, fmt="v %.17g %.17g %.17g")
-    np.savetxt(buf, tex.uv, fmt="vt %.17g %.17g")
+        write_rows(buf, "v %.17g %.17g %.17g\n", V)
+    write_rows(buf, "vt %.17g %.17g\n", tex.uv)
     mat = np.asarray(tex.material, np.int64)
     grp = np.asarray(groups, str) if groups is not None else np.full(len(F), "")
     has = (tex.fuv >= 0).all(1)
@@ -259,7 +340,7 @@ def obj_text(V, F, tex: Texture, *, mtllib: str, groups=None, color=None) -> str
             last_m = mat[a]
         if has[a]:
             rows = np.c_[F[a:b] + 1, tex.fuv[a:b] + 1][:, [0, 3, 1, 4, 2, 5]]
-            np.savetxt(buf, rows, fmt="f %d/%d %d/%d %d/%d")
+            write_rows(buf, "f %d/%d %d/%d %d/%d\n", rows)
         else:
-            np.savetxt(buf, F[a:b] + 1, fmt="f %d %d %d")
+            write_rows(buf, "f %d %d %d\n", F[a:b] + 1)
     return buf.getvalue()

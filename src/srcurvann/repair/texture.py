@@ -32,6 +32,7 @@ import numpy as np
 from srcurvann.mesh import topology as topo
 from srcurvann.mesh.texture import Material, Texture
 from srcurvann.repair.attributes import harmonic_values
+from srcurvann.viz import png_bytes
 
 FILL_MATERIAL = "srcurvann_fill"     # the material of fill charts of their own (own image)
 FILL_IMAGE = "srcurvann_fill.png"
@@ -98,6 +99,12 @@ def _pieces(F, filled):
     return fi, lab
 
 
+def _local(T):
+    """``(vertex ids (k,), T in local ids)`` of a piece's triangles: the cost is the piece's."""
+    verts, inv = np.unique(T, return_inverse=True)
+    return verts, inv.reshape(T.shape)
+
+
 def _signed_area(uv, T):
     a, b, c = uv[T[:, 0]], uv[T[:, 1]], uv[T[:, 2]]
     return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
@@ -136,7 +143,7 @@ def fill_texture(V, F, filled, new, fuv_kept, mat_kept, tex: Texture, *, fill_co
     images = _decode_images(materials)
     shared = own = 0
     own_pieces = []
-    paint_jobs = []                        # (material, fill faces, corner colors source)
+    paint_jobs = []                        # (material, fill faces, boundary edges, their UVs)
     if filled.any():
         fi, lab = _pieces(F, filled)
         # every kept face's corners, by vertex: edge -> kept face lookup for the boundaries
@@ -162,18 +169,17 @@ def fill_texture(V, F, filled, new, fuv_kept, mat_kept, tex: Texture, *, fill_co
             # the UV index each boundary end has in the kept face across the edge
             ia = np.where(Fg == ends[:, [0]], fuv[g], -1).max(1)
             ib = np.where(Fg == ends[:, [1]], fuv[g], -1).max(1)
-            verts = np.unique(T)
-            res = _chart_in_place(V, T, verts, new, ends, ia, ib, mat[g], uv_rows[0])
+            verts, Tl = _local(T)
+            res = _chart_in_place(V, Tl, verts, new, ends, ia, ib, mat[g], uv_rows[0])
             if res is not None:
-                vid, vuv, m = res
-                rows = np.full(len(V), -1, np.int64)
-                keep_b = ~new[vid]
-                rows[vid[keep_b]] = vuv[keep_b][:, 0].astype(np.int64)
-                add = vid[~keep_b]
-                rows[add] = n_uv + np.arange(len(add))
-                uv_rows.append(vuv[~keep_b][:, 1:])
-                n_uv += len(add)
-                fuv[faces] = rows[T]
+                vuv, m = res
+                rows = np.full(len(verts), -1, np.int64)      # per local vertex: its UV row
+                keep_b = ~new[verts]
+                rows[keep_b] = vuv[keep_b, 0].astype(np.int64)
+                rows[~keep_b] = n_uv + np.arange(int((~keep_b).sum()))
+                uv_rows.append(vuv[~keep_b, 1:])
+                n_uv += int((~keep_b).sum())
+                fuv[faces] = rows[Tl]
                 mat[faces] = m
                 shared += 1
                 paint_jobs.append((m, faces, ends, ia, ib))
@@ -185,20 +191,16 @@ def fill_texture(V, F, filled, new, fuv_kept, mat_kept, tex: Texture, *, fill_co
     if own_pieces:
         k = int(np.ceil(np.sqrt(len(own_pieces))))
         fill_m = len(materials)
-        materials.append(Material(FILL_MATERIAL, [f"Kd 1 1 1", f"map_Kd {FILL_IMAGE}"],
+        materials.append(Material(FILL_MATERIAL, ["Kd 1 1 1", f"map_Kd {FILL_IMAGE}"],
                                   {"map_Kd": (FILL_IMAGE, None)}))
         for q, (faces, ends, ia, ib, mg) in enumerate(own_pieces):
-            T = F[faces]
+            verts, Tl = _local(F[faces])
             cell = np.array([q % k, q // k], np.float64)
-            loc = _own_chart(V, T)                            # (n_local,2) in [0,1], local ids
-            verts = np.unique(T)
-            uvq = (cell + 0.08 + 0.84 * loc) / k
+            uvq = (cell + 0.08 + 0.84 * _own_chart(V[verts], Tl)) / k
             uvq[:, 1] = 1.0 - uvq[:, 1]                       # OBJ's v grows upwards
-            rows = np.full(len(V), -1, np.int64)
-            rows[verts] = n_uv + np.arange(len(verts))
             uv_rows.append(uvq)
+            fuv[faces] = n_uv + Tl
             n_uv += len(verts)
-            fuv[faces] = rows[T]
             mat[faces] = fill_m
         paint_own = (k, own_pieces)
     else:
@@ -208,9 +210,10 @@ def fill_texture(V, F, filled, new, fuv_kept, mat_kept, tex: Texture, *, fill_co
     return FillResult(out, shared, own, painted)
 
 
-def _chart_in_place(V, T, verts, new, ends, ia, ib, mats, uv):
-    """The piece's UVs inside the chart around it, or None (module notes): ``(vertex ids,
-    rows (k,3): UV index or -1, u, v, material)``."""
+def _chart_in_place(V, Tl, verts, new, ends, ia, ib, mats, uv):
+    """The piece's UVs inside the chart around it, or None (module notes). ``Tl``: the piece in
+    local ids of ``verts``. Returns ``(rows (k,3): per local vertex its UV index or -1, u, v;
+    the material)``."""
     if len(ends) == 0 or (ia < 0).any() or (ib < 0).any():
         return None
     if len(np.unique(mats)) != 1 or mats[0] < 0:
@@ -222,52 +225,39 @@ def _chart_in_place(V, T, verts, new, ends, ia, ib, mats, uv):
     first = np.r_[True, bv[1:] != bv[:-1]]
     vals = uv[bi]
     # one UV per boundary vertex: every corner of it across the boundary gives the same value
-    grp = np.cumsum(first) - 1
-    ref = vals[first][grp]
-    if not np.array_equal(vals, ref):
+    if not np.array_equal(vals, vals[first][np.cumsum(first) - 1]):
         return None
     b_ids, b_uv, b_idx = bv[first], vals[first], bi[first]
     if new[b_ids].any():
         return None
-    lookup = {int(v): i for i, v in enumerate(verts)}
-    T_local = np.vectorize(lookup.get)(T)
     known = ~new[verts]
-    values = np.zeros((len(verts), 2))
     pos = np.searchsorted(b_ids, verts[known])
     if (pos >= len(b_ids)).any() or (b_ids[np.minimum(pos, len(b_ids) - 1)] != verts[known]).any():
         return None                               # an original vertex off the boundary
-    values[known] = b_uv[pos]
-    new_uv = harmonic_values(V[verts], T_local, known, values)
-    full = values.copy()
-    full[~known] = new_uv
+    full = np.zeros((len(verts), 2))
+    full[known] = b_uv[pos]
+    full[~known] = harmonic_values(V[verts], Tl, known, full)
     # checks: no flip against the chart, inside the boundary polygon, inside [0, 1]
-    area = _signed_area(full, T_local)
-    seg_a = uv[ia]
-    seg_b = uv[ib]
+    area = _signed_area(full, Tl)
     orient = np.sign(np.median(area)) if len(area) else 0.0
     if orient == 0 or (np.sign(area) != orient).any() or (np.abs(area) < 1e-14).any():
         return None
     inner = full[~known]
-    if len(inner) and (((inner < 0) | (inner > 1)).any() or not _inside(inner, seg_a, seg_b).all()):
+    if len(inner) and (((inner < 0) | (inner > 1)).any()
+                       or not _inside(inner, uv[ia], uv[ib]).all()):
         return None
-    rows = np.c_[np.where(known, 0, -1).astype(np.float64), full]
+    rows = np.c_[np.full(len(verts), -1.0), full]
     rows[known, 0] = b_idx[pos]
-    return verts, rows, int(mats[0])
+    return rows, int(mats[0])
 
 
-def _own_chart(V, T):
-    """The piece's own chart in ``[0, 1]^2`` (local vertex order ``np.unique(T)``): its
+def _own_chart(Vl, Tl):
+    """A piece's own chart in ``[0, 1]^2`` (its local vertices ``Vl``, triangles ``Tl``): its
     harmonic disk map, or a planar projection when it is no disk."""
     from srcurvann.images.parametrize import parametrize
 
-    verts = np.unique(T)
-    lookup = np.full(int(verts.max()) + 1, -1, np.int64)
-    lookup[verts] = np.arange(len(verts))
-    Tl = lookup[T]
-    Vl = V[verts]
     try:
-        p = parametrize(Vl, Tl, method="harmonic", size=1, margin=0)
-        uv = np.asarray(p.uv, np.float64)
+        uv = np.asarray(parametrize(Vl, Tl, method="harmonic", size=1, margin=0).uv, np.float64)
     except (ValueError, RuntimeError, np.linalg.LinAlgError):
         c = Vl - Vl.mean(0)
         _, _, Wt = np.linalg.svd(c, full_matrices=False)
@@ -301,9 +291,9 @@ def _sample(img, uv):
     x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
     x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
     fx, fy = (x - x0)[:, None], (y - y0)[:, None]
-    im = img.astype(np.float64)
-    return ((im[y0, x0] * (1 - fx) + im[y0, x1] * fx) * (1 - fy)
-            + (im[y1, x0] * (1 - fx) + im[y1, x1] * fx) * fy)
+    at = lambda r, c: img[r, c].astype(np.float64)       # noqa: E731 (the samples only)
+    return ((at(y0, x0) * (1 - fx) + at(y0, x1) * fx) * (1 - fy)
+            + (at(y1, x0) * (1 - fx) + at(y1, x1) * fx) * fy)
 
 
 def _raster(img_shape, uvT, colors):
@@ -334,28 +324,25 @@ def _raster(img_shape, uvT, colors):
 
 
 def _corner_colors(V, T, img, ends, ia, ib, uv):
-    """Per vertex of the piece ``T`` a color: the atlas at the boundary's UVs, harmonic inside."""
-    verts = np.unique(T)
-    lookup = np.full(int(verts.max()) + 1, -1, np.int64)
-    lookup[verts] = np.arange(len(verts))
+    """``(vertex ids, colors (k, C), T in local ids)`` of a piece ``T``: the atlas at the
+    boundary's UVs, harmonic inside."""
+    verts, Tl = _local(T)
     bv = np.concatenate([ends[:, 0], ends[:, 1]])
     bi = np.concatenate([ia, ib])
     ok = bi >= 0
-    C = img.shape[2]
-    vals = np.zeros((len(verts), C))
+    vals = np.zeros((len(verts), img.shape[2] if img is not None else 4))
     known = np.zeros(len(verts), bool)
-    if ok.any():
-        s = _sample(img, uv[bi[ok]])
-        loc = lookup[bv[ok]]
-        np.add.at(vals, loc, s)
+    if ok.any() and img is not None:
+        loc = np.searchsorted(verts, bv[ok])
+        np.add.at(vals, loc, _sample(img, uv[bi[ok]]))
         cnt = np.bincount(loc, minlength=len(verts)).astype(np.float64)
         known = cnt > 0
         vals[known] /= cnt[known][:, None]
     if not known.any():
-        vals[:] = 128.0
-        return verts, vals
-    vals[~known] = harmonic_values(V[verts], lookup[T], known, vals)
-    return verts, vals
+        vals[:] = 160.0
+        return verts, vals, Tl
+    vals[~known] = harmonic_values(V[verts], Tl, known, vals)
+    return verts, vals, Tl
 
 
 def paint(V, F, tex: Texture, images: dict, jobs, own, *, fill_color=None) -> bool:
@@ -364,13 +351,13 @@ def paint(V, F, tex: Texture, images: dict, jobs, own, *, fill_color=None) -> bo
     try:
         from PIL import Image
     except ImportError:
+        Image = None
         if jobs or own:
-            tex.notes.append("the fill's texels are not painted: pip install "
+            tex.notes.append("the fill's texels are not painted from the atlas: pip install "
                              "'srcurvann[texture]' (Pillow)")
-        return False
     painted = False
     uv0 = tex.uv
-    covered = {}                       # per material: the texels the kept faces use (once)
+    covered, touched = {}, set()       # per material: the texels the kept faces use (once)
     for m, faces, ends, ia, ib in jobs:
         img = images.get(m)
         if img is None:
@@ -378,46 +365,36 @@ def paint(V, F, tex: Texture, images: dict, jobs, own, *, fill_color=None) -> bo
         if m not in covered:
             covered[m] = _covered(img.shape, uv0, tex, m, np.asarray(
                 np.concatenate([j[1] for j in jobs if j[0] == m])))
-        T = F[faces]
-        verts, colors = _corner_colors(V, T, img, ends, ia, ib, uv0)
+        verts, colors, Tl = _corner_colors(V, F[faces], img, ends, ia, ib, uv0)
         if fill_color is not None:
             colors[:, :3] = fill_color
-        lookup = np.full(len(V), -1, np.int64)
-        lookup[verts] = np.arange(len(verts))
-        r, c, col = _raster(img.shape, uv0[tex.fuv[faces]], colors[lookup[T]])
+        r, c, col = _raster(img.shape, uv0[tex.fuv[faces]], colors[Tl])
         keep = ~covered[m][r, c]
         img[r[keep], c[keep], :col.shape[1]] = np.clip(np.rint(col[keep]), 0, 255)
         painted = True
-    for i, arr in images.items():
-        if painted:
-            mtr = tex.materials[i]
-            name = mtr.images["map_Kd"][0]
-            buf = io.BytesIO()
-            Image.fromarray(arr).save(buf, format="PNG")
-            png = name if name.lower().endswith(".png") else name.rsplit(".", 1)[0] + ".png"
-            mtr.images["map_Kd"] = (png, buf.getvalue())
-            mtr.statements = [(" ".join(st.split()[:-1] + [png]) if st.split()[0] == "map_Kd"
-                               else st) for st in mtr.statements]
+        touched.add(m)
+    for i in sorted(touched):                      # (decoded images: Pillow is there)
+        mtr = tex.materials[i]
+        name = mtr.images["map_Kd"][0]
+        buf = io.BytesIO()
+        Image.fromarray(images[i]).save(buf, format="PNG")
+        png = name if name.lower().endswith(".png") else name.rsplit(".", 1)[0] + ".png"
+        mtr.images["map_Kd"] = (png, buf.getvalue())
+        mtr.statements = [(" ".join(st.split()[:-1] + [png]) if st.split()[0] == "map_Kd"
+                           else st) for st in mtr.statements]
     if own is not None:
         k, pieces = own
         size = k * CELL
         canvas = np.zeros((size, size, 4), np.float64)
         have = np.zeros((size, size), bool)
         for faces, ends, ia, ib, mg in pieces:
-            T = F[faces]
-            img = images.get(int(mg)) if mg is not None else None
-            if img is None:
-                verts = np.unique(T)
-                colors = np.full((len(verts), 4), 160.0)
-            else:
-                verts, colors = _corner_colors(V, T, img, ends, ia, ib, uv0)
+            img = images.get(mg) if mg is not None else None
+            verts, colors, Tl = _corner_colors(V, F[faces], img, ends, ia, ib, uv0)
             if colors.shape[1] == 3:
                 colors = np.c_[colors, np.full(len(colors), 255.0)]
             if fill_color is not None:
                 colors[:, :3] = fill_color
-            lookup = np.full(len(V), -1, np.int64)
-            lookup[verts] = np.arange(len(verts))
-            r, c, col = _raster((size, size), tex.uv[tex.fuv[faces]], colors[lookup[T]])
+            r, c, col = _raster((size, size), tex.uv[tex.fuv[faces]], colors[Tl])
             canvas[r, c] = col
             have[r, c] = True
         if have.any():
@@ -425,22 +402,53 @@ def paint(V, F, tex: Texture, images: dict, jobs, own, *, fill_color=None) -> bo
 
             _, (ri, ci) = distance_transform_edt(~have, return_indices=True)
             canvas = canvas[ri, ci]                  # the cells' margins: the nearest texel
-        buf = io.BytesIO()
-        Image.fromarray(np.clip(np.rint(canvas), 0, 255).astype(np.uint8)).save(buf, format="PNG")
+        pix = np.clip(np.rint(canvas), 0, 255).astype(np.uint8)
+        if Image is not None:
+            buf = io.BytesIO()
+            Image.fromarray(pix).save(buf, format="PNG")
+            data = buf.getvalue()
+        else:                                      # no Pillow: our own writer, RGB
+            data = png_bytes(pix[..., :3])
         fm = next(m for m in tex.materials if m.name == FILL_MATERIAL)
-        fm.images["map_Kd"] = (FILL_IMAGE, buf.getvalue())
-        painted = True
+        fm.images["map_Kd"] = (FILL_IMAGE, data)
+        painted = painted or Image is not None
     return painted
 
 
+GRID = 256                           # cells per side of the coarse grid that finds kept faces near
+
+
 def _covered(shape, uv, tex: Texture, m: int, fill_faces):
-    """Texels of material ``m``'s image that the kept faces' UV triangles cover."""
+    """Texels of material ``m``'s image that kept faces' UV triangles cover, near the fill:
+    only kept faces whose UV box meets a cell of a coarse grid that a fill face's UV box
+    meets are drawn, so the cost is the fill's neighbourhood in the atlas, not the atlas."""
     h, w = shape[:2]
     mask = np.zeros((h, w), bool)
+
+    def cells(T):
+        lo = np.clip(np.floor(T.min(1) * GRID).astype(np.int64), 0, GRID - 1)
+        hi = np.clip(np.floor(T.max(1) * GRID).astype(np.int64), 0, GRID - 1)
+        return lo, hi
+
+    flo, fhi = cells(uv[tex.fuv[fill_faces]])
+    diff = np.zeros((GRID + 1, GRID + 1), np.int64)      # the fill's boxes, as a 2D difference
+    np.add.at(diff, (flo[:, 1], flo[:, 0]), 1)
+    np.add.at(diff, (flo[:, 1], fhi[:, 0] + 1), -1)
+    np.add.at(diff, (fhi[:, 1] + 1, flo[:, 0]), -1)
+    np.add.at(diff, (fhi[:, 1] + 1, fhi[:, 0] + 1), 1)
+    occ = (diff.cumsum(0).cumsum(1)[:GRID, :GRID] > 0).astype(np.int64)
+    S = np.zeros((GRID + 1, GRID + 1), np.int64)
+    S[1:, 1:] = occ.cumsum(0).cumsum(1)
     sel = (tex.material == m) & (tex.fuv >= 0).all(1)
     sel[fill_faces] = False
-    if sel.any():
-        r, c, _ = _raster(shape, uv[tex.fuv[sel]], None)
+    idx = np.flatnonzero(sel)
+    if not len(idx):
+        return mask
+    klo, khi = cells(uv[tex.fuv[idx]])
+    hits = (S[khi[:, 1] + 1, khi[:, 0] + 1] - S[klo[:, 1], khi[:, 0] + 1]
+            - S[khi[:, 1] + 1, klo[:, 0]] + S[klo[:, 1], klo[:, 0]]) > 0
+    if hits.any():
+        r, c, _ = _raster(shape, uv[tex.fuv[idx[hits]]], None)
         mask[r, c] = True
     return mask
 
