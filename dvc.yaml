@@ -191,6 +191,7 @@ stages:
     - src/srcurvann/inpaint/train.py
     - src/srcurvann/inpaint/nets
     - src/srcurvann/models/curvunet.pt
+    - src/srcurvann/viz.py
     - data/roi_pairs
     params:
     - seed
@@ -245,6 +246,7 @@ stages:
       - src/srcurvann/inpaint/train.py
       - src/srcurvann/inpaint/nets
       - src/srcurvann/models/${item}.pt
+      - src/srcurvann/viz.py
       - data/shards
       params:
       - seed
@@ -299,6 +301,7 @@ stages:
     - src/srcurvann/inpaint/learned.py
     - src/srcurvann/inpaint/modelfile.py
     - src/srcurvann/inpaint/nets
+    - src/srcurvann/viz.py
     - data/shards
     - models
     params:

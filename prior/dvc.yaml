@@ -121,6 +121,7 @@ stages:
     - src/srcurvann/inpaint/nets
     - src/srcurvann/inpaint/train.py
     - src/srcurvann/pipeline.py
+    - src/srcurvann/viz.py
     - prior/data/pairs_base
     params:
     - seed
@@ -311,6 +312,7 @@ stages:
     - src/srcurvann/inpaint/modelfile.py
     - src/srcurvann/inpaint/nets
     - src/srcurvann/pipeline.py
+    - src/srcurvann/viz.py
     - prior/models/fairing/model.pt
     params:
     - pack

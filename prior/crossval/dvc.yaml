@@ -109,6 +109,7 @@ stages:
       - src/srcurvann/inpaint/nets
       - src/srcurvann/inpaint/train.py
       - src/srcurvann/pipeline.py
+      - src/srcurvann/viz.py
       - prior/data/pairs_base
       - prior/data/folds.csv
       params:
@@ -1060,6 +1061,7 @@ stages:
       - src/srcurvann/inpaint/nets
       - src/srcurvann/inpaint/train.py
       - src/srcurvann/pipeline.py
+      - src/srcurvann/viz.py
       - prior/data/pairs_base
       - prior/data/folds.csv
       params:
@@ -1112,6 +1114,7 @@ stages:
     - src/srcurvann/inpaint/nets
     - src/srcurvann/inpaint/train.py
     - src/srcurvann/pipeline.py
+    - src/srcurvann/viz.py
     - prior/data/pairs_base
     - prior/data/folds.csv
     params:
@@ -1346,6 +1349,7 @@ stages:
     - src/srcurvann/inpaint/nets
     - src/srcurvann/inpaint/train.py
     - src/srcurvann/pipeline.py
+    - src/srcurvann/viz.py
     - prior/data/pairs_base
     - prior/data/folds.csv
     params:
@@ -1577,6 +1581,7 @@ stages:
       - src/srcurvann/inpaint/modelfile.py
       - src/srcurvann/inpaint/nets
       - src/srcurvann/pipeline.py
+      - src/srcurvann/viz.py
       - prior/cv/models/fold${item}/model.pt
       - prior/cv/recipe/fold${item}
       params:
@@ -1953,6 +1958,7 @@ stages:
       - src/srcurvann/inpaint/modelfile.py
       - src/srcurvann/inpaint/nets
       - src/srcurvann/pipeline.py
+      - src/srcurvann/viz.py
       - prior/cv/fair/fold${item}/fairing/model.pt
       - prior/cv/models/fold${item}/model.pt
       params:
@@ -2511,6 +2517,7 @@ stages:
       - src/srcurvann/inpaint/nets
       - src/srcurvann/inpaint/train.py
       - src/srcurvann/pipeline.py
+      - src/srcurvann/viz.py
       - prior/data/pairs_small
       - prior/data/folds.csv
       - prior/cv/models/fold${item}/model.pt
@@ -2559,6 +2566,7 @@ stages:
       - src/srcurvann/inpaint/modelfile.py
       - src/srcurvann/inpaint/nets
       - src/srcurvann/pipeline.py
+      - src/srcurvann/viz.py
       - prior/cv/fair/fold${item}/fairing/model.pt
       - prior/cv/small/fold${item}/member/model.pt
       - prior/cv/models/fold${item}/model.pt
@@ -2819,6 +2827,7 @@ stages:
       - src/srcurvann/inpaint/nets
       - src/srcurvann/inpaint/train.py
       - src/srcurvann/pipeline.py
+      - src/srcurvann/viz.py
       - prior/data/pairs_base
       - prior/data/folds.csv
       - prior/cv/models/fold${item}/model.pt

@@ -24,6 +24,45 @@ def _view(azim, elev):
     return Rx @ Rz
 
 
+def triangle_pixels(P, width: int, height: int):
+    """Every pixel whose center ``(col + 0.5, row + 0.5)`` lies in a triangle: the candidates in
+    each triangle's bounding box, made at once with ``np.repeat`` (the cost is the sum of the
+    boxes' areas), tested by barycentric coordinates.
+
+    Parameters
+    ----------
+    P : (t,3,2) float, the triangles' corners in pixel coordinates (column, row)
+    width, height : int, the image's size
+
+    Returns
+    -------
+    tri, row, col : (k,) int, each covered (triangle, pixel); lam : (k,3) its barycentrics
+    """
+    P = np.asarray(P, np.float64)
+    top = np.array([width - 1, height - 1])
+    lo = np.clip(np.floor(P.min(1) - 0.5).astype(np.int64), 0, top)
+    hi = np.clip(np.ceil(P.max(1) - 0.5).astype(np.int64), 0, top)
+    seen = (P.max(1) >= 0).all(1) & (P.min(1) <= [width, height]).all(1)   # off the image: none
+    w = np.where(seen, hi[:, 0] - lo[:, 0] + 1, 0)
+    h = np.where(seen, hi[:, 1] - lo[:, 1] + 1, 0)
+    n = w * h
+    tri = np.repeat(np.arange(len(P)), n)
+    k = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
+    col = lo[tri, 0] + k % w[tri]
+    row = lo[tri, 1] + k // w[tri]
+    a, b, c = P[tri, 0], P[tri, 1], P[tri, 2]
+    px, py = col + 0.5, row + 0.5
+    den = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    ok = np.abs(den) > 1e-300
+    den = np.where(ok, den, 1.0)
+    l1 = ((px - a[:, 0]) * (c[:, 1] - a[:, 1]) - (py - a[:, 1]) * (c[:, 0] - a[:, 0])) / den
+    l2 = ((b[:, 0] - a[:, 0]) * (py - a[:, 1]) - (b[:, 1] - a[:, 1]) * (px - a[:, 0])) / den
+    l0 = 1.0 - l1 - l2
+    eps = -1e-9
+    ins = ok & (l0 >= eps) & (l1 >= eps) & (l2 >= eps)
+    return tri[ins], row[ins], col[ins], np.stack([l0[ins], l1[ins], l2[ins]], 1)
+
+
 def look_at(direction, up=(0.0, 0.0, 1.0)) -> np.ndarray:
     """The rotation ``(3,3)`` whose rows are the screen's x, y (up) and the depth axis, for a
     camera looking along ``direction`` ``(3,)`` (toward the scene)."""
@@ -82,28 +121,8 @@ def render_faces(V, F, face_colors, *, direction=(0.0, 1.0, 0.0), center=None, r
     shade = 0.3 + 0.7 * np.abs(facing)
     col = np.asarray(face_colors, np.float64)[:, :3] * shade[:, None]
     col[facing < 0] *= np.array([1.0, 0.55, 0.55])
-    P = uv[F]
-    lo = np.clip(np.floor(P.min(1) - 0.5).astype(np.int64), 0, ss - 1)
-    hi = np.clip(np.ceil(P.max(1) - 0.5).astype(np.int64), 0, ss - 1)
-    keep = (P.max(1) >= 0).all(1) & (P.min(1) <= ss).all(1)
-    w = np.where(keep, hi[:, 0] - lo[:, 0] + 1, 0)
-    h = np.where(keep, hi[:, 1] - lo[:, 1] + 1, 0)
-    cnt = w * h
-    tri = np.repeat(np.arange(len(F)), cnt)
-    k = np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-    cx = lo[tri, 0] + k % w[tri]
-    cy = lo[tri, 1] + k // w[tri]
-    a, b, e = P[tri, 0], P[tri, 1], P[tri, 2]
-    px, py = cx + 0.5, cy + 0.5
-    den = (b[:, 0] - a[:, 0]) * (e[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (e[:, 0] - a[:, 0])
-    ok = np.abs(den) > 1e-300
-    den = np.where(ok, den, 1.0)
-    l1 = ((px - a[:, 0]) * (e[:, 1] - a[:, 1]) - (py - a[:, 1]) * (e[:, 0] - a[:, 0])) / den
-    l2 = ((b[:, 0] - a[:, 0]) * (py - a[:, 1]) - (b[:, 1] - a[:, 1]) * (px - a[:, 0])) / den
-    l0 = 1.0 - l1 - l2
-    inside = ok & (l0 >= -1e-9) & (l1 >= -1e-9) & (l2 >= -1e-9)
-    tri, pix = tri[inside], (cy * ss + cx)[inside]
-    lam = np.stack([l0[inside], l1[inside], l2[inside]], 1)
+    tri, row, col_, lam = triangle_pixels(uv[F], ss, ss)
+    pix = row * ss + col_
     z = (lam[:, 0] * T[tri, 0, 2] + lam[:, 1] * T[tri, 1, 2] + lam[:, 2] * T[tri, 2, 2])
     order = np.lexsort((tri, z, pix))                    # per pixel the nearest, then lowest id
     first = np.r_[True, pix[order][1:] != pix[order][:-1]][: len(order)]

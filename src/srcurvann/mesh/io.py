@@ -431,7 +431,7 @@ def text_bytes(V, F, fmt: str, color=None, filled=None, mtllib: str | None = Non
     kept: a group line wherever the mark changes), with ``mtllib`` naming the MTL file."""
     import io
 
-    from srcurvann.mesh.texture import write_rows
+    from srcurvann.mesh.texture import write_obj_vertices, write_rows
 
     V = np.asarray(V, dtype=np.float64).reshape(-1, 3)
     F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
@@ -440,11 +440,7 @@ def text_bytes(V, F, fmt: str, color=None, filled=None, mtllib: str | None = Non
         buf.write("# srcurvann\n")
         if mtllib and filled is not None:
             buf.write(f"mtllib {mtllib}\n")
-        if color is not None:
-            write_rows(buf, "v %.17g %.17g %.17g %.17g %.17g %.17g\n",
-                       np.c_[V, np.asarray(color, np.float64)[:, :3] / 255.0])
-        else:
-            write_rows(buf, "v %.17g %.17g %.17g\n", V)
+        write_obj_vertices(buf, V, color)
         if filled is None:
             write_rows(buf, "f %d %d %d\n", F + 1)
         else:

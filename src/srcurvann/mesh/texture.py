@@ -309,6 +309,16 @@ def write_rows(buf, fmt: str, rows, chunk: int = 65536) -> None:
         buf.write((fmt * len(part)) % tuple(part.ravel().tolist()))
 
 
+def write_obj_vertices(buf, V, color=None) -> None:
+    """OBJ ``v`` lines with round-trip (17 significant digit) coordinates; ``color`` ((n,3|4)
+    uint8) as ``v x y z r g b`` in [0, 1], which reads back to the same bytes."""
+    if color is not None:
+        write_rows(buf, "v %.17g %.17g %.17g %.17g %.17g %.17g\n",
+                   np.c_[V, np.asarray(color, np.float64)[:, :3] / 255.0])
+    else:
+        write_rows(buf, "v %.17g %.17g %.17g\n", V)
+
+
 def obj_text(V, F, tex: Texture, *, mtllib: str, groups=None, color=None) -> str:
     """OBJ text of ``(V, F)`` with the texture's ``vt`` (round-trip digits) and corners, a
     ``usemtl`` wherever the material changes, and ``groups`` ``(m,)`` of group names (a ``g``
@@ -319,11 +329,7 @@ def obj_text(V, F, tex: Texture, *, mtllib: str, groups=None, color=None) -> str
     F = np.asarray(F, np.int64).reshape(-1, 3)
     buf = io.StringIO()
     buf.write(f"# srcurvann\nmtllib {mtllib}\n")
-    if color is not None:
-        write_rows(buf, "v %.17g %.17g %.17g %.17g %.17g %.17g\n",
-                   np.c_[V, np.asarray(color, np.float64)[:, :3] / 255.0])
-    else:
-        write_rows(buf, "v %.17g %.17g %.17g\n", V)
+    write_obj_vertices(buf, V, color)
     write_rows(buf, "vt %.17g %.17g\n", tex.uv)
     mat = np.asarray(tex.material, np.int64)
     grp = np.asarray(groups, str) if groups is not None else np.full(len(F), "")

@@ -32,7 +32,7 @@ import numpy as np
 from srcurvann.mesh import topology as topo
 from srcurvann.mesh.texture import Material, Texture
 from srcurvann.repair.attributes import harmonic_values
-from srcurvann.viz import png_bytes
+from srcurvann.viz import png_bytes, triangle_pixels
 
 FILL_MATERIAL = "srcurvann_fill"     # the material of fill charts of their own (own image)
 FILL_IMAGE = "srcurvann_fill.png"
@@ -297,30 +297,13 @@ def _sample(img, uv):
 
 
 def _raster(img_shape, uvT, colors):
-    """Pixels ``(rows, cols, colors)`` covered by UV triangles ``(t,3,2)`` with per-corner
-    colors ``(t,3,C)``, barycentric (:func:`srcurvann.images.raster` logic, pixel centers)."""
+    """Texels ``(rows, cols, colors)`` covered by UV triangles ``(t,3,2)`` (OBJ's: v up) with
+    per-corner colors ``(t,3,C)`` or None, barycentric (:func:`srcurvann.viz.triangle_pixels`)."""
     h, w = img_shape[:2]
     P = np.stack([uvT[..., 0] * w, (1.0 - uvT[..., 1]) * h], -1)
-    lo = np.clip(np.floor(P.min(1) - 0.5).astype(np.int64), 0, [w - 1, h - 1])
-    hi = np.clip(np.ceil(P.max(1) - 0.5).astype(np.int64), 0, [w - 1, h - 1])
-    cw, ch = hi[:, 0] - lo[:, 0] + 1, hi[:, 1] - lo[:, 1] + 1
-    n = cw * ch
-    tri = np.repeat(np.arange(len(P)), n)
-    k = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
-    cx, cy = lo[tri, 0] + k % cw[tri], lo[tri, 1] + k // cw[tri]
-    a, b, c = P[tri, 0], P[tri, 1], P[tri, 2]
-    px, py = cx + 0.5, cy + 0.5
-    den = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-    ok = np.abs(den) > 1e-300
-    den = np.where(ok, den, 1.0)
-    l1 = ((px - a[:, 0]) * (c[:, 1] - a[:, 1]) - (py - a[:, 1]) * (c[:, 0] - a[:, 0])) / den
-    l2 = ((b[:, 0] - a[:, 0]) * (py - a[:, 1]) - (b[:, 1] - a[:, 1]) * (px - a[:, 0])) / den
-    l0 = 1 - l1 - l2
-    ins = ok & (l0 >= -1e-9) & (l1 >= -1e-9) & (l2 >= -1e-9)
-    lam = np.stack([l0, l1, l2], 1)[ins]
-    t = tri[ins]
+    t, r, c, lam = triangle_pixels(P, w, h)
     col = None if colors is None else np.einsum("kj,kjc->kc", lam, colors[t])
-    return cy[ins], cx[ins], col
+    return r, c, col
 
 
 def _corner_colors(V, T, img, ends, ia, ib, uv):
