@@ -62,11 +62,13 @@ def test_bad_meshes_rejected_with_reason(selected):
     assert rows["bad__amo-binary"]["accepted"]
 
 
-def test_gso_layout_models_accepted_and_welded(selected):
+def test_gso_layout_models_accepted_without_seam_splits(selected):
+    """Spot's textured OBJ is read as its file's ``v`` list (2,930 vertices), not split at its
+    UV seams (trimesh's 3,225, which the cleaning used to weld back)."""
     out, rows = selected
     homer, spot = rows["gso-layout__Homer_Figure"], rows["gso-layout__Spot_Cow_Figurine"]
     assert homer["accepted"] and spot["accepted"]
-    assert "welded" in spot["notes"]
+    assert "welded" not in spot["notes"] and int(spot["V"]) == 2930
     V, F = load_mesh(out / "meshes" / "gso-layout__Spot_Cow_Figurine.ply")
     rep = topo.topology_report(F, len(V))
     assert rep.components == 1 and rep.closed_manifold
