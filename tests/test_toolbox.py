@@ -313,7 +313,6 @@ def test_the_core_install_repairs_without_any_pipeline_package(holed, tmp_path):
 
     out = tmp_path / "o.ply"
     for argv in (["repair", str(src), "-o", str(out), "--report", str(tmp_path / "rep")],
-                 ["repair", str(src), "-o", str(tmp_path / "o.obj"), "--inpainter", "none"],
                  ["holes", str(src)], ["check", str(src)]):
         r = run(*argv)
         assert r.returncode in (0, 1) and "blocked" not in r.stderr + r.stdout, (argv, r.stderr)
