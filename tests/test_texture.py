@@ -310,3 +310,29 @@ def test_without_pillow_the_uvs_are_made_and_the_images_copied(tmp_path):
     assert fill.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     d = load_mesh_data(tmp_path / "o.obj")
     assert (d.texture.fuv >= 0).all() and topo.topology_report(d.F, len(d.V)).boundary_edges == 0
+
+
+def test_glb_in_glb_out_with_its_image_embedded(tmp_path):
+    V, F, uv, C = latlong_sphere()
+    keep = ~near(V, F, np.array([-1.0, 0.0, 0.0]), 0.35)
+    # glTF's layout: a vertex per (position, UV) pair, float32 throughout
+    corner = np.stack([F[keep], C[keep]], -1).reshape(-1, 2)
+    pairs, inv = np.unique(corner, axis=0, return_inverse=True)
+    m = trimesh.Trimesh(V[pairs[:, 0]].astype(np.float32), inv.reshape(-1, 3), process=False)
+    m.visual = trimesh.visual.TextureVisuals(uv=uv[pairs[:, 1]].astype(np.float32),
+                                             image=Image.fromarray(checker()))
+    src = tmp_path / "scan.glb"
+    src.write_bytes(m.export(file_type="glb"))
+    out = tmp_path / "fixed.glb"
+    assert cli_main(["repair", str(src), "-o", str(out), "--inpainter", "none"]) == 0
+    d0, d1 = load_mesh_data(src), load_mesh_data(out)
+    before = corner_uv_by_position(d0.V, d0.F, d0.texture)
+    after = corner_uv_by_position(d1.V, d1.F, d1.texture)
+    assert all(after[k] == before[k] for k in before)            # originals' corners, exactly
+    assert len(after) > len(before)
+    w = trimesh.Trimesh(d1.V, d1.F, process=False)
+    w.merge_vertices(merge_tex=True, merge_norm=True)            # weld glTF's seam splits
+    assert topo.topology_report(np.asarray(w.faces), len(w.vertices)).boundary_edges == 0
+    scene = trimesh.load(out, process=False)
+    assert {n.split("_")[1] for n in scene.geometry} == {"input", "fill"}
+    assert all(g.visual.material.baseColorTexture is not None for g in scene.geometry.values())

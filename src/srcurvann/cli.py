@@ -28,6 +28,8 @@ EXIT_CODES = {0: "done", 1: "rejected mesh or failed repair", 2: "bad input, out
 # formats a repair can be written in with every original coordinate exact (float64 text or
 # binary); STL and GLB hold float32 triangle soups, so a repair refuses them
 REPAIR_OUTPUTS = (".ply", ".obj", ".off")
+# ... and GLB for a GLB input, whose coordinates are float32 already (so they stay exact)
+FLOAT32_KINDS = (".glb",)
 
 
 class UsageError(Exception):
@@ -165,10 +167,13 @@ def check_output(output: Path, input_path: Path) -> None:
     """Refuse, before any work, an output path the repair could not be written to."""
     import os
 
-    if output.suffix.lower() not in REPAIR_OUTPUTS:
+    same_kind = output.suffix.lower() in FLOAT32_KINDS and \
+        input_path.suffix.lower() in (".glb", ".gltf")
+    if output.suffix.lower() not in REPAIR_OUTPUTS and not same_kind:
         what = f"'{output.suffix}'" if output.suffix else "no extension"
         hint = " (STL and GLB store float32 triangle soups, which would move the original " \
-               "vertices)" if output.suffix.lower() in (".stl", ".glb", ".gltf") else ""
+               "vertices; a GLB input may be written as GLB)" \
+            if output.suffix.lower() in (".stl", ".glb", ".gltf") else ""
         raise UsageError(f"{output}: unsupported output format {what}{hint}; use one of "
                          f"{', '.join(REPAIR_OUTPUTS)}")
     if output.is_dir():
@@ -216,7 +221,9 @@ def batch_items(inputs, outdir: Path, fmt: str | None):
             items.append((inp, Path(inp.name)))
     out, seen = [], {}
     for src, rel in items:
-        ext = fmt or (rel.suffix.lower() if rel.suffix.lower() in REPAIR_OUTPUTS else ".ply")
+        kind = rel.suffix.lower()
+        ext = fmt or (kind if kind in REPAIR_OUTPUTS else ".glb" if kind in (".glb", ".gltf")
+                      else ".ply")
         ext = ext if ext.startswith(".") else f".{ext}"
         dst = outdir / rel.with_suffix(ext)
         if dst in seen:

@@ -168,6 +168,8 @@ def _read_trimesh(path: Path):
         if obj is not None:
             mesh = trimesh.load(obj, file_type="obj", force="mesh", process=False,
                                 skip_materials=True)
+        elif path.suffix.lower() in (".glb", ".gltf"):   # its texture too (glb_texture)
+            mesh = trimesh.load(str(path), force="mesh", process=False)
         elif path.suffix.lower() == ".ply":     # texcoords read per corner: no seam splits
             mesh = trimesh.load(str(path), force="mesh", process=False, skip_materials=True,
                                 fix_texture=False)
@@ -199,6 +201,10 @@ def _read_trimesh(path: Path):
             notes += tex.notes
             for k in ("s", "t", "texture_u", "texture_v"):
                 attrs.pop(k, None)
+    if path.suffix.lower() in (".glb", ".gltf"):
+        from srcurvann.mesh.texture import glb_texture
+
+        tex = glb_texture(mesh, F)
     if tex is not None:
         notes = [n for n in notes if not n.startswith("texture coordinates and materials")]
     return V, F, attrs, notes, tex
@@ -487,6 +493,11 @@ def save_mesh(path, V, F, attributes=None, *, filled=None, new=None, fill_color=
     attributes = dict(attributes or {})
     if texture is not None and ext in (".ply", ".obj"):
         return _save_textured(path, V, F, attributes, texture, filled=filled, new=new)
+    if ext == ".glb":
+        from srcurvann.mesh.texture import glb_bytes
+
+        write_bytes(path, glb_bytes(V, F, texture, filled=filled))
+        return [f".glb keeps no per-vertex {', '.join(sorted(attributes))}"] if attributes else []
     if ext == ".ply":
         if new is not None:
             attributes["new"] = np.asarray(new, bool)

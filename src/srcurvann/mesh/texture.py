@@ -350,3 +350,68 @@ def obj_text(V, F, tex: Texture, *, mtllib: str, groups=None, color=None) -> str
         else:
             write_rows(buf, "f %d %d %d\n", F[a:b] + 1)
     return buf.getvalue()
+
+
+def glb_texture(mesh, F):
+    """The :class:`Texture` of a GLB trimesh loaded: its per-vertex ``TEXCOORD_0`` as corners
+    (``fuv = F``: glTF splits vertices at seams, which the cleaning welds) and its base colour
+    image (PNG bytes; trimesh decodes it with Pillow, so without Pillow there is none)."""
+    visual = getattr(mesh, "visual", None)
+    uv = getattr(visual, "uv", None)
+    if getattr(visual, "kind", None) != "texture" or uv is None or len(uv) != len(mesh.vertices):
+        return None
+    mat = getattr(visual, "material", None)
+    img = getattr(mat, "baseColorTexture", None) or getattr(mat, "image", None)
+    images = {}
+    if img is not None:
+        import io
+
+        buf = io.BytesIO()
+        img.save(buf, format="PNG")
+        images["map_Kd"] = ("texture.png", buf.getvalue())
+    name = getattr(mat, "name", None) or "material_0"
+    return Texture(np.asarray(uv, np.float64), np.asarray(F, np.int64).copy(),
+                   np.zeros(len(F), np.int64),
+                   [Material(name, ["Kd 1 1 1"] + (["map_Kd texture.png"] if images else []),
+                             images)])
+
+
+def glb_bytes(V, F, tex=None, *, filled=None) -> bytes:
+    """A GLB of ``(V, F)``: float32 positions (exact for a GLB input's originals), with the
+    texture's corners split into per-vertex UVs (a vertex per distinct (vertex, UV) pair) and
+    each material's image embedded, one primitive per material and per mark (the fill's named
+    ``srcurvann_fill``, the input's ``srcurvann_input``)."""
+    import trimesh
+
+    V = np.asarray(V, np.float64)
+    F = np.asarray(F, np.int64)
+    mark = np.zeros(len(F), bool) if filled is None else np.asarray(filled, bool)
+    scene = trimesh.Scene()
+    mats = np.zeros(len(F), np.int64) if tex is None else np.asarray(tex.material, np.int64)
+    for m in np.unique(mats):
+        for is_fill in (False, True):
+            sel = np.flatnonzero((mats == m) & (mark == is_fill))
+            if not len(sel):
+                continue
+            name = f"{'srcurvann_fill' if is_fill else 'srcurvann_input'}_{max(int(m), 0)}"
+            if tex is None:
+                used, Fl = np.unique(F[sel], return_inverse=True)
+                g = trimesh.Trimesh(V[used], Fl.reshape(-1, 3), process=False)
+            else:
+                corner = np.stack([F[sel], np.maximum(tex.fuv[sel], 0)], -1).reshape(-1, 2)
+                pairs, inv = np.unique(corner, axis=0, return_inverse=True)
+                g = trimesh.Trimesh(V[pairs[:, 0]], inv.reshape(-1, 3), process=False)
+                material = tex.materials[m] if 0 <= m < len(tex.materials) else None
+                image = None
+                if material is not None and material.diffuse:
+                    import io
+
+                    from PIL import Image
+
+                    image = Image.open(io.BytesIO(material.diffuse))
+                g.visual = trimesh.visual.TextureVisuals(
+                    uv=tex.uv[pairs[:, 1]],
+                    material=trimesh.visual.material.PBRMaterial(baseColorTexture=image))
+            scene.add_geometry(g, geom_name=name, node_name=name)
+    out = scene.export(file_type="glb")
+    return out if isinstance(out, bytes) else out.encode()
