@@ -11,7 +11,6 @@ faces get the face attribute ``srcurvann_filled`` (1) and the material slot ``sr
 new vertices the point attribute ``srcurvann_new``. Errors go to Blender's report; nothing is
 written to the mesh before the whole result has been read and checked.
 """
-from __future__ import annotations
 
 import os
 import shutil

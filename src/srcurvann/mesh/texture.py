@@ -116,7 +116,7 @@ def read_obj(path: Path, data: bytes):
     if fast is None:
         return _read_obj_lines(path, data)
     V, color, uv, F, fuv, fmat, names, libs = fast
-    return V, F, color, _texture(path, uv, fuv, fmat, names, libs, len(V))
+    return V, F, color, _texture(path, uv, fuv, fmat, names, libs)
 
 
 def _read_obj_fast(data: bytes):
@@ -155,7 +155,7 @@ def _read_obj_fast(data: bytes):
     return (V, color, uvrows[:, :2].copy(), ints[:, :, 0], ints[:, :, 1], fmat, names, libs)
 
 
-def _texture(path, uv, fuv, fmat, names, libs, n_vertices):
+def _texture(path, uv, fuv, fmat, names, libs):
     """The :class:`Texture` of parsed OBJ arrays, its material libraries read."""
     notes = []
     mats_by_name = {}
@@ -220,7 +220,7 @@ def _read_obj_lines(path: Path, data: bytes):
     color = None
     if cols and len(cols) == len(V):
         color = np.clip(np.rint(np.asarray(cols) * 255.0), 0, 255).astype(np.uint8)
-    return V, F, color, _texture(path, uv, fuv, fmat, names, libs, len(V))
+    return V, F, color, _texture(path, uv, fuv, fmat, names, libs)
 
 
 def ply_texture(mesh, n_faces: int):

@@ -29,7 +29,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from srcurvann.mesh import topology as topo
 from srcurvann.mesh.texture import Material, Texture
 from srcurvann.repair.attributes import harmonic_values
 from srcurvann.viz import png_bytes, triangle_pixels
@@ -140,7 +139,7 @@ def fill_texture(V, F, filled, new, fuv_kept, mat_kept, tex: Texture, *, fill_co
     uv_rows = [np.asarray(tex.uv, np.float64)]
     n_uv = len(tex.uv)
     materials = list(tex.materials)
-    images = _decode_images(materials)
+    images = _decode_images(materials) if filled.any() else {}
     shared = own = 0
     own_pieces = []
     paint_jobs = []                        # (material, fill faces, boundary edges, their UVs)
