@@ -168,8 +168,8 @@ def holes_of(path, settings):
 def repair_file(item, *, settings, source=None, inpainter=None, checkpoint=None, models=None,
                 progress=False, fill_color=None, touching=None) -> dict:
     """Repair one file ``item = (input, output[, report folder])``: load with attributes,
-    clean, repair, write atomically. ``source``: a ready ``(image source, description)``, else it is made from
-    ``inpainter``, ``checkpoint`` and ``models`` (:func:`image_source`).
+    clean, repair, write atomically. ``source``: a ready ``(image source, description)``,
+    else it is made from ``inpainter``, ``checkpoint`` and ``models`` (:func:`image_source`).
 
     The output marks what the repair made: a per-vertex ``new`` and a per-face ``filled``
     property in PLY, the groups and materials of :func:`srcurvann.mesh.io.save_mesh` in OBJ.
@@ -177,7 +177,9 @@ def repair_file(item, *, settings, source=None, inpainter=None, checkpoint=None,
     white where the input had none), for viewers that show colors only. A report folder, when the
     item names one, gets the repair's page and pictures (:mod:`srcurvann.report`); the row's
     ``report`` is the page. ``touching``: a per-vertex property's name; only the holes touching
-    a vertex where it is nonzero are repaired (:func:`srcurvann.repair.run.repair_arrays`). Returns a summary row
+    a vertex where it is nonzero are repaired (:func:`srcurvann.repair.run.repair_arrays`).
+    A textured input keeps its texture (:func:`srcurvann.repair.texture.carry_texture`).
+    Returns a summary row
     (:data:`SUMMARY_COLUMNS`) plus ``warnings``, ``notes`` and ``error`` (``input``, ``repair``
     or ``write`` when ``status`` is ``failed``); never raises for a bad mesh."""
     from srcurvann.mesh.io import MeshError, load_mesh_data, save_mesh

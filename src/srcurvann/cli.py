@@ -29,7 +29,7 @@ EXIT_CODES = {0: "done", 1: "rejected mesh or failed repair", 2: "bad input, out
 # binary); STL and GLB hold float32 triangle soups, so a repair refuses them
 REPAIR_OUTPUTS = (".ply", ".obj", ".off")
 # ... and GLB for a GLB input, whose coordinates are float32 already (so they stay exact)
-FLOAT32_KINDS = (".glb",)
+GLB_INPUTS = (".glb", ".gltf")
 
 
 class UsageError(Exception):
@@ -167,8 +167,7 @@ def check_output(output: Path, input_path: Path) -> None:
     """Refuse, before any work, an output path the repair could not be written to."""
     import os
 
-    same_kind = output.suffix.lower() in FLOAT32_KINDS and \
-        input_path.suffix.lower() in (".glb", ".gltf")
+    same_kind = output.suffix.lower() == ".glb" and input_path.suffix.lower() in GLB_INPUTS
     if output.suffix.lower() not in REPAIR_OUTPUTS and not same_kind:
         what = f"'{output.suffix}'" if output.suffix else "no extension"
         hint = " (STL and GLB store float32 triangle soups, which would move the original " \
@@ -222,7 +221,7 @@ def batch_items(inputs, outdir: Path, fmt: str | None):
     out, seen = [], {}
     for src, rel in items:
         kind = rel.suffix.lower()
-        ext = fmt or (kind if kind in REPAIR_OUTPUTS else ".glb" if kind in (".glb", ".gltf")
+        ext = fmt or (kind if kind in REPAIR_OUTPUTS else ".glb" if kind in GLB_INPUTS
                       else ".ply")
         ext = ext if ext.startswith(".") else f".{ext}"
         dst = outdir / rel.with_suffix(ext)
@@ -445,7 +444,7 @@ def main(argv=None) -> int:
     rp.add_argument("-o", "--output", type=Path, required=True,
                     help="the output file for one input file, else an output folder")
     rp.add_argument("--format", default=None, help="output format in a folder: ply, obj or off "
-                    "(default: the input's, PLY for STL/GLB)")
+                    "(default: the input's, PLY for STL)")
     rp.add_argument("--inpainter", default=None,
                     help="curvunet, lama, aot, comodgan, crfill, tfill, biharmonic, telea, ns, "
                          "identity, or none: the coarse fill alone (default: curvunet)")

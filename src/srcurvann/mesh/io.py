@@ -10,6 +10,7 @@ refuses them (they would move the original vertices).
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -127,31 +128,27 @@ def _points_in(path: Path) -> int:
     return len(geom.vertices) if isinstance(geom, trimesh.PointCloud) else 0
 
 
-_USEMTL = None
+_USEMTL = re.compile(rb"(?m)^[ \t]*usemtl\b[^\n]*\n?")
 
 
-def _obj_without_materials(path: Path):
+def _obj_without_materials(data: bytes):
     """An OBJ file's bytes without its ``usemtl`` lines, as a file object: trimesh splits a mesh
     by material and concatenates the parts, which reorders and duplicates vertices (materials
     are not read anyway); its groups and everything else stay."""
     import io
-    import re
 
-    global _USEMTL
-    if _USEMTL is None:
-        _USEMTL = re.compile(rb"(?m)^[ \t]*usemtl\b[^\n]*\n?")
-    return io.BytesIO(_USEMTL.sub(b"", path.read_bytes()))
+    return io.BytesIO(_USEMTL.sub(b"", data))
 
 
-def _read_obj_textured(path: Path):
-    """``(V, F, attrs, notes, texture)`` of an OBJ whose faces reference ``vt``, by
-    :func:`srcurvann.mesh.texture.read_obj` (trimesh would split its vertices at every seam);
-    None for any other OBJ."""
+def _read_obj(path: Path):
+    """``(V, F, attrs, notes, texture)`` of an OBJ, its bytes read once: one whose faces
+    reference ``vt`` by :func:`srcurvann.mesh.texture.read_obj` (trimesh would split its
+    vertices at every seam), any other through trimesh without its materials."""
     from srcurvann.mesh.texture import has_obj_texture, read_obj
 
     data = path.read_bytes()
     if not has_obj_texture(data):
-        return None
+        return _read_trimesh(path, data)
     try:
         V, F, color, tex = read_obj(path, data)
     except (ValueError, IndexError) as exc:
@@ -160,14 +157,14 @@ def _read_obj_textured(path: Path):
     return V, F, attrs, list(tex.notes), tex
 
 
-def _read_trimesh(path: Path):
+def _read_trimesh(path: Path, data: bytes | None = None):
+    """``(V, F, attrs, notes, texture)`` through trimesh; ``data``: an OBJ's bytes, read."""
     import trimesh
 
-    obj = _obj_without_materials(path) if path.suffix.lower() == ".obj" else None  # (OSError:
-    try:                                                           # the caller's "cannot read")
-        if obj is not None:
-            mesh = trimesh.load(obj, file_type="obj", force="mesh", process=False,
-                                skip_materials=True)
+    try:
+        if data is not None:
+            mesh = trimesh.load(_obj_without_materials(data), file_type="obj", force="mesh",
+                                process=False, skip_materials=True)
         elif path.suffix.lower() in (".glb", ".gltf"):   # its texture too (glb_texture)
             mesh = trimesh.load(str(path), force="mesh", process=False)
         elif path.suffix.lower() == ".ply":     # texcoords read per corner: no seam splits
@@ -306,10 +303,12 @@ def load_mesh_data(path) -> MeshData:
     if ext not in MESH_EXTENSIONS:
         raise MeshError(path, f"unsupported extension '.{ext}'")
     try:
-        got = _read_obj_textured(path) if ext == "obj" else None
-        if got is None:
-            got = (*_read_off(path), None) if ext == "off" else _read_trimesh(path)
-        V, F, attrs, notes, tex = got
+        if ext == "obj":
+            V, F, attrs, notes, tex = _read_obj(path)
+        elif ext == "off":
+            V, F, attrs, notes, tex = (*_read_off(path), None)
+        else:
+            V, F, attrs, notes, tex = _read_trimesh(path)
     except OSError as exc:
         raise MeshError(path, f"cannot read: {exc.strerror or exc}") from exc
     V = np.ascontiguousarray(V, dtype=np.float64).reshape(-1, 3)

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from srcurvann.mesh import topology as topo
 from srcurvann.mesh.texture import Material, Texture
 from srcurvann.repair.attributes import harmonic_values
 from srcurvann.viz import png_bytes, triangle_pixels
@@ -80,30 +81,6 @@ class FillResult:
     painted: bool
 
 
-def _pieces(F, filled):
-    """Connected pieces of the fill faces (through shared edges): a label per fill face."""
-    import scipy.sparse as sp
-    from scipy.sparse.csgraph import connected_components
-
-    fi = np.flatnonzero(filled)
-    E = np.sort(F[fi][:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), 1)
-    key = E[:, 0] * (int(F.max()) + 1) + E[:, 1]
-    owner = np.repeat(np.arange(len(fi)), 3)
-    order = np.argsort(key, kind="stable")
-    ks, os_ = key[order], owner[order]
-    same = np.flatnonzero(ks[1:] == ks[:-1])
-    A = sp.coo_matrix((np.ones(len(same)), (os_[same], os_[same + 1])),
-                      shape=(len(fi), len(fi)))
-    _, lab = connected_components(A, directed=False)
-    return fi, lab
-
-
-def _local(T):
-    """``(vertex ids (k,), T in local ids)`` of a piece's triangles: the cost is the piece's."""
-    verts, inv = np.unique(T, return_inverse=True)
-    return verts, inv.reshape(T.shape)
-
-
 def _signed_area(uv, T):
     a, b, c = uv[T[:, 0]], uv[T[:, 1]], uv[T[:, 2]]
     return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
@@ -144,11 +121,12 @@ def fill_texture(V, F, filled, new, fuv_kept, mat_kept, tex: Texture, *, fill_co
     own_pieces = []
     paint_jobs = []                        # (material, fill faces, boundary edges, their UVs)
     if filled.any():
-        fi, lab = _pieces(F, filled)
+        fi = np.flatnonzero(filled)
+        _, lab = topo.face_components(F[fi])            # connected through shared edges
         # every kept face's corners, by vertex: edge -> kept face lookup for the boundaries
         kept_idx = np.flatnonzero(~filled)
         KE = np.sort(F[kept_idx][:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), 1)
-        kkey = KE[:, 0] * (len(V) + 1) + KE[:, 1]
+        kkey = topo.pair_keys(KE, len(V))
         kface = np.repeat(kept_idx, 3)
         korder = np.argsort(kkey, kind="stable")
         kkey_s = kkey[korder]
@@ -158,7 +136,7 @@ def fill_texture(V, F, filled, new, fuv_kept, mat_kept, tex: Texture, *, fill_co
             faces = fi[by_piece[starts[p]:starts[p + 1]]]
             T = F[faces]
             E = np.sort(T[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), 1)
-            ekey = E[:, 0] * (len(V) + 1) + E[:, 1]
+            ekey = topo.pair_keys(E, len(V))
             pos = np.minimum(np.searchsorted(kkey_s, ekey), len(kkey_s) - 1)
             hit = kkey_s[pos] == ekey if len(kkey_s) else np.zeros(len(ekey), bool)
             j = korder[pos[hit]]
@@ -168,8 +146,8 @@ def fill_texture(V, F, filled, new, fuv_kept, mat_kept, tex: Texture, *, fill_co
             # the UV index each boundary end has in the kept face across the edge
             ia = np.where(Fg == ends[:, [0]], fuv[g], -1).max(1)
             ib = np.where(Fg == ends[:, [1]], fuv[g], -1).max(1)
-            verts, Tl = _local(T)
-            res = _chart_in_place(V, Tl, verts, new, ends, ia, ib, mat[g], uv_rows[0])
+            Vl, Tl, verts = topo.submesh(V, F, faces)         # the piece in local ids
+            res = _chart_in_place(Vl, Tl, verts, new, ends, ia, ib, mat[g], uv_rows[0])
             if res is not None:
                 vuv, m = res
                 rows = np.full(len(verts), -1, np.int64)      # per local vertex: its UV row
@@ -193,9 +171,9 @@ def fill_texture(V, F, filled, new, fuv_kept, mat_kept, tex: Texture, *, fill_co
         materials.append(Material(FILL_MATERIAL, ["Kd 1 1 1", f"map_Kd {FILL_IMAGE}"],
                                   {"map_Kd": (FILL_IMAGE, None)}))
         for q, (faces, ends, ia, ib, mg) in enumerate(own_pieces):
-            verts, Tl = _local(F[faces])
+            Vl, Tl, verts = topo.submesh(V, F, faces)
             cell = np.array([q % k, q // k], np.float64)
-            uvq = (cell + 0.08 + 0.84 * _own_chart(V[verts], Tl)) / k
+            uvq = (cell + 0.08 + 0.84 * _own_chart(Vl, Tl)) / k
             uvq[:, 1] = 1.0 - uvq[:, 1]                       # OBJ's v grows upwards
             uv_rows.append(uvq)
             fuv[faces] = n_uv + Tl
@@ -209,9 +187,9 @@ def fill_texture(V, F, filled, new, fuv_kept, mat_kept, tex: Texture, *, fill_co
     return FillResult(out, shared, own, painted)
 
 
-def _chart_in_place(V, Tl, verts, new, ends, ia, ib, mats, uv):
-    """The piece's UVs inside the chart around it, or None (module notes). ``Tl``: the piece in
-    local ids of ``verts``. Returns ``(rows (k,3): per local vertex its UV index or -1, u, v;
+def _chart_in_place(Vl, Tl, verts, new, ends, ia, ib, mats, uv):
+    """The piece's UVs inside the chart around it, or None (module notes). ``(Vl, Tl, verts)``:
+    the piece as :func:`srcurvann.mesh.topology.submesh` gives it. Returns ``(rows (k,3): per local vertex its UV index or -1, u, v;
     the material)``."""
     if len(ends) == 0 or (ia < 0).any() or (ib < 0).any():
         return None
@@ -230,12 +208,12 @@ def _chart_in_place(V, Tl, verts, new, ends, ia, ib, mats, uv):
     if new[b_ids].any():
         return None
     known = ~new[verts]
-    pos = np.searchsorted(b_ids, verts[known])
-    if (pos >= len(b_ids)).any() or (b_ids[np.minimum(pos, len(b_ids) - 1)] != verts[known]).any():
+    pos = topo.local_ids(b_ids, verts[known])
+    if (pos < 0).any():
         return None                               # an original vertex off the boundary
     full = np.zeros((len(verts), 2))
     full[known] = b_uv[pos]
-    full[~known] = harmonic_values(V[verts], Tl, known, full)
+    full[~known] = harmonic_values(Vl, Tl, known, full)
     # checks: no flip against the chart, inside the boundary polygon, inside [0, 1]
     area = _signed_area(full, Tl)
     orient = np.sign(np.median(area)) if len(area) else 0.0
@@ -305,26 +283,26 @@ def _raster(img_shape, uvT, colors):
     return r, c, col
 
 
-def _corner_colors(V, T, img, ends, ia, ib, uv):
-    """``(vertex ids, colors (k, C), T in local ids)`` of a piece ``T``: the atlas at the
-    boundary's UVs, harmonic inside."""
-    verts, Tl = _local(T)
+def _corner_colors(V, F, faces, img, ends, ia, ib, uv):
+    """``(colors (k, C), the piece's faces in local ids)`` of the fill piece ``faces``: the
+    atlas at the boundary's UVs, harmonic inside."""
+    Vl, Tl, verts = topo.submesh(V, F, faces)
     bv = np.concatenate([ends[:, 0], ends[:, 1]])
     bi = np.concatenate([ia, ib])
     ok = bi >= 0
     vals = np.zeros((len(verts), img.shape[2] if img is not None else 4))
     known = np.zeros(len(verts), bool)
     if ok.any() and img is not None:
-        loc = np.searchsorted(verts, bv[ok])
+        loc = topo.local_ids(verts, bv[ok])
         np.add.at(vals, loc, _sample(img, uv[bi[ok]]))
         cnt = np.bincount(loc, minlength=len(verts)).astype(np.float64)
         known = cnt > 0
         vals[known] /= cnt[known][:, None]
     if not known.any():
         vals[:] = 160.0
-        return verts, vals, Tl
-    vals[~known] = harmonic_values(V[verts], Tl, known, vals)
-    return verts, vals, Tl
+        return vals, Tl
+    vals[~known] = harmonic_values(Vl, Tl, known, vals)
+    return vals, Tl
 
 
 def paint(V, F, tex: Texture, images: dict, jobs, own, *, fill_color=None) -> bool:
@@ -345,9 +323,9 @@ def paint(V, F, tex: Texture, images: dict, jobs, own, *, fill_color=None) -> bo
         if img is None:
             continue
         if m not in covered:
-            covered[m] = _covered(img.shape, uv0, tex, m, np.asarray(
-                np.concatenate([j[1] for j in jobs if j[0] == m])))
-        verts, colors, Tl = _corner_colors(V, F[faces], img, ends, ia, ib, uv0)
+            covered[m] = _covered(img.shape, uv0, tex, m,
+                                  np.concatenate([j[1] for j in jobs if j[0] == m]))
+        colors, Tl = _corner_colors(V, F, faces, img, ends, ia, ib, uv0)
         if fill_color is not None:
             colors[:, :3] = fill_color
         r, c, col = _raster(img.shape, uv0[tex.fuv[faces]], colors[Tl])
@@ -371,7 +349,7 @@ def paint(V, F, tex: Texture, images: dict, jobs, own, *, fill_color=None) -> bo
         have = np.zeros((size, size), bool)
         for faces, ends, ia, ib, mg in pieces:
             img = images.get(mg) if mg is not None else None
-            verts, colors, Tl = _corner_colors(V, F[faces], img, ends, ia, ib, uv0)
+            colors, Tl = _corner_colors(V, F, faces, img, ends, ia, ib, uv0)
             if colors.shape[1] == 3:
                 colors = np.c_[colors, np.full(len(colors), 255.0)]
             if fill_color is not None:
@@ -441,7 +419,8 @@ def carry_texture(V_in, F_in, tex: Texture, V, F, report, *, fill_color=None) ->
     note in the texture says how the fill was charted."""
     filled = np.asarray(report.filled_face, bool)
     fuv, mat = kept_corners(V_in, F_in, tex, V, F, ~filled)
-    lost = int(((fuv < 0).any(1) & ~filled & (tex.fuv >= 0).all(1).any()).sum())
+    # kept faces that found no input face with UVs (none where the input had faces without)
+    lost = int(((fuv < 0).any(1) & ~filled).sum()) if (tex.fuv >= 0).all() else 0
     res = fill_texture(V, F, filled, np.asarray(report.new_vertex, bool), fuv, mat, tex,
                        fill_color=fill_color)
     out = res.texture
