@@ -366,6 +366,7 @@ stages:
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/stage.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi
     - src/srcurvann/viz.py

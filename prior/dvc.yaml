@@ -193,6 +193,7 @@ stages:
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi
     - src/srcurvann/viz.py
@@ -265,6 +266,7 @@ stages:
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi
     - src/srcurvann/viz.py

@@ -185,7 +185,8 @@ def test_a_crossing_that_would_take_too_much_of_the_input_leaves_it_whole():
     r = repair_mesh(V2, F2, None, settings(probe=0, resolve_rounds=0))
     assert r.removed_faces == 0 and r.m_kept == len(F2)
     assert np.array_equal(r.F[:len(F2)], F2)
-    assert any("crosses the surface" in s["reason"] for s in r.skipped)
+    assert any("crosses another part" in s["reason"] and "encloses no volume" in s["reason"]
+               for s in r.skipped)                  # (the card: a sheet, never joined)
     assert self_crossing(r.V, r.F) == 0
     assert r.checks["manifold"] and r.checks["oriented"] and r.checks["closed"]
 

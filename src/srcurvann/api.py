@@ -223,7 +223,10 @@ def repair_file(item, *, settings, source=None, inpainter=None, checkpoint=None,
                new_vertices=report.new_vertices, seconds=round(time.perf_counter() - t0, 3),
                removed_faces="; ".join([f"{k}: {v}" for k, v in report.removed.items()] + (
                    [f"crossed by a fill: {report.crossed['faces']} (area "
-                    f"{report.crossed['area']:.4g})"] if report.crossed.get("faces") else [])),
+                    f"{report.crossed['area']:.4g})"] if report.crossed.get("faces") else []) + (
+                   [f"joining {report.crossed['joined_parts']} parts: "
+                    f"{report.crossed['joined_faces']}"]
+                   if report.crossed.get("joined_faces") else [])),
                crossed=report.crossed,
                defect_holes=report.defect_holes, removed=report.removed,
                checked="ok" if ck.get("manifold") and ck.get("oriented") and ck.get("closed")

@@ -246,8 +246,11 @@ def _print_row(row, verbose: bool) -> None:
                f"{row['defect_holes']} holes, " if removed else "")
     crossed = row.get("crossed", {}).get("faces", 0)
     if crossed:
+        joined = row["crossed"].get("joined_faces", 0)
         defects += (f"{crossed} input faces that fills crossed removed (area "
-                    f"{row['crossed']['area']:.4g}), ")
+                    f"{row['crossed']['area']:.4g}" + (
+                        f"; {joined} of them cut by joining {row['crossed']['joined_parts']} "
+                        f"parts" if joined else "") + "), ")
     print(f"repair: {row['file']} -> {row['output']}: {defects}{row['holes_found']} holes, "
           f"{row['holes_deformed']} deformed with {row['source'].split(' ')[0]}, "
           f"{row['holes_filled'] - row['holes_deformed']} with the coarse fill kept, "

@@ -149,7 +149,10 @@ def write_mesh_report(folder, row: dict, V, F, report, *, fill_color=None) -> Pa
             f"{row['holes_found']} holes: {row['holes_deformed']} deformed, "
             f"{row['holes_filled'] - row['holes_deformed']} with the coarse fill kept, "
             f"{row['holes_skipped']} left open; {row['new_vertices']} new vertices; "
-            + (f"{crossed} input faces crossed by fills removed; " if crossed else "")
+            + (f"{crossed} input faces crossed by fills removed"
+               + (f" ({row['crossed']['joined_faces']} cut by joining "
+                  f"{row['crossed']['joined_parts']} parts)"
+                  if row["crossed"].get("joined_faces") else "") + "; " if crossed else "")
             + f"output {'checked' if row['checked'] == 'ok' else 'NOT ' + row['checked']}; "
             f"{row['seconds']:.2f} s.<br>The fill is "
             f"<span style='background:{sw};padding:0 8px'>&nbsp;</span> {sw}; the input's "

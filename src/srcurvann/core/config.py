@@ -291,6 +291,8 @@ class RepairConfig:
     resolve_rounds: int = MISSING
     resolve_ring: int = MISSING
     resolve_max_share: float = MISSING
+    join_parts: str = MISSING
+    join_max_faces: int = MISSING
     hole_workers: int = MISSING
     min_new_vertices: int = MISSING
     probe: int = MISSING

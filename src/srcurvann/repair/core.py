@@ -61,7 +61,10 @@ class RepairResult:
     table: list = field(default_factory=list)       # every hole's size (roi.holes.hole_table)
     probe: dict | None = None                       # the probe gate's record (gate.probe_gain)
     checks: dict = field(default_factory=dict)      # validate.output_checks of the result
-    m_kept: int = 0                # F[:m_kept] are input faces, the rest the fills'
+    m_kept: int = 0                # F[:m_kept] are input faces, the rest new
+    filled: np.ndarray | None = None   # (m',) bool, the fills' faces (the new faces but the
+    #                                    pieces of input faces that a join of parts cut)
+    joined: dict = field(default_factory=dict)      # parts joined, input faces replaced
     removed_faces: int = 0         # input faces removed to resolve crossing fills
     removed_area: float = 0.0      # their area, in the input's units
     loops: list = field(default_factory=list)       # the input's boundary loops (vertex ids)
@@ -210,7 +213,8 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
                             warnings,
                             fill_positions=fill.V, protected=_open_vertices(fill),
                             skipped=fill.skipped, rounds=s.resolve_rounds, ring=s.resolve_ring,
-                            max_share=s.resolve_max_share,
+                            max_share=s.resolve_max_share, join=s.join_parts,
+                            join_max_faces=s.join_max_faces,
                             time_limit_s=s.fill_time_limit_s)
     Vc, Fout, skipped = res.V, res.F, res.skipped
     out = Vc / scale + center
@@ -221,7 +225,8 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
                         {"fill": t_fill, "total": time.perf_counter() - t0,
                          "holes": hole_secs}, loops=loops,
                         skipped=skipped, table=table, probe=probed, checks=checks,
-                        m_kept=res.m_kept, removed_faces=res.removed_faces,
+                        m_kept=res.m_kept, filled=res.filled, joined=res.joined,
+                        removed_faces=res.removed_faces,
                         removed_area=res.removed_area / scale ** 2)
 
 

@@ -50,6 +50,8 @@ CAP_MARGIN = 0.05         # an extruded cap's floor lies this share of the loop'
 #                           the surface
 BORDER_SHARE = 0.25       # a loop whose vector area is this share of the surface's area is a
 #                           border (an open shell's, a terrain's): it may be capped by walls
+PIECE = -2                # the owner of a piece of an input face cut by a join (no fill's)
+JOIN_GROW = 4             # rounds of adding to a join the parts its parts run through
 
 
 @dataclass
@@ -64,6 +66,9 @@ class Resolved:
     sites: list = field(default_factory=list)   # per resolved site: holes, rounds, removed faces
     changed: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # vertices of
     #                                                        the input faces removed
+    filled: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))  # (m'',) the fills'
+    #                      faces (not input faces, nor pieces of input faces a join cut)
+    joined: dict = field(default_factory=dict)   # parts joined, input faces they replaced
 
 
 class _Surface:
@@ -111,11 +116,14 @@ class _Surface:
         f = np.unique(np.concatenate(got))
         return f[self.alive[f]]
 
-    def add(self, P_new, F_glob, owner: int):
-        """Append new vertices ``P_new`` and faces ``F_glob`` (new vertex ``i`` as ``-1 - i``):
-        the new face ids."""
+    def add(self, P_new, F_glob, owner, snap: bool = True):
+        """Append new vertices ``P_new`` (with ``snap``, rounded to the fill quantum) and faces
+        ``F_glob`` (new vertex ``i`` as ``-1 - i``), owned by ``owner`` (a hole, ``PIECE``, or
+        one per face): the new face ids."""
         nv = self.nV
-        P_new = np.round(np.asarray(P_new, np.float64).reshape(-1, 3) / self.q) * self.q
+        P_new = np.asarray(P_new, np.float64).reshape(-1, 3)
+        if snap:
+            P_new = np.round(P_new / self.q) * self.q
         F_glob = np.where(F_glob < 0, nv + (-1 - F_glob), F_glob)
         ids = np.arange(self.nF, self.nF + len(F_glob))
         self._V = _grown(self._V, nv + len(P_new))
@@ -137,8 +145,9 @@ class _Surface:
             self._area = float(topo.face_areas(self.V, self.F[:self.m0]).sum())
         return self._area
 
-    def crossing(self, faces):
-        return crossing_pairs(self.V, self.F, faces, self.index)
+    def crossing(self, faces, by_position: bool = False, touch: float = 0.0):
+        return crossing_pairs(self.V, self.F, faces, self.index, by_position=by_position,
+                              touch=touch)
 
     def fill(self, loop, density: float, refine: bool, time_limit_s: float, owner: int,
              rings: int = 2):
@@ -290,7 +299,8 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
                       warnings: list, *,
                       fill_positions=None, protected=None, skipped=None, rounds: int = 4,
                       ring: int = 1, max_share: float = 0.05, density: float = 2 ** 0.5,
-                      time_limit_s: float = 10.0):
+                      time_limit_s: float = 10.0, join: str = "parts",
+                      join_max_faces: int = 200_000):
     """Resolve every fill of ``holes`` that crosses the surface or itself (module notes).
 
     Parameters
@@ -309,6 +319,10 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
         around what was removed
     max_share : a site removes at most this share of the input's area (beyond its first round)
     density, time_limit_s : the refill's CGAL density and its time limit for long loops
+    join : ``"parts"``: a fill that crosses another part (an edge-connected component of its
+        own) joins the parts by a boolean union before any removal (:func:`_join`); ``"all"``:
+        also a fill that still crosses after the rounds, its own part made one by the union;
+        ``"none"``; only for parts of at most ``join_max_faces`` faces in all
 
     Returns
     -------
@@ -317,7 +331,8 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
     V = np.asarray(V, np.float64)
     skipped = list(skipped or [])
     if not holes:
-        return Resolved(V, np.asarray(F, np.int64), m_original, skipped)
+        return Resolved(V, np.asarray(F, np.int64), m_original, skipped,
+                        filled=np.arange(len(F)) >= m_original)
     S = _Surface(V, F, m_original, holes,
                  FILL_QUANTUM * float(np.linalg.norm(np.ptp(V, 0)) or 1.0))
     guard = np.zeros(len(V), bool)
@@ -371,21 +386,30 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
             S.index.revive(S.V, faces)             # (back: its crossings seed the first round)
         bad.append(_site(hi, hole))
     done = []
+    joined = {"parts": 0, "faces": 0, "groups": 0}
     cap = max_share * S.input_area()
     for r in range(1, rounds + 1):
         if not bad:
             break
         bad = _round(S, bad, done, holes, guard, ring, cap, density, time_limit_s, r)
     parts = None
-    for site in bad:                               # every round failed: put the input back
-        other = False
-        if len(site["removed"]):                   # did it reach into another part?
+    hits = _crossed_by_site(S, bad)
+    for site, hit in zip(bad, hits):   # did its removal, or what its fill crosses, reach another part?
+        reach = np.r_[site["removed"], hit[hit < m_original]]
+        site["other"] = False
+        if len(reach):
             if parts is None:
                 parts = topo.face_components(S.F[:m_original])[1]
             first = np.concatenate([np.concatenate(holes[hi]["loops"]) for hi in site["holes"]])
             near = topo.gather_rows(*S.vf, first)          # (the input faces at its loops)
             own = parts[near[near < m_original]]
-            other = bool(len(own)) and not np.isin(parts[site["removed"]], own).all()
+            site["other"] = bool(len(own)) and not np.isin(parts[reach], own).all()
+    if join != "none" and bad:                     # the last resort: the union of the parts
+        _restore(S, bad, holes)
+        bad = _join(S, bad, holes, records, warnings, joined, others_only=join == "parts",
+                    max_faces=join_max_faces)
+    for site in bad:                               # every round failed: put the input back
+        other = site["other"]
         for f in site["fills"]:
             S.index.kill(f)
         S.index.revive(S.V, site["removed"])
@@ -393,10 +417,16 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
             rec = records[hi]
             why = (f"its fill crosses the surface or itself, also after {rounds} rounds of "
                    f"removing what it crosses; left open")
-            if other:
+            if site.get("join_error"):
+                why = (f"its fill crosses another part of the mesh, which could not be joined "
+                       f"to it ({site['join_error']}), also after {rounds} rounds of removing "
+                       f"what it crosses; left open")
+            elif other:
                 why = (f"its fill crosses another part of the mesh (a component of its own that "
                        f"runs through this one), also after {rounds} rounds of removing what "
-                       f"it crosses; left open (join the parts first, e.g. a boolean union)")
+                       f"it crosses; left open")
+                if join == "none":
+                    why += " (join the parts first: repair.join_parts, or a boolean union)"
             rec.update(deformed=False, reason=why, open=True, new_vertices=0, new_faces=0)
             warnings.append(f"hole {hi}: {why}")
             skipped.append({"loop_index": rec["loop_index"], "edges": rec["edges"],
@@ -416,12 +446,208 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
                                new_vertices=nv if hi == first else 0,
                                new_faces=len(fills) if hi == first else 0)
             warnings.append(f"hole {hi}: {why}")
-    Vo, Fo, m_kept = _compact(S, n_original, m_original)
+    Vo, Fo, m_kept, filled = _compact(S, n_original, m_original)
     skipped.sort(key=lambda s: s["loop_index"])
     return Resolved(Vo, Fo, m_kept, skipped, int(len(removed)), area,
                     [{"holes": sorted(s["holes"]), "round": s["round"],
                       "removed_faces": int(len(s["removed"]))} for s in done],
-                    np.unique(S.F[removed]))
+                    np.unique(S.F[removed]), filled, joined)
+
+
+def _crossed_by_site(S: _Surface, sites: list) -> list:
+    """Per site, the live faces its live fill faces cross (one query for all sites)."""
+    none = np.zeros(0, np.int64)
+    fills = [np.concatenate(s["fills"]) if s["fills"] else none for s in sites]
+    fills = [f[S.alive[f]] for f in fills]
+    if not sites:
+        return []
+    of = np.repeat(np.arange(len(sites)), [len(f) for f in fills])
+    flat = np.concatenate(fills)
+    a, b = S.crossing(flat)
+    if not len(a):
+        return [none for _ in sites]
+    order = np.argsort(flat, kind="stable")
+    at = of[order[np.searchsorted(flat, a, sorter=order)]]
+    return [b[at == i] for i in range(len(sites))]
+
+
+def _restore(S: _Surface, sites: list, holes: list):
+    """Undo the sites' rounds: their refills go, their removed input faces and their holes'
+    first fills come back (one change of the index for all)."""
+    none = [np.zeros(0, np.int64)]
+    S.index.kill(np.concatenate([f for s in sites for f in s["fills"]] + none))
+    back = [s["removed"] for s in sites]
+    for site in sites:
+        site["removed"] = np.zeros(0, np.int64)
+        site["fills"] = [np.asarray(holes[hi]["faces"], np.int64) for hi in sorted(site["holes"])]
+        back += site["fills"]
+    S.index.revive(S.V, np.unique(np.concatenate(back + none)))
+
+
+def _join(S: _Surface, bad: list, holes: list, records: list, warnings: list, joined: dict, *,
+          others_only: bool, max_faces: int) -> list:
+    """Join the parts that the fills of the sites ``bad`` cross (:mod:`srcurvann.repair.join`):
+    the sites left (``joined`` counts what was joined).
+
+    A site whose fill crosses a face of another part (an edge-connected component of the live
+    faces, fills included) or whose removal reached into one (``other``), or with
+    ``others_only`` False any crossing site, is grouped with the
+    parts it crosses and its own, and with every other site whose fill lies on one of them; a
+    group of at most ``max_faces`` faces has its parts replaced by their union when it is valid and
+    crosses nothing the parts did not cross already (its pieces of input faces are pieces of
+    faces that crossed it). The union's faces that are an input face unchanged stay that face;
+    the others are new, a fill's piece owned by its hole, an input face's a ``PIECE``. A group
+    that cannot be joined is left as it was, its sites with ``join_error`` for the rounds of
+    removal. Work proportional to the mesh once (its components), then to the groups."""
+    from srcurvann.repair.join import JoinError, union_parts
+
+    m0 = S.m0
+    live = np.flatnonzero(S.alive)
+    _, lab = topo.face_components(S.F[live], S.nV)
+    comp = np.full(S.nF, -1, np.int64)
+    comp[live] = lab
+    crossing = {}
+    for i, bi in enumerate(_crossed_by_site(S, bad)):
+        fills = np.concatenate(bad[i]["fills"])
+        if len(bi) and (not others_only or bad[i]["other"] or (comp[bi] != comp[fills[0]]).any()):
+            crossing[i] = np.unique(np.r_[comp[fills], comp[bi]])
+    if not crossing:
+        return bad
+    parent = {}
+
+    def find(x):
+        while parent.setdefault(x, x) != x:
+            x = parent[x]
+        return x
+
+    for parts in crossing.values():
+        for c in parts[1:].tolist():
+            parent[find(c)] = find(int(parts[0]))
+    for i in crossing:
+        find(int(crossing[i][0]))
+    seen = set()
+    for _ in range(JOIN_GROW):                     # and the parts those parts run through
+        grouped = np.flatnonzero(np.isin(lab, list(parent)))
+        grouped = live[grouped[~np.isin(grouped, list(seen))]]
+        if not len(grouped) or len(grouped) > max_faces:
+            break
+        seen |= set(np.flatnonzero(np.isin(live, grouped)).tolist())
+        a, b = S.crossing(grouped)
+        other = comp[a] != comp[b]
+        if not other.any():
+            break
+        for x, y in np.unique(np.stack([comp[a][other], comp[b][other]], 1), axis=0).tolist():
+            parent[find(y)] = find(x)
+    members = {}                                   # group root -> the sites on its parts
+    for i, site in enumerate(bad):
+        c = int(comp[site["fills"][0][0]])
+        if i in crossing or c in parent:
+            members.setdefault(find(c), []).append(i)
+    joined_sites = set()
+    roots = np.array([find(int(c)) if int(c) in parent else -1 for c in range(int(lab.max()) + 1)])
+    for root, sites in members.items():
+        G = live[roots[lab] == root]
+        try:
+            if len(G) > max_faces:
+                raise JoinError(f"its parts have {len(G)} faces, more than "
+                                f"repair.join_max_faces {max_faces}")
+            faces, parts = _replace_by_union(S, G, union_parts)
+        except JoinError as exc:
+            for i in sites:
+                bad[i]["join_error"] = str(exc)
+            continue
+        joined_sites.update(sites)
+        joined["parts"] += parts
+        joined["groups"] += 1
+        joined["faces"] += int((G < m0).sum()) - int((faces < m0).sum())
+        for i in sites:
+            for hi in sorted(bad[i]["holes"]):
+                mine = faces[S.owner[faces] == hi]
+                nv = int((np.unique(S.F[mine]) >= S.n_vertices).sum()) if len(mine) else 0
+                why = (f"its fill crosses another part of the mesh (a component of its own that "
+                       f"runs through this one); the {parts} parts joined by a boolean union")
+                if len(crossing.get(i, ())) < 2:
+                    why = (f"its fill crosses the surface, also after the rounds of removing "
+                           f"what it crosses; its part made one by a boolean union ({parts} "
+                           f"parts)")
+                records[hi].update(deformed=False, reason=why, joined=True, new_vertices=nv,
+                                   new_faces=len(mine))
+                warnings.append(f"hole {hi}: {why}")
+    return [s for i, s in enumerate(bad) if i not in joined_sites]
+
+
+def _replace_by_union(S: _Surface, G, union):
+    """Replace the live faces ``G`` (closed parts) by ``union(V, F)``
+    (:func:`srcurvann.repair.join.union_parts`) in place: ``(the group's faces now, parts)``;
+    raises :class:`~srcurvann.repair.join.JoinError`, leaving ``S`` as it was, when the union
+    is refused or crosses what ``G`` did not."""
+    from srcurvann.repair.join import TOUCH, JoinError
+
+    m0 = S.m0
+    Vs, Fs, vid = topo.submesh(S.V, S.F, G)
+    parts = topo.face_components(Fs, len(Vs))[0]
+    U = union(Vs, Fs)
+    src = _sheet_vertices(Vs, Fs, U)
+    _, inv, count = np.unique(U.V, axis=0, return_inverse=True, return_counts=True)
+    if ((src < 0) & (count[inv.reshape(-1)] > 1)).any():
+        raise JoinError("the parts touch along an edge or at a point, which the union keeps as "
+                        "two sheets that touch")
+    old = src >= 0
+    glob = np.where(old, vid[np.maximum(src, 0)], -1 - (np.cumsum(~old) - 1))
+    Fg = glob[U.F]
+    birth = G[U.birth]
+    same = (birth < m0) & ~U.flipped[U.birth] & _same_cycle(Fg, S.F[birth])
+    before = {}                                    # what the parts crossed outside the group
+    a0, b0 = S.crossing(G)
+    outside = ~np.isin(b0, G)
+    for f, g in zip(a0[outside].tolist(), b0[outside].tolist()):
+        before.setdefault(f, set()).add(g)
+    S.index.kill(G)
+    keep = birth[same]
+    S.index.revive(S.V, keep)
+    owner = np.where(birth[~same] < m0, PIECE, S.owner[birth[~same]])
+    ids = S.add(U.V[~old], Fg[~same], owner, snap=False) if (~same).any() \
+        else np.zeros(0, np.int64)
+    born = dict(zip(ids.tolist(), birth[~same].tolist()))
+    a, b = S.crossing(ids, by_position=True, touch=TOUCH)
+    grp = set(np.r_[keep, ids].tolist())
+    bad = [(f, g) for f, g in zip(a.tolist(), b.tolist())
+           if g in grp or g not in before.get(born[f], ())]
+    kept_out = np.isin(a0[outside], keep)
+    now = len(np.unique(a0[outside][kept_out])) + len(np.unique(a[~np.isin(b, list(grp))]))
+    if bad or now > len(np.unique(a0[outside])):
+        S.index.kill(np.r_[keep, ids])
+        S.index.revive(S.V, G)
+        if bad:
+            raise JoinError(f"the union crosses {len(bad)} faces of the mesh the parts did not")
+        raise JoinError("the union would cut the faces that cross other parts into more such "
+                        "faces")
+    return np.r_[keep, ids], int(parts)
+
+
+def _sheet_vertices(Vs, Fs, U):
+    """Per vertex of the union ``U`` of ``(Vs, Fs)``, the vertex of ``Vs`` it is, or -1 (a new
+    vertex): the vertex at its position of the faces its corners are pieces of, so that each
+    sheet of a split pinch or edge keeps its own copy; a vertex claimed twice is new the second
+    time (a sheet the union made manifold by a copy)."""
+    corner = U.F.reshape(-1)
+    P = U.V[corner]                                        # (3t,3) corner positions
+    B = Fs[np.repeat(U.birth, 3)]                          # (3t,3) the birth face's vertices
+    eq = (Vs[B] == P[:, None, :]).all(2)                   # (3t,3)
+    cand = np.where(eq.any(1), B[np.arange(len(B)), eq.argmax(1)], np.iinfo(np.int64).max)
+    src = np.full(len(U.V), np.iinfo(np.int64).max, np.int64)
+    np.minimum.at(src, corner, cand)
+    src[src == np.iinfo(np.int64).max] = -1
+    ids, first = np.unique(src, return_index=True)
+    dup = np.ones(len(src), bool)
+    dup[first] = False
+    src[dup & (src >= 0)] = -1
+    return src
+
+
+def _same_cycle(A, B):
+    """Per row, whether the triangles ``A`` and ``B`` (k,3) are the same oriented triangle."""
+    return ((A == B).all(1) | (A == np.roll(B, 1, 1)).all(1) | (A == np.roll(B, 2, 1)).all(1))
 
 
 def _pull_in(S: _Surface, bad: list, done: list, holes: list):
@@ -539,13 +765,18 @@ def _round(S: _Surface, bad: list, done: list, holes: list, guard, ring: int, ca
         else:
             still.append(s)
     return still + failed
+
+
 def _compact(S: _Surface, n0: int, m0: int):
     """The live faces (input faces first, in order) and the vertices they use, the input's
-    ``n0`` vertices always kept at their ids: ``(V, F, input faces kept)``."""
+    ``n0`` vertices always kept at their ids: ``(V, F, input faces kept, filled)``, filled the
+    mask of the fills' faces."""
     alive = S.alive
     F = np.concatenate([S.F[:m0][alive[:m0]], S.F[m0:][alive[m0:]]])
+    filled = np.concatenate([np.zeros(int(alive[:m0].sum()), bool),
+                             S.owner[m0:][alive[m0:]] != PIECE])
     keep = np.zeros(len(S.V), bool)
     keep[:n0] = True
     keep[F.reshape(-1)] = True
     new_id = np.cumsum(keep) - 1
-    return S.V[keep], new_id[F], int(alive[:m0].sum())
+    return S.V[keep], new_id[F], int(alive[:m0].sum()), filled

@@ -43,7 +43,8 @@ class RepairReport:
     cost, by kind (:mod:`srcurvann.repair.defects`), and ``defect_holes`` the holes they opened.
     ``checks``: the output's one check (manifold, oriented, closed but for the holes left
     open). ``crossed``: the input faces removed because fills crossed them (``faces``,
-    ``area``; :mod:`srcurvann.repair.resolve`). ``probe``: the probe gate's record
+    ``area``; :mod:`srcurvann.repair.resolve`), and of them ``joined_faces`` cut or removed by
+    the union of ``joined_parts`` parts (:mod:`srcurvann.repair.join`). ``probe``: the probe gate's record
     (:func:`srcurvann.repair.gate.probe_gain`), None when it did not run."""
 
     holes: list = field(default_factory=list)
@@ -191,9 +192,11 @@ def repair_arrays(V, F, source, settings: RepairSettings, *, attributes=None, na
     report = RepairReport(source=desc, warnings=list(r.warnings), notes=list(cl.notes),
                           new_vertices=int(len(r.V) - r.n_original), probe=r.probe,
                           records=r.holes, removed=dict(cl.removed), checks=dict(r.checks),
-                          crossed={"faces": r.removed_faces, "area": r.removed_area},
+                          crossed={"faces": r.removed_faces, "area": r.removed_area,
+                                   "joined_faces": r.joined.get("faces", 0),
+                                   "joined_parts": r.joined.get("parts", 0)},
                           new_vertex=np.arange(len(r.V)) >= r.n_original,
-                          filled_face=np.arange(len(r.F)) >= r.m_kept, loops=list(r.loops))
+                          filled_face=np.asarray(r.filled, bool), loops=list(r.loops))
     if cl.removed and len(cl.touched):
         from srcurvann.mesh import topology as topo
 

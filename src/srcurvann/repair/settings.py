@@ -15,6 +15,8 @@ from dataclasses import dataclass
 from srcurvann.inpaint.base import VIEWS
 from srcurvann.roi.image import TARGETS, RenderSettings
 
+JOIN_MODES = ("parts", "all", "none")     # repair.join_parts (srcurvann.repair.resolve)
+
 DEFORMS = ("fairing", "paper")
 POOLS = ("total", "median")
 FALLBACKS = ("identity", "liepa", "probed")
@@ -71,6 +73,8 @@ class RepairSettings:
     resolve_rounds: int
     resolve_ring: int
     resolve_max_share: float
+    join_parts: str
+    join_max_faces: int
     hole_workers: int
     min_new_vertices: int
     probe: int
@@ -126,6 +130,9 @@ class RepairSettings:
         if self.resolve_rounds < 0 or self.resolve_ring < 1:
             raise ValueError(f"repair.resolve_rounds must be 0 or more and repair.resolve_ring 1 "
                              f"or more (got {self.resolve_rounds}, {self.resolve_ring})")
+        if self.join_parts not in JOIN_MODES:
+            raise ValueError(f"repair.join_parts must be one of {JOIN_MODES} "
+                             f"(got {self.join_parts!r})")
         if self.probe < 0 or self.probe_holes < 1:
             raise ValueError(f"repair.probe must be 0 or more and repair.probe_holes 1 or more "
                              f"(got {self.probe}, {self.probe_holes})")
@@ -141,7 +148,8 @@ class RepairSettings:
                              f"(got {r.min_component_faces})")
         kw.update(fair_accept=bool(r.fair_accept), fill_time_limit_s=float(r.fill_time_limit_s),
                   resolve_rounds=int(r.resolve_rounds), resolve_ring=int(r.resolve_ring),
-                  resolve_max_share=float(r.resolve_max_share),
+                  resolve_max_share=float(r.resolve_max_share), join_parts=str(r.join_parts),
+                  join_max_faces=int(r.join_max_faces),
                   probe_gains=tuple(float(g) for g in r.probe_gains),
                   probe_threshold=float(r.probe_threshold),
                   probe_distance=float(r.probe_distance), probe_match=float(r.probe_match),

@@ -230,10 +230,14 @@ def pieces(T, rmax: float):
     return np.concatenate(done_T), np.concatenate(done_p)
 
 
-def crossing_pairs(V, F, faces, index: FaceIndex):
+def crossing_pairs(V, F, faces, index: FaceIndex, *, by_position: bool = False,
+                   touch: float = 0.0):
     """The pairs ``(a, b)`` of a face ``a`` of ``faces`` and a live face ``b`` of ``index``
     (``F`` is ``index.F``, at the positions ``V``) that intersect other than by a shared vertex
-    or edge, ``a`` itself excepted: two ``(j,)`` arrays of face ids. Work local to ``faces``."""
+    or edge, ``a`` itself excepted: two ``(j,)`` arrays of face ids. With ``by_position``, two
+    copies of a vertex (equal coordinates: the sheets of a split pinch or edge) count as
+    shared; with ``touch`` > 0, every pair is tested shrunk by that share of its size, so faces
+    that only touch (within the tolerance) do not count. Work local to ``faces``."""
     faces = np.asarray(faces, np.int64)
     none = (np.zeros(0, np.int64), np.zeros(0, np.int64))
     if len(faces) == 0:
@@ -258,8 +262,12 @@ def crossing_pairs(V, F, faces, index: FaceIndex):
     # others are tested as closed triangles, so touching counts (pymeshlab's test counts it):
     # a fill glued to one copy of a split pinch or edge touches the sheet at the other copy
     common = (F[a][:, :, None] == index.F[b][:, None, :]).any((1, 2))
-    TA = np.where(common[:, None, None], _shrink(TA, SHRINK), TA)
-    TB = np.where(common[:, None, None], _shrink(TB, SHRINK), TB)
+    if by_position:
+        common |= (TA[:, :, None, :] == TB[:, None, :, :]).all(3).any((1, 2))
+    if touch > 0:
+        common[:] = True
+    TA = np.where(common[:, None, None], _shrink(TA, max(SHRINK, touch)), TA)
+    TB = np.where(common[:, None, None], _shrink(TB, max(SHRINK, touch)), TB)
     hit = triangles_intersect(TA, TB)
     return a[hit], b[hit]
 

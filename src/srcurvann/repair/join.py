@@ -1,0 +1,188 @@
+"""Parts that run through each other joined by a boolean union, so a hole whose every fill must
+cross another part can still be closed.
+
+A CAD model is often a soup of parts: a head with two eyeballs set into its sockets, a pot
+with its lid sunk into the opening. A hole whose loop another part passes through cannot be
+spanned by any surface that misses that part (the loop links it), so removing what the fill
+crosses (:mod:`srcurvann.repair.resolve`) only eats the other part away. The union of the solids
+is what the model means: once every hole of the parts involved is filled, each part is a closed
+surface, and the outer boundary of their union is one closed, manifold surface that crosses
+nothing (the approach of Zhou et al. 2016, "Mesh arrangements for solid geometry", through
+libigl's exact CGAL arrangement, :func:`igl.copyleft.cgal.mesh_boolean`).
+
+Each closed part is oriented outward first (a part of negative volume is reversed: parts of a
+soup are wound independently). The union keeps the original vertices' coordinates bit for bit
+(they are doubles, which the exact arithmetic rounds back to themselves); the vertices where
+parts meet are new, rounded to doubles. What the rounding or a touching configuration can break
+is checked: the union must be closed, manifold at every edge and vertex, consistently oriented
+and free of crossings (:func:`srcurvann.repair.validate.crossing_pairs`), or it is refused with
+the reason.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from srcurvann.mesh import topology as topo
+from srcurvann.repair.validate import FaceIndex, crossing_pairs
+
+
+TOUCH = 1e-6     # faces of the union that touch within this share of their size do not cross
+FLAT = 1e-4      # a part whose volume is below this times its area^1.5 is a sheet, not a solid
+
+
+class JoinError(ValueError):
+    """The parts cannot be joined into one valid surface (the message says why)."""
+
+
+@dataclass
+class Union:
+    """What :func:`union_parts` returns."""
+    V: np.ndarray        # (k,3) the union's vertices
+    F: np.ndarray        # (t,3) its faces, outward
+    birth: np.ndarray    # (t,) the row of the input ``F`` each face is a piece of
+    flipped: np.ndarray  # (m,) bool, input faces whose part was reversed to face outward
+
+
+def part_volumes(V, F):
+    """Per face, its part's (edge-connected component's) signed volume and area:
+    ``(volume (m,), area (m,))``."""
+    V = np.asarray(V, np.float64)
+    F = np.asarray(F, np.int64)
+    n, label = topo.face_components(F, len(V))
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    vol = np.bincount(label, np.einsum("ij,ij->i", a, np.cross(b, c)) / 6.0, minlength=n)
+    area = np.bincount(label, topo.face_areas(V, F), minlength=n)
+    return vol[label], area[label]
+
+
+def outward(V, F):
+    """``F`` with every closed part (an edge-connected component) of negative signed volume
+    reversed: ``(F', flipped)``, flipped an (m,) bool mask of the rows reversed."""
+    F = np.asarray(F, np.int64)
+    flipped = part_volumes(V, F)[0] < 0
+    out = F.copy()
+    out[flipped] = out[flipped][:, ::-1]
+    return out, flipped
+
+
+def union_parts(V, F) -> Union:
+    """The boolean union of the closed parts ``(V, F)`` (module notes).
+
+    Parameters
+    ----------
+    V : (n,3) float array
+    F : (m,3) int array, closed parts (every edge has two faces), each consistently wound
+
+    Returns
+    -------
+    Union
+
+    Raises
+    ------
+    JoinError
+        A part is open, or the union is not closed, manifold, oriented and free of crossings.
+    """
+    import igl.copyleft.cgal as icg
+
+    V = np.asarray(V, np.float64)
+    F = np.asarray(F, np.int64)
+    if len(topo.boundary_halfedges(F)):
+        raise JoinError("a part is open (a hole of its own stays open)")
+    vol, area = part_volumes(V, F)
+    if (np.abs(vol) <= FLAT * area ** 1.5).any():
+        raise JoinError("a part encloses no volume (a sheet closed on itself), which a union "
+                        "would delete")
+    Fo, flipped = outward(V, F)
+    try:
+        VC, FC, J = icg.mesh_boolean(V, Fo, np.zeros((0, 3)), np.zeros((0, 3), np.int64),
+                                     "union")
+    except (RuntimeError, ValueError) as exc:
+        raise JoinError(f"the union failed ({exc})") from exc
+    VC, FC, J = np.asarray(VC, np.float64), np.asarray(FC, np.int64), np.asarray(J, np.int64)
+    if not len(FC):
+        raise JoinError("the union is empty")
+    keep = np.zeros(len(VC), bool)
+    keep[np.unique(FC)] = True
+    VC, FC = VC[keep], (np.cumsum(keep) - 1)[FC]
+    VC, FC = split_touches(VC, FC)
+    rep = topo.topology_report(FC, len(VC))
+    if rep.boundary_edges or rep.nonmanifold_edges or rep.nonmanifold_vertices \
+            or rep.inconsistent_edges:
+        raise JoinError(f"the union is not a closed manifold ({rep.boundary_edges} border, "
+                        f"{rep.nonmanifold_edges} non-manifold edges, "
+                        f"{rep.nonmanifold_vertices} non-manifold vertices: parts that touch "
+                        f"along an edge or at a point)")
+    if (topo.face_areas(VC, FC) <= 0).any():
+        raise JoinError("the union has faces of no area (parts meeting in a sliver)")
+    index = FaceIndex(VC, FC)
+    a, _ = crossing_pairs(VC, FC, np.arange(len(FC)), index, by_position=True, touch=TOUCH)
+    if len(a):
+        raise JoinError(f"the union crosses itself in {len(np.unique(a))} faces (where parts "
+                        f"meet at a grazing angle, the rounding to doubles)")
+    return Union(VC, FC, J, flipped)
+
+
+def split_touches(V, F):
+    """A closed, oriented surface where solids touch (along an edge: four or more faces on
+    it; at a point: a vertex with several fans) made manifold, as the parts of a soup were
+    before: each solid's sheet gets its own copies of the shared vertices (``(V', F')``,
+    copies appended; the surface does not move).
+
+    Around an edge ``a -> b`` the faces alternate between the two directions of the edge when
+    sorted by angle, and each face's solid lies on its back side: a face with the edge
+    ``a -> b`` is paired with its neighbour at the lower angle, as the sheet of one solid is
+    continued. Vertices then split into one copy per fan of corners joined across paired
+    edges. Edges whose faces do not alternate are left as they are (the caller's check sees
+    them).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    V = np.asarray(V, np.float64)
+    F = np.asarray(F, np.int64)
+    n, m = len(V), len(F)
+    H = topo.halfedges(F)                                  # row 3f+j: F[f,j] -> F[f,j+1]
+    und = topo.pair_keys(np.sort(H, 1), n)
+    order = np.argsort(und, kind="stable")
+    start = np.r_[0, np.flatnonzero(np.diff(und[order])) + 1]
+    size = np.diff(np.r_[start, len(order)])
+    twin = np.full(3 * m, -1, np.int64)
+    two = start[size == 2]
+    twin[order[two]], twin[order[two + 1]] = order[two + 1], order[two]
+    for s, k in zip(start[size > 2].tolist(), size[size > 2].tolist()):
+        hs = order[s:s + k]
+        a, b = H[hs[0]]
+        e = V[b] - V[a]
+        e = e / (np.linalg.norm(e) or 1.0)
+        third = V[F[hs // 3, (hs % 3 + 2) % 3]] - V[a]
+        d = third - np.outer(third @ e, e)
+        u = d[0] / (np.linalg.norm(d[0]) or 1.0)
+        ang = np.arctan2(d @ np.cross(e, u), d @ u)
+        ring = hs[np.argsort(ang, kind="stable")]
+        fwd = H[ring, 0] == a
+        if k % 2 or not (fwd != np.roll(fwd, 1)).all():
+            continue
+        prev = np.roll(ring, 1)
+        p, q = ring[fwd], prev[fwd]                     # a -> b, and its neighbour below it
+        twin[p], twin[q] = q, p
+    has = np.flatnonzero(twin >= 0)                       # corner (f, j) ~ the twin's corner
+    f, j = has // 3, has % 3                              # at the same vertex F[f, j]
+    g, i = twin[has] // 3, twin[has] % 3
+    A = coo_matrix((np.ones(len(has)), (3 * f + j, 3 * g + (i + 1) % 3)), shape=(3 * m, 3 * m))
+    _, fan = connected_components(A, directed=False)
+    corner_v = F.reshape(-1)
+    L = int(fan.max()) + 1
+    keys, first, inv = np.unique(topo.pair_keys(np.stack([corner_v, fan], 1), L),
+                                 return_index=True, return_inverse=True)
+    vert = keys // L
+    order = np.lexsort((first, vert))                     # the first fan keeps the vertex id
+    rank = np.empty(len(keys), np.int64)
+    st = np.r_[0, np.flatnonzero(np.diff(vert[order])) + 1]
+    rank[order] = np.arange(len(order)) - np.repeat(st, np.diff(np.r_[st, len(order)]))
+    extra = np.flatnonzero(rank > 0)
+    extra = extra[np.argsort(first[extra], kind="stable")]
+    new_id = vert.copy()
+    new_id[extra] = n + np.arange(len(extra))
+    return np.vstack([V, V[vert[extra]]]), new_id[inv.reshape(-1)].reshape(-1, 3)

@@ -1,0 +1,120 @@
+"""Parts that run through each other (a CAD soup) are joined by a boolean union so that a hole
+another part passes through is closed (repair.join, repair.resolve)."""
+import numpy as np
+import pytest
+import trimesh
+
+from srcurvann.mesh import topology as topo
+from srcurvann.repair.core import repair_mesh
+from srcurvann.repair.join import TOUCH, JoinError, outward, split_touches, union_parts
+from srcurvann.repair.validate import FaceIndex, crossing_faces, crossing_pairs, output_checks
+from conftest import icosphere, settings
+
+
+def sphere_with_a_rod():
+    """A unit sphere with its cap above z = 0.8 cut away (one hole of radius 0.6), and a closed
+    rod of radius 0.15 standing in the sphere and out through the hole: every surface spanning
+    the hole's loop meets the rod."""
+    V, F = icosphere(3)
+    F = F[V[F].mean(1)[:, 2] < 0.8]
+    V, F, _ = topo.remove_unreferenced(V, F)
+    rod = trimesh.creation.cylinder(radius=0.15, height=1.2, sections=12)
+    Vr = np.asarray(rod.vertices) + [0.0, 0.0, 0.7]
+    n = len(V)
+    return np.vstack([V, Vr]), np.vstack([F, np.asarray(rod.faces) + n]), n, len(F)
+
+
+def self_crossing(V, F) -> int:
+    return len(crossing_faces(V, F, np.arange(len(F)), FaceIndex(V, F)))
+
+
+def test_a_hole_a_rod_runs_through_is_closed_by_joining_the_parts():
+    """With no rounds of removal allowed (or where they fail), the union is the last resort."""
+    V, F, n_sphere, m_sphere = sphere_with_a_rod()
+    assert self_crossing(V, F) == 0                       # the rod misses the sphere
+    r = repair_mesh(V, F, None, settings(probe=0, resolve_rounds=0))
+    assert not r.skipped
+    assert any("joined by a boolean union" in h.get("reason", "") for h in r.holes)
+    assert r.checks["manifold"] and r.checks["oriented"] and r.checks["closed"]
+    assert r.checks == output_checks(r.V, r.F, 0)
+    assert self_crossing(r.V, r.F) == 0
+    assert topo.face_components(r.F)[0] == 1               # one solid: the rod grows out of the cap
+    assert np.array_equal(r.V[:len(V)], V)                 # no original vertex moved
+    inside = np.linalg.norm(V[n_sphere:], axis=1) < 1 - 1e-3
+    used = np.zeros(len(r.V), bool)
+    used[r.F.ravel()] = True
+    assert not used[n_sphere:len(V)][inside[:]].any()      # the rod's part inside is gone
+    filled = np.asarray(r.filled, bool)
+    assert filled.sum() > 0 and (~filled[r.m_kept:]).any()  # fill faces, and the rod's pieces
+    assert not filled[:r.m_kept].any()
+    # the sphere's faces the union did not cut stay input faces, in order
+    assert r.m_kept > 0.9 * m_sphere
+    assert topo.rows_in(r.F[:r.m_kept], F).all()
+
+
+def test_the_removal_comes_first_and_join_none_never_joins():
+    """By default the rounds of removal cut the rod where the fill meets it (a band of its
+    faces, both ends capped), as MeshFix does; with join none and no rounds the hole stays
+    open with its reason. Either way nothing crosses and nothing moves."""
+    V, F, _, _ = sphere_with_a_rod()
+    r = repair_mesh(V, F, None, settings(probe=0))
+    assert not r.skipped and not any(h.get("joined") for h in r.holes)
+    assert r.removed_faces > 0 and r.checks["closed"]
+    r0 = repair_mesh(V, F, None, settings(probe=0, resolve_rounds=0, join_parts="none"))
+    assert len(r0.skipped) == 1 and "join the parts first" in r0.skipped[0]["reason"]
+    for res in (r, r0):
+        assert self_crossing(res.V, res.F) == 0
+        assert res.checks["manifold"] and res.checks["oriented"]
+        assert np.array_equal(res.V[:len(V)], V)
+
+
+def test_the_union_of_two_overlapping_cubes_is_one_closed_manifold_that_crosses_nothing():
+    a = trimesh.creation.box((1, 1, 1))
+    b = trimesh.creation.box((1, 1, 1))
+    b.apply_translation([0.5, 0.3, 0.2])
+    V = np.vstack([a.vertices, b.vertices])
+    F = np.vstack([a.faces, b.faces + len(a.vertices)])
+    F[len(a.faces):] = F[len(a.faces):, ::-1]              # the second part wound inside out
+    U = union_parts(V, F)
+    assert U.flipped[len(a.faces):].all() and not U.flipped[:len(a.faces)].any()
+    rep = topo.topology_report(U.F, len(U.V))
+    assert rep.boundary_edges == rep.nonmanifold_edges == rep.inconsistent_edges == 0
+    assert rep.components == 1
+    touch = crossing_pairs(U.V, U.F, np.arange(len(U.F)), FaceIndex(U.V, U.F), touch=TOUCH)[0]
+    assert not len(touch)             # (its vertices rounded to doubles may touch, within TOUCH)
+    vol = topo.signed_volume(U.V, U.F)
+    assert vol == pytest.approx(2 - 0.5 * 0.7 * 0.8)        # outward, and the union's volume
+    assert ((U.birth >= 0) & (U.birth < len(F))).all()
+
+
+def test_an_open_part_is_refused_with_the_reason():
+    V, F = icosphere(2)
+    with pytest.raises(JoinError, match="open"):
+        union_parts(V, F[1:])
+
+
+def test_cubes_that_share_an_edge_get_a_sheet_each():
+    """Two cubes meeting along one edge (four faces on it): the surface splits into two
+    manifold sheets with copies of the edge's vertices, and nothing moves."""
+    a = trimesh.creation.box((1, 1, 1))
+    b = trimesh.creation.box((1, 1, 1))
+    b.apply_translation([1, 1, 0])
+    m = trimesh.util.concatenate([a, b])
+    m.merge_vertices()
+    V, F = np.asarray(m.vertices), np.asarray(m.faces)
+    assert topo.topology_report(F, len(V)).nonmanifold_edges == 1
+    V2, F2 = split_touches(V, F)
+    rep = topo.topology_report(F2, len(V2))
+    assert rep.nonmanifold_edges == 0 and rep.nonmanifold_vertices == 0
+    assert rep.boundary_edges == 0 and rep.inconsistent_edges == 0 and rep.components == 2
+    assert len(V2) == len(V) + 2 and np.array_equal(V2[:len(V)], V)
+    assert np.array_equal(V2[F2], V[F])                    # every corner where it was
+
+
+def test_outward_reverses_only_inside_out_parts():
+    V, F = icosphere(1)
+    V2 = np.vstack([V, V + 3])
+    F2 = np.vstack([F, F[:, ::-1] + len(V)])
+    Fo, flipped = outward(V2, F2)
+    assert not flipped[:len(F)].any() and flipped[len(F):].all()
+    assert np.array_equal(Fo[:len(F)], F) and np.array_equal(Fo[len(F):], F + len(V))
