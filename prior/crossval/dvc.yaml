@@ -200,6 +200,7 @@ stages:
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -293,6 +294,7 @@ stages:
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -383,6 +385,7 @@ stages:
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -470,6 +473,7 @@ stages:
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -560,6 +564,7 @@ stages:
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -650,6 +655,7 @@ stages:
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -740,6 +746,7 @@ stages:
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -830,6 +837,7 @@ stages:
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -920,6 +928,7 @@ stages:
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -1010,6 +1019,7 @@ stages:
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -1205,6 +1215,7 @@ stages:
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -1297,6 +1308,7 @@ stages:
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -1441,6 +1453,7 @@ stages:
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -1532,6 +1545,7 @@ stages:
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -1664,6 +1678,7 @@ stages:
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -1756,6 +1771,7 @@ stages:
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -1832,6 +1848,7 @@ stages:
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi
       - src/srcurvann/viz.py
@@ -1909,6 +1926,7 @@ stages:
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi
       - src/srcurvann/viz.py
@@ -2038,6 +2056,7 @@ stages:
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -2130,6 +2149,7 @@ stages:
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -2206,6 +2226,7 @@ stages:
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi
       - src/srcurvann/viz.py
@@ -2283,6 +2304,7 @@ stages:
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi
       - src/srcurvann/viz.py
@@ -2375,6 +2397,7 @@ stages:
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -2467,6 +2490,7 @@ stages:
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -2649,6 +2673,7 @@ stages:
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -2742,6 +2767,7 @@ stages:
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -2917,6 +2943,7 @@ stages:
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -3008,6 +3035,7 @@ stages:
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
@@ -3097,6 +3125,7 @@ stages:
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
       - src/srcurvann/roi/context.py
@@ -3188,6 +3217,7 @@ stages:
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
     - src/srcurvann/roi/context.py
