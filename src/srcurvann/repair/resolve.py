@@ -13,7 +13,12 @@ A hole whose fill crosses (:func:`srcurvann.repair.validate.crossing_pairs`) is 
    removed, is filled again (:meth:`_Surface.fill_checked`) and checked again. Each later round
    adds ``ring`` rings of faces around everything removed so far, so a fill that keeps crossing
    eats further into what it crosses, until it fits or the removal reaches ``max_share`` of
-   the input's area.
+   the input's area;
+4. where every round failed and the fill crosses another part (a CAD soup's eyeball in its
+   socket: no surface spanning the loop misses it), the removals are undone and the parts,
+   closed by their first fills, are replaced by their boolean union (:func:`_join`,
+   :mod:`srcurvann.repair.join`). Removal comes first: where it works it keeps the parts as
+   they are.
 
 Removed input faces on another sheet (the fill went through a nearby part of the surface) open a
 hole of their own there, filled in the same round. Holes whose removals touch are merged into one
@@ -319,10 +324,10 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
         around what was removed
     max_share : a site removes at most this share of the input's area (beyond its first round)
     density, time_limit_s : the refill's CGAL density and its time limit for long loops
-    join : ``"parts"``: a fill that crosses another part (an edge-connected component of its
-        own) joins the parts by a boolean union before any removal (:func:`_join`); ``"all"``:
-        also a fill that still crosses after the rounds, its own part made one by the union;
-        ``"none"``; only for parts of at most ``join_max_faces`` faces in all
+    join : when every round failed, ``"parts"``: a fill that crosses another part (an
+        edge-connected component of its own), or whose removal reached one, joins the parts by
+        a boolean union (:func:`_join`); ``"all"``: any such fill, its own part made one by the
+        union; ``"none"``: never. Only for parts of at most ``join_max_faces`` faces in all
 
     Returns
     -------
@@ -418,9 +423,10 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
             why = (f"its fill crosses the surface or itself, also after {rounds} rounds of "
                    f"removing what it crosses; left open")
             if site.get("join_error"):
-                why = (f"its fill crosses another part of the mesh, which could not be joined "
-                       f"to it ({site['join_error']}), also after {rounds} rounds of removing "
-                       f"what it crosses; left open")
+                what = ("another part of the mesh, which could not be joined to it" if other
+                        else "the surface, whose part a boolean union could not make one")
+                why = (f"its fill crosses {what} ({site['join_error']}), also after {rounds} "
+                       f"rounds of removing what it crosses; left open")
             elif other:
                 why = (f"its fill crosses another part of the mesh (a component of its own that "
                        f"runs through this one), also after {rounds} rounds of removing what "
