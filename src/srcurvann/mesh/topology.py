@@ -123,8 +123,17 @@ def split_nonmanifold_vertices(V, F):
     source : (n+k,) int64 array, the original vertex of every output vertex.
     """
     F = np.asarray(F, dtype=np.int64)
+    return split_fans(V, F, _corner_fans(F))
+
+
+def split_fans(V, F, label):
+    """Give each fan of corners its own copy of their vertex: ``label`` (3m,) names the fan of
+    every corner (row ``3f+j``); the first fan of a vertex (in corner order) keeps its id, the
+    others get copies appended. Returns ``(V2, F2, source)`` as
+    :func:`split_nonmanifold_vertices` does."""
+    F = np.asarray(F, dtype=np.int64)
     corner_v = F.reshape(-1)
-    label = _corner_fans(F)
+    label = np.asarray(label, np.int64)
     L = int(label.max()) + 1
     keys, first, inv = np.unique(pair_keys(np.stack([corner_v, label], 1), L),
                                  return_index=True, return_inverse=True)

@@ -172,17 +172,5 @@ def split_touches(V, F):
     g, i = twin[has] // 3, twin[has] % 3
     A = coo_matrix((np.ones(len(has)), (3 * f + j, 3 * g + (i + 1) % 3)), shape=(3 * m, 3 * m))
     _, fan = connected_components(A, directed=False)
-    corner_v = F.reshape(-1)
-    L = int(fan.max()) + 1
-    keys, first, inv = np.unique(topo.pair_keys(np.stack([corner_v, fan], 1), L),
-                                 return_index=True, return_inverse=True)
-    vert = keys // L
-    order = np.lexsort((first, vert))                     # the first fan keeps the vertex id
-    rank = np.empty(len(keys), np.int64)
-    st = np.r_[0, np.flatnonzero(np.diff(vert[order])) + 1]
-    rank[order] = np.arange(len(order)) - np.repeat(st, np.diff(np.r_[st, len(order)]))
-    extra = np.flatnonzero(rank > 0)
-    extra = extra[np.argsort(first[extra], kind="stable")]
-    new_id = vert.copy()
-    new_id[extra] = n + np.arange(len(extra))
-    return np.vstack([V, V[vert[extra]]]), new_id[inv.reshape(-1)].reshape(-1, 3)
+    V2, F2, _ = topo.split_fans(V, F, fan)
+    return V2, F2

@@ -43,6 +43,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from srcurvann.mesh import topology as topo
+from srcurvann.repair.join import TOUCH, JoinError, union_parts
 from srcurvann.repair.validate import FaceIndex, crossing_pairs
 from srcurvann.roi.fill import (FILL_QUANTUM, FillError, cap_frame, extruded_cap, fill_hole,
                                 planar_cap)
@@ -505,8 +506,6 @@ def _join(S: _Surface, bad: list, holes: list, records: list, warnings: list, jo
     the others are new, a fill's piece owned by its hole, an input face's a ``PIECE``. A group
     that cannot be joined is left as it was, its sites with ``join_error`` for the rounds of
     removal. Work proportional to the mesh once (its components), then to the groups."""
-    from srcurvann.repair.join import JoinError, union_parts
-
     m0 = S.m0
     live = np.flatnonzero(S.alive)
     _, lab = topo.face_components(S.F[live], S.nV)
@@ -519,40 +518,33 @@ def _join(S: _Surface, bad: list, holes: list, records: list, warnings: list, jo
             crossing[i] = np.unique(np.r_[comp[fills], comp[bi]])
     if not crossing:
         return bad
-    parent = {}
-
-    def find(x):
-        while parent.setdefault(x, x) != x:
-            x = parent[x]
-        return x
-
-    for parts in crossing.values():
-        for c in parts[1:].tolist():
-            parent[find(c)] = find(int(parts[0]))
-    for i in crossing:
-        find(int(crossing[i][0]))
-    seen = set()
+    n_parts = int(lab.max()) + 1
+    links = [np.stack([np.full(len(p), p[0]), p], 1) for p in crossing.values()]  # part pairs
+    grouped = np.zeros(n_parts, bool)
+    seen = np.zeros(len(live), bool)
     for _ in range(JOIN_GROW):                     # and the parts those parts run through
-        grouped = np.flatnonzero(np.isin(lab, list(parent)))
-        grouped = live[grouped[~np.isin(grouped, list(seen))]]
-        if not len(grouped) or len(grouped) > max_faces:
+        grouped[np.concatenate(links).reshape(-1)] = True
+        more = grouped[lab] & ~seen
+        if not more.any() or more.sum() > max_faces:
             break
-        seen |= set(np.flatnonzero(np.isin(live, grouped)).tolist())
-        a, b = S.crossing(grouped)
+        seen |= more
+        a, b = S.crossing(live[more])
         other = comp[a] != comp[b]
         if not other.any():
             break
-        for x, y in np.unique(np.stack([comp[a][other], comp[b][other]], 1), axis=0).tolist():
-            parent[find(y)] = find(x)
+        links.append(np.stack([comp[a][other], comp[b][other]], 1))
+    E = np.concatenate(links)
+    grouped[E.reshape(-1)] = True
+    _, root = connected_components(sp.coo_matrix((np.ones(len(E)), (E[:, 0], E[:, 1])),
+                                                 shape=(n_parts, n_parts)), directed=False)
     members = {}                                   # group root -> the sites on its parts
     for i, site in enumerate(bad):
         c = int(comp[site["fills"][0][0]])
-        if i in crossing or c in parent:
-            members.setdefault(find(c), []).append(i)
+        if i in crossing or grouped[c]:
+            members.setdefault(int(root[c]), []).append(i)
     joined_sites = set()
-    roots = np.array([find(int(c)) if int(c) in parent else -1 for c in range(int(lab.max()) + 1)])
-    for root, sites in members.items():
-        G = live[roots[lab] == root]
+    for r, sites in members.items():
+        G = live[grouped[lab] & (root[lab] == r)]
         try:
             if len(G) > max_faces:
                 raise JoinError(f"its parts have {len(G)} faces, more than "
@@ -561,6 +553,7 @@ def _join(S: _Surface, bad: list, holes: list, records: list, warnings: list, jo
         except JoinError as exc:
             for i in sites:
                 bad[i]["join_error"] = str(exc)
+                bad[i]["other"] |= len(crossing.get(i, ())) > 1
             continue
         joined_sites.update(sites)
         joined["parts"] += parts
@@ -587,8 +580,6 @@ def _replace_by_union(S: _Surface, G, union):
     (:func:`srcurvann.repair.join.union_parts`) in place: ``(the group's faces now, parts)``;
     raises :class:`~srcurvann.repair.join.JoinError`, leaving ``S`` as it was, when the union
     is refused or crosses what ``G`` did not."""
-    from srcurvann.repair.join import TOUCH, JoinError
-
     m0 = S.m0
     Vs, Fs, vid = topo.submesh(S.V, S.F, G)
     parts = topo.face_components(Fs, len(Vs))[0]
@@ -603,29 +594,28 @@ def _replace_by_union(S: _Surface, G, union):
     Fg = glob[U.F]
     birth = G[U.birth]
     same = (birth < m0) & ~U.flipped[U.birth] & _same_cycle(Fg, S.F[birth])
-    before = {}                                    # what the parts crossed outside the group
-    a0, b0 = S.crossing(G)
+    a0, b0 = S.crossing(G)                         # what the parts crossed outside the group
     outside = ~np.isin(b0, G)
-    for f, g in zip(a0[outside].tolist(), b0[outside].tolist()):
-        before.setdefault(f, set()).add(g)
+    before = topo.pair_keys(np.stack([a0[outside], b0[outside]], 1), S.nF)
     S.index.kill(G)
     keep = birth[same]
     S.index.revive(S.V, keep)
     owner = np.where(birth[~same] < m0, PIECE, S.owner[birth[~same]])
     ids = S.add(U.V[~old], Fg[~same], owner, snap=False) if (~same).any() \
         else np.zeros(0, np.int64)
-    born = dict(zip(ids.tolist(), birth[~same].tolist()))
     a, b = S.crossing(ids, by_position=True, touch=TOUCH)
-    grp = set(np.r_[keep, ids].tolist())
-    bad = [(f, g) for f, g in zip(a.tolist(), b.tolist())
-           if g in grp or g not in before.get(born[f], ())]
+    grp = np.r_[keep, ids]
+    inside = np.isin(b, grp)
+    born = birth[~same][a - ids[0]] if len(a) else a        # (ids are consecutive)
+    bad = inside | ~np.isin(topo.pair_keys(np.stack([born, b], 1), S.nF), before)
     kept_out = np.isin(a0[outside], keep)
-    now = len(np.unique(a0[outside][kept_out])) + len(np.unique(a[~np.isin(b, list(grp))]))
-    if bad or now > len(np.unique(a0[outside])):
-        S.index.kill(np.r_[keep, ids])
+    now = len(np.unique(a0[outside][kept_out])) + len(np.unique(a[~inside]))
+    if bad.any() or now > len(np.unique(a0[outside])):
+        S.index.kill(grp)
         S.index.revive(S.V, G)
-        if bad:
-            raise JoinError(f"the union crosses {len(bad)} faces of the mesh the parts did not")
+        if bad.any():
+            raise JoinError(f"the union crosses {int(bad.sum())} faces of the mesh the parts "
+                            f"did not")
         raise JoinError("the union would cut the faces that cross other parts into more such "
                         "faces")
     return np.r_[keep, ids], int(parts)
