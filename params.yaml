@@ -203,6 +203,7 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   resolve_max_share: 0.05       # ...but a hole's removals stop at this share of the input's area (then it stays open, its input faces put back)
   join_parts: parts             # parts: a fill that crosses another part (a CAD soup's eyeball, a lid) joins the parts by a boolean union before any removal; all: also a fill still crossing its own part after the rounds (closes more, may leave coplanar touches pymeshlab counts); none: removal only
   join_max_faces: 200000        # ...only parts of at most this many faces in all (an exact arrangement: seconds per 100 k faces)
+  sheet_thickness: 0.001        # when the rounds fail on a part that encloses no volume (a decal, a blade modelled by one side), it is given this thickness (share of the bbox diagonal) and joined; 0: left open
   hole_workers: 0               # processes for one mesh's per-hole work (0: every core, up to 4, for a mesh of 64 holes or more repaired alone; 1: in the process)
   min_new_vertices: 0           # holes with fewer new vertices keep Liepa's fill (0: every hole gets the prior; chosen by the prior's CV: docs/prior.md)
   probe: 0                      # self-check probes per probed hole: a same-size hole cut next to it, repaired and measured (0: no probe gate, the default: the CV found it costs 4x the time and loses more meshes than it saves)

@@ -179,10 +179,27 @@ def test_a_fill_that_crosses_a_nearby_sheet_takes_the_faces_it_crosses_and_close
     assert any("input faces around the crossing removed" in h.get("reason", "") for h in r.holes)
 
 
-def test_a_crossing_that_would_take_too_much_of_the_input_leaves_it_whole():
-    """With no rounds allowed the hole stays open, with its reason, and every input face stays."""
+def test_with_no_rounds_the_card_is_given_a_thickness_and_joined_to_the_sphere():
+    """The card encloses no volume (every fill of its border lies on it): it becomes a plate,
+    joined to the sphere by a union, and every hole closes with nothing crossing."""
     V2, F2 = card_in_opening()
     r = repair_mesh(V2, F2, None, settings(probe=0, resolve_rounds=0))
+    assert not r.skipped
+    assert self_crossing(r.V, r.F) == 0
+    assert r.checks["manifold"] and r.checks["oriented"] and r.checks["closed"]
+    assert np.array_equal(r.V[:len(V2)], V2)                        # no vertex moved
+    reasons = [h.get("reason", "") for h in r.holes]
+    assert any("a sheet" in w and "given a thickness" in w and "boolean union" in w
+               for w in reasons)
+    V, F = icosphere(3)
+    assert topo.signed_volume(r.V, r.F) > 0.95 * topo.signed_volume(V, F)   # a solid, outward
+
+
+def test_a_crossing_that_would_take_too_much_of_the_input_leaves_it_whole():
+    """With no rounds and no sheet thickness the hole stays open, with its reason, and every
+    input face stays."""
+    V2, F2 = card_in_opening()
+    r = repair_mesh(V2, F2, None, settings(probe=0, resolve_rounds=0, sheet_thickness=0.0))
     assert r.removed_faces == 0 and r.m_kept == len(F2)
     assert np.array_equal(r.F[:len(F2)], F2)
     assert any("crosses another part" in s["reason"] and "encloses no volume" in s["reason"]

@@ -6,7 +6,8 @@ import trimesh
 
 from srcurvann.mesh import topology as topo
 from srcurvann.repair.core import repair_mesh
-from srcurvann.repair.join import TOUCH, JoinError, outward, split_touches, union_parts
+from srcurvann.repair.join import (TOUCH, JoinError, _paired, outward, split_touches, thicken,
+                                   union_parts)
 from srcurvann.repair.validate import FaceIndex, crossing_faces, crossing_pairs, output_checks
 from conftest import icosphere, settings
 
@@ -118,3 +119,77 @@ def test_outward_reverses_only_inside_out_parts():
     Fo, flipped = outward(V2, F2)
     assert not flipped[:len(F)].any() and flipped[len(F):].all()
     assert np.array_equal(Fo[:len(F)], F) and np.array_equal(Fo[len(F):], F + len(V))
+
+
+def grid_sheet(n=6, hole=None):
+    """A flat n x n grid of unit squares in z = 0, normals up, the square ``hole`` left out."""
+    x, y = np.meshgrid(np.arange(n + 1.0), np.arange(n + 1.0), indexing="ij")
+    V = np.stack([x.ravel(), y.ravel(), np.zeros(x.size)], 1)
+    F = []
+    for i in range(n):
+        for j in range(n):
+            if (i, j) == hole:
+                continue
+            a = i * (n + 1) + j
+            F += [[a, a + n + 1, a + n + 2], [a, a + n + 2, a + 1]]
+    return V, np.array(F)
+
+
+def test_thicken_makes_a_closed_plate_behind_the_sheet_and_keeps_its_holes():
+    V, F = grid_sheet(hole=(2, 3))
+    assert topo.signed_volume(V, np.r_[F, F[:, ::-1]]) == 0
+    P, W = thicken(V, F, 0.1)
+    VV, FF = np.r_[V, P], np.r_[F, W]
+    rep = topo.topology_report(FF, len(VV))
+    assert not (rep.boundary_edges or rep.nonmanifold_edges or rep.nonmanifold_vertices
+                or rep.inconsistent_edges)
+    assert topo.signed_volume(VV, FF) == pytest.approx(35 * 0.1)    # outward, area x thickness
+    assert np.allclose(P, V - [0, 0, 0.1])                          # behind: against the normals
+    assert len(VV) - len(topo.unique_edges(FF)[0]) + len(FF) == 0   # a hole through it: genus 1
+    assert self_crossing(VV, FF) == 0
+
+
+def test_pairing_around_an_edge_pairs_every_face_when_rounding_swapped_two():
+    assert sorted(_paired([10, 11, 12, 13], [False, True, False, True])) == [(11, 10), (13, 12)]
+    got = _paired([10, 11, 12, 13], [False, False, True, True])      # two swapped
+    assert sorted(got) == [(12, 11), (13, 10)]
+
+
+def test_a_flat_sheet_is_closed_as_a_plate_and_nothing_moves():
+    """Every fill of a flat sheet's border (a decal beside a sphere) lies on the sheet: the sheet
+    is given a thickness (repair.sheet_thickness of the diagonal) instead, its faces kept as
+    the plate's front."""
+    Vs, Fs = icosphere(2)
+    Vg, Fg = grid_sheet(4)
+    V, F = np.r_[Vs, Vg * 0.25 + [2, 0, 0]], np.r_[Fs, Fg + len(Vs)]
+    r = repair_mesh(V, F, None, settings(probe=0))
+    assert not r.skipped
+    assert r.checks["manifold"] and r.checks["oriented"] and r.checks["closed"]
+    assert self_crossing(r.V, r.F) == 0
+    assert np.array_equal(r.V[:len(V)], V) and np.array_equal(r.F[:len(F)], F)
+    t = 0.001 * np.linalg.norm(np.ptp(V, 0))
+    sphere = topo.signed_volume(Vs, Fs)
+    assert topo.signed_volume(r.V, r.F) - sphere == pytest.approx(1.0 * t, rel=1e-6)
+    assert "given a thickness" in r.holes[0]["reason"]
+    off = repair_mesh(V, F, None, settings(probe=0, sheet_thickness=0.0))
+    assert off.skipped and "encloses no volume" not in off.skipped[0]["reason"]
+
+
+def test_a_sheet_folded_onto_itself_is_made_one_plate_by_its_union():
+    """A triangle folded onto itself (two faces on one side of their shared edge, nothing
+    between) beside a sphere: the two halves' plates overlap, and their union is one thin solid
+    that crosses nothing; nothing moves and the output is closed."""
+    Vs, Fs = icosphere(2)
+    n = len(Vs)
+    Q = np.array([[3, 0, 0], [4, 0, 0], [3.5, 1, 0], [3.6, 0.9, 0.0]])
+    V, F = np.r_[Vs, Q], np.r_[Fs, np.array([[0, 1, 2], [0, 2, 3]]) + n]
+    r = repair_mesh(V, F, None, settings(probe=0))
+    assert not r.skipped
+    assert r.checks["manifold"] and r.checks["oriented"] and r.checks["closed"]
+    assert self_crossing(r.V, r.F) == 0
+    assert np.array_equal(r.V[:len(V)], V)
+    assert np.array_equal(r.F[:r.m_kept], Fs)           # the fold's faces cut by the union
+    t = 0.001 * np.linalg.norm(np.ptp(V, 0))
+    extra = topo.signed_volume(r.V, r.F) - topo.signed_volume(Vs, Fs)
+    assert 0.4 * t < extra < 2 * 0.5 * t                 # one plate over the larger half
+    assert "given a thickness" in r.holes[0]["reason"]

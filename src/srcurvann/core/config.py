@@ -293,6 +293,7 @@ class RepairConfig:
     resolve_max_share: float = MISSING
     join_parts: str = MISSING
     join_max_faces: int = MISSING
+    sheet_thickness: float = MISSING
     hole_workers: int = MISSING
     min_new_vertices: int = MISSING
     probe: int = MISSING

@@ -215,6 +215,7 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
                             skipped=fill.skipped, rounds=s.resolve_rounds, ring=s.resolve_ring,
                             max_share=s.resolve_max_share, join=s.join_parts,
                             join_max_faces=s.join_max_faces,
+                            sheet_thickness=s.sheet_thickness,
                             time_limit_s=s.fill_time_limit_s)
     Vc, Fout, skipped = res.V, res.F, res.skipped
     out = Vc / scale + center

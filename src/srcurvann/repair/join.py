@@ -124,6 +124,63 @@ def union_parts(V, F) -> Union:
     return Union(VC, FC, J, flipped)
 
 
+def thicken(V, F, thickness: float):
+    """The open sheet ``(V, F)`` given a thickness: the closed solid of the sheet, a copy of it
+    ``thickness`` behind it (against its faces' normals) and walls along every border loop.
+
+    A part of a CAD model that encloses no volume (a decal, a sign, a blade modelled by one
+    side) cannot be closed by filling its border: every fill lies on the sheet itself. A solid
+    plate of the sheet's shape is what such a part stands for (Blender's Solidify; the
+    thickness is the caller's choice). The sheet's own faces and vertices are kept as they are,
+    as the plate's front; each vertex's copy lies ``thickness`` along minus its area-weighted
+    normal. Holes in the sheet stay holes (walls run along their loops too).
+
+    Parameters
+    ----------
+    V : (n,3) float array
+    F : (m,3) int array, an oriented sheet with a border (every vertex on a face)
+    thickness : float, > 0
+
+    Returns
+    -------
+    P : (n,3) float array, the copies' positions (copy of vertex ``i`` is new vertex ``i``)
+    W : (2m+2b,3) int array, the new faces: a vertex ``i < n`` of ``V``, ``n + i`` the copy of
+        vertex ``i`` (the copy reversed, then two wall triangles per border half-edge)
+    """
+    V = np.asarray(V, np.float64)
+    F = np.asarray(F, np.int64)
+    n = len(V)
+    N = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])      # (m,3) 2 x area
+    vn = np.zeros((n, 3))
+    for j in range(3):
+        np.add.at(vn, F[:, j], N)
+    size = np.linalg.norm(vn, axis=1)
+    mean = N.sum(0)
+    mean = mean / (np.linalg.norm(mean) or 1.0)
+    vn = np.where(size[:, None] > 0, vn / np.maximum(size, 1e-300)[:, None], mean)
+    P = V - thickness * vn
+    B = topo.boundary_halfedges(F)                                    # (b,2) a -> b, in faces
+    a, b = B[:, 0], B[:, 1]
+    walls = np.concatenate([np.stack([b, a, n + a], 1), np.stack([b, n + a, n + b], 1)])
+    return P, np.concatenate([(F + n)[:, ::-1], walls])
+
+
+def _paired(ring, fwd):
+    """Pairs ``(p, q)`` of the half-edges ``ring`` (sorted by angle around their edge), each
+    ``a -> b`` half-edge ``p`` with a ``b -> a`` half-edge ``q`` just below it: neighbours
+    matched and taken out in turn, as brackets are. Where the directions alternate this is
+    every face with its neighbour below; where the rounding to doubles swapped two nearly
+    coplanar faces it still pairs every face."""
+    ring, fwd, out = list(ring), list(fwd), []
+    while ring:
+        k = len(ring)
+        i = next(i for i in range(k) if fwd[i] and not fwd[i - 1])
+        out.append((ring[i], ring[i - 1]))
+        for j in sorted((i, (i - 1) % k), reverse=True):
+            del ring[j], fwd[j]
+    return out
+
+
 def split_touches(V, F):
     """A closed, oriented surface where solids touch (along an edge: four or more faces on
     it; at a point: a vertex with several fans) made manifold, as the parts of a soup were
@@ -133,8 +190,9 @@ def split_touches(V, F):
     Around an edge ``a -> b`` the faces alternate between the two directions of the edge when
     sorted by angle, and each face's solid lies on its back side: a face with the edge
     ``a -> b`` is paired with its neighbour at the lower angle, as the sheet of one solid is
-    continued. Vertices then split into one copy per fan of corners joined across paired
-    edges. Edges whose faces do not alternate are left as they are (the caller's check sees
+    continued (:func:`_paired`, which also pairs the faces of an edge where rounding swapped two).
+    Vertices then split into one copy per fan of corners joined across paired edges. Edges with
+    more faces in one direction than the other are left as they are (the caller's check sees
     them).
     """
     from scipy.sparse import coo_matrix
@@ -162,11 +220,10 @@ def split_touches(V, F):
         ang = np.arctan2(d @ np.cross(e, u), d @ u)
         ring = hs[np.argsort(ang, kind="stable")]
         fwd = H[ring, 0] == a
-        if k % 2 or not (fwd != np.roll(fwd, 1)).all():
+        if 2 * fwd.sum() != k:
             continue
-        prev = np.roll(ring, 1)
-        p, q = ring[fwd], prev[fwd]                     # a -> b, and its neighbour below it
-        twin[p], twin[q] = q, p
+        for p, q in _paired(ring.tolist(), fwd.tolist()):
+            twin[p], twin[q] = q, p
     has = np.flatnonzero(twin >= 0)                       # corner (f, j) ~ the twin's corner
     f, j = has // 3, has % 3                              # at the same vertex F[f, j]
     g, i = twin[has] // 3, twin[has] % 3

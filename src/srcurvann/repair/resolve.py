@@ -18,7 +18,9 @@ A hole whose fill crosses (:func:`srcurvann.repair.validate.crossing_pairs`) is 
    socket: no surface spanning the loop misses it), the removals are undone and the parts,
    closed by their first fills, are replaced by their boolean union (:func:`_join`,
    :mod:`srcurvann.repair.join`). Removal comes first: where it works it keeps the parts as
-   they are.
+   they are. A part that encloses no volume (a sheet: a decal, a blade modelled by one side),
+   which every fill lies on and which a union deletes, is first given a thickness
+   (:func:`_thicken`, ``sheet_thickness``).
 
 Removed input faces on another sheet (the fill went through a nearby part of the surface) open a
 hole of their own there, filled in the same round. Holes whose removals touch are merged into one
@@ -43,7 +45,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from srcurvann.mesh import topology as topo
-from srcurvann.repair.join import TOUCH, JoinError, union_parts
+from srcurvann.repair.join import FLAT, TOUCH, JoinError, part_volumes, thicken, union_parts
 from srcurvann.repair.validate import FaceIndex, crossing_pairs
 from srcurvann.roi.fill import (FILL_QUANTUM, FillError, cap_frame, extruded_cap, fill_hole,
                                 planar_cap)
@@ -306,7 +308,7 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
                       fill_positions=None, protected=None, skipped=None, rounds: int = 4,
                       ring: int = 1, max_share: float = 0.05, density: float = 2 ** 0.5,
                       time_limit_s: float = 10.0, join: str = "parts",
-                      join_max_faces: int = 200_000):
+                      join_max_faces: int = 200_000, sheet_thickness: float = 0.001):
     """Resolve every fill of ``holes`` that crosses the surface or itself (module notes).
 
     Parameters
@@ -329,6 +331,9 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
         edge-connected component of its own), or whose removal reached one, joins the parts by
         a boolean union (:func:`_join`); ``"all"``: any such fill, its own part made one by the
         union; ``"none"``: never. Only for parts of at most ``join_max_faces`` faces in all
+    sheet_thickness : when every round failed on a part that encloses no volume (a sheet whose
+        fills lie on it), the sheet is given this thickness, a share of the bounding box's
+        diagonal (:func:`_thicken`), and joined where it crosses another part; 0: never
 
     Returns
     -------
@@ -410,17 +415,26 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
             near = topo.gather_rows(*S.vf, first)          # (the input faces at its loops)
             own = parts[near[near < m_original]]
             site["other"] = bool(len(own)) and not np.isin(parts[reach], own).all()
-    if join != "none" and bad:                     # the last resort: the union of the parts
+    if bad and (join != "none" or sheet_thickness > 0):   # the last resorts
         _restore(S, bad, holes)
+    if bad and sheet_thickness > 0:
+        bad = _thicken(S, bad, records, warnings, guard,
+                       thickness=sheet_thickness * float(np.linalg.norm(np.ptp(V, 0)) or 1.0))
+    if join != "none" and bad:                     # the union of the parts
         bad = _join(S, bad, holes, records, warnings, joined, others_only=join == "parts",
                     max_faces=join_max_faces)
     for site in bad:                               # every round failed: put the input back
         other = site["other"]
         for f in site["fills"]:
             S.index.kill(f)
-        S.index.revive(S.V, site["removed"])
+        back = site["removed"]
+        S.index.revive(S.V, back[~S.alive[back]])
         for hi in sorted(site["holes"]):
             rec = records[hi]
+            if hi in site.get("saved", ()):           # closed before its sheet was tried
+                rec.clear()
+                rec.update(site["saved"][hi])
+                continue
             why = (f"its fill crosses the surface or itself, also after {rounds} rounds of "
                    f"removing what it crosses; left open")
             if site.get("join_error"):
@@ -445,6 +459,8 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
         fills = np.concatenate(site["fills"])
         nv = int((np.unique(S.F[fills]) >= len(V)).sum()) if len(fills) else 0
         for hi in sorted(site["holes"]):
+            if records[hi].get("sheet"):
+                continue
             why = (f"its fill crossed the surface; {len(site['removed'])} input faces around "
                    f"the crossing removed and the hole filled again (round {site['round']})")
             if hi != first:
@@ -459,6 +475,144 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
                     [{"holes": sorted(s["holes"]), "round": s["round"],
                       "removed_faces": int(len(s["removed"]))} for s in done],
                     np.unique(S.F[removed]), filled, joined)
+
+
+def _thicken(S: _Surface, bad: list, records: list, warnings: list, guard, *,
+             thickness: float) -> list:
+    """Give the sheets that the sites ``bad`` fill or cross a thickness: the sites left.
+
+    A part (an edge-connected component of the live faces, fills included) whose volume is
+    below ``FLAT`` times its area^1.5 is a sheet: every fill of its border lies on the sheet
+    itself (a decal, a sign, a blade modelled by one side), and a union of the solids would
+    delete it. Where a site's fill lies on such a part or crosses it, the part's fills go and
+    its input faces are made a plate by :func:`srcurvann.repair.join.thicken`: a copy
+    ``thickness`` behind them, walls along every border loop (a hole in the sheet stays a hole
+    through the plate). A plate that crosses its own sheet marks a sheet folded onto itself (a
+    plate's front and back glued, nothing between): the part goes, as the union would delete
+    it. A sheet with a loop left open on purpose (``guard``) is left as it is.
+
+    Sites that share a sheet become one; a site whose fills then cross nothing is closed, the
+    others stay (``sheets``: the holes on the sheets) for :func:`_join`, or failing that are
+    put back as they were and left open. The records of other holes on those sheets are
+    rewritten (``sheet``), and restored on failure. Work proportional to the mesh once (its
+    components), then to the sheets."""
+    live = np.flatnonzero(S.alive)
+    _, lab = topo.face_components(S.F[live], S.nV)
+    vol, area = part_volumes(S.V, S.F[live])
+    comp = np.full(S.nF, -1, np.int64)
+    comp[live] = lab
+    sheet = np.zeros(int(lab.max()) + 1 if len(lab) else 0, bool)
+    sheet[lab] = np.abs(vol) <= FLAT * area ** 1.5
+    on = {}                                        # sheet part -> the sites on or across it
+    for i, (site, hit) in enumerate(zip(bad, _crossed_by_site(S, bad))):
+        fills = np.concatenate(site["fills"])
+        for c in np.unique(comp[np.r_[fills, hit]]).tolist():
+            if c >= 0 and sheet[c]:
+                on.setdefault(c, []).append(i)
+    plates, dropped = {}, {}
+    in_bad = set().union(*(s["holes"] for s in bad))
+    saved = {}
+    for c, sites in on.items():
+        faces = live[lab == c]
+        mine = S.owner[faces] >= 0
+        T, fills = faces[~mine], faces[mine]
+        T, pinched = _unpinched(S.F, T)
+        if not len(T):
+            continue
+        Vs, Ts, vid = topo.submesh(S.V, S.F, T)
+        if guard[vid[np.unique(topo.boundary_halfedges(Ts))]].any():
+            continue
+        P, W = thicken(Vs, Ts, thickness)
+        owners = np.unique(S.owner[fills])
+        n = len(Vs)
+        S.index.kill(fills)
+        ids = S.add(P, np.where(W < n, vid[np.minimum(W, n - 1)], -1 - (W - n)),
+                    int(owners[0]) if len(owners) else PIECE, snap=False)
+        S.index.kill(pinched)
+        a, b = S.crossing(ids)
+        gone_c = np.r_[pinched, fills[~np.isin(S.owner[fills], list(in_bad))]]
+        if len(a) and (np.isin(b, ids) | np.isin(b, T)).any():
+            gone_c = np.r_[gone_c, T]              # walls that touch where the sheet touches
+            start = S.nF                           # itself: the plate's union resolves them
+            try:
+                got, _ = _replace_by_union(S, np.r_[T, ids], union_parts)
+                ids = got[got >= start]
+            except JoinError:                      # folded onto itself: the part goes
+                S.index.kill(np.r_[ids, T])
+                ids = np.zeros(0, np.int64)
+                dropped[c] = np.r_[T, pinched]
+        plates[c] = (ids, owners, sites, gone_c)
+    if not plates:
+        return bad
+    L = np.array([(s[0], i) for _, _, s, _ in plates.values() for i in s])
+    _, root = connected_components(sp.coo_matrix((np.ones(len(L)), (L[:, 0], L[:, 1])),
+                                                 shape=(len(bad), len(bad))), directed=False)
+    plate = (f"its part encloses no volume (a sheet, whose every fill lies on it); the sheet "
+             f"given a thickness of {thickness:.3g} (a copy behind it, walls along its border)")
+    drop = ("its part encloses no volume and folds onto itself (a plate's front and back "
+            "glued, nothing between); the part removed ({} faces), as a union of the solids "
+            "would")
+    across = "its fill crossed a part that encloses no volume, {}"
+    part_of = {}
+    for c, (ids, owners, _, _) in plates.items():
+        for hi in owners.tolist():
+            part_of[hi] = c
+            if hi not in in_bad:
+                saved[hi] = dict(records[hi])
+            why = drop.format(len(dropped[c])) if c in dropped else plate
+            records[hi].update(deformed=False, reason=why, sheet=True, new_vertices=0,
+                               new_faces=0)
+        if len(ids) and len(owners):
+            records[int(owners[0])].update(
+                new_faces=len(ids), new_vertices=int((np.unique(S.F[ids]) >= S.n_vertices).sum()))
+    merged = {}
+    for i in np.unique(L).tolist():
+        merged.setdefault(int(root[i]), []).append(i)
+    sites, gone = [], set()
+    for idx in merged.values():
+        gone.update(idx)
+        mine = [p for p in plates.values() if p[2][0] in idx]
+        holes_s = set().union(*(bad[i]["holes"] for i in idx), *(p[1].tolist() for p in mine))
+        fills = [f[S.alive[f]] for i in idx for f in bad[i]["fills"]] + [p[0] for p in mine]
+        sites.append({"holes": holes_s, "fills": [f for f in fills if len(f)],
+                      "loops": [lp for i in idx for lp in bad[i]["loops"]],
+                      "removed": np.concatenate([p[3] for p in mine]),
+                      "sheets": {h for p in mine for h in p[1].tolist()},
+                      "saved": {h: saved[h] for h in holes_s if h in saved},
+                      "other": any(bad[i].get("other") for i in idx)})
+    left = [s for i, s in enumerate(bad) if i not in gone]
+    for site, hit in zip(sites, _crossed_by_site(S, sites)):
+        if len(hit):
+            left.append(site)
+            continue
+        cs = {part_of[h] for h in site["holes"] if h in part_of}
+        how = ("which was removed" if cs and cs <= set(dropped) else
+               "which was given a thickness")
+        for hi in sorted(site["holes"]):
+            rec = records[hi]
+            if hi not in part_of:
+                rec.update(deformed=False, reason=across.format(how), resolved=True)
+            rec["resolved"] = True
+            warnings.append(f"hole {hi}: {rec['reason']}")
+    return left
+
+
+def _unpinched(F, T):
+    """The faces ``T`` (a sheet) less those at a vertex its border passes through twice (two
+    fans meeting at a point, where a plate would have an edge of four faces), as many passes as
+    it takes up to ``PINCH_PASSES``: ``(kept, taken)``, ids into ``F``."""
+    taken = [np.zeros(0, np.int64)]
+    for _ in range(PINCH_PASSES):
+        if not len(T):
+            break
+        B = topo.boundary_halfedges(F[T])
+        starts, c = np.unique(B[:, 0], return_counts=True)
+        if not (c > 1).any():
+            break
+        at = np.isin(F[T], starts[c > 1]).any(1)
+        taken.append(T[at])
+        T = T[~at]
+    return T, np.concatenate(taken)
 
 
 def _crossed_by_site(S: _Surface, sites: list) -> list:
@@ -565,7 +719,11 @@ def _join(S: _Surface, bad: list, holes: list, records: list, warnings: list, jo
                 nv = int((np.unique(S.F[mine]) >= S.n_vertices).sum()) if len(mine) else 0
                 why = (f"its fill crosses another part of the mesh (a component of its own that "
                        f"runs through this one); the {parts} parts joined by a boolean union")
-                if len(crossing.get(i, ())) < 2:
+                if hi in bad[i].get("sheets", ()):
+                    why = (f"its part encloses no volume (a sheet); the sheet given a "
+                           f"thickness and joined to the parts it crosses by a boolean union "
+                           f"({parts} parts)")
+                elif len(crossing.get(i, ())) < 2:
                     why = (f"its fill crosses the surface, also after the rounds of removing "
                            f"what it crosses; its part made one by a boolean union ({parts} "
                            f"parts)")

@@ -75,6 +75,7 @@ class RepairSettings:
     resolve_max_share: float
     join_parts: str
     join_max_faces: int
+    sheet_thickness: float
     hole_workers: int
     min_new_vertices: int
     probe: int
@@ -133,6 +134,9 @@ class RepairSettings:
         if self.join_parts not in JOIN_MODES:
             raise ValueError(f"repair.join_parts must be one of {JOIN_MODES} "
                              f"(got {self.join_parts!r})")
+        if not 0 <= self.sheet_thickness < 0.1:
+            raise ValueError(f"repair.sheet_thickness must be 0 (off) or a share of the "
+                             f"diagonal below 0.1 (got {self.sheet_thickness})")
         if self.probe < 0 or self.probe_holes < 1:
             raise ValueError(f"repair.probe must be 0 or more and repair.probe_holes 1 or more "
                              f"(got {self.probe}, {self.probe_holes})")
@@ -150,6 +154,7 @@ class RepairSettings:
                   resolve_rounds=int(r.resolve_rounds), resolve_ring=int(r.resolve_ring),
                   resolve_max_share=float(r.resolve_max_share), join_parts=str(r.join_parts),
                   join_max_faces=int(r.join_max_faces),
+                  sheet_thickness=float(r.sheet_thickness),
                   probe_gains=tuple(float(g) for g in r.probe_gains),
                   probe_threshold=float(r.probe_threshold),
                   probe_distance=float(r.probe_distance), probe_match=float(r.probe_match),
