@@ -485,11 +485,8 @@ def _thicken(S: _Surface, bad: list, records: list, warnings: list, guard, *,
     below ``FLAT`` times its area^1.5 is a sheet: every fill of its border lies on the sheet
     itself (a decal, a sign, a blade modelled by one side), and a union of the solids would
     delete it. Where a site's fill lies on such a part or crosses it, the part's fills go and
-    its input faces are made a plate by :func:`srcurvann.repair.join.thicken`: a copy
-    ``thickness`` behind them, walls along every border loop (a hole in the sheet stays a hole
-    through the plate). A plate that crosses its own sheet marks a sheet folded onto itself (a
-    plate's front and back glued, nothing between): the part goes, as the union would delete
-    it. A sheet with a loop left open on purpose (``guard``) is left as it is.
+    its input faces are made a plate (:func:`_plate`). A sheet with a loop left open on purpose
+    (``guard``), or closed without its fills, is left as it is.
 
     Sites that share a sheet become one; a site whose fills then cross nothing is closed, the
     others stay (``sheets``: the holes on the sheets) for :func:`_join`, or failing that are
@@ -510,37 +507,17 @@ def _thicken(S: _Surface, bad: list, records: list, warnings: list, guard, *,
             if c >= 0 and sheet[c]:
                 on.setdefault(c, []).append(i)
     plates, dropped = {}, {}
-    in_bad = set().union(*(s["holes"] for s in bad))
+    in_bad = np.array(sorted(set().union(*(s["holes"] for s in bad))), np.int64)
     saved = {}
+    order = np.argsort(lab, kind="stable")
+    start = np.searchsorted(lab[order], np.arange(len(sheet) + 1))
     for c, sites in on.items():
-        faces = live[lab == c]
-        mine = S.owner[faces] >= 0
-        T, fills = faces[~mine], faces[mine]
-        T, pinched = _unpinched(S.F, T)
-        if not len(T):
+        got = _plate(S, live[order[start[c]:start[c + 1]]], thickness, guard, in_bad)
+        if got is None:
             continue
-        Vs, Ts, vid = topo.submesh(S.V, S.F, T)
-        if guard[vid[np.unique(topo.boundary_halfedges(Ts))]].any():
-            continue
-        P, W = thicken(Vs, Ts, thickness)
-        owners = np.unique(S.owner[fills])
-        n = len(Vs)
-        S.index.kill(fills)
-        ids = S.add(P, np.where(W < n, vid[np.minimum(W, n - 1)], -1 - (W - n)),
-                    int(owners[0]) if len(owners) else PIECE, snap=False)
-        S.index.kill(pinched)
-        a, b = S.crossing(ids)
-        gone_c = np.r_[pinched, fills[~np.isin(S.owner[fills], list(in_bad))]]
-        if len(a) and (np.isin(b, ids) | np.isin(b, T)).any():
-            gone_c = np.r_[gone_c, T]              # walls that touch where the sheet touches
-            start = S.nF                           # itself: the plate's union resolves them
-            try:
-                got, _ = _replace_by_union(S, np.r_[T, ids], union_parts)
-                ids = got[got >= start]
-            except JoinError:                      # folded onto itself: the part goes
-                S.index.kill(np.r_[ids, T])
-                ids = np.zeros(0, np.int64)
-                dropped[c] = np.r_[T, pinched]
+        ids, owners, gone_c, removed = got
+        if removed is not None:
+            dropped[c] = removed
         plates[c] = (ids, owners, sites, gone_c)
     if not plates:
         return bad
@@ -595,6 +572,46 @@ def _thicken(S: _Surface, bad: list, records: list, warnings: list, guard, *,
             rec["resolved"] = True
             warnings.append(f"hole {hi}: {rec['reason']}")
     return left
+
+
+def _plate(S: _Surface, faces, thickness: float, guard, in_bad):
+    """Make the sheet ``faces`` (one part) a plate in place: its fills go and its input faces
+    (less those at a pinch of its border, :func:`_unpinched`) get a copy ``thickness`` behind
+    them and walls along every loop (:func:`srcurvann.repair.join.thicken`; a hole in the sheet
+    stays a hole through the plate). A plate that crosses its own sheet, where the sheet touches
+    itself (a letter whose outline runs along itself), is made one by its own union
+    (:func:`_replace_by_union`); where that fails the sheet folds onto itself (front and back
+    glued, nothing between) and the part goes, as a union of the solids would delete it.
+
+    Returns ``(plate faces, holes whose fills were on it, faces to put back should its site
+    fail, the faces removed or None)``; None, with nothing changed, when the sheet has a loop
+    in ``guard``, or no border once its fills are gone."""
+    mine = S.owner[faces] >= 0
+    T, fills = faces[~mine], faces[mine]
+    T, pinched = _unpinched(S.F, T)
+    if not len(T):
+        return None
+    Vs, Ts, vid = topo.submesh(S.V, S.F, T)
+    B = topo.boundary_halfedges(Ts)
+    if not len(B) or guard[vid[np.unique(B)]].any():
+        return None
+    P, W = thicken(Vs, Ts, thickness)
+    owners = np.unique(S.owner[fills])
+    n = len(Vs)
+    S.index.kill(np.r_[fills, pinched])
+    ids = S.add(P, np.where(W < n, vid[np.minimum(W, n - 1)], -1 - (W - n)),
+                int(owners[0]) if len(owners) else PIECE, snap=False)
+    back = np.r_[pinched, fills[~np.isin(S.owner[fills], in_bad)]]
+    a, b = S.crossing(ids)
+    if not len(a) or not (np.isin(b, ids) | np.isin(b, T)).any():
+        return ids, owners, back, None
+    first = S.nF
+    try:
+        got, _ = _replace_by_union(S, np.r_[T, ids], union_parts)
+        return got[got >= first], owners, np.r_[back, T], None
+    except JoinError:
+        S.index.kill(np.r_[ids, T])
+        return np.zeros(0, np.int64), owners, np.r_[back, T], np.r_[T, pinched]
 
 
 def _unpinched(F, T):
