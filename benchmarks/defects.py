@@ -3,7 +3,7 @@ with no self-intersection a fill added, and what the defects cost in faces.
 
     python benchmarks/defects.py [--bad ../shared/meshes/bad ../shared/meshes/defects]
         [--decimate ../shared/meshes/dev ../shared/meshes/train-real --ratio 0.05 --limit 40]
-        [--inpainter identity]
+        [--inpainter identity] [--set repair.join_parts=all ...]
 
 Inputs: every mesh file of the ``--bad`` folders as it is; the meshes of the ``--decimate``
 folders decimated hard by pymeshlab's quadric edge collapse to ``--ratio`` of their faces (which
@@ -15,7 +15,8 @@ independently by pymeshlab: boundary loops, non-manifold edges and vertices, and
 per-face self-intersection test selects, in the cleaned input and in the output. Prints one row
 per mesh (``crossed``: input faces removed because a fill crossed them,
 :mod:`srcurvann.repair.resolve`) and the totals: faces removed by reason, holes left open by
-reason.
+reason. ``--set KEY=VALUE`` (repeatable) overrides a parameter, as ``dvc exp run -S`` would,
+for a variant's row.
 """
 from __future__ import annotations
 
@@ -97,8 +98,10 @@ def main():
     ap.add_argument("--damage", type=Path, nargs="*", default=[here.parent / "shared/meshes/dev"])
     ap.add_argument("--limit", type=int, default=40, help="meshes per --decimate folder")
     ap.add_argument("--inpainter", default="identity")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a params override, e.g. repair.join_parts=all (repeatable)")
     args = ap.parse_args()
-    settings = settings_for(load_config(), probe=0)
+    settings = settings_for(load_config(overrides=args.set), probe=0)
     source, _ = image_source(settings, inpainter=args.inpainter)
     cases = []
     for d in args.bad:
