@@ -365,7 +365,9 @@ stages:
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
     - src/srcurvann/repair/stage.py
+    - src/srcurvann/repair/parts.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/surface.py
     - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi

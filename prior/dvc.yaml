@@ -192,7 +192,9 @@ stages:
     - src/srcurvann/repair/probe.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/parts.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/surface.py
     - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi
@@ -265,7 +267,9 @@ stages:
     - src/srcurvann/repair/probe.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/parts.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/surface.py
     - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi

@@ -199,7 +199,9 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/parts.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/surface.py
       - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
@@ -293,7 +295,9 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/parts.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/surface.py
       - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
@@ -384,7 +388,9 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/parts.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/surface.py
     - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
@@ -472,7 +478,9 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/parts.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/surface.py
     - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
@@ -563,7 +571,9 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/parts.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/surface.py
       - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
@@ -654,7 +664,9 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/parts.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/surface.py
     - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
@@ -745,7 +757,9 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/parts.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/surface.py
       - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
@@ -836,7 +850,9 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/parts.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/surface.py
     - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
@@ -927,7 +943,9 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/parts.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/surface.py
       - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
@@ -1018,7 +1036,9 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/parts.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/surface.py
     - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
@@ -1214,7 +1234,9 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/parts.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/surface.py
       - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
@@ -1307,7 +1329,9 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/parts.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/surface.py
     - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
@@ -1452,7 +1476,9 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/parts.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/surface.py
       - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
@@ -1544,7 +1570,9 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/parts.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/surface.py
     - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
@@ -1677,7 +1705,9 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/parts.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/surface.py
       - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
@@ -1770,7 +1800,9 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/parts.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/surface.py
     - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
@@ -1847,7 +1879,9 @@ stages:
       - src/srcurvann/repair/probe.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/parts.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/surface.py
       - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi
@@ -1925,7 +1959,9 @@ stages:
       - src/srcurvann/repair/probe.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/parts.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/surface.py
       - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi
@@ -2055,7 +2091,9 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/parts.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/surface.py
       - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
@@ -2148,7 +2186,9 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/parts.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/surface.py
     - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
@@ -2225,7 +2265,9 @@ stages:
       - src/srcurvann/repair/probe.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/parts.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/surface.py
       - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi
@@ -2303,7 +2345,9 @@ stages:
       - src/srcurvann/repair/probe.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/parts.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/surface.py
       - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi
@@ -2396,7 +2440,9 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/parts.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/surface.py
       - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
@@ -2489,7 +2535,9 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/parts.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/surface.py
     - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
@@ -2672,7 +2720,9 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/parts.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/surface.py
       - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
@@ -2766,7 +2816,9 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/parts.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/surface.py
     - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
@@ -2942,7 +2994,9 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/parts.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/surface.py
       - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
@@ -3034,7 +3088,9 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/parts.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/surface.py
     - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py
@@ -3124,7 +3180,9 @@ stages:
       - src/srcurvann/repair/ratios.py
       - src/srcurvann/repair/run.py
       - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/parts.py
       - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/surface.py
       - src/srcurvann/repair/join.py
       - src/srcurvann/repair/validate.py
       - src/srcurvann/roi/__init__.py
@@ -3216,7 +3274,9 @@ stages:
     - src/srcurvann/repair/ratios.py
     - src/srcurvann/repair/run.py
     - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/parts.py
     - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/surface.py
     - src/srcurvann/repair/join.py
     - src/srcurvann/repair/validate.py
     - src/srcurvann/roi/__init__.py

@@ -45,23 +45,27 @@ class Union:
     flipped: np.ndarray  # (m,) bool, input faces whose part was reversed to face outward
 
 
-def part_volumes(V, F):
+def part_volumes(V, F, label=None):
     """Per face, its part's (edge-connected component's) signed volume and area:
-    ``(volume (m,), area (m,))``."""
+    ``(volume (m,), area (m,))``; ``label`` (m,), the parts when known
+    (:func:`srcurvann.mesh.topology.face_components`)."""
     V = np.asarray(V, np.float64)
     F = np.asarray(F, np.int64)
-    n, label = topo.face_components(F, len(V))
+    if label is None:
+        label = topo.face_components(F, len(V))[1]
+    n = int(label.max()) + 1 if len(label) else 0
     a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
     vol = np.bincount(label, np.einsum("ij,ij->i", a, np.cross(b, c)) / 6.0, minlength=n)
     area = np.bincount(label, topo.face_areas(V, F), minlength=n)
     return vol[label], area[label]
 
 
-def outward(V, F):
+def outward(V, F, volume=None):
     """``F`` with every closed part (an edge-connected component) of negative signed volume
-    reversed: ``(F', flipped)``, flipped an (m,) bool mask of the rows reversed."""
+    reversed: ``(F', flipped)``, flipped an (m,) bool mask of the rows reversed; ``volume``
+    (m,), :func:`part_volumes`' first array when known."""
     F = np.asarray(F, np.int64)
-    flipped = part_volumes(V, F)[0] < 0
+    flipped = (part_volumes(V, F)[0] if volume is None else np.asarray(volume)) < 0
     out = F.copy()
     out[flipped] = out[flipped][:, ::-1]
     return out, flipped
@@ -94,7 +98,7 @@ def union_parts(V, F) -> Union:
     if (np.abs(vol) <= FLAT * area ** 1.5).any():
         raise JoinError("a part encloses no volume (a sheet closed on itself), which a union "
                         "would delete")
-    Fo, flipped = outward(V, F)
+    Fo, flipped = outward(V, F, vol)
     try:
         VC, FC, J = icg.mesh_boolean(V, Fo, np.zeros((0, 3)), np.zeros((0, 3), np.int64),
                                      "union")

@@ -262,10 +262,10 @@ def crossing_pairs(V, F, faces, index: FaceIndex, *, by_position: bool = False,
     # others are tested as closed triangles, so touching counts (pymeshlab's test counts it):
     # a fill glued to one copy of a split pinch or edge touches the sheet at the other copy
     common = (F[a][:, :, None] == index.F[b][:, None, :]).any((1, 2))
-    if by_position:
-        common |= (TA[:, :, None, :] == TB[:, None, :, :]).all(3).any((1, 2))
     if touch > 0:
         common[:] = True
+    elif by_position:
+        common |= (TA[:, :, None, :] == TB[:, None, :, :]).all(3).any((1, 2))
     TA = np.where(common[:, None, None], _shrink(TA, max(SHRINK, touch)), TA)
     TB = np.where(common[:, None, None], _shrink(TB, max(SHRINK, touch)), TB)
     hit = triangles_intersect(TA, TB)
