@@ -73,6 +73,19 @@ def test_the_triangle_test_separates_touching_from_crossing():
     assert self_crossing(V, F) == 0                        # neighbours touch; none crosses
 
 
+def test_the_triangle_test_does_not_depend_on_how_a_face_lists_its_corners():
+    """A sliver (two corners one rounding step apart: its own normal is noise) lying coplanar
+    beside a triangle, 0.2 away: disjoint in every rotation of either, and either way round."""
+    A = np.array([[0.0, -0.2, 0.7], [0.19999999999999996, -0.2, 0.5], [0.5, -0.2, 0.5]])
+    B = np.array([[0.5, -0.2, 0.19999999999999998], [1.0, -0.2, 0.7], [0.5, -0.2, 0.2]])
+    rot = lambda T: np.stack([np.roll(T, k, 0) for k in range(3)])       # noqa: E731
+    TA, TB = np.repeat(rot(A), 3, 0), np.tile(rot(B), (3, 1, 1))
+    assert not triangles_intersect(TA, TB).any() and not triangles_intersect(TB, TA).any()
+    touching = np.array([[0.5, -0.2, 0.5], [1.0, -0.2, 0.7], [0.6, -0.2, 0.2]])   # a corner of A
+    hit = triangles_intersect(np.repeat(rot(A), 3, 0), np.tile(rot(touching), (3, 1, 1)))
+    assert hit.all()                                         # (closed sets: a shared corner)
+
+
 def test_a_non_manifold_fin_is_removed_and_its_surface_kept():
     V, F = icosphere(2)
     a, b = F[0, 0], F[0, 1]

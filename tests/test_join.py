@@ -6,8 +6,8 @@ import trimesh
 
 from srcurvann.mesh import topology as topo
 from srcurvann.repair.core import repair_mesh
-from srcurvann.repair.join import (TOUCH, JoinError, _paired, outward, split_touches, thicken,
-                                   union_parts)
+from srcurvann.repair.join import (TOUCH, JoinError, _paired, canonical_faces, outward,
+                                   split_touches, thicken, union_parts)
 from srcurvann.repair.validate import FaceIndex, crossing_faces, crossing_pairs, output_checks
 from conftest import icosphere, settings
 
@@ -86,6 +86,22 @@ def test_the_union_of_two_overlapping_cubes_is_one_closed_manifold_that_crosses_
     vol = topo.signed_volume(U.V, U.F)
     assert vol == pytest.approx(2 - 0.5 * 0.7 * 0.8)        # outward, and the union's volume
     assert ((U.birth >= 0) & (U.birth < len(F))).all()
+
+
+def test_union_faces_come_in_one_order_whatever_order_the_boolean_gave():
+    """The same faces shuffled and each rotated come out of canonical_faces row for row equal,
+    each with its winding (its cyclic order) kept."""
+    V, F = icosphere(2)
+    key = np.arange(len(F)) % 7
+    rng = np.random.default_rng(0)
+    p = rng.permutation(len(F))
+    r = rng.integers(0, 3, len(F))
+    G = F[p][np.arange(len(F))[:, None], (r[:, None] + np.arange(3)) % 3]
+    F1, k1 = canonical_faces(F, key)
+    F2, k2 = canonical_faces(G, key[p])
+    assert np.array_equal(F1, F2) and np.array_equal(k1, k2)
+    assert topo.signed_volume(V, F1) == pytest.approx(topo.signed_volume(V, F))
+    assert (F1[:, 0] < F1[:, 1:].min(1)).all() and (np.diff(k1) >= 0).all()
 
 
 def test_an_open_part_is_refused_with_the_reason():

@@ -110,6 +110,7 @@ def union_parts(V, F) -> Union:
     keep = np.zeros(len(VC), bool)
     keep[np.unique(FC)] = True
     VC, FC = VC[keep], (np.cumsum(keep) - 1)[FC]
+    FC, J = canonical_faces(FC, J)
     VC, FC = split_touches(VC, FC)
     rep = topo.topology_report(FC, len(VC))
     if rep.boundary_edges or rep.nonmanifold_edges or rep.nonmanifold_vertices \
@@ -126,6 +127,20 @@ def union_parts(V, F) -> Union:
         raise JoinError(f"the union crosses itself in {len(np.unique(a))} faces (where parts "
                         f"meet at a grazing angle, the rounding to doubles)")
     return Union(VC, FC, J, flipped)
+
+
+def canonical_faces(F, key):
+    """Faces ``F`` ``(t,3)`` in one order whatever order they came in: each rotated (its winding
+    kept) to start at its least vertex, the rows sorted by ``key`` ``(t,)`` and then by their
+    vertices: ``(F', key')``. libigl's ``mesh_boolean`` returns the same vertices and the same
+    faces run to run but not in the same order, and what follows (the split of touching solids,
+    the outputs' bytes) depends on the order."""
+    F = np.asarray(F, np.int64)
+    key = np.asarray(key)
+    r = np.argmin(F, 1)
+    F = F[np.arange(len(F))[:, None], (r[:, None] + np.arange(3)) % 3]
+    order = np.lexsort((F[:, 2], F[:, 1], F[:, 0], key))
+    return F[order], key[order]
 
 
 def thicken(V, F, thickness: float):

@@ -5,7 +5,8 @@ output is manifold and consistently oriented.
 once per mesh (scipy); a hole's check asks it for the faces near its fill (centroids within the
 two faces' radii), so the cost is local to the hole. Each pair of a new face
 and a nearby face is tested with the separating-axis theorem for triangles (the two face
-normals, the nine edge cross products and, for coplanar pairs, the six in-plane edge normals),
+normals, the nine edge cross products and, for coplanar pairs, each triangle's in-plane edge
+normals against both face normals),
 vectorized over the pairs. Triangles that share a vertex or an edge touch by construction: such
 a pair is shrunk towards its centroids by ``SHRINK`` of its size first, so only a genuine overlap
 (a fold-over) counts; any other pair is tested as closed triangles, so a fill that touches a
@@ -42,15 +43,27 @@ def _separated(X, A, B, tiny):
     return ok & ((pa.max(1) < pb.min(1)) | (pb.max(1) < pa.min(1)))
 
 
+def _first_corner_least(T):
+    """Triangles ``T`` ``(k,3,3)`` with their corners rotated (the winding kept) so the
+    lexicographically least corner comes first: the same triangle always gives the same
+    rounded normals, however its face lists it."""
+    c = np.lexsort((T[:, :, 2], T[:, :, 1], T[:, :, 0]))[:, 0]
+    return T[np.arange(len(T))[:, None], (c[:, None] + np.arange(3)) % 3]
+
+
 def triangles_intersect(A, B) -> np.ndarray:
     """Whether triangles ``A[i]`` and ``B[i]`` ``(k,3,3)`` intersect (closed sets): ``(k,)`` bool,
     by the separating-axis theorem: the two face normals (which separate most pairs and are tried
-    first), then, for the pairs still undecided, the nine edge cross products and the six
-    in-plane edge normals (coplanar pairs)."""
+    first), then, for the pairs still undecided, the nine edge cross products and the in-plane
+    edge normals of coplanar pairs, each triangle's edges against both normals (a sliver's own
+    normal is rounding noise; the other face's is not). Any axis that separates proves the
+    pair disjoint, so the extra axes only decide more pairs. The answer does not depend on
+    which corner a face lists first, nor on which triangle is ``A``."""
     A, B = np.asarray(A, np.float64), np.asarray(B, np.float64)
     hit = np.ones(len(A), bool)
     if not len(A):
         return hit
+    A, B = _first_corner_least(A), _first_corner_least(B)
     tiny = 1e-60 * (np.abs(A).max() + np.abs(B).max() + 1.0) ** 4
     eA = np.roll(A, -1, 1) - A                                  # (k,3,3) edges
     eB = np.roll(B, -1, 1) - B
@@ -63,6 +76,8 @@ def triangles_intersect(A, B) -> np.ndarray:
     more = [(lambda i=i, j=j: np.cross(eA[live, i], eB[live, j])) for i in range(3) for j in range(3)]
     more += [(lambda i=i: np.cross(nA[live], eA[live, i])) for i in range(3)]
     more += [(lambda i=i: np.cross(nB[live], eB[live, i])) for i in range(3)]
+    more += [(lambda i=i: np.cross(nA[live], eB[live, i])) for i in range(3)]
+    more += [(lambda i=i: np.cross(nB[live], eA[live, i])) for i in range(3)]
     for axis in more:
         if not len(live):
             break
