@@ -357,6 +357,40 @@ def test_the_fairings_acceptance_test_never_lets_the_fit_get_worse():
     assert np.array_equal(plain[ring], V0[ring]) and np.isfinite(plain).all()
 
 
+def test_the_fairings_own_operators_are_libigls_and_its_normal_equations_the_sparse_ones():
+    """The fit's cotangent weights, mixed Voronoi areas and normals (numpy) equal libigl's on a
+    mesh with obtuse and needle triangles, and its laid-out Laplacian rows, ``J^T J`` and
+    ``J^T r`` equal the ones assembled from ``igl.cotmatrix`` with sparse matrices."""
+    import igl
+    import scipy.sparse as sp
+
+    from srcurvann.images.curvature import vertex_normals
+    from srcurvann.repair import deform as dfm
+
+    V, F = bumpy_sphere(2)
+    rng = np.random.default_rng(1)
+    V = V + rng.normal(0, 0.1, V.shape)                     # obtuse corners and needles
+    C, A, N = dfm._cot_areas_normals(V, F)
+    Ai = igl.massmatrix(V, F, igl.MASSMATRIX_TYPE_VORONOI).diagonal()
+    assert np.allclose(C, igl.cotmatrix_entries(V, F), rtol=1e-9, atol=1e-12)
+    assert np.allclose(A, Ai, rtol=1e-9, atol=1e-15) and (C < 0).any() and (C > 2).any()
+    assert np.allclose(N, vertex_normals(V, F), atol=1e-12)
+    free = np.flatnonzero(V[:, 2] > 0.3)
+    rows = np.flatnonzero(V[:, 2] > 0.1)
+    fit = dfm._Fit(F, len(V), rows, free)
+    vals, _, _ = fit.operators(V)
+    LR = igl.cotmatrix(V, F).tocsr()[rows]
+    assert np.allclose(fit.times(vals, V), LR @ V, atol=1e-12)
+    r = rng.normal(size=(len(rows), 3))
+    LRf = LR[:, free]
+    for normal_only in (True, False):
+        J = (sp.vstack([LRf @ sp.diags(N[free, c]) for c in range(3)]) if normal_only
+             else sp.block_diag([LRf] * 3))
+        JtJ, g = fit.normal_system(vals, N, r, normal_only)
+        assert np.allclose(JtJ.toarray(), (J.T @ J).toarray(), atol=1e-10)
+        assert np.allclose(g, J.T @ r.T.reshape(-1), atol=1e-10)
+
+
 def test_the_fairings_solver_matches_lu_and_falls_back_where_there_is_no_cholesky():
     """``solve_spd`` (Eigen's Cholesky) gives the LU's answer on a damped normal-equation system
     of a mesh Laplacian, and an indefinite matrix, which has no Cholesky, still gets its answer."""

@@ -82,6 +82,117 @@ def solve_spd(M, rhs):
     return x
 
 
+def _cot_areas_normals(V, F):
+    """Per face its three cotangent weights, ``C[f, c]`` half the cotangent at corner ``c`` (the
+    weight of the opposite edge, libigl's ``cotmatrix_entries``) ``(m,3)``, per vertex its mixed
+    Voronoi area (Meyer et al.; libigl's ``MASSMATRIX_TYPE_VORONOI``, the triangle-area split at
+    an obtuse corner) ``(n,)`` and its area-weighted unit normal ``(n,3)``, 0 where it has none.
+    numpy on the face arrays: on a hole's few hundred faces libigl's calls cost more in their
+    bindings than in their arithmetic. Equal to libigl's to rounding."""
+    n = len(V)
+    P = V[F]                                                       # (m,3 corners,3)
+    e = np.roll(P, -1, 1) - np.roll(P, 1, 1)                       # e[:, c]: the edge opposite c
+    l2 = np.einsum("fcx,fcx->fc", e, e)
+    Nf = np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0])            # (m,3), twice the area
+    dbl = np.sqrt(np.einsum("fx,fx->f", Nf, Nf))
+    inv = np.divide(1.0, dbl, out=np.zeros_like(dbl), where=dbl > 0)
+    s = l2.sum(1, keepdims=True)
+    C = (s - 2.0 * l2) * inv[:, None] / 4.0                        # (l_a^2 + l_b^2 - l_c^2) / 4A
+    cos = (s - 2.0 * l2) / (2.0 * np.sqrt(np.roll(l2, 1, 1) * np.roll(l2, -1, 1)) + 1e-300)
+    bary = cos * np.sqrt(l2)
+    tot = bary.sum(1, keepdims=True)
+    part = np.divide(bary, tot, out=np.zeros_like(bary), where=tot != 0) * (0.5 * dbl)[:, None]
+    quad = 0.5 * (np.roll(part, -1, 1) + np.roll(part, 1, 1))
+    obtuse = cos < 0
+    for c in range(3):
+        split = np.full(3, 0.125)
+        split[c] = 0.25
+        quad = np.where(obtuse[:, c:c + 1], split[None, :] * dbl[:, None], quad)
+    area = np.bincount(F.reshape(-1), quad.reshape(-1), minlength=n)
+    N = np.zeros((n, 3))
+    for x in range(3):
+        N[:, x] = np.bincount(F.reshape(-1), np.repeat(Nf[:, x], 3), minlength=n)
+    size = np.linalg.norm(N, axis=1)
+    N = np.divide(N, size[:, None], out=np.zeros_like(N), where=size[:, None] > 0)
+    return C, area, N
+
+
+class _Fit:
+    """The fairing's least-squares problem on one ROI, its sparsity laid out once.
+
+    The cotangent Laplacian's rows ``rows`` ``(r,n)``, their columns at the free vertices
+    ``(r,k)`` and the normal matrix ``G = LRf^T LRf`` ``(k,k)`` keep their patterns while the
+    positions move; only their values change. Each is kept as index arrays into a value vector
+    filled by ``np.bincount``, so an iteration costs arithmetic on the ROI's faces and one sparse
+    Cholesky, not a chain of sparse-matrix constructions.
+    """
+
+    def __init__(self, F, n: int, rows, free):
+        F = np.asarray(F, np.int64)
+        m = len(F)
+        self.F, self.n, self.rows, self.free = F, n, rows, free
+        pos = np.full(n, -1, np.int64)
+        pos[rows] = np.arange(len(rows))
+        a, b = np.roll(F, -1, 1).reshape(-1), np.roll(F, 1, 1).reshape(-1)   # edge opposite c
+        src = np.arange(3 * m)                       # the weight C.flat[src] of edge (a, b)
+        # L[a,b] += w, L[b,a] += w, L[a,a] -= w, L[b,b] -= w; kept where the row is fitted
+        R = np.concatenate([a, b, a, b])
+        Cc = np.concatenate([b, a, a, b])
+        sign = np.r_[np.ones(2 * len(a)), -np.ones(2 * len(a))]
+        W = np.tile(src, 4)
+        keep = pos[R] >= 0
+        R, Cc, sign, W = pos[R[keep]], Cc[keep], sign[keep], W[keep]
+        key, self.slot = np.unique(R * n + Cc, return_inverse=True)
+        self.sign, self.w = sign, W
+        self.er, self.ec = key // n, key % n           # entries of LR: row position, column
+        fpos = np.full(n, -1, np.int64)
+        fpos[free] = np.arange(len(free))
+        onf = np.flatnonzero(fpos[self.ec] >= 0)       # the entries of LRf
+        self.fe, self.fr, self.fq = onf, self.er[onf], fpos[self.ec[onf]]
+        # G[q1, q2] = sum over each row's pairs of LRf entries
+        order = np.argsort(self.fr, kind="stable")
+        fr = self.fr[order]
+        start = np.r_[0, np.flatnonzero(np.diff(fr)) + 1]
+        cnt = np.diff(np.r_[start, len(fr)])
+        per = np.repeat(cnt, cnt)                               # pairs of each entry
+        first = np.repeat(np.repeat(start, cnt), per)
+        i1 = np.repeat(np.arange(len(fr)), per)
+        i2 = first + (np.arange(per.sum()) - np.repeat(np.cumsum(per) - per, per))
+        self.p1, self.p2 = order[i1], order[i2]
+        k = len(free)
+        gkey, self.gslot = np.unique(self.fq[self.p1] * k + self.fq[self.p2], return_inverse=True)
+        self.gi, self.gj = gkey // k, gkey % k          # sorted by row, then column: CSR
+        self.indptr = np.searchsorted(self.gi, np.arange(k + 1))
+        self.diag = np.flatnonzero(self.gi == self.gj)
+
+    def operators(self, V):
+        """``(values of LR, Voronoi areas (n,), normals (n,3))`` at the positions ``V``."""
+        C, area, N = _cot_areas_normals(V, self.F)
+        vals = np.bincount(self.slot, self.sign * C.reshape(-1)[self.w], minlength=len(self.er))
+        return vals, area, N
+
+    def times(self, vals, X):
+        """``LR @ X`` for ``X`` ``(n,3)``: ``(r,3)``."""
+        return np.stack([np.bincount(self.er, vals * X[self.ec, c], minlength=len(self.rows))
+                         for c in range(3)], 1)
+
+    def normal_system(self, vals, N, r, normal_only: bool):
+        """``(J^T J as CSC, J^T r)`` of the fit's Jacobian in the free vertices' unknowns (their
+        offsets along ``N``, or their three coordinates)."""
+        fv = vals[self.fe]
+        G = np.bincount(self.gslot, fv[self.p1] * fv[self.p2], minlength=len(self.gi))
+        k = len(self.free)
+        LtR = np.stack([np.bincount(self.fq, fv * r[self.fr, c], minlength=k)
+                        for c in range(3)], 1)                       # (k,3) LRf^T r
+        if normal_only:
+            Nf = N[self.free]
+            data = G * np.einsum("ex,ex->e", Nf[self.gi], Nf[self.gj])
+            return sp.csc_matrix((data, self.gj, self.indptr), shape=(k, k)), \
+                np.einsum("kx,kx->k", LtR, Nf)
+        Gm = sp.csc_matrix((G, self.gj, self.indptr), shape=(k, k))
+        return sp.block_diag([Gm] * 3, format="csc"), LtR.T.reshape(-1)
+
+
 def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 8, damping: float = 0.1,
                       normal_only: bool = True, residual: bool = False, accept: bool = False):
     """Least-squares curvature fairing (see module notes).
@@ -109,38 +220,33 @@ def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 8, damping: fl
     F = np.asarray(F, dtype=np.int64)
     free = np.asarray(free, dtype=np.int64)
     rows = np.asarray(rows, dtype=np.int64)
+    H_target = np.asarray(H_target, np.float64)
     if len(free) == 0:
         return V
     E, _, _ = topo.unique_edges(F)
     cap = 0.5 * float(np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1).mean())
-    ops = _operators(V, F)                           # the first linearization
+    fit = _Fit(F, len(V), rows, free)
+    ops = fit.operators(V)                               # the first linearization
     b_fixed = None
     if residual:
-        L0, A0, N0 = ops
-        dH = np.asarray(H_target, np.float64) - mean_curvature(V, F)[rows]
+        vals0, A0, N0 = ops
+        dH = H_target - mean_curvature(V, F)[rows]
         if not dH.any():
             return V
-        b_fixed = (L0 @ V)[rows] - 2.0 * dH[:, None] * A0[rows, None] * N0[rows]
+        b_fixed = fit.times(vals0, V) - 2.0 * dH[:, None] * A0[rows, None] * N0[rows]
+
     def linearize(Vx, o):
-        """The fitted rows of the Laplacian, the normals and the fit's residual at ``Vx``."""
-        L, A, N = o
-        LR = L[rows]
+        """The Laplacian's fitted values, the normals and the fit's residual at ``Vx``."""
+        vals, A, N = o
         b = b_fixed if residual else -2.0 * H_target[:, None] * A[rows, None] * N[rows]
-        return LR, N, LR @ Vx - b                                  # residual (r, 3)
+        return vals, N, fit.times(vals, Vx) - b                      # residual (r, 3)
 
     LR, N, r = linearize(V, ops)
     cost, lam = (float((r * r).sum()) if accept else 0.0), 1.0
     for it in range(iters):
-        LRf = LR[:, free]
-        if normal_only:
-            Nf = N[free]
-            J = sp.vstack([LRf @ sp.diags(Nf[:, c]) for c in range(3)]).tocsr()
-        else:
-            J = sp.block_diag([LRf] * 3).tocsr()
-        rr = r.T.reshape(-1)
-        JtJ = (J.T @ J).tocsc()
+        JtJ, g = fit.normal_system(LR, N, r, normal_only)
         mu = lam * damping * float(JtJ.diagonal().mean() or 1.0)
-        delta = solve_spd(JtJ + mu * sp.identity(JtJ.shape[0], format="csc"), -(J.T @ rr))
+        delta = solve_spd(JtJ + mu * sp.identity(JtJ.shape[0], format="csc"), -g)
         delta = np.nan_to_num(delta)
         step = np.abs(delta).max() if len(delta) else 0.0
         if step > cap:                                   # trust region: half an edge per step
@@ -153,9 +259,9 @@ def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 8, damping: fl
         if not accept:
             V = Vt
             if it + 1 < iters:
-                LR, N, r = linearize(V, _operators(V, F))
+                LR, N, r = linearize(V, fit.operators(V))
             continue
-        LRt, Nt, rt = linearize(Vt, _operators(Vt, F))
+        LRt, Nt, rt = linearize(Vt, fit.operators(Vt))
         ct = float((rt * rt).sum())
         if np.isfinite(ct) and ct < cost:                # the step lowered the fit: keep it
             V, LR, N, r, cost, lam = Vt, LRt, Nt, rt, ct, max(lam / 2.0, 1.0)
