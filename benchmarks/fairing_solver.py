@@ -1,4 +1,5 @@
-"""The fairing's linear solves: Eigen's sparse Cholesky (``solve_spd``) against SuperLU's LU.
+"""The fairing's linear solves: ``solve_spd`` (LAPACK's dense Cholesky up to ``DENSE_MAX``
+unknowns, Eigen's sparse one above) against SuperLU's LU.
 
     python benchmarks/fairing_solver.py MESH [MESH ...] [--repeats 3]
 

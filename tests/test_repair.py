@@ -360,7 +360,7 @@ def test_the_fairings_acceptance_test_never_lets_the_fit_get_worse():
 def test_the_fairings_own_operators_are_libigls_and_its_normal_equations_the_sparse_ones():
     """The fit's cotangent weights, mixed Voronoi areas and normals (numpy) equal libigl's on a
     mesh with obtuse and needle triangles, and its laid-out Laplacian rows, ``J^T J`` and
-    ``J^T r`` equal the ones assembled from ``igl.cotmatrix`` with sparse matrices."""
+    ``J^T r`` (damped) equal the ones assembled from ``igl.cotmatrix`` with sparse matrices."""
     import igl
     import scipy.sparse as sp
 
@@ -386,29 +386,34 @@ def test_the_fairings_own_operators_are_libigls_and_its_normal_equations_the_spa
     for normal_only in (True, False):
         J = (sp.vstack([LRf @ sp.diags(N[free, c]) for c in range(3)]) if normal_only
              else sp.block_diag([LRf] * 3))
-        JtJ, g = fit.normal_system(vals, N, r, normal_only)
-        assert np.allclose(JtJ.toarray(), (J.T @ J).toarray(), atol=1e-10)
+        M, g = fit.normal_system(vals, N, r, normal_only, 0.01)
+        JtJ = (J.T @ J).toarray()
+        mu = 0.01 * JtJ.diagonal().mean()
+        assert np.allclose(M.toarray(), JtJ + mu * np.eye(len(JtJ)), atol=1e-10)
         assert np.allclose(g, J.T @ r.T.reshape(-1), atol=1e-10)
 
 
 def test_the_fairings_solver_matches_lu_and_falls_back_where_there_is_no_cholesky():
-    """``solve_spd`` (Eigen's Cholesky) gives the LU's answer on a damped normal-equation system
-    of a mesh Laplacian, and an indefinite matrix, which has no Cholesky, still gets its answer."""
+    """``solve_spd`` (LAPACK's dense Cholesky on a small system, Eigen's sparse one on a large
+    one) gives the LU's answer on a damped normal-equation system of a mesh Laplacian, and an
+    indefinite matrix, which has no Cholesky, still gets its answer, on both paths."""
     import scipy.sparse as sp
     from scipy.sparse.linalg import spsolve
 
     from srcurvann.repair import deform as dfm
 
-    V, F = icosphere(3)
-    L, _, _ = dfm._operators(V, F)
-    J = L[:, 1:]                                        # one vertex fixed: full column rank
-    M = (J.T @ J + 1e-3 * sp.identity(J.shape[1])).tocsc()
-    b = np.random.default_rng(0).normal(size=M.shape[0])
-    assert np.allclose(dfm.solve_spd(M, b), spsolve(M, b), rtol=1e-9, atol=1e-12)
-    d = np.ones(dfm.CHOLESKY_MIN)
-    d[1] = -1.0
-    ind = sp.diags(d).tocsc()                           # past the size the Cholesky takes
-    assert np.allclose(dfm.solve_spd(ind, np.ones(len(d))), 1.0 / d)
+    for subdiv in (2, 3):                               # 161 and 641 unknowns
+        V, F = icosphere(subdiv)
+        L, _, _ = dfm._operators(V, F)
+        J = L[:, 1:]                                    # one vertex fixed: full column rank
+        M = (J.T @ J + 1e-3 * sp.identity(J.shape[1])).tocsc()
+        b = np.random.default_rng(0).normal(size=M.shape[0])
+        assert np.allclose(dfm.solve_spd(M, b), spsolve(M, b), rtol=1e-9, atol=1e-12)
+    for n in (dfm.DENSE_MAX, dfm.DENSE_MAX + 1):
+        d = np.ones(n)
+        d[1] = -1.0
+        ind = sp.diags(d).tocsc()
+        assert np.allclose(dfm.solve_spd(ind, np.ones(len(d))), 1.0 / d)
 
 
 def test_the_library_defaults_are_the_params():

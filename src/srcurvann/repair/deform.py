@@ -55,28 +55,42 @@ def _operators(V, F):
     return sp.csr_matrix(L), A, N
 
 
-CHOLESKY_MIN = 64       # unknowns; below, SuperLU's LU is the quicker call (benchmarks/fairing_solver.py)
+DENSE_MAX = 160        # unknowns up to which LAPACK's dense Cholesky is the quicker call
 
 
 def solve_spd(M, rhs):
     """``M x = rhs`` for a sparse symmetric positive definite ``M`` ``(n,n)``, ``rhs`` ``(n,)``:
-    Eigen's sparse Cholesky (libigl ``min_quad_with_fixed``; about 0.4 times SuperLU's LU on the
-    fairing's damped normal equations of a large hole) from ``CHOLESKY_MIN`` unknowns; SuperLU's LU
-    below, and where the Cholesky fails (``M`` not numerically positive definite) or gives no
-    finite answer. ``(n,)``."""
+    LAPACK's dense Cholesky up to ``DENSE_MAX`` unknowns (a small hole's system, where a sparse
+    factorization's fixed cost dominates), Eigen's sparse Cholesky above (libigl
+    ``min_quad_with_fixed``; about 0.4 times SuperLU's LU on the fairing's damped normal
+    equations of a large hole: ``benchmarks/fairing_solver.py``); an LU where the Cholesky fails
+    (``M`` not numerically positive definite) or gives no finite answer. ``(n,)``."""
     import igl
 
-    M = sp.csc_matrix(M)
+    M = M if sp.isspmatrix_csc(M) else sp.csc_matrix(M)
     rhs = np.asarray(rhs, np.float64)
     n = M.shape[0]
     x = None
-    if n >= CHOLESKY_MIN:
+    if n <= DENSE_MAX:
+        import scipy.linalg as sla
+
+        D = M.toarray()
         try:
-            x = igl.min_quad_with_fixed(M, -rhs[:, None], np.zeros(0, np.int64),
-                                        np.zeros((0, 1)), sp.csc_matrix((0, n)),
-                                        np.zeros((0, 1)), True)[:, 0]
-        except RuntimeError:                             # "Optimization failed": no Cholesky
+            x = sla.cho_solve(sla.cho_factor(D, check_finite=False), rhs, check_finite=False)
+        except (np.linalg.LinAlgError, ValueError):
             pass
+        if x is None or not np.isfinite(x).all():
+            try:
+                x = np.linalg.solve(D, rhs)
+            except np.linalg.LinAlgError:
+                x = np.linalg.lstsq(D, rhs, rcond=None)[0]
+        return x
+    try:
+        x = igl.min_quad_with_fixed(M, -rhs[:, None], np.zeros(0, np.int64),
+                                    np.zeros((0, 1)), sp.csc_matrix((0, n)),
+                                    np.zeros((0, 1)), True)[:, 0]
+    except RuntimeError:                                 # "Optimization failed": no Cholesky
+        pass
     if x is None or not np.isfinite(x).all():
         x = spsolve(M, rhs)
     return x
@@ -87,33 +101,41 @@ def _cot_areas_normals(V, F):
     weight of the opposite edge, libigl's ``cotmatrix_entries``) ``(m,3)``, per vertex its mixed
     Voronoi area (Meyer et al.; libigl's ``MASSMATRIX_TYPE_VORONOI``, the triangle-area split at
     an obtuse corner) ``(n,)`` and its area-weighted unit normal ``(n,3)``, 0 where it has none.
-    numpy on the face arrays: on a hole's few hundred faces libigl's calls cost more in their
-    bindings than in their arithmetic. Equal to libigl's to rounding."""
+    numpy on one coordinate column at a time: on a hole's few hundred faces libigl's calls cost
+    more in their bindings than in their arithmetic, and so do numpy's gathers and reductions
+    over short axes. Equal to libigl's to rounding."""
     n = len(V)
-    P = V[F]                                                       # (m,3 corners,3)
-    e = np.roll(P, -1, 1) - np.roll(P, 1, 1)                       # e[:, c]: the edge opposite c
-    l2 = np.einsum("fcx,fcx->fc", e, e)
-    Nf = np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0])            # (m,3), twice the area
-    dbl = np.sqrt(np.einsum("fx,fx->f", Nf, Nf))
-    inv = np.divide(1.0, dbl, out=np.zeros_like(dbl), where=dbl > 0)
-    s = l2.sum(1, keepdims=True)
-    C = (s - 2.0 * l2) * inv[:, None] / 4.0                        # (l_a^2 + l_b^2 - l_c^2) / 4A
-    cos = (s - 2.0 * l2) / (2.0 * np.sqrt(np.roll(l2, 1, 1) * np.roll(l2, -1, 1)) + 1e-300)
-    bary = cos * np.sqrt(l2)
-    tot = bary.sum(1, keepdims=True)
-    part = np.divide(bary, tot, out=np.zeros_like(bary), where=tot != 0) * (0.5 * dbl)[:, None]
-    quad = 0.5 * (np.roll(part, -1, 1) + np.roll(part, 1, 1))
-    obtuse = cos < 0
-    for c in range(3):
-        split = np.full(3, 0.125)
-        split[c] = 0.25
-        quad = np.where(obtuse[:, c:c + 1], split[None, :] * dbl[:, None], quad)
-    area = np.bincount(F.reshape(-1), quad.reshape(-1), minlength=n)
-    N = np.zeros((n, 3))
-    for x in range(3):
-        N[:, x] = np.bincount(F.reshape(-1), np.repeat(Nf[:, x], 3), minlength=n)
-    size = np.linalg.norm(N, axis=1)
-    N = np.divide(N, size[:, None], out=np.zeros_like(N), where=size[:, None] > 0)
+    Vt = np.ascontiguousarray(np.asarray(V, np.float64).T)           # (3,n)
+    c0, c1, c2 = (np.ascontiguousarray(F[:, j]) for j in range(3))
+    p = [[Vt[x].take(c) for x in range(3)] for c in (c0, c1, c2)]     # p[corner][axis]: (m,)
+    e = [[p[(c + 2) % 3][x] - p[(c + 1) % 3][x] for x in range(3)] for c in range(3)]
+    l2 = [e[c][0] * e[c][0] + e[c][1] * e[c][1] + e[c][2] * e[c][2] for c in range(3)]
+    a, b = e[2], [-v for v in e[1]]                                   # P1 - P0, P2 - P0
+    Nf = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    dbl = np.sqrt(Nf[0] * Nf[0] + Nf[1] * Nf[1] + Nf[2] * Nf[2])    # twice the area
+    inv = np.divide(0.25, dbl, out=np.zeros_like(dbl), where=dbl > 0)
+    s = l2[0] + l2[1] + l2[2]
+    num = [s - 2.0 * l2[c] for c in range(3)]                        # l_a^2 + l_b^2 - l_c^2
+    C = np.stack([num[c] * inv for c in range(3)], 1)
+    length = [np.sqrt(v) for v in l2]
+    cos = [num[c] / (2.0 * length[(c + 1) % 3] * length[(c + 2) % 3] + 1e-300)
+           for c in range(3)]
+    bary = [cos[c] * length[c] for c in range(3)]
+    tot = bary[0] + bary[1] + bary[2]
+    half = np.divide(0.5 * dbl, tot, out=np.zeros_like(dbl), where=tot != 0)
+    part = [bary[c] * half for c in range(3)]
+    quad = np.stack([0.5 * (part[(c + 1) % 3] + part[(c + 2) % 3]) for c in range(3)], 1)
+    obtuse = np.stack(cos, 1) < 0
+    rows = np.flatnonzero(obtuse.any(1))
+    if len(rows):                                                    # (at most one per face)
+        quad[rows] = 0.125 * dbl[rows, None]
+        quad[rows, obtuse[rows].argmax(1)] = 0.25 * dbl[rows]
+    flat = F.reshape(-1)
+    area = np.bincount(flat, quad.reshape(-1), minlength=n)
+    N = np.stack([np.bincount(c0, Nf[x], minlength=n) + np.bincount(c1, Nf[x], minlength=n)
+                  + np.bincount(c2, Nf[x], minlength=n) for x in range(3)], 1)
+    size = np.sqrt(N[:, 0] * N[:, 0] + N[:, 1] * N[:, 1] + N[:, 2] * N[:, 2])
+    N /= np.where(size > 0, size, 1.0)[:, None]
     return C, area, N
 
 
@@ -160,10 +182,11 @@ class _Fit:
         i2 = first + (np.arange(per.sum()) - np.repeat(np.cumsum(per) - per, per))
         self.p1, self.p2 = order[i1], order[i2]
         k = len(free)
-        gkey, self.gslot = np.unique(self.fq[self.p1] * k + self.fq[self.p2], return_inverse=True)
+        pairs = self.fq[self.p1] * k + self.fq[self.p2]
+        gkey, slot = np.unique(np.r_[pairs, np.arange(k) * (k + 1)], return_inverse=True)
+        self.gslot, self.diag = slot[:len(pairs)], slot[len(pairs):]    # (every diagonal kept)
         self.gi, self.gj = gkey // k, gkey % k          # sorted by row, then column: CSR
         self.indptr = np.searchsorted(self.gi, np.arange(k + 1))
-        self.diag = np.flatnonzero(self.gi == self.gj)
 
     def operators(self, V):
         """``(values of LR, Voronoi areas (n,), normals (n,3))`` at the positions ``V``."""
@@ -173,24 +196,30 @@ class _Fit:
 
     def times(self, vals, X):
         """``LR @ X`` for ``X`` ``(n,3)``: ``(r,3)``."""
-        return np.stack([np.bincount(self.er, vals * X[self.ec, c], minlength=len(self.rows))
+        Xt = np.ascontiguousarray(X.T)
+        return np.stack([np.bincount(self.er, vals * Xt[c].take(self.ec), minlength=len(self.rows))
                          for c in range(3)], 1)
 
-    def normal_system(self, vals, N, r, normal_only: bool):
-        """``(J^T J as CSC, J^T r)`` of the fit's Jacobian in the free vertices' unknowns (their
-        offsets along ``N``, or their three coordinates)."""
-        fv = vals[self.fe]
-        G = np.bincount(self.gslot, fv[self.p1] * fv[self.p2], minlength=len(self.gi))
+    def normal_system(self, vals, N, r, normal_only: bool, damping: float):
+        """``(J^T J + mu I as CSC, J^T r)`` of the fit's Jacobian in the free vertices' unknowns
+        (their offsets along ``N``, or their three coordinates), ``mu`` ``damping`` times the
+        mean of ``J^T J``'s diagonal (1 where that is 0)."""
+        fv = vals.take(self.fe)
+        G = np.bincount(self.gslot, fv.take(self.p1) * fv.take(self.p2), minlength=len(self.gi))
         k = len(self.free)
-        LtR = np.stack([np.bincount(self.fq, fv * r[self.fr, c], minlength=k)
-                        for c in range(3)], 1)                       # (k,3) LRf^T r
+        rt = np.ascontiguousarray(r.T)
+        LtR = [np.bincount(self.fq, fv * rt[c].take(self.fr), minlength=k) for c in range(3)]
         if normal_only:
-            Nf = N[self.free]
-            data = G * np.einsum("ex,ex->e", Nf[self.gi], Nf[self.gj])
+            Nt = np.ascontiguousarray(N.T)
+            Nf = [Nt[c].take(self.free) for c in range(3)]
+            data = G * sum(Nf[c].take(self.gi) * Nf[c].take(self.gj) for c in range(3))
+            data[self.diag] += damping * (float(data[self.diag].mean()) or 1.0)
             return sp.csc_matrix((data, self.gj, self.indptr), shape=(k, k)), \
-                np.einsum("kx,kx->k", LtR, Nf)
+                sum(LtR[c] * Nf[c] for c in range(3))
         Gm = sp.csc_matrix((G, self.gj, self.indptr), shape=(k, k))
-        return sp.block_diag([Gm] * 3, format="csc"), LtR.T.reshape(-1)
+        M = sp.block_diag([Gm] * 3, format="csc")
+        mu = damping * (float(M.diagonal().mean()) or 1.0)
+        return (M + mu * sp.identity(3 * k, format="csc")).tocsc(), np.concatenate(LtR)
 
 
 def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 8, damping: float = 0.1,
@@ -244,9 +273,8 @@ def fair_to_curvature(V, F, free, rows, H_target, *, iters: int = 8, damping: fl
     LR, N, r = linearize(V, ops)
     cost, lam = (float((r * r).sum()) if accept else 0.0), 1.0
     for it in range(iters):
-        JtJ, g = fit.normal_system(LR, N, r, normal_only)
-        mu = lam * damping * float(JtJ.diagonal().mean() or 1.0)
-        delta = solve_spd(JtJ + mu * sp.identity(JtJ.shape[0], format="csc"), -g)
+        M, g = fit.normal_system(LR, N, r, normal_only, lam * damping)
+        delta = solve_spd(M, -g)
         delta = np.nan_to_num(delta)
         step = np.abs(delta).max() if len(delta) else 0.0
         if step > cap:                                   # trust region: half an edge per step
