@@ -59,6 +59,36 @@ def test_pinched_vertex_detected_and_split():
     assert np.array_equal(Vs[: len(V)], V) and np.array_equal(Vs, V[src])
 
 
+def fan(k, apex=0, first=1, z=1.0):
+    """A cone of ``k`` triangles around vertex ``apex`` over a ring of vertices ``first ...``
+    (open: the ring is its border): vertices (k+1,3) with the apex at index 0, faces (k,3)."""
+    t = np.linspace(0, 2 * np.pi, k, endpoint=False)
+    V = np.c_[np.cos(t), np.sin(t), np.zeros(k)]
+    F = np.c_[np.full(k, apex), first + np.arange(k), first + (np.arange(k) + 1) % k]
+    return np.vstack([[0, 0, z], V]), F
+
+
+def test_fans_are_counted_where_cycles_paths_and_long_fans_meet_at_a_vertex():
+    """Two cones glued at their apex (two cycles: 2 fans), an open wedge and a cone at one apex
+    (a path and a cycle: 2), a bow tie (two paths: 2), and a cone of 200 triangles (one fan
+    longer than a walk goes: 1) are counted the same whatever way the counting goes."""
+    V1, F1 = fan(6)
+    _, F2 = fan(5, first=7, z=-1.0)
+    F2 = F2[:, [0, 2, 1]]
+    two = np.vstack([F1, F2])
+    assert topo.vertex_fans(two, 12)[0] == 2 and (topo.vertex_fans(two, 12)[1:] == 1).all()
+    wedge = np.vstack([F1, F2[:3]])
+    assert topo.vertex_fans(wedge, 12)[0] == 2
+    bow = np.vstack([F1[:2], F2[:2]])
+    assert topo.vertex_fans(bow, 12)[0] == 2
+    _, big = fan(200)
+    fans = topo.vertex_fans(big, 201)
+    assert fans[0] == 1 and (fans[1:] == 1).all() and topo.WALK_MAX < 200
+    assert topo.vertex_fans(np.vstack([big, big[:, [0, 2, 1]] + 0]), 201)[0] == 1   # (sheet+back)
+    labels = topo._corner_fans(two)
+    assert len(np.unique(labels[two.reshape(-1) == 0])) == 2
+
+
 def test_face_components_split_at_shared_vertex_only():
     V, F = icosphere(1)
     F2 = np.vstack([F, F + len(V)])

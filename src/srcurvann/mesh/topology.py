@@ -77,26 +77,95 @@ def boundary_halfedges(F, edges=None):
     return halfedges(F)[count[inv] == 1]
 
 
+WALK_MAX = 64      # corners of a fan walked one by one; longer fans go to the graph
+
+
 def _corner_fans(F, inv=None, order=None):
     """Fan label of every corner ``3f+j``: corners ``(f, v)`` and ``(g, v)`` share a label when
-    faces ``f`` and ``g`` are joined around ``v`` by a chain of edges through ``v``."""
+    faces ``f`` and ``g`` are joined around ``v`` by a chain of edges through ``v``. The label is
+    a corner of the fan, the same for every corner of it (the ids are not consecutive).
+
+    Where every edge at a vertex has at most two faces, wound consistently, the corners of a fan
+    follow each other: a corner's next is the corner of the face across its incoming edge, so a
+    fan is a cycle (inside the surface) or a path (from a border edge to a border edge). Such a
+    vertex has one fan when it has at most one path end and one walk from its first corner (or
+    from its path's start) meets all its corners: a walk over the vertices, not the corners, of
+    as many steps as the longest fan (``WALK_MAX`` at most). The corners of the other vertices
+    (several fans, a non-manifold or inconsistently wound edge, a longer fan) are labelled by
+    connected components of their fan graph (:func:`_graph_fans`)."""
     F = np.asarray(F, dtype=np.int64)
     m = len(F)
+    if m == 0:
+        return np.zeros(0, np.int64)
     H = halfedges(F)                                   # (3m, 2)
     inv = unique_edges(F)[1] if inv is None else inv
-    h = np.arange(3 * m)
-    corner_a = h                                       # corner holding H[h, 0]
-    corner_b = (h // 3) * 3 + (h % 3 + 1) % 3          # corner holding H[h, 1]
     order = np.argsort(inv, kind="stable") if order is None else order
-    inv_sorted = inv[order]
+    count = np.bincount(inv)
+    inv_sorted = inv.take(order)
     same = inv_sorted[1:] == inv_sorted[:-1]           # consecutive half-edges of one edge
     h0, h1 = order[:-1][same], order[1:][same]
-    va = np.stack([corner_a[h0], corner_b[h0]], 1)     # (pairs, 2) corners of (a, b) in f
-    vb = np.stack([corner_a[h1], corner_b[h1]], 1)
+    two = count.take(inv.take(h0)) == 2
+    a0, a1 = h0[two], h1[two]
+    tail, head = H[:, 0], H[:, 1]
+    face = np.repeat(np.arange(m), 3)
+    ok = (tail.take(a0) == head.take(a1)) & (face.take(a0) != face.take(a1))   # opposite ways
+    twin = np.full(3 * m, -1, np.int64)
+    twin[a0[ok]], twin[a1[ok]] = a1[ok], a0[ok]
+    n = int(F.max()) + 1
+    hard = np.zeros(n, bool)                           # vertices no walk can go round
+    hard[H[np.r_[h0[~two], h1[~two], a0[~ok], a1[~ok]]].reshape(-1)] = True
+    corner_v = F.reshape(-1)
+    c = np.arange(3 * m)
+    incoming = c + np.tile(np.array([2, -1, -1]), m)   # the half-edge into corner c's vertex
+    nxt = twin.take(incoming)                          # (it leaves the vertex: the next corner)
+    deg = np.bincount(corner_v, minlength=n)
+    first = np.full(n, -1, np.int64)
+    first[corner_v[::-1]] = c[::-1]                    # each vertex's least corner
+    has_prev = np.zeros(3 * m, bool)
+    has_prev[nxt[nxt >= 0]] = True
+    start_c = np.flatnonzero(~has_prev)                # a path's first corner
+    starts = np.bincount(corner_v.take(start_c), minlength=n)
+    hard |= starts > 1
+    begin = first.copy()
+    begin[corner_v.take(start_c)] = start_c
+    todo = np.flatnonzero(~hard & (deg > 0))
+    at, steps = begin.take(todo), np.ones(len(todo), np.int64)
+    one = np.zeros(n, bool)
+    for _ in range(WALK_MAX):                          # one corner further per step
+        at = nxt.take(at)
+        done = (at < 0) | (at == begin.take(todo))
+        one[todo[done]] = steps[done] == deg.take(todo[done])
+        todo, at, steps = todo[~done], at[~done], steps[~done] + 1
+        if not len(todo):
+            break
+    label = first.take(corner_v)
+    slow = np.flatnonzero(~one.take(corner_v))
+    if len(slow):
+        label[slow] = _graph_fans(H, h0, h1, slow, m, ~one)
+    return label
+
+
+def _graph_fans(H, h0, h1, corners, m: int, vertices):
+    """:func:`_corner_fans`' labels of the ``corners`` (every corner of the ``vertices``, a
+    boolean mask) by connected components of the graph of corners joined across an edge: the
+    least corner of each component."""
+    near = vertices[H[h0, 0]] | vertices[H[h0, 1]]     # pairs of half-edges at those vertices
+    h0, h1 = h0[near], h1[near]
+    step = np.array([1, 1, -2])
+    va = np.stack([h0, h0 + step[h0 % 3]], 1)          # (pairs, 2) corners of (a, b) in f
+    vb = np.stack([h1, h1 + step[h1 % 3]], 1)
     same_dir = H[h0, 0] == H[h1, 0]
     vb = np.where(same_dir[:, None], vb, vb[:, ::-1])  # align the two faces' corners by vertex
-    g = sp.coo_matrix((np.ones(va.size), (va.reshape(-1), vb.reshape(-1))), shape=(3 * m, 3 * m))
-    return connected_components(g, directed=False)[1]
+    pos = np.full(3 * m, -1, np.int64)
+    pos[corners] = np.arange(len(corners))
+    x, y = pos[va.reshape(-1)], pos[vb.reshape(-1)]
+    keep = (x >= 0) & (y >= 0)
+    k = len(corners)
+    g = sp.coo_matrix((np.ones(int(keep.sum())), (x[keep], y[keep])), shape=(k, k))
+    comp = connected_components(g, directed=False)[1]
+    least = np.full(int(comp.max()) + 1, np.iinfo(np.int64).max, np.int64)
+    np.minimum.at(least, comp, corners)
+    return least[comp]
 
 
 def vertex_fans(F, n_vertices: int, inv=None, order=None):
@@ -105,9 +174,8 @@ def vertex_fans(F, n_vertices: int, inv=None, order=None):
     if len(F) == 0:
         return np.zeros(n_vertices, dtype=np.int64)
     labels = _corner_fans(F, inv, order)
-    owner = np.zeros(int(labels.max()) + 1, np.int64)   # a fan's corners share its vertex
-    owner[labels] = F.reshape(-1)
-    return np.bincount(owner, minlength=n_vertices)
+    own = labels == np.arange(len(labels))             # one corner names each fan
+    return np.bincount(F.reshape(-1)[own], minlength=n_vertices)
 
 
 def split_nonmanifold_vertices(V, F):
@@ -272,12 +340,12 @@ def topology_report(F, n_vertices: int, edges=None) -> TopologyReport:
     the edges serves the report, the fans, the components and the boundary loops."""
     F = np.asarray(F, dtype=np.int64)
     E, inv, count, order = edge_index(F) if edges is None else edges
-    H = halfedges(F)
-    twins = count[inv] == 2
-    # with two faces on an edge, consistent winding means opposite directions
-    key = H[twins]
-    dup = np.unique(pair_keys(key, n_vertices), return_counts=True)[1]
-    inconsistent = int((dup > 1).sum())
+    # with two faces on an edge, consistent winding means opposite directions: the edge's two
+    # half-edges sit next to each other in ``order``
+    ends = np.cumsum(count)
+    pair = order.take(ends[count == 2] - 2), order.take(ends[count == 2] - 1)
+    tail = F.reshape(-1)                               # (half-edge 3f+j starts at F[f, j])
+    inconsistent = int((tail.take(pair[0]) == tail.take(pair[1])).sum())
     fans = vertex_fans(F, n_vertices, inv, order)
     ncomp, _ = face_components(F, n_vertices, inv, order)
     euler = int(n_vertices - (fans == 0).sum()) - len(E) + len(F)
