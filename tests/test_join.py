@@ -104,6 +104,28 @@ def test_union_faces_come_in_one_order_whatever_order_the_boolean_gave():
     assert (F1[:, 0] < F1[:, 1:].min(1)).all() and (np.diff(k1) >= 0).all()
 
 
+def test_two_sheets_a_union_left_touching_at_a_point_are_parted():
+    """Two cones meeting apex to apex, each apex its own copy of one position (what the split
+    of a union's pinch leaves): the copies move a thousandth of their edges into their own
+    cones, so no face of one touches the other any more; nothing else moves."""
+    from srcurvann.repair.parts import PART, _parted
+
+    t = np.linspace(0, 2 * np.pi, 6, endpoint=False)
+    ring = np.c_[np.cos(t), np.sin(t), np.ones(6)]
+    V = np.vstack([[0, 0, 0], ring, [0, 0, 0], ring * [1, 1, -1]])
+    up = np.c_[np.zeros(6, int), 1 + (np.arange(6) + 1) % 6, 1 + np.arange(6)]
+    down = np.c_[np.full(6, 7), 8 + np.arange(6), 8 + (np.arange(6) + 1) % 6]
+    F = np.vstack([up, down])
+    touch = crossing_pairs(V, F, np.arange(len(F)), FaceIndex(V, F))[0]
+    assert len(np.unique(touch)) == len(F)         # every face touches the other cone's apex
+    W = _parted(V, F, np.isin(np.arange(len(V)), [0, 7]))
+    moved = np.flatnonzero((W != V).any(1))
+    assert moved.tolist() == [0, 7]
+    step = np.linalg.norm(W[moved] - V[moved], axis=1)
+    assert np.allclose(step, PART * np.sqrt(2.0)) and W[0, 2] > 0 > W[7, 2]
+    assert not len(crossing_pairs(W, F, np.arange(len(F)), FaceIndex(W, F))[0])
+
+
 def test_an_open_part_is_refused_with_the_reason():
     V, F = icosphere(2)
     with pytest.raises(JoinError, match="open"):
