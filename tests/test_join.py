@@ -126,6 +126,29 @@ def test_two_sheets_a_union_left_touching_at_a_point_are_parted():
     assert not len(crossing_pairs(W, F, np.arange(len(F)), FaceIndex(W, F))[0])
 
 
+def test_a_solid_that_touches_itself_along_an_edge_is_cut_there_into_one_manifold():
+    """Two posts touching along an edge, joined by a slab above and a slab below: one solid
+    whose surface touches itself along the posts' edge between the slabs, where the sheets are
+    one fan at both ends, so no vertex split parts them. The edge is cut at its midpoint, one
+    midpoint per sheet, and the union is one closed manifold of the right volume."""
+    def box(lo, hi):
+        b = trimesh.creation.box(np.subtract(hi, lo))
+        b.apply_translation(np.add(lo, hi) / 2)
+        return b
+    parts = [box((0, 0, 0), (1, 1, 2)), box((-1, -1, 0), (0, 0, 2)),
+             box((-1, -1, 1.5), (1, 1, 2.5)), box((-1, -1, -0.5), (1, 1, 0.5))]
+    m = trimesh.util.concatenate(parts)
+    U = union_parts(np.asarray(m.vertices), np.asarray(m.faces))
+    rep = topo.topology_report(U.F, len(U.V))
+    assert rep.boundary_edges == rep.nonmanifold_edges == rep.nonmanifold_vertices == 0
+    assert rep.inconsistent_edges == 0 and rep.components == 1
+    assert topo.signed_volume(U.V, U.F) == pytest.approx(10.0)
+    on = np.isclose(U.V[:, 0], 0) & np.isclose(U.V[:, 1], 0) & (U.V[:, 2] > 0.5) & (U.V[:, 2] < 1.5)
+    pos, count = np.unique(U.V[on], axis=0, return_counts=True)
+    assert (count == 2).any()                         # the two sheets' midpoints, one position
+    assert len(U.birth) == len(U.F) and (U.birth >= 0).all()
+
+
 def test_an_open_part_is_refused_with_the_reason():
     V, F = icosphere(2)
     with pytest.raises(JoinError, match="open"):
@@ -142,7 +165,8 @@ def test_cubes_that_share_an_edge_get_a_sheet_each():
     m.merge_vertices()
     V, F = np.asarray(m.vertices), np.asarray(m.faces)
     assert topo.topology_report(F, len(V)).nonmanifold_edges == 1
-    V2, F2 = split_touches(V, F)
+    V2, F2, rows = split_touches(V, F)
+    assert np.array_equal(rows, np.arange(len(F)))
     rep = topo.topology_report(F2, len(V2))
     assert rep.nonmanifold_edges == 0 and rep.nonmanifold_vertices == 0
     assert rep.boundary_edges == 0 and rep.inconsistent_edges == 0 and rep.components == 2

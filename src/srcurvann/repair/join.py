@@ -30,6 +30,7 @@ from srcurvann.repair.validate import FaceIndex, crossing_pairs
 
 TOUCH = 1e-6     # faces of the union that touch within this share of their size do not cross
 FLAT = 1e-4      # a part whose volume is below this times its area^1.5 is a sheet, not a solid
+CUT_PASSES = 4   # passes of cutting the edges along which a solid touches itself
 
 
 class JoinError(ValueError):
@@ -111,7 +112,8 @@ def union_parts(V, F) -> Union:
     keep[np.unique(FC)] = True
     VC, FC = VC[keep], (np.cumsum(keep) - 1)[FC]
     FC, J = canonical_faces(FC, J)
-    VC, FC = split_touches(VC, FC)
+    VC, FC, rows = split_touches(VC, FC)
+    J = J[rows]
     rep = topo.topology_report(FC, len(VC))
     if rep.boundary_edges or rep.nonmanifold_edges or rep.nonmanifold_vertices \
             or rep.inconsistent_edges:
@@ -210,9 +212,13 @@ def split_touches(V, F):
     sorted by angle, and each face's solid lies on its back side: a face with the edge
     ``a -> b`` is paired with its neighbour at the lower angle, as the sheet of one solid is
     continued (:func:`_paired`, which also pairs the faces of an edge where rounding swapped two).
-    Vertices then split into one copy per fan of corners joined across paired edges. Edges with
-    more faces in one direction than the other are left as they are (the caller's check sees
-    them).
+    Vertices then split into one copy per fan of corners joined across paired edges. Where a
+    solid touches itself along an edge, its sheets are one fan at the edge's ends, so no vertex
+    split parts them: such an edge is cut at its midpoint, one midpoint per sheet
+    (:func:`_cut_edge`; the copies share a position, as a split vertex's do). Edges with more
+    faces in one direction than the other are left as they are (the caller's check sees them).
+    Returns ``(V', F', rows)``, ``rows`` the row of ``F`` each face of ``F'`` is (a half of a
+    cut face: its row).
     """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
@@ -249,4 +255,44 @@ def split_touches(V, F):
     A = coo_matrix((np.ones(len(has)), (3 * f + j, 3 * g + (i + 1) % 3)), shape=(3 * m, 3 * m))
     _, fan = connected_components(A, directed=False)
     V2, F2, _ = topo.split_fans(V, F, fan)
-    return V2, F2
+    rows = np.arange(m)
+    for _ in range(CUT_PASSES):
+        E, _, count = topo.unique_edges(F2)
+        stuck = E[count > 2]
+        if not len(stuck):
+            break
+        for a, b in stuck.tolist():
+            V2, F2, rows = _cut_edge(V2, F2, rows, a, b)
+    return V2, F2, rows
+
+
+def _cut_edge(V, F, rows, a: int, b: int):
+    """The edge ``a - b`` of four or more faces cut at its midpoint, one midpoint per pair of
+    faces that :func:`_paired` matches (one sheet): each face on the edge becomes two, on its
+    sheet's midpoint. ``(V', F', rows')``; the edge is left as it is where its faces do not
+    alternate in direction."""
+    H = topo.halfedges(F)
+    hs = np.flatnonzero(((H[:, 0] == a) & (H[:, 1] == b)) | ((H[:, 0] == b) & (H[:, 1] == a)))
+    e = V[b] - V[a]
+    e = e / (np.linalg.norm(e) or 1.0)
+    third = V[F[hs // 3, (hs % 3 + 2) % 3]] - V[a]
+    d = third - np.outer(third @ e, e)
+    u = d[0] / (np.linalg.norm(d[0]) or 1.0)
+    ring = hs[np.argsort(np.arctan2(d @ np.cross(e, u), d @ u), kind="stable")]
+    fwd = H[ring, 0] == a
+    if 2 * fwd.sum() != len(ring):
+        return V, F, rows
+    mid = 0.5 * (V[a] + V[b])
+    keep = np.ones(len(F), bool)
+    new_F, new_rows = [], []
+    for k, pair in enumerate(_paired(ring.tolist(), fwd.tolist())):
+        m = len(V) + k
+        for h in pair:
+            f, j = divmod(h, 3)
+            p, q, c = F[f, j], F[f, (j + 1) % 3], F[f, (j + 2) % 3]
+            new_F += [[p, m, c], [m, q, c]]
+            new_rows += [rows[f], rows[f]]
+            keep[f] = False
+    n_mid = len(ring) // 2
+    V = np.vstack([V, np.repeat(mid[None], n_mid, 0)])
+    return V, np.vstack([F[keep], np.asarray(new_F, np.int64)]), np.r_[rows[keep], new_rows]
