@@ -6,8 +6,8 @@ import trimesh
 
 from srcurvann.mesh import topology as topo
 from srcurvann.repair.core import repair_mesh
-from srcurvann.repair.join import (TOUCH, JoinError, _paired, canonical_faces, outward,
-                                   split_touches, thicken, union_parts)
+from srcurvann.repair.join import (PART, TOUCH, JoinError, _paired, canonical_faces, outward,
+                                   part_touches, split_touches, thicken, union_parts)
 from srcurvann.repair.validate import FaceIndex, crossing_faces, crossing_pairs, output_checks
 from conftest import icosphere, settings
 
@@ -108,7 +108,6 @@ def test_two_sheets_a_union_left_touching_at_a_point_are_parted():
     """Two cones meeting apex to apex, each apex its own copy of one position (what the split
     of a union's pinch leaves): the copies move a thousandth of their edges into their own
     cones, so no face of one touches the other any more; nothing else moves."""
-    from srcurvann.repair.parts import PART, _parted
 
     t = np.linspace(0, 2 * np.pi, 6, endpoint=False)
     ring = np.c_[np.cos(t), np.sin(t), np.ones(6)]
@@ -118,7 +117,7 @@ def test_two_sheets_a_union_left_touching_at_a_point_are_parted():
     F = np.vstack([up, down])
     touch = crossing_pairs(V, F, np.arange(len(F)), FaceIndex(V, F))[0]
     assert len(np.unique(touch)) == len(F)         # every face touches the other cone's apex
-    W = _parted(V, F, np.isin(np.arange(len(V)), [0, 7]))
+    W = part_touches(V, F, np.isin(np.arange(len(V)), [0, 7]))
     moved = np.flatnonzero((W != V).any(1))
     assert moved.tolist() == [0, 7]
     step = np.linalg.norm(W[moved] - V[moved], axis=1)
@@ -143,10 +142,36 @@ def test_a_solid_that_touches_itself_along_an_edge_is_cut_there_into_one_manifol
     assert rep.boundary_edges == rep.nonmanifold_edges == rep.nonmanifold_vertices == 0
     assert rep.inconsistent_edges == 0 and rep.components == 1
     assert topo.signed_volume(U.V, U.F) == pytest.approx(10.0)
-    on = np.isclose(U.V[:, 0], 0) & np.isclose(U.V[:, 1], 0) & (U.V[:, 2] > 0.5) & (U.V[:, 2] < 1.5)
-    pos, count = np.unique(U.V[on], axis=0, return_counts=True)
-    assert (count == 2).any()                         # the two sheets' midpoints, one position
+    mids = np.flatnonzero((np.abs(U.V[:, :2]).max(1) == 0) & (U.V[:, 2] == 1.0))
+    assert len(mids) == 2                              # the two sheets' midpoints, one position
     assert len(U.birth) == len(U.F) and (U.birth >= 0).all()
+    W = part_touches(U.V, U.F, np.isin(np.arange(len(U.V)), mids))
+    gap = np.linalg.norm(W[mids[0]] - W[mids[1]])
+    assert 0 < gap < 2 * PART * 1.0
+    touch = crossing_pairs(W, U.F, np.arange(len(U.F)), FaceIndex(W, U.F), touch=TOUCH)[0]
+    assert not len(touch)
+
+
+def test_an_edge_the_rounding_made_of_no_length_is_collapsed_and_its_two_faces_go():
+    """A closed sphere whose edge ``a - b`` carries a vertex ``a'`` at ``a``'s position (what a
+    union's rounding of a sliver leaves): collapsing the edge of no length gives back the
+    sphere's faces, closed and manifold; nothing moves."""
+    from srcurvann.repair.join import _collapse_zero_edges
+
+    V, F = icosphere(1)
+    a, b = F[0, 0], F[0, 1]
+    g = np.flatnonzero(np.isin(F, [a, b]).sum(1) == 2)[1]          # the other face on a - b
+    c, d = F[0, 2], [v for v in F[g] if v not in (a, b)][0]
+    n = len(V)
+    V2 = np.vstack([V, V[a]])
+    F2 = np.vstack([np.delete(F, [0, g], 0), [[a, n, c], [n, b, c], [b, n, d], [n, a, d]]])
+    flat = np.flatnonzero(topo.face_areas(V2, F2) == 0)
+    assert len(flat) == 2
+    G, J = _collapse_zero_edges(V2, F2, np.arange(len(F2)))
+    rep = topo.topology_report(G, len(V2))
+    assert len(G) == len(F) and rep.boundary_edges == rep.nonmanifold_edges == 0
+    assert rep.inconsistent_edges == 0 and (topo.face_areas(V2, G) > 0).all()
+    assert not (G == n).any() and np.array_equal(J, np.setdiff1d(np.arange(len(F2)), flat))
 
 
 def test_an_open_part_is_refused_with_the_reason():

@@ -14,9 +14,18 @@ Each closed part is oriented outward first (a part of negative volume is reverse
 soup are wound independently). The union keeps the original vertices' coordinates bit for bit
 (they are doubles, which the exact arithmetic rounds back to themselves); the vertices where
 parts meet are new, rounded to doubles. What the rounding or a touching configuration can break
-is checked: the union must be closed, manifold at every edge and vertex, consistently oriented
-and free of crossings (:func:`srcurvann.repair.validate.crossing_pairs`), or it is refused with
-the reason.
+is mended where nothing of the input moves, then checked:
+
+- an edge the rounding made of no length is collapsed (:func:`_collapse_zero_edges`);
+- where solids touch, the surface is split into one sheet per solid (:func:`split_touches`),
+  an edge along which a solid touches itself cut at its midpoint, one per sheet;
+- a closed piece of the union that encloses no volume (a sliver of the rounding) is dropped;
+- the copies of a new vertex at one position can be parted, into their own sheets
+  (:func:`part_touches`, which the caller applies to the vertices that are new to it).
+
+The union must then be closed, manifold at every edge and vertex, consistently oriented and
+free of crossings (:func:`srcurvann.repair.validate.crossing_pairs`), or it is refused with the
+reason.
 """
 from __future__ import annotations
 
@@ -31,6 +40,7 @@ from srcurvann.repair.validate import FaceIndex, crossing_pairs
 TOUCH = 1e-6     # faces of the union that touch within this share of their size do not cross
 FLAT = 1e-4      # a part whose volume is below this times its area^1.5 is a sheet, not a solid
 CUT_PASSES = 4   # passes of cutting the edges along which a solid touches itself
+PART = 1e-3      # a touch the union made is parted by this share of the local edge
 
 
 class JoinError(ValueError):
@@ -108,12 +118,19 @@ def union_parts(V, F) -> Union:
     VC, FC, J = np.asarray(VC, np.float64), np.asarray(FC, np.int64), np.asarray(J, np.int64)
     if not len(FC):
         raise JoinError("the union is empty")
+    FC, J = _collapse_zero_edges(VC, FC, J)
     keep = np.zeros(len(VC), bool)
     keep[np.unique(FC)] = True
     VC, FC = VC[keep], (np.cumsum(keep) - 1)[FC]
     FC, J = canonical_faces(FC, J)
     VC, FC, rows = split_touches(VC, FC)
     J = J[rows]
+    vol, area = part_volumes(VC, FC)
+    solid = np.abs(vol) > FLAT * area ** 1.5        # (a sliver of the rounding encloses nothing)
+    if not solid.any():
+        raise JoinError("the union encloses no volume")
+    FC, J = FC[solid], J[solid]
+    VC, FC, _ = topo.remove_unreferenced(VC, FC)
     rep = topo.topology_report(FC, len(VC))
     if rep.boundary_edges or rep.nonmanifold_edges or rep.nonmanifold_vertices \
             or rep.inconsistent_edges:
@@ -131,6 +148,30 @@ def union_parts(V, F) -> Union:
     return Union(VC, FC, J, flipped)
 
 
+def _collapse_zero_edges(V, F, J):
+    """Faces ``F`` with every edge of zero length collapsed (its two vertices, at one position
+    after the rounding to doubles, made one) and the faces that then repeat a vertex dropped:
+    ``(F', J')``, ``J`` the birth rows kept alongside. Where parts meet in a sliver, the exact
+    arrangement's vertices can round to one point; the faces between them have no area, and
+    nothing moves when they go. Vertices at one position that no edge joins (two sheets that
+    touch) are left as they are."""
+    E = topo.unique_edges(F)[0]
+    zero = E[(V[E[:, 0]] == V[E[:, 1]]).all(1)]
+    if not len(zero):
+        return F, J
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = len(V)
+    g = coo_matrix((np.ones(len(zero)), (zero[:, 0], zero[:, 1])), shape=(n, n))
+    _, comp = connected_components(g, directed=False)
+    least = np.full(comp.max() + 1, n, np.int64)
+    np.minimum.at(least, comp, np.arange(n))
+    F = least[comp][F]
+    ok = (F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 0] != F[:, 2])
+    return F[ok], J[ok]
+
+
 def canonical_faces(F, key):
     """Faces ``F`` ``(t,3)`` in one order whatever order they came in: each rotated (its winding
     kept) to start at its least vertex, the rows sorted by ``key`` ``(t,)`` and then by their
@@ -143,6 +184,37 @@ def canonical_faces(F, key):
     F = F[np.arange(len(F))[:, None], (r[:, None] + np.arange(3)) % 3]
     order = np.lexsort((F[:, 2], F[:, 1], F[:, 0], key))
     return F[order], key[order]
+
+
+def part_touches(V, F, movable):
+    """The union ``(V, F)`` with its sheets that touch at a vertex it made parted: each copy of
+    such a vertex (``movable``, where another vertex shares its position) moved ``PART`` of its
+    mean edge length towards the centroid of its own neighbours, into its own sheet. Where two
+    solids meet at a point or along an edge, their union's surface touches itself there, and
+    the split into one sheet per solid leaves copies at one position: a touch that a per-face
+    intersection test counts. The gap is far below any edge and far above the rounding; what
+    it might cross is checked after (:func:`srcurvann.repair.parts.join_sites`). ``(k,3)``."""
+    _, inv, count = np.unique(V, axis=0, return_inverse=True, return_counts=True)
+    move = np.flatnonzero(movable & (count[inv.reshape(-1)] > 1))
+    if not len(move):
+        return V
+    E = topo.unique_edges(F)[0]
+    rows, cols = np.r_[E[:, 0], E[:, 1]], np.r_[E[:, 1], E[:, 0]]
+    at = np.isin(rows, move)
+    rows, cols = rows[at], cols[at]
+    pos = np.full(len(V), -1, np.int64)
+    pos[move] = np.arange(len(move))
+    r = pos[rows]
+    deg = np.bincount(r, minlength=len(move))
+    centroid = np.stack([np.bincount(r, V[cols, x], minlength=len(move)) for x in range(3)], 1)
+    centroid /= np.maximum(deg, 1)[:, None]
+    length = np.bincount(r, np.linalg.norm(V[cols] - V[rows], axis=1), minlength=len(move))
+    d = centroid - V[move]
+    size = np.linalg.norm(d, axis=1)
+    step = PART * np.where(deg > 0, length / np.maximum(deg, 1), 0.0)
+    out = V.copy()
+    out[move] += d * (step / np.maximum(size, 1e-300))[:, None]
+    return out
 
 
 def thicken(V, F, thickness: float):

@@ -10,11 +10,11 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from srcurvann.mesh import topology as topo
-from srcurvann.repair.join import FLAT, TOUCH, JoinError, part_volumes, thicken, union_parts
+from srcurvann.repair.join import (FLAT, TOUCH, JoinError, part_touches, part_volumes, thicken,
+                                   union_parts)
 from srcurvann.repair.surface import PIECE, PINCH_PASSES, Surface, crossed_by_site
 
 JOIN_GROW = 4             # rounds of adding to a join the parts its parts run through
-PART = 1e-3               # a touch the union made is parted by this share of the local edge
 
 
 def thicken_sheets(S: Surface, bad: list, records: list, warnings: list, guard, *,
@@ -270,7 +270,7 @@ def _replace_by_union(S: Surface, G, union):
     parts = topo.face_components(Fs, len(Vs))[0]
     U = union(Vs, Fs)
     src = _sheet_vertices(Vs, Fs, U)
-    U.V = _parted(U.V, U.F, src < 0)
+    U.V = part_touches(U.V, U.F, src < 0)
     _, inv, count = np.unique(U.V, axis=0, return_inverse=True, return_counts=True)
     if ((src < 0) & (count[inv.reshape(-1)] > 1)).any():
         raise JoinError("the parts touch along an edge or at a point, which the union keeps as "
@@ -305,37 +305,6 @@ def _replace_by_union(S: Surface, G, union):
         raise JoinError("the union would cut the faces that cross other parts into more such "
                         "faces")
     return np.r_[keep, ids], int(parts)
-
-
-def _parted(V, F, movable):
-    """The union ``(V, F)`` with its sheets that touch at a vertex it made parted: each copy of
-    such a vertex (``movable``, a new vertex whose position another vertex shares) moved
-    ``PART`` of its mean edge length towards the centroid of its own neighbours, into its own
-    sheet. Where two solids meet at a point or along an edge, their union's surface touches
-    itself there, and the split into one sheet per solid leaves copies at one position: a
-    touch that a per-face intersection test counts. The gap is far below any edge and far
-    above the rounding; what it might cross is checked after. ``(k,3)``."""
-    _, inv, count = np.unique(V, axis=0, return_inverse=True, return_counts=True)
-    move = np.flatnonzero(movable & (count[inv.reshape(-1)] > 1))
-    if not len(move):
-        return V
-    E = topo.unique_edges(F)[0]
-    rows, cols = np.r_[E[:, 0], E[:, 1]], np.r_[E[:, 1], E[:, 0]]
-    at = np.isin(rows, move)
-    rows, cols = rows[at], cols[at]
-    pos = np.full(len(V), -1, np.int64)
-    pos[move] = np.arange(len(move))
-    r = pos[rows]
-    deg = np.bincount(r, minlength=len(move))
-    centroid = np.stack([np.bincount(r, V[cols, x], minlength=len(move)) for x in range(3)], 1)
-    centroid /= np.maximum(deg, 1)[:, None]
-    length = np.bincount(r, np.linalg.norm(V[cols] - V[rows], axis=1), minlength=len(move))
-    d = centroid - V[move]
-    size = np.linalg.norm(d, axis=1)
-    step = PART * np.where(deg > 0, length / np.maximum(deg, 1), 0.0)
-    out = V.copy()
-    out[move] += d * (step / np.maximum(size, 1e-300))[:, None]
-    return out
 
 
 def _sheet_vertices(Vs, Fs, U):
