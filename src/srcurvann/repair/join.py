@@ -258,6 +258,17 @@ def thicken(V, F, thickness: float):
     return P, np.concatenate([(F + n)[:, ::-1], walls])
 
 
+def _by_angle(V, F, hs, a: int, b: int):
+    """The half-edges ``hs`` of the edge ``a - b`` (rows ``3f+j``) sorted by the angle of their
+    face's third corner around the edge."""
+    e = V[b] - V[a]
+    e = e / (np.linalg.norm(e) or 1.0)
+    third = V[F[hs // 3, (hs % 3 + 2) % 3]] - V[a]
+    d = third - np.outer(third @ e, e)
+    u = d[0] / (np.linalg.norm(d[0]) or 1.0)
+    return hs[np.argsort(np.arctan2(d @ np.cross(e, u), d @ u), kind="stable")]
+
+
 def _paired(ring, fwd):
     """Pairs ``(p, q)`` of the half-edges ``ring`` (sorted by angle around their edge), each
     ``a -> b`` half-edge ``p`` with a ``b -> a`` half-edge ``q`` just below it: neighbours
@@ -309,13 +320,7 @@ def split_touches(V, F):
     for s, k in zip(start[size > 2].tolist(), size[size > 2].tolist()):
         hs = order[s:s + k]
         a, b = H[hs[0]]
-        e = V[b] - V[a]
-        e = e / (np.linalg.norm(e) or 1.0)
-        third = V[F[hs // 3, (hs % 3 + 2) % 3]] - V[a]
-        d = third - np.outer(third @ e, e)
-        u = d[0] / (np.linalg.norm(d[0]) or 1.0)
-        ang = np.arctan2(d @ np.cross(e, u), d @ u)
-        ring = hs[np.argsort(ang, kind="stable")]
+        ring = _by_angle(V, F, hs, a, b)
         fwd = H[ring, 0] == a
         if 2 * fwd.sum() != k:
             continue
@@ -345,12 +350,7 @@ def _cut_edge(V, F, rows, a: int, b: int):
     alternate in direction."""
     H = topo.halfedges(F)
     hs = np.flatnonzero(((H[:, 0] == a) & (H[:, 1] == b)) | ((H[:, 0] == b) & (H[:, 1] == a)))
-    e = V[b] - V[a]
-    e = e / (np.linalg.norm(e) or 1.0)
-    third = V[F[hs // 3, (hs % 3 + 2) % 3]] - V[a]
-    d = third - np.outer(third @ e, e)
-    u = d[0] / (np.linalg.norm(d[0]) or 1.0)
-    ring = hs[np.argsort(np.arctan2(d @ np.cross(e, u), d @ u), kind="stable")]
+    ring = _by_angle(V, F, hs, a, b)
     fwd = H[ring, 0] == a
     if 2 * fwd.sum() != len(ring):
         return V, F, rows
