@@ -152,7 +152,7 @@ class _Fit:
     def __init__(self, F, n: int, rows, free):
         F = np.asarray(F, np.int64)
         m = len(F)
-        self.F, self.n, self.rows, self.free = F, n, rows, free
+        self.F, self.rows, self.free = F, rows, free
         pos = np.full(n, -1, np.int64)
         pos[rows] = np.arange(len(rows))
         a, b = np.roll(F, -1, 1).reshape(-1), np.roll(F, 1, 1).reshape(-1)   # edge opposite c

@@ -119,9 +119,7 @@ def union_parts(V, F) -> Union:
     if not len(FC):
         raise JoinError("the union is empty")
     FC, J = _collapse_zero_edges(VC, FC, J)
-    keep = np.zeros(len(VC), bool)
-    keep[np.unique(FC)] = True
-    VC, FC = VC[keep], (np.cumsum(keep) - 1)[FC]
+    VC, FC, _ = topo.remove_unreferenced(VC, FC)
     FC, J = canonical_faces(FC, J)
     VC, FC, rows = split_touches(VC, FC)
     J = J[rows]
@@ -336,10 +334,11 @@ def split_touches(V, F):
     for _ in range(CUT_PASSES):
         E, _, count = topo.unique_edges(F2)
         stuck = E[count > 2]
-        if not len(stuck):
-            break
+        before = len(F2)
         for a, b in stuck.tolist():
             V2, F2, rows = _cut_edge(V2, F2, rows, a, b)
+        if len(F2) == before:                          # (nothing cut: none left, or none can be)
+            break
     return V2, F2, rows
 
 
