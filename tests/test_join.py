@@ -280,3 +280,77 @@ def test_a_sheet_folded_onto_itself_is_made_one_plate_by_its_union():
     extra = topo.signed_volume(r.V, r.F) - topo.signed_volume(Vs, Fs)
     assert 0.4 * t < extra < 2 * 0.5 * t                 # one plate over the larger half
     assert "given a thickness" in r.holes[0]["reason"]
+
+
+def folded_sphere():
+    """An icosphere with one vertex dragged along the surface past its ring, so that its fan
+    folds over the faces beside it: a closed manifold that crosses itself locally, as a union
+    rounded at a grazing seam does."""
+    V, F = icosphere(3)
+    v = 0
+    ring = np.unique(F[(F == v).any(1)])
+    w = ring[ring != v][0]
+    V = V.copy()
+    V[v] = V[v] + 2.5 * (V[w] - V[v])
+    return V, F
+
+
+def test_whole_mesh_crossings_by_cgal_are_those_of_the_index():
+    """self_crossing_pairs (CGAL's candidates, the shrunk test) finds the pairs the face index
+    finds over every face: on a folded sphere, two spheres through each other, a clean one."""
+    from srcurvann.repair.validate import self_crossing_pairs
+
+    Va, Fa = icosphere(2)
+    two = (np.vstack([Va, Va * 0.8 + [0.9, 0.1, 0.0]]), np.vstack([Fa, Fa + len(Va)]))
+    for V, F, some in [(*folded_sphere(), True), (*two, True), (*icosphere(2), False)]:
+        a, b = crossing_pairs(V, F, np.arange(len(F)), FaceIndex(V, F), touch=TOUCH)
+        want = {tuple(sorted(p)) for p in zip(a.tolist(), b.tolist())}
+        c, d = self_crossing_pairs(V, F, TOUCH)
+        assert (c < d).all()
+        assert set(zip(c.tolist(), d.tolist())) == want
+        assert bool(want) == some
+
+
+def test_a_union_folded_at_a_seam_is_mended_where_it_crosses_and_nothing_moves():
+    """mend_union removes the crossing faces with a ring and fills the loop by its triangulation:
+    closed, manifold, oriented, crossing nothing; every vertex kept is where it was."""
+    from srcurvann.repair.join import mend_union
+    from srcurvann.repair.validate import self_crossing_pairs
+
+    V, F = folded_sphere()
+    a, b = self_crossing_pairs(V, F, TOUCH)
+    J = np.arange(len(F)) * 10
+    W, G, K = mend_union(V, F, J, FaceIndex(V, F), np.r_[a, b])
+    rep = topo.topology_report(G, len(W))
+    assert rep.boundary_edges == rep.nonmanifold_edges == rep.inconsistent_edges == 0
+    assert rep.nonmanifold_vertices == 0 and rep.components == 1
+    assert not len(self_crossing_pairs(W, G, TOUCH)[0])
+    assert (topo.face_areas(W, G) > 0).all()
+    assert topo.signed_volume(W, G) == pytest.approx(topo.signed_volume(V, F), rel=0.05)
+    orig = {tuple(p) for p in V.tolist()}
+    assert sum(tuple(p) in orig for p in W.tolist()) >= len(W) - 1   # (a fan's centre at most)
+    assert len(K) == len(G) and np.isin(K, J).all()
+    assert len(G) < len(F) and len(G) > 0.9 * len(F)             # a local mend
+    key = {tuple(np.round(V[f].ravel(), 15)): i for i, f in enumerate(F)}
+    kept = [key.get(tuple(np.round(W[g].ravel(), 15)), -1) for g in G]
+    k = int(np.argmin(np.r_[np.array(kept) >= 0, False]))        # the faces it left come first,
+    assert k > 0.9 * len(F) and (np.diff(kept[:k]) > 0).all()     # in order, with their births
+    assert np.array_equal(K[:k], J[kept[:k]])
+
+
+def test_a_flat_closed_part_in_a_join_group_stays_beside_the_union():
+    """The sphere whose hole the rod runs through also runs through a closed part of no
+    volume (a flat tetrahedron across its bottom): the union of the solids would delete it, so
+    it is left out of the union and kept as it was; the hole is still closed by the union of
+    the sphere and the rod."""
+    V, F, n_sphere, m_sphere = sphere_with_a_rod()
+    flat = np.array([[-0.5, -0.3, -0.95], [0.5, -0.3, -0.95], [0.0, 0.5, -0.95],
+                     [0.0, 0.0, -0.95]])
+    tet = np.array([[0, 1, 2], [0, 3, 1], [1, 3, 2], [2, 3, 0]]) + len(V)
+    V2, F2 = np.vstack([V, flat]), np.vstack([F, tet])
+    r = repair_mesh(V2, F2, None, settings(probe=0, resolve_rounds=0))
+    assert not r.skipped
+    assert any("joined by a boolean union" in h.get("reason", "") for h in r.holes)
+    assert topo.rows_in(F2[-4:], r.F).all()                       # the flat part, as it was
+    assert np.array_equal(r.V[:len(V2)], V2)
+    assert r.checks["manifold"] and r.checks["oriented"] and r.checks["closed"]

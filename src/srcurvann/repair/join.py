@@ -21,11 +21,15 @@ is mended where nothing of the input moves, then checked:
   an edge along which a solid touches itself cut at its midpoint, one per sheet;
 - a closed piece of the union that encloses no volume (a sliver of the rounding) is dropped;
 - the copies of a new vertex at one position can be parted, into their own sheets
-  (:func:`part_touches`, which the caller applies to the vertices that are new to it).
+  (:func:`part_touches`, which the caller applies to the vertices that are new to it);
+- faces that cross each other or have no area, where parts meet at a grazing angle and the
+  rounding folds the seam, are removed with rings around them and the holes they leave filled
+  by the minimum-weight triangulation of their loops (:func:`mend_union`, MeshFix's way on the
+  union).
 
 The union must then be closed, manifold at every edge and vertex, consistently oriented and
-free of crossings (:func:`srcurvann.repair.validate.crossing_pairs`), or it is refused with the
-reason.
+free of crossings (:func:`srcurvann.repair.validate.self_crossing_pairs`), or it is refused
+with the reason.
 """
 from __future__ import annotations
 
@@ -34,13 +38,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from srcurvann.mesh import topology as topo
-from srcurvann.repair.validate import FaceIndex, crossing_pairs
+from srcurvann.repair.validate import FaceIndex, crossing_pairs, self_crossing_pairs
+from srcurvann.roi.fill import FillError, fill_hole
 
 
 TOUCH = 1e-6     # faces of the union that touch within this share of their size do not cross
 FLAT = 1e-4      # a part whose volume is below this times its area^1.5 is a sheet, not a solid
 CUT_PASSES = 4   # passes of cutting the edges along which a solid touches itself
 PART = 1e-3      # a touch the union made is parted by this share of the local edge
+MEND_PASSES = 4  # passes of removing the union's bad faces, one more ring each pass
+MEND_SHARE = 0.1  # the mend removes at most this share of the union's faces, or MEND_MIN
+MEND_MIN = 64
 
 
 class JoinError(ValueError):
@@ -136,14 +144,90 @@ def union_parts(V, F) -> Union:
                         f"{rep.nonmanifold_edges} non-manifold edges, "
                         f"{rep.nonmanifold_vertices} non-manifold vertices: parts that touch "
                         f"along an edge or at a point)")
-    if (topo.face_areas(VC, FC) <= 0).any():
-        raise JoinError("the union has faces of no area (parts meeting in a sliver)")
-    index = FaceIndex(VC, FC)
-    a, _ = crossing_pairs(VC, FC, np.arange(len(FC)), index, by_position=True, touch=TOUCH)
-    if len(a):
-        raise JoinError(f"the union crosses itself in {len(np.unique(a))} faces (where parts "
-                        f"meet at a grazing angle, the rounding to doubles)")
+    a, b = self_crossing_pairs(VC, FC, TOUCH)
+    flat = np.flatnonzero(topo.face_areas(VC, FC) <= 0)
+    if len(a) or len(flat):
+        VC, FC, J = mend_union(VC, FC, J, FaceIndex(VC, FC), np.r_[a, b, flat])
     return Union(VC, FC, J, flipped)
+
+
+def mend_union(V, F, J, index: FaceIndex, bad):
+    """The closed manifold union ``(V, F)`` with its faces ``bad`` (faces that cross or have no
+    area) mended as MeshFix mends a mesh: ``(V', F', J')``, the original vertices first and
+    unchanged, ``J'`` the birth rows (a new face is born of a face it replaced).
+
+    Pass ``p`` removes the faces ``bad`` and ``p + 1`` rings of faces around them (and the faces
+    at a vertex the removal's border would pass twice, so each loop is simple), fills every loop
+    by its minimum-weight triangulation (no new vertex where CGAL finds one,
+    :func:`srcurvann.roi.fill.fill_hole`), and keeps the result when it is manifold, has no face
+    of no area and its new faces cross nothing (``index``, the union's faces, is updated as
+    faces go and come). A new face that crosses a face of the union adds it to ``bad`` for the
+    next pass. Raises :class:`JoinError` when ``MEND_PASSES`` passes fail, or a pass would remove
+    more than ``MEND_SHARE`` of the faces (or ``MEND_MIN``) or a whole sheet. Where parts meet at a grazing angle,
+    the exact arrangement rounded to doubles can fold the seam by a few faces; removing the fold
+    with a ring leaves a loop that spans it flat."""
+    V = np.asarray(V, np.float64)
+    F = np.asarray(F, np.int64)
+    n, m = len(V), len(F)
+    vf = topo.vertex_faces(F, n)
+    n_sheets, sheet = topo.face_components(F, n)
+    bad = np.unique(np.asarray(bad, np.int64))
+    why = "its faces cross"
+    for p in range(MEND_PASSES):
+        dead = np.zeros(m, bool)
+        dead[topo.grow_faces(F, vf, bad, p + 1)[-1]] = True
+        for _ in range(4):                        # a vertex the border passes twice: its faces go
+            B = topo.boundary_halfedges(F[~dead])
+            starts, c = np.unique(B[:, 0], return_counts=True)
+            if not (c > 1).any():
+                break
+            dead[topo.gather_rows(*vf, starts[c > 1])] = True
+        if dead.sum() > max(MEND_SHARE * m, MEND_MIN) or len(np.unique(sheet[~dead])) < n_sheets:
+            raise JoinError(f"the union crosses itself where parts meet at a grazing angle (the "
+                            f"rounding to doubles), and removing what {why} would take "
+                            f"{int(dead.sum())} of its {m} faces")
+        kept = np.flatnonzero(~dead)
+        Fk = F[kept]
+        try:
+            loops = topo.halfedge_loops(topo.boundary_halfedges(Fk))
+        except topo.LoopError:
+            bad = np.flatnonzero(dead)
+            continue
+        vfk = topo.vertex_faces(Fk, n)
+        P, T, born = [np.zeros((0, 3))], [], []
+        try:
+            for lp in loops:
+                Pn, Tn, _ = fill_hole(V, Fk, vfk, lp, density=2 ** 0.5, refine=False)
+                base = n + sum(len(x) for x in P) - 1
+                T.append(np.where(Tn < 0, base + (-Tn), Tn))
+                P.append(Pn)
+                at = topo.gather_rows(*vf, lp[:1])
+                born.append(np.full(len(Tn), J[at[dead[at]][0]]))
+        except FillError:
+            bad = np.flatnonzero(dead)
+            why = "its faces cross, and the faces around them,"
+            continue
+        Vn = np.vstack([V] + P)
+        Tn = np.concatenate(T)
+        Fn = np.vstack([Fk, Tn])
+        rep = topo.topology_report(Fn, len(Vn))
+        if rep.boundary_edges or rep.nonmanifold_edges or rep.nonmanifold_vertices \
+                or rep.inconsistent_edges or (topo.face_areas(Vn, Tn) <= 0).any():
+            bad = np.flatnonzero(dead)
+            continue
+        index.kill(np.flatnonzero(dead))
+        ids = np.arange(len(index.F), len(index.F) + len(Tn))
+        index.add(Vn, np.vstack([index.F, Tn]), ids)
+        a, b = crossing_pairs(Vn, index.F, ids, index, by_position=True, touch=TOUCH)
+        index.kill(ids)
+        index.revive(Vn, np.flatnonzero(dead))
+        if not len(a):
+            Vn, Fn, _ = topo.remove_unreferenced(Vn, Fn)
+            return Vn, Fn, np.r_[J[kept], np.concatenate(born)]
+        bad = np.unique(np.r_[np.flatnonzero(dead), b[b < m]])
+    raise JoinError(f"the union crosses itself where parts meet at a grazing angle (the "
+                    f"rounding to doubles), also after {MEND_PASSES} passes of removing what "
+                    f"{why} and filling again")
 
 
 def _collapse_zero_edges(V, F, J):

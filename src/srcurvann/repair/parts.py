@@ -225,7 +225,8 @@ def join_sites(S: Surface, bad: list, holes: list, records: list, warnings: list
             members.setdefault(int(root[c]), []).append(i)
     joined_sites = set()
     for r, sites in members.items():
-        G = live[grouped[lab] & (root[lab] == r)]
+        G = _solids(S, live[grouped[lab] & (root[lab] == r)],
+                    {int(comp[bad[i]["fills"][0][0]]) for i in sites}, comp)
         try:
             if len(G) > max_faces:
                 raise JoinError(f"its parts have {len(G)} faces, more than "
@@ -260,6 +261,17 @@ def join_sites(S: Surface, bad: list, holes: list, records: list, warnings: list
     return [s for i, s in enumerate(bad) if i not in joined_sites]
 
 
+def _solids(S: Surface, G, own: set, comp):
+    """The faces ``G`` of a join group less its closed parts that enclose no volume (below
+    ``FLAT`` times their area^1.5: a plate's two sides on one another, a closed decal) but for
+    the parts ``own`` (the sites' own, ``comp`` labels the faces): a union of the solids would
+    delete such a part, so it stays as it is, beside the union, and crosses only what it
+    crossed before (:func:`_replace_by_union` checks)."""
+    vol, area = part_volumes(S.V, S.F[G], comp[G])
+    flat = (np.abs(vol) <= FLAT * area ** 1.5) & ~np.isin(comp[G], list(own))
+    return G[~flat]
+
+
 def _replace_by_union(S: Surface, G, union):
     """Replace the live faces ``G`` (closed parts) by ``union(V, F)``
     (:func:`srcurvann.repair.join.union_parts`) in place: ``(the group's faces now, parts)``;
@@ -282,7 +294,8 @@ def _replace_by_union(S: Surface, G, union):
     same = (birth < m0) & ~U.flipped[U.birth] & _same_cycle(Fg, S.F[birth])
     a0, b0 = S.crossing(G)                         # what the parts crossed outside the group
     outside = ~np.isin(b0, G)
-    before = topo.pair_keys(np.stack([a0[outside], b0[outside]], 1), S.nF)
+    key_n = S.nF                                   # (face ids below it: the keys' base)
+    before = topo.pair_keys(np.stack([a0[outside], b0[outside]], 1), key_n)
     S.index.kill(G)
     keep = birth[same]
     S.index.revive(S.V, keep)
@@ -293,7 +306,7 @@ def _replace_by_union(S: Surface, G, union):
     grp = np.r_[keep, ids]
     inside = np.isin(b, grp)
     born = birth[~same][a - ids[0]] if len(a) else a        # (ids are consecutive)
-    bad = inside | ~np.isin(topo.pair_keys(np.stack([born, b], 1), S.nF), before)
+    bad = inside | ~np.isin(topo.pair_keys(np.stack([born, b], 1), key_n), before)
     kept_out = np.isin(a0[outside], keep)
     now = len(np.unique(a0[outside][kept_out])) + len(np.unique(a[~inside]))
     if bad.any() or now > len(np.unique(a0[outside])):

@@ -13,9 +13,10 @@ a pair is shrunk towards its centroids by ``SHRINK`` of its size first, so only 
 nearby sheet counts as crossing it, also where the two meet at vertices of the same position
 (the copies a split pinch or non-manifold edge leaves): pymeshlab's per-face test, the
 independent scorer of ``benchmarks/defects.py``, counts these too, so such a hole is left open
-with its reason rather than filled through the other sheet. CGAL's ``does_self_intersect``
-answers for a whole mesh; here the question is which of one hole's new faces cross, against an
-index built once, so the per-hole cost is that of the faces near the fill.
+with its reason rather than filled through the other sheet. CGAL's ``self_intersections``
+answers for a whole mesh (:func:`self_crossing_pairs`, its pairs then tested as above); for one
+hole the question is which of its new faces cross, against an index built once, so the per-hole
+cost is that of the faces near the fill.
 """
 from __future__ import annotations
 
@@ -285,6 +286,55 @@ def crossing_pairs(V, F, faces, index: FaceIndex, *, by_position: bool = False,
     TB = np.where(common[:, None, None], _shrink(TB, max(SHRINK, touch)), TB)
     hit = triangles_intersect(TA, TB)
     return a[hit], b[hit]
+
+
+def self_crossing_pairs(V, F, touch: float):
+    """The pairs ``(a, b)``, ``a < b``, of faces of the whole mesh ``(V, F)`` that cross:
+    :func:`crossing_pairs` of every face with ``touch`` (faces that touch within that share of
+    their size do not cross), its candidates the pairs that CGAL's exact
+    ``self_intersections`` reports (an AABB tree over the faces). CGAL counts a touch, and
+    copies of a vertex at one position, as an intersection, so its pairs are a superset that
+    the shrunk test decides. A mesh that CGAL cannot read as a polyhedral surface
+    (non-manifold) is asked of a :class:`FaceIndex` instead. Two ``(j,)`` arrays; where a
+    whole-mesh index is slow (large faces among many small: the query is cut into many pieces)
+    this takes a fraction of a second."""
+    import CGAL.CGAL_Polygon_mesh_processing as pmp
+    from CGAL.CGAL_Kernel import Point_3
+    from CGAL.CGAL_Polyhedron_3 import Polyhedron_3
+
+    V = np.asarray(V, np.float64)
+    F = np.asarray(F, np.int64)
+    P = Polyhedron_3()
+    pmp.polygon_soup_to_polygon_mesh([Point_3(*p) for p in V.tolist()], F.tolist(), P)
+    if P.size_of_facets() != len(F) or P.size_of_vertices() != len(V):
+        a, b = crossing_pairs(V, F, np.arange(len(F)), FaceIndex(V, F), touch=touch)
+        return np.minimum(a, b), np.maximum(a, b)
+    for i, f in enumerate(P.facets()):             # (CGAL keeps the soup's face order)
+        f.set_id(i)
+    out = []
+    pmp.self_intersections(P, out)
+    ab = np.array([(p.first.id(), p.second.id()) for p in out], np.int64).reshape(-1, 2)
+    ab = np.unique(np.sort(np.r_[ab, _vertex_pairs(F)], 1), axis=0)
+    rel = max(SHRINK, touch)
+    hit = triangles_intersect(_shrink(V[F[ab[:, 0]]], rel), _shrink(V[F[ab[:, 1]]], rel))
+    return ab[hit, 0], ab[hit, 1]
+
+
+def _vertex_pairs(F):
+    """Every pair of faces of ``F`` that share a vertex, ``(j,2)`` (twice where they share an
+    edge; a face that repeats a vertex is not paired with itself). CGAL decides such a pair exactly, and a fold of two faces along their edge (a grazing
+    seam, flat to within the rounding) is no intersection to it; the shrunk test counts it."""
+    corner = F.reshape(-1)
+    order = np.argsort(corner, kind="stable")
+    v, f = corner[order], order // 3
+    out = [np.zeros((0, 2), np.int64)]
+    for k in range(1, len(v)):
+        same = v[k:] == v[:-k]
+        if not same.any():
+            break
+        out.append(np.stack([f[:-k][same], f[k:][same]], 1))
+    out = np.concatenate(out)
+    return out[out[:, 0] != out[:, 1]]
 
 
 def crossing_faces(V, F, faces, index: FaceIndex) -> np.ndarray:
