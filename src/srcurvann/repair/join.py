@@ -46,7 +46,7 @@ TOUCH = 1e-6     # faces of the union that touch within this share of their size
 FLAT = 1e-4      # a part whose volume is below this times its area^1.5 is a sheet, not a solid
 CUT_PASSES = 4   # passes of cutting the edges along which a solid touches itself
 PART = 1e-3      # a touch the union made is parted by this share of the local edge
-MEND_PASSES = 4  # passes of removing the union's bad faces, one more ring each pass
+MEND_PASSES = 6  # passes of removing the union's bad faces, a ring more where a pass failed
 MEND_SHARE = 0.1  # the mend removes at most this share of the union's faces, or MEND_MIN
 MEND_MIN = 64
 
@@ -156,56 +156,68 @@ def mend_union(V, F, J, index: FaceIndex, bad):
     area) mended as MeshFix mends a mesh: ``(V', F', J')``, the original vertices first and
     unchanged, ``J'`` the birth rows (a new face is born of a face it replaced).
 
-    Pass ``p`` removes the faces ``bad`` and ``p + 1`` rings of faces around them (and the faces
-    at a vertex the removal's border would pass twice, so each loop is simple), fills every loop
-    by its minimum-weight triangulation (no new vertex where CGAL finds one,
-    :func:`srcurvann.roi.fill.fill_hole`), and keeps the result when it is manifold, has no face
-    of no area and its new faces cross nothing (``index``, the union's faces, is updated as
-    faces go and come). A new face that crosses a face of the union adds it to ``bad`` for the
-    next pass. Raises :class:`JoinError` when ``MEND_PASSES`` passes fail, or a pass would remove
-    more than ``MEND_SHARE`` of the faces (or ``MEND_MIN``) or a whole sheet. Where parts meet at a grazing angle,
-    the exact arrangement rounded to doubles can fold the seam by a few faces; removing the fold
-    with a ring leaves a loop that spans it flat."""
+    Each pass removes the faces ``bad`` with a ring of faces around them (and the faces at a
+    vertex the removal's border would pass twice, so each loop is simple), fills every loop by
+    its minimum-weight triangulation
+    (no new vertex where CGAL finds one, :func:`srcurvann.roi.fill.fill_hole`), and keeps the
+    result when it is manifold, has no face of no area and its new faces cross nothing
+    (``index``, the union's faces, is updated as faces go and come). Where a pass fails, the
+    next one removes a ring more: around a loop CGAL cannot fill (three edges around a face's
+    twin), around what crossed and what it crossed, or around everything removed. Raises
+    :class:`JoinError` when ``MEND_PASSES`` passes fail, or a pass would remove more than
+    ``MEND_SHARE`` of the faces (or ``MEND_MIN``) or a whole sheet that encloses a volume.
+    Where parts meet at a grazing angle,
+    the exact arrangement rounded to doubles can fold the seam by a few faces; the loop around
+    the fold spans it flat."""
     V = np.asarray(V, np.float64)
     F = np.asarray(F, np.int64)
     n, m = len(V), len(F)
     vf = topo.vertex_faces(F, n)
-    n_sheets, sheet = topo.face_components(F, n)
+    _, sheet = topo.face_components(F, n)
+    vol, area = part_volumes(V, F, sheet)
+    solid = np.unique(sheet[np.abs(vol) > FLAT * area ** 1.5])   # (a sliver may go whole)
     bad = np.unique(np.asarray(bad, np.int64))
-    why = "its faces cross"
-    for p in range(MEND_PASSES):
+
+    def ring(faces):                               # the faces sharing a vertex with ``faces``
+        return topo.grow_faces(F, vf, faces, 1)[-1]
+
+    bad = ring(bad)
+    for _ in range(MEND_PASSES):
         dead = np.zeros(m, bool)
-        dead[topo.grow_faces(F, vf, bad, p + 1)[-1]] = True
+        dead[bad] = True
         for _ in range(4):                        # a vertex the border passes twice: its faces go
             B = topo.boundary_halfedges(F[~dead])
             starts, c = np.unique(B[:, 0], return_counts=True)
             if not (c > 1).any():
                 break
             dead[topo.gather_rows(*vf, starts[c > 1])] = True
-        if dead.sum() > max(MEND_SHARE * m, MEND_MIN) or len(np.unique(sheet[~dead])) < n_sheets:
+        gone = np.flatnonzero(dead)
+        if len(gone) > max(MEND_SHARE * m, MEND_MIN) or not np.isin(solid, sheet[~dead]).all():
             raise JoinError(f"the union crosses itself where parts meet at a grazing angle (the "
-                            f"rounding to doubles), and removing what {why} would take "
-                            f"{int(dead.sum())} of its {m} faces")
+                            f"rounding to doubles), and mending it would remove {len(gone)} of "
+                            f"its {m} faces")
         kept = np.flatnonzero(~dead)
         Fk = F[kept]
         try:
             loops = topo.halfedge_loops(topo.boundary_halfedges(Fk))
         except topo.LoopError:
-            bad = np.flatnonzero(dead)
+            bad = ring(gone)
             continue
         vfk = topo.vertex_faces(Fk, n)
-        P, T, born = [np.zeros((0, 3))], [], []
-        try:
-            for lp in loops:
+        P, T, born, stuck = [np.zeros((0, 3))], [], [], []
+        for lp in loops:
+            try:
                 Pn, Tn, _ = fill_hole(V, Fk, vfk, lp, density=2 ** 0.5, refine=False)
-                base = n + sum(len(x) for x in P) - 1
-                T.append(np.where(Tn < 0, base + (-Tn), Tn))
-                P.append(Pn)
-                at = topo.gather_rows(*vf, lp[:1])
-                born.append(np.full(len(Tn), J[at[dead[at]][0]]))
-        except FillError:
-            bad = np.flatnonzero(dead)
-            why = "its faces cross, and the faces around them,"
+            except FillError:                      # (a loop of three around a face's twin)
+                stuck.append(topo.gather_rows(*vf, lp))
+                continue
+            base = n + sum(len(x) for x in P) - 1
+            T.append(np.where(Tn < 0, base + (-Tn), Tn))
+            P.append(Pn)
+            at = topo.gather_rows(*vf, lp[:1])
+            born.append(np.full(len(Tn), J[at[dead[at]][0]]))
+        if stuck:                                  # those loops take the faces around them
+            bad = np.unique(np.concatenate([gone] + stuck))
             continue
         Vn = np.vstack([V] + P)
         Tn = np.concatenate(T)
@@ -213,21 +225,21 @@ def mend_union(V, F, J, index: FaceIndex, bad):
         rep = topo.topology_report(Fn, len(Vn))
         if rep.boundary_edges or rep.nonmanifold_edges or rep.nonmanifold_vertices \
                 or rep.inconsistent_edges or (topo.face_areas(Vn, Tn) <= 0).any():
-            bad = np.flatnonzero(dead)
+            bad = ring(gone)
             continue
-        index.kill(np.flatnonzero(dead))
+        index.kill(gone)
         ids = np.arange(len(index.F), len(index.F) + len(Tn))
         index.add(Vn, np.vstack([index.F, Tn]), ids)
         a, b = crossing_pairs(Vn, index.F, ids, index, by_position=True, touch=TOUCH)
         index.kill(ids)
-        index.revive(Vn, np.flatnonzero(dead))
+        index.revive(Vn, gone)
         if not len(a):
             Vn, Fn, _ = topo.remove_unreferenced(Vn, Fn)
             return Vn, Fn, np.r_[J[kept], np.concatenate(born)]
-        bad = np.unique(np.r_[np.flatnonzero(dead), b[b < m]])
+        bad = ring(np.r_[gone, b[b < m]])
     raise JoinError(f"the union crosses itself where parts meet at a grazing angle (the "
                     f"rounding to doubles), also after {MEND_PASSES} passes of removing what "
-                    f"{why} and filling again")
+                    f"crosses and filling again")
 
 
 def _collapse_zero_edges(V, F, J):

@@ -14,7 +14,7 @@ from srcurvann.repair.join import (FLAT, TOUCH, JoinError, part_touches, part_vo
                                    union_parts)
 from srcurvann.repair.surface import PIECE, PINCH_PASSES, Surface, crossed_by_site
 
-JOIN_GROW = 4             # rounds of adding to a join the parts its parts run through
+JOIN_GROW = 16            # rounds of adding to a join the parts its parts run through
 
 
 def thicken_sheets(S: Surface, bad: list, records: list, warnings: list, guard, *,
