@@ -153,22 +153,21 @@ def union_parts(V, F) -> Union:
 
 def mend_union(V, F, J, index: FaceIndex, bad):
     """The closed manifold union ``(V, F)`` with its faces ``bad`` (faces that cross or have no
-    area) mended as MeshFix mends a mesh: ``(V', F', J')``, the original vertices first and
-    unchanged, ``J'`` the birth rows (a new face is born of a face it replaced).
+    area) mended as MeshFix mends a mesh: ``(V', F', J')``, the vertices still on a face, in
+    order and unchanged, then the new ones; ``J'`` the birth rows (a new face is born of a face
+    it replaced).
 
-    Each pass removes the faces ``bad`` with a ring of faces around them (and the faces at a
-    vertex the removal's border would pass twice, so each loop is simple), fills every loop by
-    its minimum-weight triangulation
-    (no new vertex where CGAL finds one, :func:`srcurvann.roi.fill.fill_hole`), and keeps the
-    result when it is manifold, has no face of no area and its new faces cross nothing
-    (``index``, the union's faces, is updated as faces go and come). Where a pass fails, the
-    next one removes a ring more: around a loop CGAL cannot fill (three edges around a face's
-    twin), around what crossed and what it crossed, or around everything removed. Raises
-    :class:`JoinError` when ``MEND_PASSES`` passes fail, or a pass would remove more than
-    ``MEND_SHARE`` of the faces (or ``MEND_MIN``) or a whole sheet that encloses a volume.
-    Where parts meet at a grazing angle,
-    the exact arrangement rounded to doubles can fold the seam by a few faces; the loop around
-    the fold spans it flat."""
+    Where parts meet at a grazing angle, the exact arrangement rounded to doubles can fold the
+    seam by a few faces; the loop around the fold spans it flat. Each pass removes the faces
+    ``bad`` with a ring of faces around them (and the faces at a vertex the removal's border
+    would pass twice, so each loop is simple), fills every loop by its minimum-weight
+    triangulation (no new vertex where CGAL finds one, :func:`srcurvann.roi.fill.fill_hole`),
+    and keeps the result when it is manifold, has no face of no area and its new faces cross
+    nothing (``index``, the union's faces, is updated as faces go and come). Where a pass
+    fails, the next one removes a ring more: around a loop CGAL cannot fill (three edges around
+    a face's twin), around what crossed and what it crossed, or around everything removed.
+    Raises :class:`JoinError` when ``MEND_PASSES`` passes fail, or a pass would remove more than
+    ``MEND_SHARE`` of the faces (or ``MEND_MIN``) or a whole sheet that encloses a volume."""
     V = np.asarray(V, np.float64)
     F = np.asarray(F, np.int64)
     n, m = len(V), len(F)

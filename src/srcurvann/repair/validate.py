@@ -289,15 +289,16 @@ def crossing_pairs(V, F, faces, index: FaceIndex, *, by_position: bool = False,
 
 
 def self_crossing_pairs(V, F, touch: float):
-    """The pairs ``(a, b)``, ``a < b``, of faces of the whole mesh ``(V, F)`` that cross:
-    :func:`crossing_pairs` of every face with ``touch`` (faces that touch within that share of
-    their size do not cross), its candidates the pairs that CGAL's exact
-    ``self_intersections`` reports (an AABB tree over the faces). CGAL counts a touch, and
-    copies of a vertex at one position, as an intersection, so its pairs are a superset that
-    the shrunk test decides. A mesh that CGAL cannot read as a polyhedral surface
-    (non-manifold) is asked of a :class:`FaceIndex` instead. Two ``(j,)`` arrays; where a
-    whole-mesh index is slow (large faces among many small: the query is cut into many pieces)
-    this takes a fraction of a second."""
+    """The pairs ``(a, b)``, ``a < b``, of faces of the whole mesh ``(V, F)`` that cross: two
+    ``(j,)`` arrays, the pairs :func:`crossing_pairs` of every face with ``touch`` > 0 finds
+    (each pair shrunk by that share of its size, so faces that only touch do not cross).
+
+    The candidates are the pairs that CGAL's exact ``self_intersections`` reports (an AABB tree
+    over the faces; it counts a touch, and copies of a vertex at one position), and every pair
+    of faces that share a vertex (:func:`_vertex_pairs`); the shrunk test decides them. Where a
+    whole-mesh face index is slow (large faces among many small: its query cuts them into many
+    pieces) this takes a fraction of a second. A mesh that CGAL cannot read as a polyhedral
+    surface (non-manifold) is asked of a :class:`FaceIndex` instead."""
     import CGAL.CGAL_Polygon_mesh_processing as pmp
     from CGAL.CGAL_Kernel import Point_3
     from CGAL.CGAL_Polyhedron_3 import Polyhedron_3
@@ -322,18 +323,20 @@ def self_crossing_pairs(V, F, touch: float):
 
 def _vertex_pairs(F):
     """Every pair of faces of ``F`` that share a vertex, ``(j,2)`` (twice where they share an
-    edge; a face that repeats a vertex is not paired with itself). CGAL decides such a pair exactly, and a fold of two faces along their edge (a grazing
-    seam, flat to within the rounding) is no intersection to it; the shrunk test counts it."""
+    edge; a face that repeats a vertex is not paired with itself). CGAL decides such a pair
+    exactly, and a fold of two faces along their edge (a grazing seam, flat to within the
+    rounding) is no intersection to it; the shrunk test counts it. Vectorized over the corners:
+    the pairs of a vertex of valence ``d`` are ``d (d - 1) / 2``."""
     corner = F.reshape(-1)
     order = np.argsort(corner, kind="stable")
     v, f = corner[order], order // 3
-    out = [np.zeros((0, 2), np.int64)]
-    for k in range(1, len(v)):
-        same = v[k:] == v[:-k]
-        if not same.any():
-            break
-        out.append(np.stack([f[:-k][same], f[k:][same]], 1))
-    out = np.concatenate(out)
+    start = np.r_[0, np.flatnonzero(np.diff(v)) + 1]
+    size = np.diff(np.r_[start, len(v)])
+    rank = np.arange(len(v)) - np.repeat(start, size)          # a corner's place in its vertex
+    after = np.repeat(size, size) - 1 - rank                   # corners after it at its vertex
+    i = np.repeat(np.arange(len(v)), after)
+    j = i + 1 + (np.arange(len(i)) - np.repeat(np.cumsum(after) - after, after))
+    out = np.stack([f[i], f[j]], 1)
     return out[out[:, 0] != out[:, 1]]
 
 
