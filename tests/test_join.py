@@ -354,3 +354,32 @@ def test_a_flat_closed_part_in_a_join_group_stays_beside_the_union():
     assert topo.rows_in(F2[-4:], r.F).all()                       # the flat part, as it was
     assert np.array_equal(r.V[:len(V2)], V2)
     assert r.checks["manifold"] and r.checks["oriented"] and r.checks["closed"]
+
+
+def test_a_site_whose_fill_crosses_nothing_any_more_is_closed_by_it():
+    """After a last resort changed what a failing fill crossed (a sheet removed or made a plate
+    for another hole), the fill, still in place, closes its hole; a fill that still crosses
+    stays a failing site."""
+    from srcurvann.repair.resolve import _settled
+    from srcurvann.repair.surface import Surface
+
+    V, F = icosphere(2)
+    cap = np.flatnonzero(V[F].mean(1)[:, 2] > 0.9)                 # the "fill": a cap of faces
+    order = np.r_[np.setdiff1d(np.arange(len(F)), cap), cap]
+    F = F[order]
+    m0 = len(F) - len(cap)
+    fill = np.arange(m0, len(F))
+    rod = trimesh.creation.cylinder(radius=0.05, height=0.6)       # a part through the cap
+    S = Surface(V, F, m0, [{"faces": fill}], 1e-9)
+    site = {"holes": {0}, "fills": [fill], "loops": [], "removed": np.zeros(0, np.int64)}
+    records = [{"loop_index": 0, "edges": 5}]
+    warnings = []
+    assert _settled(S, [site], records, warnings, "something happened") == []
+    assert records[0]["resolved"] and "crosses nothing now" in records[0]["reason"]
+    ids = S.add(np.asarray(rod.vertices) + [0, 0, 0.95], -1 - np.asarray(rod.faces), -1,
+                snap=False)                                        # (new vertex i as -1 - i)
+    assert len(S.crossing(fill)[0])                                # now the fill crosses the rod
+    records = [{"loop_index": 0, "edges": 5}]
+    assert _settled(S, [site], records, warnings, "x") == [site] and "resolved" not in records[0]
+    S.index.kill(ids)
+    assert _settled(S, [site], records, warnings, "x") == []

@@ -228,9 +228,12 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
     if bad and sheet_thickness > 0:
         bad = thicken_sheets(S, bad, records, warnings, guard,
                        thickness=sheet_thickness * float(np.linalg.norm(np.ptp(V, 0)) or 1.0))
+        bad = _settled(S, bad, records, warnings,
+                       "a sheet it crossed was given a thickness or removed")
     if join != "none" and bad:                     # the union of the parts
         bad = join_sites(S, bad, holes, records, warnings, joined, others_only=join == "parts",
                     max_faces=join_max_faces)
+        bad = _settled(S, bad, records, warnings, "a part it crossed was joined to another")
     for site in bad:                               # every round failed: put the input back
         other = site["other"]
         for f in site["fills"]:
@@ -283,6 +286,23 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
                     [{"holes": sorted(s["holes"]), "round": s["round"],
                       "removed_faces": int(len(s["removed"]))} for s in done],
                     np.unique(S.F[removed]), filled, joined)
+
+
+def _settled(S: Surface, bad: list, records: list, warnings: list, what: str) -> list:
+    """The sites of ``bad`` that still cross. A site whose fills are all live and cross nothing
+    any more (``what`` happened, for another site, to what they crossed) is closed by them as
+    they are, with the reason."""
+    left = []
+    for site, hit in zip(bad, crossed_by_site(S, bad)):
+        fills = np.concatenate(site["fills"] + [np.zeros(0, np.int64)])
+        if len(hit) or not len(fills) or not S.alive[fills].all() or site.get("sheets"):
+            left.append(site)
+            continue
+        for hi in sorted(site["holes"]):
+            why = f"its fill crossed the surface; {what}, and it crosses nothing now"
+            records[hi].update(deformed=False, reason=why, resolved=True)
+            warnings.append(f"hole {hi}: {why}")
+    return left
 
 
 def _restore(S: Surface, sites: list, holes: list):
