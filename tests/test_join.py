@@ -383,3 +383,19 @@ def test_a_site_whose_fill_crosses_nothing_any_more_is_closed_by_it():
     assert _settled(S, [site], records, warnings, "x") == [site] and "resolved" not in records[0]
     S.index.kill(ids)
     assert _settled(S, [site], records, warnings, "x") == []
+
+
+def test_a_sliver_sheet_of_no_volume_may_go_whole_in_the_mend():
+    """A closed sheet of no volume whose every face is bad (a sliver of the rounding) is
+    removed whole, leaving no loop to fill; the solid beside it is kept as it was."""
+    from srcurvann.repair.join import mend_union
+
+    V, F = icosphere(2)
+    flat = np.array([[3, 0, 0], [4, 0, 0], [3.5, 1, 0], [3.5, 0.3, 0]], float)
+    tet = np.array([[0, 1, 2], [0, 3, 1], [1, 3, 2], [2, 3, 0]]) + len(V)
+    V2, F2 = np.vstack([V, flat]), np.vstack([F, tet])
+    W, G, K = mend_union(V2, F2, np.arange(len(F2)), FaceIndex(V2, F2),
+                         np.arange(len(F), len(F2)))
+    assert np.array_equal(W, V) and np.array_equal(G, F) and np.array_equal(K, np.arange(len(F)))
+    with pytest.raises(JoinError, match="mending it would remove"):   # never a solid whole
+        mend_union(V, F, np.arange(len(F)), FaceIndex(V, F), np.arange(len(F)))

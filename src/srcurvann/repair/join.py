@@ -203,7 +203,8 @@ def mend_union(V, F, J, index: FaceIndex, bad):
             bad = ring(gone)
             continue
         vfk = topo.vertex_faces(Fk, n)
-        P, T, born, stuck = [np.zeros((0, 3))], [], [], []
+        P, T, born, stuck = [np.zeros((0, 3))], [np.zeros((0, 3), np.int64)], \
+            [np.zeros(0, np.int64)], []            # (no loop: only slivers went whole)
         for lp in loops:
             try:
                 Pn, Tn, _ = fill_hole(V, Fk, vfk, lp, density=2 ** 0.5, refine=False)
