@@ -320,7 +320,7 @@ def test_a_union_folded_at_a_seam_is_mended_where_it_crosses_and_nothing_moves()
     V, F = folded_sphere()
     a, b = self_crossing_pairs(V, F, TOUCH)
     J = np.arange(len(F)) * 10
-    W, G, K = mend_union(V, F, J, FaceIndex(V, F), np.r_[a, b])
+    W, G, K = mend_union(V, F, J, np.r_[a, b])
     rep = topo.topology_report(G, len(W))
     assert rep.boundary_edges == rep.nonmanifold_edges == rep.inconsistent_edges == 0
     assert rep.nonmanifold_vertices == 0 and rep.components == 1
@@ -394,8 +394,7 @@ def test_a_sliver_sheet_of_no_volume_may_go_whole_in_the_mend():
     flat = np.array([[3, 0, 0], [4, 0, 0], [3.5, 1, 0], [3.5, 0.3, 0]], float)
     tet = np.array([[0, 1, 2], [0, 3, 1], [1, 3, 2], [2, 3, 0]]) + len(V)
     V2, F2 = np.vstack([V, flat]), np.vstack([F, tet])
-    W, G, K = mend_union(V2, F2, np.arange(len(F2)), FaceIndex(V2, F2),
-                         np.arange(len(F), len(F2)))
+    W, G, K = mend_union(V2, F2, np.arange(len(F2)), np.arange(len(F), len(F2)))
     assert np.array_equal(W, V) and np.array_equal(G, F) and np.array_equal(K, np.arange(len(F)))
     with pytest.raises(JoinError, match="mending it would remove"):   # never a solid whole
-        mend_union(V, F, np.arange(len(F)), FaceIndex(V, F), np.arange(len(F)))
+        mend_union(V, F, np.arange(len(F)), np.arange(len(F)))

@@ -440,6 +440,25 @@ def gather_rows(indptr, indices, rows):
     return indices[np.arange(int(lens.sum())) + offs]
 
 
+def unpinched(F, T, passes: int):
+    """The faces ``T`` less those at a vertex their border passes through twice (two fans meeting
+    at a point), as many passes as it takes up to ``passes``: ``(kept, taken)``, ids into ``F``.
+    What is left has a border of simple loops (where ``passes`` sufficed)."""
+    T = np.asarray(T, dtype=np.int64)
+    taken = [np.zeros(0, np.int64)]
+    for _ in range(passes):
+        if not len(T):
+            break
+        B = boundary_halfedges(F[T])
+        starts, c = np.unique(B[:, 0], return_counts=True)
+        if not (c > 1).any():
+            break
+        at = np.isin(F[T], starts[c > 1]).any(1)
+        taken.append(T[at])
+        T = T[~at]
+    return T, np.concatenate(taken)
+
+
 def grow_faces(F, vf, faces, rings: int):
     """Face sets grown from ``faces`` ring by ring over shared vertices.
 

@@ -49,6 +49,7 @@ PART = 1e-3      # a touch the union made is parted by this share of the local e
 MEND_PASSES = 6  # passes of removing the union's bad faces, a ring more where a pass failed
 MEND_SHARE = 0.1  # the mend removes at most this share of the union's faces, or MEND_MIN
 MEND_MIN = 64
+MEND_PINCH = 4   # passes of taking the faces at a vertex the mend's border passes twice
 
 
 class JoinError(ValueError):
@@ -138,8 +139,7 @@ def union_parts(V, F) -> Union:
     FC, J = FC[solid], J[solid]
     VC, FC, _ = topo.remove_unreferenced(VC, FC)
     rep = topo.topology_report(FC, len(VC))
-    if rep.boundary_edges or rep.nonmanifold_edges or rep.nonmanifold_vertices \
-            or rep.inconsistent_edges:
+    if not _closed_manifold(rep):
         raise JoinError(f"the union is not a closed manifold ({rep.boundary_edges} border, "
                         f"{rep.nonmanifold_edges} non-manifold edges, "
                         f"{rep.nonmanifold_vertices} non-manifold vertices: parts that touch "
@@ -147,11 +147,11 @@ def union_parts(V, F) -> Union:
     a, b = self_crossing_pairs(VC, FC, TOUCH)
     flat = np.flatnonzero(topo.face_areas(VC, FC) <= 0)
     if len(a) or len(flat):
-        VC, FC, J = mend_union(VC, FC, J, FaceIndex(VC, FC), np.r_[a, b, flat])
+        VC, FC, J = mend_union(VC, FC, J, np.r_[a, b, flat])
     return Union(VC, FC, J, flipped)
 
 
-def mend_union(V, F, J, index: FaceIndex, bad):
+def mend_union(V, F, J, bad):
     """The closed manifold union ``(V, F)`` with its faces ``bad`` (faces that cross or have no
     area) mended as MeshFix mends a mesh: ``(V', F', J')``, the vertices still on a face, in
     order and unchanged, then the new ones; ``J'`` the birth rows (a new face is born of a face
@@ -163,7 +163,7 @@ def mend_union(V, F, J, index: FaceIndex, bad):
     would pass twice, so each loop is simple), fills every loop by its minimum-weight
     triangulation (no new vertex where CGAL finds one, :func:`srcurvann.roi.fill.fill_hole`),
     and keeps the result when it is manifold, has no face of no area and its new faces cross
-    nothing (``index``, the union's faces, is updated as faces go and come). Where a pass
+    nothing (one face index of the union, updated as faces go and come). Where a pass
     fails, the next one removes a ring more: around a loop CGAL cannot fill (three edges around
     a face's twin), around what crossed and what it crossed, or around everything removed.
     Raises :class:`JoinError` when ``MEND_PASSES`` passes fail, or a pass would remove more than
@@ -172,6 +172,7 @@ def mend_union(V, F, J, index: FaceIndex, bad):
     F = np.asarray(F, np.int64)
     n, m = len(V), len(F)
     vf = topo.vertex_faces(F, n)
+    index = FaceIndex(V, F)
     _, sheet = topo.face_components(F, n)
     vol, area = part_volumes(V, F, sheet)
     solid = np.unique(sheet[np.abs(vol) > FLAT * area ** 1.5])   # (a sliver may go whole)
@@ -184,12 +185,7 @@ def mend_union(V, F, J, index: FaceIndex, bad):
     for _ in range(MEND_PASSES):
         dead = np.zeros(m, bool)
         dead[bad] = True
-        for _ in range(4):                        # a vertex the border passes twice: its faces go
-            B = topo.boundary_halfedges(F[~dead])
-            starts, c = np.unique(B[:, 0], return_counts=True)
-            if not (c > 1).any():
-                break
-            dead[topo.gather_rows(*vf, starts[c > 1])] = True
+        dead[topo.unpinched(F, np.flatnonzero(~dead), MEND_PINCH)[1]] = True
         gone = np.flatnonzero(dead)
         if len(gone) > max(MEND_SHARE * m, MEND_MIN) or not np.isin(solid, sheet[~dead]).all():
             raise JoinError(f"the union crosses itself where parts meet at a grazing angle (the "
@@ -222,9 +218,8 @@ def mend_union(V, F, J, index: FaceIndex, bad):
         Vn = np.vstack([V] + P)
         Tn = np.concatenate(T)
         Fn = np.vstack([Fk, Tn])
-        rep = topo.topology_report(Fn, len(Vn))
-        if rep.boundary_edges or rep.nonmanifold_edges or rep.nonmanifold_vertices \
-                or rep.inconsistent_edges or (topo.face_areas(Vn, Tn) <= 0).any():
+        if not _closed_manifold(topo.topology_report(Fn, len(Vn))) \
+                or (topo.face_areas(Vn, Tn) <= 0).any():
             bad = ring(gone)
             continue
         index.kill(gone)
@@ -240,6 +235,13 @@ def mend_union(V, F, J, index: FaceIndex, bad):
     raise JoinError(f"the union crosses itself where parts meet at a grazing angle (the "
                     f"rounding to doubles), also after {MEND_PASSES} passes of removing what "
                     f"crosses and filling again")
+
+
+def _closed_manifold(rep) -> bool:
+    """Whether a :func:`srcurvann.mesh.topology.topology_report` is of a closed, manifold,
+    consistently oriented surface."""
+    return not (rep.boundary_edges or rep.nonmanifold_edges or rep.nonmanifold_vertices
+                or rep.inconsistent_edges)
 
 
 def _collapse_zero_edges(V, F, J):

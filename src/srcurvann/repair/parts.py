@@ -116,7 +116,7 @@ def thicken_sheets(S: Surface, bad: list, records: list, warnings: list, guard, 
 
 def _plate(S: Surface, faces, thickness: float, guard, in_bad):
     """Make the sheet ``faces`` (one part) a plate in place: its fills go and its input faces
-    (less those at a pinch of its border, :func:`_unpinched`) get a copy ``thickness`` behind
+    (less those at a pinch of its border, :func:`srcurvann.mesh.topology.unpinched`) get a copy ``thickness`` behind
     them and walls along every loop (:func:`srcurvann.repair.join.thicken`; a hole in the sheet
     stays a hole through the plate). A plate that crosses its own sheet, where the sheet touches
     itself (a letter whose outline runs along itself), is made one by its own union
@@ -128,7 +128,7 @@ def _plate(S: Surface, faces, thickness: float, guard, in_bad):
     in ``guard``, or no border once its fills are gone."""
     mine = S.owner[faces] >= 0
     T, fills = faces[~mine], faces[mine]
-    T, pinched = _unpinched(S.F, T)
+    T, pinched = topo.unpinched(S.F, T, PINCH_PASSES)
     if not len(T):
         return None
     Vs, Ts, vid = topo.submesh(S.V, S.F, T)
@@ -152,24 +152,6 @@ def _plate(S: Surface, faces, thickness: float, guard, in_bad):
     except JoinError:
         S.index.kill(np.r_[ids, T])
         return np.zeros(0, np.int64), owners, np.r_[back, T], np.r_[T, pinched]
-
-
-def _unpinched(F, T):
-    """The faces ``T`` (a sheet) less those at a vertex its border passes through twice (two
-    fans meeting at a point, where a plate would have an edge of four faces), as many passes as
-    it takes up to ``PINCH_PASSES``: ``(kept, taken)``, ids into ``F``."""
-    taken = [np.zeros(0, np.int64)]
-    for _ in range(PINCH_PASSES):
-        if not len(T):
-            break
-        B = topo.boundary_halfedges(F[T])
-        starts, c = np.unique(B[:, 0], return_counts=True)
-        if not (c > 1).any():
-            break
-        at = np.isin(F[T], starts[c > 1]).any(1)
-        taken.append(T[at])
-        T = T[~at]
-    return T, np.concatenate(taken)
 
 
 def join_sites(S: Surface, bad: list, holes: list, records: list, warnings: list, joined: dict, *,
