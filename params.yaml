@@ -75,6 +75,7 @@ roi_pairs:                      # repair-time pairs (data/roi_pairs): the repair
                                 # the prior's pairs: [{n_holes: 5}, {n_holes: 30, min_fraction: 0.005, max_fraction: 0.02}]
   resolutions: [1.0]            # face-count ratios cycled over perforations: 0.5, 0.25 decimate, 4 subdivides once
   max_faces: 400000             # a resolution variant above this falls back to the model as it is
+  target: curvature             # what the pairs teach: curvature (target.png), or offset (the truth's offset along the fill's normals, offset.npy)
 
 train:                          # one model per architecture (dvc.yaml foreach), fine-tuned from the shipped weights
   archs: [lama, aot, comodgan, crfill, tfill]  # what `dvc repro` trains; models/ARCH/model.pt

@@ -5,9 +5,11 @@ Each item is a dict of tensors: ``image`` (C,H,W) float in [0, 1] (the target), 
 (C,H,W) (what the network is shown), ``mask`` (1,H,W) float, 1 = hole, ``valid`` (1,H,W) float,
 1 = inside the patch, plus ``key`` and the sample's ``meta`` dict.
 
-Two shard formats (``stats.json``'s ``format``): ``patches`` (the augment stage: one rainbow
-``curv.png`` that is both input and target) and ``pairs`` (the roi_pairs stage: 16-bit ``t``
-images ``input.png`` and ``target.png``). ``encoding`` says what the network reads: ``rainbow``
+Three shard formats (``stats.json``'s ``format``): ``patches`` (the augment stage: one rainbow
+``curv.png`` that is both input and target), ``pairs`` (the roi_pairs stage: 16-bit ``t``
+images ``input.png`` and ``target.png``) and ``offsets`` (the roi_pairs stage with
+``roi_pairs.target: offset``: the scale-free curvature ``input.png`` and the truth's offset over
+the ROI's length, ``offset.npy`` float32, read in the ``scalar`` encoding only). ``encoding`` says what the network reads: ``rainbow``
 gives (3,H,W) RGB, ``scalar`` (1,H,W) ``t``; each format is converted to either (``t`` colored
 through the rainbow LUT, or RGB decoded to ``t``). A scalar network sees the fill's curvature
 in the hole; patch shards have no fill, so their scalar input reads flat there (``t = 0.5``).
@@ -38,7 +40,9 @@ import numpy as np
 from srcurvann.core.seeding import stable_unit
 
 FORMATS = {"patches": ("curv.png", "mask.png", "valid.png", "json"),
-           "pairs": ("input.png", "target.png", "mask.png", "valid.png", "json")}
+           "pairs": ("input.png", "target.png", "mask.png", "valid.png", "json"),
+           "offsets": ("input.png", "offset.npy", "mask.png", "valid.png", "json")}
+PAIRED = ("pairs", "offsets")            # one shard per model, one sample per hole
 MEMBERS = FORMATS["patches"]
 ENCODINGS = ("rainbow", "scalar")
 
@@ -175,8 +179,14 @@ def to_tensors(key: str, sample: dict, encoding: str = "rainbow", flip: int = 0)
 
     if encoding not in ENCODINGS:
         raise ValueError(f"unknown encoding '{encoding}' (expected one of {ENCODINGS})")
-    pairs = "target.png" in sample
-    target = _encoded(_decode_png(sample["target.png" if pairs else "curv.png"]), encoding)
+    pairs = "target.png" in sample or "offset.npy" in sample
+    if "offset.npy" in sample:
+        if encoding != "scalar":
+            raise ValueError(f"{key}: offset samples are read in the scalar encoding only")
+        target = np.load(io.BytesIO(sample["offset.npy"]), allow_pickle=False)
+        target = np.asarray(target, np.float32)[None]
+    else:
+        target = _encoded(_decode_png(sample["target.png" if pairs else "curv.png"]), encoding)
     mask = (_decode_png(sample["mask.png"]) > 127)[None].astype(np.float32)
     if pairs:
         inp = _encoded(_decode_png(sample["input.png"]), encoding)
@@ -260,11 +270,14 @@ class ShardDataset(_Base):
             raise ValueError(f"{self.root}: unknown shard format '{self.format}'")
         if encoding not in ENCODINGS:
             raise ValueError(f"unknown encoding '{encoding}' (expected one of {ENCODINGS})")
+        if self.format == "offsets" and encoding != "scalar":
+            raise ValueError(f"{self.root}: offset shards are read by scalar networks only "
+                             f"(encoding '{encoding}')")
         self.encoding = encoding
         if split not in stats["splits"]:
             raise KeyError(f"{self.root}: no split '{split}' (has {sorted(stats['splits'])})")
         exclude = set(exclude)
-        if exclude and self.format != "pairs":
+        if exclude and self.format not in PAIRED:
             raise ValueError(f"{self.root}: excluding models needs pair shards (one per model); "
                              f"these are '{self.format}' shards")
         self.shards = {k: v for k, v in sorted(stats["splits"][split]["shards"].items())
@@ -304,7 +317,7 @@ class ShardDataset(_Base):
         return names, n, me, who
 
     def _kept(self, key: str, sample: dict) -> bool:
-        if (self.keep is None and self.keep_res is None) or self.format != "pairs":
+        if (self.keep is None and self.keep_res is None) or self.format not in PAIRED:
             return True
         meta = json.loads(sample["json"])
         p = (self.keep or {}).get(meta.get("hole_set", 0), 1.0) * \
@@ -331,7 +344,7 @@ class ShardDataset(_Base):
             raw = _shuffle(raw, self.shuffle_buffer, random.Random(f"{self.seed}:{self.epoch}:{who}"))
         flips = random.Random(f"{self.seed}:{self.epoch}:{who}:dihedral")
         for key, sample in raw:
-            flip = flips.randrange(8) if self.format == "pairs" and self.shuffle_buffer > 1 else 0
+            flip = flips.randrange(8) if self.format in PAIRED and self.shuffle_buffer > 1 else 0
             yield to_tensors(key, sample, self.encoding, flip)
 
 

@@ -201,6 +201,7 @@ class RoiPairsConfig:
     hole_sets: Optional[List[Dict[str, Any]]] = MISSING    # perforate overrides, cycled
     resolutions: List[float] = MISSING                     # face-count ratios, cycled
     max_faces: Optional[int] = MISSING                     # no variant above this
+    target: str = MISSING                                  # curvature | offset
 
 
 @dataclass

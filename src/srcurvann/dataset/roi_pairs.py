@@ -23,6 +23,12 @@ fill inside, the loop ring masked too. This stage makes exactly that input and i
    rendered over it by the :class:`srcurvann.roi.source.Oracle`. A hole whose oracle has nothing
    to offer (its ground-truth region is no disk) gives no pair.
 
+``roi_pairs.target: offset`` makes the second target's pairs instead (``stats.json`` format
+``offsets``): the input is the scale-free curvature (:func:`srcurvann.roi.image.scale_free_t`), the
+target the truth's offset along the fill's normals (:class:`srcurvann.roi.source.OffsetOracle`)
+over the ROI's length (:func:`srcurvann.roi.image.roi_radius`), ``KEY.offset.npy`` float32 in place
+of ``target.png``, the length in the JSON's ``radius``.
+
 Shards (one per model, ``SPLIT-NAME.tar``, byte-reproducible like ``augment``'s): sample ``KEY``
 (``MODEL_pK_PASS_hI``) has ``KEY.input.png`` and ``KEY.target.png`` (the colormap parameter ``t``
 of the rendering and of the oracle, 16-bit gray, ``t = value / 65535``), ``KEY.mask.png`` (255 =
@@ -46,8 +52,11 @@ from srcurvann.core.atomic import staged_dir, write_bytes, write_json
 from srcurvann.core.executor import map_items
 from srcurvann.core.seeding import rng_for
 
+TARGETS = ("curvature", "offset")
+
 def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, render, rois,
-               hole_sets=None, resolutions=(1.0,), max_faces: int | None = None):
+               hole_sets=None, resolutions=(1.0,), max_faces: int | None = None,
+               target: str = "curvature"):
     """The pairs of one intact mesh ``(V, F)`` (module notes, steps 1 to 3).
 
     Parameters
@@ -59,11 +68,15 @@ def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, rend
         Overrides of ``perforate`` per perforation (module notes); None: ``perforate`` alone.
     resolutions : sequence of float
         Face-count ratios of the model's variants, cycled over the perforations.
+    target : {"curvature", "offset"}
+        What the pairs teach (module notes).
 
     Returns
     -------
-    list of ``(perforation, density, hole, input_t, target_t, mask, valid, info)`` (``info``:
-    resolution, hole set, boundary edges), plus the number of perforations that failed.
+    list of ``(perforation, density, hole, input_t, target, mask, valid, info)`` (``info``:
+    resolution, hole set, boundary edges, and for offsets the ROI's ``radius``; ``target`` the
+    oracle's ``t`` image, or the offset over the radius, ``(H, W)`` float32), plus the number of
+    perforations that failed.
     """
     from srcurvann.mesh.resample import ResampleError, resample
 
@@ -72,9 +85,12 @@ def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, rend
     from srcurvann.images.curvature import mean_curvature
     from srcurvann.roi.context import hole_rois
     from srcurvann.roi.fill import liepa_fill
-    from srcurvann.roi.image import roi_image
-    from srcurvann.roi.source import Oracle
+    from srcurvann.roi.image import roi_image, roi_radius, scale_free_t
+    from srcurvann.roi.source import OffsetOracle, Oracle
 
+    if target not in TARGETS:
+        raise ValueError(f"roi_pairs: unknown target '{target}' (expected one of {TARGETS})")
+    offset = target == "offset"
     out, failed = [], 0
     sets = list(hole_sets) if hole_sets else [{}]
     resolutions = list(resolutions) or [1.0]
@@ -95,7 +111,7 @@ def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, rend
             failed += 1
             continue
         Vn, center, s = normalize(p.V)
-        oracle = Oracle(V, F, p.kept, p.removed_faces, render)
+        oracle = (OffsetOracle if offset else Oracle)(V, F, p.kept, p.removed_faces, render)
         oracle.set_frame(center, s)
         for density in densities:
             try:
@@ -108,19 +124,28 @@ def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, rend
                     continue
                 try:
                     img = roi_image(roi, fill.V, render, H=H)
-                    target = oracle(img)
+                    truth = oracle(img)
                 except (ValueError, np.linalg.LinAlgError, RuntimeError):
                     continue
-                if target is img.t or not img.mask.any():
+                if truth is img.t or not img.mask.any():
                     continue
                 info = {"resolution": ratio if variants[ratio][0] is not V0 or ratio == 1 else 1.0,
                         "hole_set": hs, "edges": rec["edges"]}
-                out.append((k, density, rec["hole"], img.t, target, img.mask, img.valid, info))
+                t_in = img.t
+                if offset:
+                    R = roi_radius(roi)
+                    if not (np.isfinite(truth).all() and R > 0):
+                        continue
+                    t_in = scale_free_t(img.t, R, render)
+                    truth = (np.asarray(truth, np.float64) / R).astype(np.float32)
+                    info["radius"] = round(R, 9)
+                out.append((k, density, rec["hole"], t_in, truth, img.mask, img.valid, info))
     return out, failed
 
 
-def pairs_shard(samples) -> bytes:
-    """A WebDataset tar of ``(key, input_t, target_t, mask, valid, meta)``, byte-reproducible."""
+def pairs_shard(samples, target: str = "curvature") -> bytes:
+    """A WebDataset tar of ``(key, input_t, target, mask, valid, meta)``, byte-reproducible
+    (``target``: what the samples' targets are, module notes)."""
     from srcurvann.dataset.augment import tar_member
     from srcurvann.images.render import png_bytes, t_png_bytes
 
@@ -128,7 +153,12 @@ def pairs_shard(samples) -> bytes:
     with tarfile.open(fileobj=buf, mode="w", format=tarfile.USTAR_FORMAT) as tar:
         for key, t_in, t_out, mask, valid, meta in samples:
             tar_member(tar, f"{key}.input.png", t_png_bytes(t_in))
-            tar_member(tar, f"{key}.target.png", t_png_bytes(t_out))
+            if target == "offset":
+                npy = io.BytesIO()
+                np.save(npy, np.asarray(t_out, np.float32), allow_pickle=False)
+                tar_member(tar, f"{key}.offset.npy", npy.getvalue())
+            else:
+                tar_member(tar, f"{key}.target.png", t_png_bytes(t_out))
             tar_member(tar, f"{key}.mask.png", png_bytes(np.where(mask, 255, 0)))
             tar_member(tar, f"{key}.valid.png", png_bytes(np.where(valid, 255, 0)))
             tar_member(tar, f"{key}.json", json.dumps(meta, sort_keys=True).encode())
@@ -136,7 +166,7 @@ def pairs_shard(samples) -> bytes:
 
 
 def pairs_item(item, *, selected, out_dir, seed, perforations, densities, perforate, render,
-               rois, hole_sets=None, resolutions=(1.0,), max_faces=None):
+               rois, hole_sets=None, resolutions=(1.0,), max_faces=None, target="curvature"):
     """One model's shard; returns ``(shard name, samples, failed perforations, seconds)``."""
     from srcurvann.mesh.io import load_mesh
 
@@ -146,17 +176,20 @@ def pairs_item(item, *, selected, out_dir, seed, perforations, densities, perfor
     pairs, failed = mesh_pairs(V, F, rng=(seed, "roi_pairs", name), perforations=perforations,
                                densities=densities, perforate=perforate, render=render,
                                rois=rois,
-                               hole_sets=hole_sets, resolutions=resolutions, max_faces=max_faces)
+                               hole_sets=hole_sets, resolutions=resolutions, max_faces=max_faces,
+                               target=target)
     samples = []
     for k, density, hole, t_in, t_out, mask, valid, info in pairs:
         pas = "fine" if density is None else "coarse"
         meta = {"model": name, "split": split, "perforation": k, "pass": pas, "density": density,
                 "hole": hole, "mask_fraction": round(float(mask.sum()) / max(int(valid.sum()), 1), 6),
                 "transform": render.transform, "curv_scale": float(render.scale), **info}
+        if target == "offset":
+            meta["target"] = "offset"
         samples.append((f"{name}_p{k}_{pas}_h{hole}", t_in, t_out, mask, valid, meta))
     shard = f"{split}-{name}.tar"
     if samples:
-        write_bytes(Path(out_dir) / shard, pairs_shard(samples))
+        write_bytes(Path(out_dir) / shard, pairs_shard(samples, target))
     return shard, len(samples), failed, time.perf_counter() - t0
 
 
@@ -177,7 +210,8 @@ def roi_pairs_dataset(selected, out, *, seed: int, cfg, workers: int = 1, schedu
     densities = [None if d is None else float(d) for d in rp.densities]
     hole_sets = [dict(h) for h in to_kwargs(rp)["hole_sets"] or []] or None
     resolutions = [float(r) for r in rp.resolutions]
-    stats = {"format": "pairs", "seed": seed, "perforations": rp.perforations,
+    target = str(rp.target)
+    stats = {"format": "offsets" if target == "offset" else "pairs", "seed": seed, "perforations": rp.perforations,
              "densities": densities, "hole_sets": hole_sets, "resolutions": resolutions,
              "splits": {}}
     t0 = time.perf_counter()
@@ -187,7 +221,8 @@ def roi_pairs_dataset(selected, out, *, seed: int, cfg, workers: int = 1, schedu
                         out_dir=str(stage), seed=seed, perforations=rp.perforations,
                         densities=densities, perforate=perf,
                         render=RenderSettings.from_config(cfg), rois=RoiSettings.from_config(cfg),
-                        hole_sets=hole_sets, resolutions=resolutions, max_faces=rp.max_faces)
+                        hole_sets=hole_sets, resolutions=resolutions, max_faces=rp.max_faces,
+                        target=target)
         for (name, split), r in zip(items, res):
             s = stats["splits"].setdefault(split, {"models": 0, "model_names": [], "samples": 0,
                                                    "failed_perforations": 0, "shards": {}})

@@ -52,6 +52,7 @@ class Inpainter:
     render = None             # the model file's render contract (modelfile.render_contract)
     source_file = None        # the model file it was loaded from
     last_scale = None         # (B,H,W) predicted Laplace scale of the last call's t images, or None
+    field = "curvature"       # what it completes; "offset": a network of offsets (learned.py)
 
     def for_hole(self, edges: int, diameter: float | None = None) -> "Inpainter":
         """The inpainter that serves a hole of ``edges`` boundary edges whose boundary's diameter

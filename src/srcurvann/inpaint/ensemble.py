@@ -79,6 +79,9 @@ class Ensemble(Inpainter):
             raise ValueError("an ensemble needs at least one member")
         if any(not getattr(m, "scalar", False) for m in members):
             raise ValueError("ensemble members must be scalar (t) networks")
+        if any(m.field != "curvature" for m in members):
+            raise ValueError("ensemble members must predict curvature (an offset network is "
+                             "used alone)")
         self.members = list(members)
         self.gate = None if gate is None else (float(gate[0]), float(gate[1]))
         if self.gate is not None and not self.gate[0] < self.gate[1]:

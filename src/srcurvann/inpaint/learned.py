@@ -1,7 +1,9 @@
 """A trained generator behind the :class:`~srcurvann.inpaint.base.Inpainter` interface.
 
 Rainbow networks complete RGB images; scalar ones (``scalar = True``) complete ``t`` images
-(:meth:`Inpainter.complete_t`), and RGB images by decoding them to ``t`` first. Model files are
+(:meth:`Inpainter.complete_t`), and RGB images by decoding them to ``t`` first. A network of
+offsets (``field == "offset"``: CurvUNet's ``output="offset"``) predicts a float image instead
+(:meth:`LearnedInpainter.complete_field`), which only an offset source reads. Model files are
 read by :func:`srcurvann.inpaint.factory.load_model` (the format: :mod:`.modelfile`)."""
 from __future__ import annotations
 
@@ -23,9 +25,10 @@ class LearnedInpainter(Inpainter):
         self.scalar = self.encoding == "scalar"
 
     @torch.inference_mode()
-    def _run(self, x, hole, valid, scale: bool = False):
+    def _run(self, x, hole, valid, scale: bool = False, clamp: bool = True):
         """The generator on (B,C,H,W) float inputs in its encoding, in batches; with ``scale``
-        (a network with a scale head) also its Laplace scale ``b`` (B,1,H,W)."""
+        (a network with a scale head) also its Laplace scale ``b`` (B,1,H,W); ``clamp``: the
+        output clipped to [0, 1], an image's range."""
         from srcurvann.inpaint.nets import generator_input
 
         out, scales = [], []
@@ -39,8 +42,22 @@ class LearnedInpainter(Inpainter):
                 scales.append(torch.exp(log_b.float()).cpu().numpy())
             else:
                 y = self.G(xi)
-            out.append(y.float().clamp(0, 1).cpu().numpy())
+            y = y.float()
+            out.append((y.clamp(0, 1) if clamp else y).cpu().numpy())
         return (np.concatenate(out), np.concatenate(scales)) if scale else np.concatenate(out)
+
+    @property
+    def field(self) -> str:
+        """What the network predicts: ``"curvature"`` (a ``t`` image) or ``"offset"``."""
+        return "offset" if getattr(self.G, "output", "residual") == "offset" else "curvature"
+
+    def complete_field(self, x, hole, valid):
+        """An offset network's prediction ``(H, W)`` float from its input ``x`` ``(H, W)`` (the
+        scale-free curvature) and the ``hole`` and ``valid`` masks ``(H, W)`` bool; unclamped."""
+        if self.field != "offset":
+            raise TypeError(f"{self.name}: predicts curvature, not offsets")
+        x = np.asarray(x, np.float32)[None, None]
+        return self._run(x, np.asarray(hole)[None], np.asarray(valid)[None], clamp=False)[0, 0]
 
     @property
     def has_scale(self) -> bool:

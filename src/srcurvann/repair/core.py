@@ -73,9 +73,10 @@ class RepairResult:
 def with_views(source, views: int):
     """``source`` with its network's completion averaged over ``views`` dihedral views of each
     image (:class:`~srcurvann.inpaint.views.DihedralViews`) when it wraps a scalar inpainter;
-    any other source, or ``views`` 1, is returned as it is."""
+    any other source (one of offsets among them), or ``views`` 1, is returned as it is."""
     inner = getattr(source, "inpainter", None)
-    if views == 1 or inner is None or not inner.scalar or inner.name == "identity":
+    if views == 1 or inner is None or not inner.scalar or inner.name == "identity" \
+            or getattr(source, "field", "curvature") != "curvature":
         return source
     return ImageInpainting(DihedralViews(inner, views))
 

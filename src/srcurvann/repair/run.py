@@ -14,7 +14,7 @@ import numpy as np
 from srcurvann.repair.core import repair_mesh
 from srcurvann.repair.settings import RepairSettings
 from srcurvann.roi.image import RenderSettings
-from srcurvann.roi.source import ImageInpainting, OffsetOracle, Oracle
+from srcurvann.roi.source import ImageInpainting, LearnedOffset, OffsetOracle, Oracle
 
 BASELINES = ("liepa", "meshfix", "spsr", "pymeshlab_close_holes")
 COMPLETION = ("point2mesh", "sal")          # learned per-mesh shape completion (completion.py)
@@ -103,8 +103,9 @@ def resolve_model(inpainter: str | None = None, checkpoint=None, models=None):
 
 def make_source(name: str, render: RenderSettings, *, gt=None, checkpoint=None, models=None):
     """The image source called ``name``: ``oracle`` or ``offset_oracle`` (need ``gt = (Vg, Fg,
-    perforation record)``), an inpainter, its model found by :func:`resolve_model`, or None for
-    ``none`` (the coarse fill alone)."""
+    perforation record)``), an inpainter, its model found by :func:`resolve_model` (a network of
+    offsets becomes a :class:`~srcurvann.roi.source.LearnedOffset`), or None for ``none`` (the
+    coarse fill alone)."""
     from srcurvann.inpaint import get_inpainter
 
     if name in ("oracle", "offset_oracle"):
@@ -114,7 +115,10 @@ def make_source(name: str, render: RenderSettings, *, gt=None, checkpoint=None, 
     name, path, _ = resolve_model(name, checkpoint, models)
     if name == NONE:
         return None
-    return ImageInpainting(get_inpainter(name, checkpoint=path))
+    inp = get_inpainter(name, checkpoint=path)
+    if inp.field == "offset":
+        return LearnedOffset(inp, render)
+    return ImageInpainting(inp)
 
 
 def clean_input(V, F, settings: RepairSettings, *, name: str = "mesh"):

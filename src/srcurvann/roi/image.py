@@ -13,6 +13,12 @@ pixel, then bilinear interpolation, then the colormap's inverse.
 current curvature the *change* the source made (decoded image minus decoded rendering at the same
 position), so the rendering's own sampling and quantization errors cancel and a source that
 changes nothing moves nothing.
+
+**Offsets, scale-free.** A network that predicts the truth's offset along the fill's normals
+(a second target beside the curvature) reads and writes in the ROI's own length ``R``
+(:func:`roi_radius`): its input is the curvature times ``R`` (:func:`scale_free_t`) and its output
+the offset over ``R``. Both are unchanged when the mesh is scaled, as the image is, so one network
+serves holes of every size without being told their size.
 """
 from __future__ import annotations
 
@@ -26,6 +32,7 @@ from srcurvann.images.parametrize import parametrize
 from srcurvann.images.render import render_curvature
 
 TARGETS = ("residual", "absolute")
+OFFSET_CURV_SCALE = 1.0       # the arctan squash scale of the scale-free curvature H R
 
 
 @dataclass(frozen=True)
@@ -112,3 +119,23 @@ def target_curvature(done, img: RoiImage, render: RenderSettings, *, target: str
     ref = img.rgb if np.asarray(done).ndim == 3 else img.t
     H_roi = mean_curvature(img.roi.V, img.roi.F)
     return H_roi + (Hs - sample_curvature(ref, img.uv, render))
+
+
+def roi_radius(roi) -> float:
+    """The ROI's length ``R``: the radius of a disk of its area, ``sqrt(area / pi)`` (the
+    parametrization maps it onto the image's disk)."""
+    V, F = np.asarray(roi.V, np.float64), np.asarray(roi.F, np.int64)
+    a = 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)
+    return float(np.sqrt(a.sum() / np.pi))
+
+
+def scale_free_t(t, radius: float, render: RenderSettings):
+    """A rendering's ``t`` image ``(H, W)`` as the scale-free curvature an offset network reads:
+    the curvature decoded, times ``radius`` (:func:`roi_radius`), squashed by ``arctan`` at
+    :data:`OFFSET_CURV_SCALE` (module notes): ``(H, W)`` float in [0, 1]. Exact at the
+    vertices; between them the rendering interpolated ``t``, not ``H``, so a scaled copy of the
+    mesh reads the same to about 1e-3."""
+    from srcurvann.images.colormap import squash
+
+    H = unsquash(np.asarray(t, np.float64), transform=render.transform, scale=render.scale)
+    return squash(H * float(radius), transform="arctan", scale=OFFSET_CURV_SCALE)

@@ -7,7 +7,8 @@ keeps it where the network is sure of it, :class:`RangeClipped` keeps its comple
 within the curvature seen around the hole; :class:`Oracle`
 renders the ground truth instead (the benchmark's ceiling), and :class:`OffsetOracle` the
 truth's signed offset along the fill's normals (the ceiling of a second target, ``field =
-"offset"``: the repair moves the new vertices by the offset instead of fitting a curvature).
+"offset"``: the repair moves the new vertices by the offset instead of fitting a curvature);
+:class:`LearnedOffset` is a network's prediction of that offset.
 
 A source's ``field`` says what its image holds: ``"curvature"`` (the default, every source but
 one of offsets) or ``"offset"``.
@@ -25,7 +26,7 @@ from srcurvann.images.render import render_curvature
 from srcurvann.images.segment import why_not_disk
 from srcurvann.mesh import topology as topo
 from srcurvann.roi.holes import point_diameter
-from srcurvann.roi.image import RenderSettings, RoiImage
+from srcurvann.roi.image import RenderSettings, RoiImage, roi_radius, scale_free_t
 
 
 @runtime_checkable
@@ -104,6 +105,36 @@ class ImageInpainting:
             out = inp(img.rgb, img.mask, img.valid)
         self.last = inp.last[0] if inp.last else None
         return out
+
+
+class LearnedOffset:
+    """A network's offset of the truth along the fill's normals (``field = "offset"``), the
+    learned counterpart of :class:`OffsetOracle`: the network reads the ROI's scale-free
+    curvature (:func:`~srcurvann.roi.image.scale_free_t`) and predicts the offset over the ROI's
+    length ``R`` (:func:`~srcurvann.roi.image.roi_radius`); the image returned is that times
+    ``R``, in the repair's normalized units, zero outside the hole (an original vertex never
+    moves). ``inpainter``: a network with ``field == "offset"``."""
+
+    field = "offset"
+    probe_ok = False                  # the probes judge curvature images
+    last = None
+
+    def __init__(self, inpainter, render: RenderSettings):
+        if getattr(inpainter, "field", "curvature") != "offset":
+            raise ValueError(f"{inpainter.name}: predicts curvature, not offsets")
+        self.inpainter, self.settings = inpainter, render
+        self.name = f"{inpainter.name}~offset"
+        self.render, self.source_file = inpainter.render, inpainter.source_file
+
+    def set_frame(self, center, s) -> None:
+        pass
+
+    def __call__(self, img: RoiImage):
+        R = roi_radius(img.roi)
+        x = scale_free_t(img.t, R, self.settings)
+        hole = img.mask & img.valid
+        pred = self.inpainter.complete_field(x, hole, img.valid)
+        return np.where(hole, np.asarray(pred, np.float64) * R, 0.0)
 
 
 def completion_as_t(out, img: RoiImage):

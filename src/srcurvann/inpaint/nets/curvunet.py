@@ -10,6 +10,10 @@ Liepa fill inside) and the target is the ground truth's curvature over the same 
 - **Residual head**: the output is ``t + r``; the last convolution starts at zero, so the
   untrained network is the identity source (the repair's neutral element) and training can only
   learn corrections to the fill.
+- **Offset output** (``output="offset"``): the network predicts the truth's offset along the
+  fill's normals over the ROI's length instead (:mod:`srcurvann.roi.image`, "Offsets"); the output
+  is ``r`` alone, unbounded, so the untrained network is again the identity (no vertex moves).
+  Its input's ``t`` is then the scale-free curvature (:func:`srcurvann.roi.image.scale_free_t`).
 - **Body**: ``levels`` resolutions, two 3x3 convolutions with GroupNorm and SiLU each, stride-2
   convolutions down, bilinear upsampling and skip concatenation up; ``ch`` channels at the top,
   doubling per level up to ``max_ch``. Inputs are padded (replicate) to a multiple of
@@ -50,10 +54,16 @@ LOG_B_INIT = -3.0                          # b = 0.05 before training
 class CurvUNet(nn.Module):
     in_channels = 3
 
-    def __init__(self, ch: int = 16, max_ch: int = 64, levels: int = 4, scale: bool = False):
+    OUTPUTS = ("residual", "offset")
+
+    def __init__(self, ch: int = 16, max_ch: int = 64, levels: int = 4, scale: bool = False,
+                 output: str = "residual"):
         super().__init__()
         if levels < 1:
             raise ValueError("curvunet: levels must be at least 1")
+        if output not in self.OUTPUTS:
+            raise ValueError(f"curvunet: unknown output '{output}' (expected one of {self.OUTPUTS})")
+        self.output = output
         chs = [min(ch * 2 ** i, max_ch) for i in range(levels)]
         self.levels = levels
         self.inc = _Block(self.in_channels, chs[0])
@@ -85,7 +95,8 @@ class CurvUNet(nn.Module):
         for dec, skip in zip(reversed(self.dec), reversed(skips)):
             h = F.interpolate(h, size=skip.shape[-2:], mode="bilinear", align_corners=False)
             h = dec(torch.cat([h, skip], 1))
-        pred = t + crop(self.head(h))
+        r = crop(self.head(h))
+        pred = r if self.output == "offset" else t + r
         if not scale:
             return pred
         log_b = self.scale_head(self.scale_block(torch.cat([h.detach(), xp], 1)))

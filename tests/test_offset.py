@@ -1,0 +1,197 @@
+"""The offset target: the truth's offset along the fill's normals as a second thing to learn.
+Its pairs are scale-free and put the truth where it is, the loader reads them, an offset network
+starts as the identity, and the repair moves only new vertices by what it predicts."""
+import numpy as np
+import pytest
+import torch
+import trimesh
+
+from conftest import REPO, settings, tree_digest
+from srcurvann.core.config import load_params
+from srcurvann.core.seeding import rng_for
+from srcurvann.data import ShardDataset, read_stats
+from srcurvann.dataset.perforate import perforate
+from srcurvann.dataset.roi_pairs import mesh_pairs, roi_pairs_dataset
+from srcurvann.images.curvature import mean_curvature, vertex_normals
+from srcurvann.inpaint.nets import build
+from srcurvann.roi.context import RoiSettings, hole_rois
+from srcurvann.roi.fill import liepa_fill
+from srcurvann.roi.image import (RenderSettings, roi_image, roi_radius, sample_field,
+                                 scale_free_t)
+from srcurvann.roi.source import LearnedOffset, OffsetOracle
+from test_repair import bumpy_sphere
+
+PERF = dict(n_holes=3, min_fraction=0.03, max_fraction=0.06, max_retries=10)
+SMALL = {"ch": 4, "max_ch": 8, "levels": 2}
+
+
+def _cfg(image_size=48):
+    return load_params(REPO / "params.yaml", [f"patches.image_size={image_size}",
+                                              "roi_pairs.perforations=1", "roi_pairs.target=offset",
+                                              "perforate.n_holes=3", "perforate.min_fraction=0.03",
+                                              "perforate.max_fraction=0.06"])
+
+
+def _rois(V, F, cfg):
+    p = perforate(V, F, rng=rng_for(0, "offset"), **PERF)
+    fill = liepa_fill(p.V, p.F)
+    out = [roi for _, roi in hole_rois(fill, fill.V, len(p.V), RoiSettings.from_config(cfg))
+           if roi is not None]
+    return p, fill, out
+
+
+def test_the_network_input_and_the_offset_over_the_radius_do_not_change_with_scale():
+    cfg = _cfg()
+    render = RenderSettings.from_config(cfg)
+    V, F = bumpy_sphere(subdiv=4, seed=3)
+    seen = []
+    for k in (1.0, 3.0):
+        p, fill, rois = _rois(V * k, F, cfg)
+        H = mean_curvature(fill.V, fill.F)
+        oracle = OffsetOracle(V * k, F, p.kept, p.removed_faces, render)
+        row = []
+        truth = trimesh.Trimesh(V * k, F, process=False)
+        for roi in rois:
+            img = roi_image(roi, fill.V, render, H=H)
+            R = roi_radius(roi)
+            o = oracle(img)
+            row.append((img.t, R, scale_free_t(img.t, R, render), o / R, img.mask))
+            # the offset decoded at a new vertex moves it onto the truth along its normal
+            P = roi.V[roi.free]
+            Q = P + sample_field(o, img.uv[roi.free])[:, None] * vertex_normals(roi.V, roi.F)[roi.free]
+            before = np.abs(trimesh.proximity.signed_distance(truth, P))
+            after = np.abs(trimesh.proximity.signed_distance(truth, Q))
+            assert np.median(after) < 0.2 * np.median(before)
+        seen.append(row)
+    assert len(seen[0]) == len(seen[1]) >= 2
+    for (t1, R1, x1, o1, m1), (t3, R3, x3, o3, m3) in zip(*seen):
+        assert R3 == pytest.approx(3 * R1, rel=1e-9)
+        assert np.abs(t1 - t3)[m1].max() > 1e-3                  # the rendering is not scale-free
+        # the network's input is, but for the rendering's interpolation in t between vertices
+        assert np.abs(x1 - x3).max() < 5e-3
+        assert np.abs(o1 - o3).max() < 1e-6 * max(1.0, np.abs(o1).max())
+        assert np.abs(o1)[m1].max() > 1e-3                        # and there is something to learn
+
+
+def test_offset_pairs_are_the_curvature_pairs_holes_read_scale_free():
+    """The same perforations, fills and holes as the curvature pairs: the same masks, the input
+    the curvature input made scale-free, nothing outside the hole."""
+    cfg = _cfg()
+    render = RenderSettings.from_config(cfg)
+    V, F = bumpy_sphere(subdiv=4, seed=5)
+    kw = dict(rng=(0, "roi_pairs", "m"), perforations=1, densities=[0.8, None], perforate=PERF,
+              render=render, rois=RoiSettings.from_config(cfg))
+    curv, _ = mesh_pairs(V, F, **kw)
+    off, failed = mesh_pairs(V, F, **kw, target="offset")
+    assert failed == 0 and len(off) == len(curv) >= 4
+    for a, b in zip(curv, off):
+        assert a[:3] == b[:3] and np.array_equal(a[5], b[5]) and np.array_equal(a[6], b[6])
+        R = b[7]["radius"]
+        assert R > 0 and np.abs(b[3] - scale_free_t(a[3], R, render)).max() < 1e-6
+        o, mask, valid = b[4], b[5], b[6]
+        assert o.dtype == np.float32 and np.all(o[~mask] == 0)
+        assert np.abs(o[mask & valid]).max() > 1e-3
+    with pytest.raises(ValueError, match="unknown target"):
+        mesh_pairs(V, F, **kw, target="normals")
+
+
+def test_the_stage_writes_offset_shards_the_loader_reads_byte_reproducibly(tmp_path):
+    from srcurvann.dataset.select import manifest_text
+    from srcurvann.mesh.io import save_ply
+
+    root = tmp_path / "selected"
+    (root / "meshes").mkdir(parents=True)
+    rows = []
+    for i, split in enumerate(["train", "val"]):
+        V, F = bumpy_sphere(subdiv=3, seed=20 + i)
+        save_ply(root / "meshes" / f"b{i}.ply", V / np.ptp(V, 0).max(), F)
+        rows.append({"name": f"b{i}", "source": f"b{i}.ply", "V": len(V), "F": len(F),
+                     "genus": 0, "scale": 1.0, "center_x": 0, "center_y": 0, "center_z": 0,
+                     "accepted": True, "split": split, "reason": "", "notes": ""})
+    (root / "manifest.csv").write_text(manifest_text(rows))
+    cfg = _cfg()
+    a, b = tmp_path / "a", tmp_path / "b"
+    roi_pairs_dataset(root, a, seed=0, cfg=cfg)
+    roi_pairs_dataset(root, b, seed=0, cfg=cfg)
+    assert tree_digest(a) == tree_digest(b)
+    stats = read_stats(a)
+    assert stats["format"] == "offsets" and stats["splits"]["train"]["samples"] > 0
+    items = list(ShardDataset(a, "train", encoding="scalar"))
+    assert len(items) == stats["splits"]["train"]["samples"]
+    for it in items:
+        img, mask = it["image"].numpy(), it["mask"].numpy() > 0
+        assert img.shape == it["input"].shape == (1, 48, 48) and img.dtype == np.float32
+        assert np.all(img[~mask] == 0) and np.abs(img[mask]).max() > 0
+        assert it["meta"]["target"] == "offset" and it["meta"]["radius"] > 0
+    with pytest.raises(ValueError, match="scalar networks only"):
+        ShardDataset(a, "train", encoding="rainbow")
+
+
+def test_an_untrained_offset_network_predicts_no_offset_and_its_output_is_unbounded():
+    torch.manual_seed(0)
+    G, _, _, gkw = build("curvunet", SMALL | {"output": "offset"})
+    assert gkw["output"] == "offset"
+    x = torch.rand(2, 3, 20, 28)
+    assert torch.equal(G(x), torch.zeros(2, 1, 20, 28))
+    torch.nn.init.constant_(G.head.bias, -2.5)
+    assert torch.allclose(G(x), torch.full((2, 1, 20, 28), -2.5))    # no t + r, no clamp
+    with pytest.raises(ValueError, match="unknown output"):
+        build("curvunet", SMALL | {"output": "normal"})
+
+
+class _Const:
+    """An offset network that predicts ``c`` (in ROI radii) everywhere."""
+    name, field, render, source_file, scalar = "const", "offset", None, None, True
+
+    def __init__(self, c):
+        self.c, self.inputs = c, []
+
+    def complete_field(self, x, hole, valid):
+        self.inputs.append(x)
+        return np.full(x.shape, self.c)
+
+
+def test_a_learned_offset_moves_the_new_vertices_by_its_prediction_times_the_radius():
+    from srcurvann.mesh import topology as topo
+    from srcurvann.repair.core import repair_mesh
+
+    cfg = _cfg(64)
+    render = RenderSettings.from_config(cfg)
+    V, F = bumpy_sphere(subdiv=4, seed=3)
+    p, fill, rois = _rois(V, F, cfg)
+    H = mean_curvature(fill.V, fill.F)
+    net = _Const(0.05)
+    src = LearnedOffset(net, render)
+    assert src.field == "offset" and not src.probe_ok
+    img = roi_image(rois[0], fill.V, render, H=H)
+    out = src(img)
+    R = roi_radius(rois[0])
+    hole = img.mask & img.valid
+    assert np.allclose(out[hole], 0.05 * R) and np.all(out[~hole] == 0)
+    assert np.array_equal(net.inputs[-1], scale_free_t(img.t, R, render))
+    with pytest.raises(ValueError, match="not offsets"):
+        LearnedOffset(type("C", (), {"name": "c", "field": "curvature"})(), render)
+    # through the repair: the original vertices stay, the fill moves outward, the mesh is closed
+    s = settings(image_size=64, margin=3, band_smooth_iters=0, coarse_density=None, probe=0)
+    base = repair_mesh(p.V, p.F, None, s)
+    r = repair_mesh(p.V, p.F, LearnedOffset(_Const(0.05), render), s)
+    assert np.array_equal(r.V[: len(p.V)], p.V) and np.array_equal(r.F, base.F)
+    moved = np.linalg.norm(r.V, axis=1)[len(p.V):] - np.linalg.norm(base.V, axis=1)[len(p.V):]
+    assert np.median(moved) > 0                                      # outward, on a sphere
+    rep = topo.topology_report(r.F, len(r.V))
+    assert rep.boundary_edges == 0 and rep.nonmanifold_edges == 0
+
+
+def test_an_offset_model_file_becomes_an_offset_source_and_no_ensemble_member(tmp_path):
+    from srcurvann.inpaint.ensemble import Ensemble
+    from srcurvann.inpaint.factory import load_model
+    from srcurvann.repair.run import make_source
+
+    G, _, _, gkw = build("curvunet", SMALL | {"output": "offset"})
+    path = tmp_path / "offset.pt"
+    torch.save({"arch": "curvunet", "generator": gkw, "state_dict": G.state_dict()}, path)
+    render = RenderSettings.from_config(_cfg())
+    src = make_source("curvunet", render, checkpoint=path)
+    assert isinstance(src, LearnedOffset) and src.source_file == str(path)
+    with pytest.raises(ValueError, match="must predict curvature"):
+        Ensemble([load_model(path)])
