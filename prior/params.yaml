@@ -137,6 +137,8 @@ cv_offset:              # the learned offset under CV (cv_offset_*): each fold's
       model: {set: [], methods: [model], modes: [c2f]}
       offset: {set: [], methods: [offset], modes: [fine, c2f]}
       offset_flat: {set: [], methods: [offset_flat], modes: [fine]}     # trained on pairs_offset_flat
+      offset_g08: {set: [gain=0.8], methods: [offset], modes: [fine]}  # the offset shrunk toward the identity's 0
+      offset_g125: {set: [gain=1.25], methods: [offset], modes: [fine]}  # and grown (an L1 fit predicts a median)
     reference: "model:model/c2f"
 
 folds:                  # cross-validation by source: a SHREC'07 class, YCB, TOSCA (both resolutions), the trimesh CAD parts, VTK, each single model: one group

@@ -195,3 +195,19 @@ def test_an_offset_model_file_becomes_an_offset_source_and_no_ensemble_member(tm
     assert isinstance(src, LearnedOffset) and src.source_file == str(path)
     with pytest.raises(ValueError, match="must predict curvature"):
         Ensemble([load_model(path)])
+
+
+def test_a_gain_scales_an_offset_and_gain_zero_moves_nothing():
+    from srcurvann.roi.source import Scaled
+
+    cfg = _cfg(64)
+    render = RenderSettings.from_config(cfg)
+    V, F = bumpy_sphere(subdiv=4, seed=3)
+    p, fill, rois = _rois(V, F, cfg)
+    img = roi_image(rois[0], fill.V, render, H=mean_curvature(fill.V, fill.F))
+    src = LearnedOffset(_Const(0.05), render)
+    full = src(img)
+    half = Scaled(src, 0.5)
+    assert half.field == "offset" and np.allclose(half(img), 0.5 * full)
+    zero = Scaled(LearnedOffset(net := _Const(0.05), render), 0.0)
+    assert np.all(zero(img) == 0) and not net.inputs                  # never called

@@ -160,7 +160,7 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
             source = Confident(source, s.confidence, s.confidence_gate)
         if s.clip is not None and source.probe_ok:
             source = RangeClipped(source, s.clip)
-        if s.gain != 1.0 and source.probe_ok:
+        if s.gain != 1.0 and (source.probe_ok or getattr(source, "field", "") == "offset"):
             source = Scaled(source, s.gain)         # after the clip: gain 0 is the identity
         src = source
         if s.probe > 0 and source.probe_ok:

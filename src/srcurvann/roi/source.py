@@ -148,12 +148,14 @@ def completion_as_t(out, img: RoiImage):
 
 class Wrapped:
     """What a source that transforms another ``source``'s completion shares with it: the frame,
-    the probe gate's eligibility, the render contract and the model file; ``last`` is the inner
-    source's record of its last call. ``tag`` is appended to the inner source's name."""
+    the probe gate's eligibility, the render contract, the model file and the ``field``; ``last``
+    is the inner source's record of its last call. ``tag`` is appended to the inner source's
+    name."""
 
     def __init__(self, source: ImageSource, tag: str):
         self.source = source
         self.name = f"{source.name}{tag}"
+        self.field = getattr(source, "field", "curvature")
         self.probe_ok = source.probe_ok
         self.last = None
         self.render = source.render
@@ -167,7 +169,8 @@ class Scaled(Wrapped):
     """``source``'s correction scaled by ``gain``: ``t + gain (p - t)``, with ``p`` the source's
     completion and ``t`` the rendering (an RGB completion is decoded to ``t`` first, against the
     decoded rendering). ``gain = 0`` is the identity and never calls the source; ``gain = 1``
-    returns the source's own image."""
+    returns the source's own image. A source of offsets has the identity's offset 0: its offset
+    is scaled, ``gain p``."""
 
     def __init__(self, source: ImageSource, gain: float):
         self.gain = float(gain)
@@ -175,11 +178,15 @@ class Scaled(Wrapped):
 
     def __call__(self, img: RoiImage):
         if self.gain == 0.0:
+            if self.field == "offset":
+                return np.zeros(img.mask.shape)
             return img.t if img.t is not None else img.rgb
         out = self.source(img)
         self.last = self.source.last
         if self.gain == 1.0:
             return out
+        if self.field == "offset":
+            return self.gain * np.asarray(out, np.float64)
         out, ref = completion_as_t(out, img)
         return ref + self.gain * (out - ref)
 
