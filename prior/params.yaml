@@ -21,11 +21,6 @@ pairs_offset:           # the offset target's pairs (issue 52, docs/prior.md "Th
   roi_pairs: {splits: [train, val], perforations: 3, densities: [0.8, null], hole_sets: null,
               resolutions: [1.0], target: offset}
 
-pairs_offset_flat:    # pairs_offset with flat holes too: perforations 0, 2, 4 as pairs_base's holes, 1 and 3 within the model's flat faces up to their sharp edges (a model without one gives none)
-  roi_pairs: {splits: [train, val], perforations: 5, densities: [0.8, null],
-              hole_sets: [{n_holes: 5}, {n_holes: 5, planar_angle: 5.0}], resolutions: [1.0],
-              target: offset}
-
 pairs_small:            # the small members' pairs: also 30 holes of 0.5-2 %, at 1, 1/2, 1/4 and 4 times the faces
   roi_pairs: {splits: [train, val], perforations: 12, densities: [0.8, null],
               hole_sets: [{n_holes: 5}, {n_holes: 30, min_fraction: 0.005, max_fraction: 0.02}],
@@ -129,16 +124,18 @@ cv_conf:                # the confidence under CV (cv_conf_*): each fold's cv_tr
 offset_train:           # the offset network under CV (cv_offset_train, merged on base and cv_train): the same U-Net and budget, its output the offset over the ROI's length, trained on pairs_offset
   train: {curvunet: {generator: {ch: 16, max_ch: 64, levels: 4, output: offset}}}
 
-cv_offset:              # the learned offset under CV (cv_offset_*): each fold's offset networks (cv_offset_train on pairs_offset, cv_offset_flat_train on pairs_offset_flat) beside its cv_train model, one pass on Liepa's fine fill (fine) and coarse to fine (c2f)
+offset_scale:           # the offset network's confidence under CV (cv_offset_conf_train): the scale preset's head fitted to a fold's offset network on pairs_offset, every other weight frozen
+  train: {curvunet: {generator: {ch: 16, max_ch: 64, levels: 4, scale: true, output: offset}}}
+
+cv_offset:              # the learned offset under CV (cv_offset_*): each fold's offset network (cv_offset_train) beside its cv_train model, one pass on Liepa's fine fill (the pairs' own input; coarse to fine would move the fill twice), alone and shrunk by its scale head (cv_offset_conf_train)
   cv:
-    models: {offset: "prior/cv/offset/fold{fold}/model.pt", offset_flat: "prior/cv/offset_flat/fold{fold}/model.pt"}
+    models: {offset: "prior/cv/offset/fold{fold}/model.pt", offset_conf: "prior/cv/offset/conf/fold{fold}/model.pt"}
     variants:
       floor: {set: [], methods: [identity, oracle, offset_oracle], modes: [c2f]}
       model: {set: [], methods: [model], modes: [c2f]}
-      offset: {set: [], methods: [offset], modes: [fine, c2f]}
-      offset_flat: {set: [], methods: [offset_flat], modes: [fine]}     # trained on pairs_offset_flat
-      offset_g08: {set: [gain=0.8], methods: [offset], modes: [fine]}  # the offset shrunk toward the identity's 0
-      offset_g125: {set: [gain=1.25], methods: [offset], modes: [fine]}  # and grown (an L1 fit predicts a median)
+      offset: {set: [], methods: [offset], modes: [fine]}
+      offset_conf05: {set: [confidence=0.5], methods: [offset_conf], modes: [fine]}
+      offset_conf1: {set: [confidence=1.0], methods: [offset_conf], modes: [fine]}
     reference: "model:model/c2f"
 
 folds:                  # cross-validation by source: a SHREC'07 class, YCB, TOSCA (both resolutions), the trimesh CAD parts, VTK, each single model: one group

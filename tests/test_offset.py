@@ -211,3 +211,36 @@ def test_a_gain_scales_an_offset_and_gain_zero_moves_nothing():
     assert half.field == "offset" and np.allclose(half(img), 0.5 * full)
     zero = Scaled(LearnedOffset(net := _Const(0.05), render), 0.0)
     assert np.all(zero(img) == 0) and not net.inputs                  # never called
+
+
+class _Unsure(_Const):
+    """An offset network sure of itself on the left half of the image, unsure on the right."""
+
+    def complete_field(self, x, hole, valid):
+        out = super().complete_field(x, hole, valid)
+        b = np.full(x.shape, 1e-4)
+        b[:, x.shape[1] // 2:] = 10.0
+        self.last_scale = b
+        return out
+
+
+def test_the_confidence_shrinks_an_offset_toward_zero_where_the_network_is_unsure():
+    from srcurvann.roi.source import Confident
+
+    cfg = _cfg(64)
+    render = RenderSettings.from_config(cfg)
+    V, F = bumpy_sphere(subdiv=4, seed=3)
+    p, fill, rois = _rois(V, F, cfg)
+    img = roi_image(rois[0], fill.V, render, H=mean_curvature(fill.V, fill.F))
+    src = LearnedOffset(_Unsure(0.05), render)
+    full = src(img)
+    assert src.scale is not None and np.allclose(src.scale[:, :2], 1e-4 * roi_radius(rois[0]))
+    out = Confident(src, 1.0)(img)
+    hole = img.mask & img.valid
+    left, right = hole.copy(), hole.copy()
+    left[:, 32:], right[:, :32] = False, False
+    assert np.allclose(out[left], full[left], rtol=1e-3)              # sure: kept
+    assert np.abs(out[right]).max() < 1e-3 * np.abs(full[right]).max()   # unsure: back to 0
+    assert np.all(out[~hole] == 0)
+    plain = LearnedOffset(_Const(0.05), render)                       # no head: unchanged
+    assert np.array_equal(Confident(plain, 1.0)(img), full) and plain.scale is None

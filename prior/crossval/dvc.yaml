@@ -3331,40 +3331,6 @@ stages:
       - pairs_offset
     outs:
     - prior/data/pairs_offset
-  pairs_offset_flat:
-    wdir: ../..
-    cmd: python -m stages.roi_pairs --src prior/data/selected --out prior/data/pairs_offset_flat --preset prior/params.yaml:pairs_offset_flat
-    deps:
-    - stages/roi_pairs.py
-    - src/srcurvann/__init__.py
-    - src/srcurvann/core
-    - src/srcurvann/dataset/__init__.py
-    - src/srcurvann/dataset/augment.py
-    - src/srcurvann/dataset/clean.py
-    - src/srcurvann/dataset/patches.py
-    - src/srcurvann/dataset/perforate.py
-    - src/srcurvann/dataset/roi_pairs.py
-    - src/srcurvann/dataset/select.py
-    - src/srcurvann/dataset/split.py
-    - src/srcurvann/images
-    - src/srcurvann/mesh
-    - src/srcurvann/pipeline.py
-    - src/srcurvann/roi
-    - src/srcurvann/viz.py
-    - prior/data/selected
-    params:
-    - seed
-    - roi_pairs
-    - perforate
-    - repair
-    - patches.image_size
-    - patches.margin
-    - patches.param
-    - curvature
-    - prior/params.yaml:
-      - pairs_offset_flat
-    outs:
-    - prior/data/pairs_offset_flat
   cv_offset_train:
     foreach: ${cv_folds}
     do:
@@ -3418,13 +3384,14 @@ stages:
       - prior/cv/offset/train/fold${item}:
           cache: false
           persist: true
-  cv_offset_flat_train:
+  cv_offset_conf_train:
     foreach: ${cv_folds}
     do:
       wdir: ../..
-      cmd: python -m stages.train --arch curvunet --shards prior/data/pairs_offset_flat --folds prior/data/folds.csv
-        --out prior/cv/offset_flat/fold${item} --logs prior/cv/offset_flat/train/fold${item} --preset prior/params.yaml:base
-        --preset prior/params.yaml:cv_train --preset prior/params.yaml:offset_train folds.hold_out=${item}
+      cmd: python -m stages.train --arch curvunet --shards prior/data/pairs_offset --folds prior/data/folds.csv
+        --out prior/cv/offset/conf/fold${item} --logs prior/cv/offset/conf/train/fold${item} --preset prior/params.yaml:scale
+        --preset prior/params.yaml:offset_scale
+        folds.hold_out=${item} train.curvunet.init_from=prior/cv/offset/fold${item}/model.pt
       deps:
       - stages/train.py
       - src/srcurvann/__init__.py
@@ -3450,10 +3417,10 @@ stages:
       - src/srcurvann/inpaint/train.py
       - src/srcurvann/pipeline.py
       - src/srcurvann/viz.py
-      - prior/data/pairs_offset_flat
+      - prior/data/pairs_offset
       - prior/data/folds.csv
+      - prior/cv/offset/fold${item}/model.pt
       params:
-      - seed
       - data.skip_corrupt
       - train
       - patches.image_size
@@ -3461,14 +3428,13 @@ stages:
       - patches.param
       - curvature
       - prior/params.yaml:
-        - base
-        - cv_train
-        - offset_train
+        - scale
+        - offset_scale
       - folds
       outs:
-      - prior/cv/offset_flat/fold${item}:
+      - prior/cv/offset/conf/fold${item}:
           persist: true
-      - prior/cv/offset_flat/train/fold${item}:
+      - prior/cv/offset/conf/train/fold${item}:
           cache: false
           persist: true
   cv_offset_repair:
@@ -3557,7 +3523,7 @@ stages:
       - prior/data/folds.csv
       - prior/cv/models/fold${item}/model.pt
       - prior/cv/offset/fold${item}/model.pt
-      - prior/cv/offset_flat/fold${item}/model.pt
+      - prior/cv/offset/conf/fold${item}/model.pt
       params:
       - seed
       - repair
@@ -3744,7 +3710,7 @@ stages:
       - prior/data/folds.csv
       - prior/cv/models/fold${item}/model.pt
       - prior/cv/offset/fold${item}/model.pt
-      - prior/cv/offset_flat/fold${item}/model.pt
+      - prior/cv/offset/conf/fold${item}/model.pt
       params:
       - seed
       - repair

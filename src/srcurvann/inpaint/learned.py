@@ -53,11 +53,18 @@ class LearnedInpainter(Inpainter):
 
     def complete_field(self, x, hole, valid):
         """An offset network's prediction ``(H, W)`` float from its input ``x`` ``(H, W)`` (the
-        scale-free curvature) and the ``hole`` and ``valid`` masks ``(H, W)`` bool; unclamped."""
+        scale-free curvature) and the ``hole`` and ``valid`` masks ``(H, W)`` bool; unclamped.
+        With a scale head, ``last_scale`` is its Laplace scale ``(H, W)`` (else None)."""
         if self.field != "offset":
             raise TypeError(f"{self.name}: predicts curvature, not offsets")
         x = np.asarray(x, np.float32)[None, None]
-        return self._run(x, np.asarray(hole)[None], np.asarray(valid)[None], clamp=False)[0, 0]
+        hole, valid = np.asarray(hole)[None], np.asarray(valid)[None]
+        self.last_scale = None
+        if not self.has_scale:
+            return self._run(x, hole, valid, clamp=False)[0, 0]
+        y, b = self._run(x, hole, valid, scale=True, clamp=False)
+        self.last_scale = b[0, 0]
+        return y[0, 0]
 
     @property
     def has_scale(self) -> bool:

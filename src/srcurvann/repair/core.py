@@ -156,11 +156,12 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
                 warnings.append(f"adapt: {adapted['steps']} steps on {adapted['pairs']} pairs "
                                 f"from the mesh's own surface ({adapted['seconds']:.1f} s)")
         source = with_views(source, s.views)
-        if (s.confidence > 0 or s.confidence_gate > 0) and source.probe_ok:
+        offsets = getattr(source, "field", "curvature") == "offset"
+        if (s.confidence > 0 or s.confidence_gate > 0) and (source.probe_ok or offsets):
             source = Confident(source, s.confidence, s.confidence_gate)
         if s.clip is not None and source.probe_ok:
             source = RangeClipped(source, s.clip)
-        if s.gain != 1.0 and (source.probe_ok or getattr(source, "field", "") == "offset"):
+        if s.gain != 1.0 and (source.probe_ok or offsets):
             source = Scaled(source, s.gain)         # after the clip: gain 0 is the identity
         src = source
         if s.probe > 0 and source.probe_ok:

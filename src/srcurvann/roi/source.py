@@ -113,7 +113,9 @@ class LearnedOffset:
     curvature (:func:`~srcurvann.roi.image.scale_free_t`) and predicts the offset over the ROI's
     length ``R`` (:func:`~srcurvann.roi.image.roi_radius`); the image returned is that times
     ``R``, in the repair's normalized units, zero outside the hole (an original vertex never
-    moves). ``inpainter``: a network with ``field == "offset"``."""
+    moves). ``inpainter``: a network with ``field == "offset"``. A network with a scale head
+    leaves :attr:`scale`, its predicted Laplace scale times ``R`` (what :class:`Confident` reads),
+    else None."""
 
     field = "offset"
     probe_ok = False                  # the probes judge curvature images
@@ -123,6 +125,7 @@ class LearnedOffset:
         if getattr(inpainter, "field", "curvature") != "offset":
             raise ValueError(f"{inpainter.name}: predicts curvature, not offsets")
         self.inpainter, self.settings = inpainter, render
+        self.scale = None
         self.name = f"{inpainter.name}~offset"
         self.render, self.source_file = inpainter.render, inpainter.source_file
 
@@ -134,6 +137,8 @@ class LearnedOffset:
         x = scale_free_t(img.t, R, self.settings)
         hole = img.mask & img.valid
         pred = self.inpainter.complete_field(x, hole, img.valid)
+        b = getattr(self.inpainter, "last_scale", None)
+        self.scale = None if b is None else np.asarray(b, np.float64) * R
         return np.where(hole, np.asarray(pred, np.float64) * R, 0.0)
 
 
@@ -206,6 +211,7 @@ class Confident(Wrapped):
     mean 2 b^2)`` over the hole's pixels, keeps the identity whole. The record of the last call
     (:attr:`last`) gives the hole's ``snr`` and its mean ``weight``.
 
+    A source of offsets is shrunk toward the identity's offset, 0 (``t`` above is 0).
     A source without a scale (no scale head, one member) is passed through unchanged."""
 
     def __init__(self, source: ImageSource, shrink: float, gate: float = 0.0):
@@ -220,7 +226,11 @@ class Confident(Wrapped):
         b = getattr(self.source, "scale", None)
         if b is None:
             return out
-        out, ref = completion_as_t(out, img)
+        if self.field == "offset":
+            out = np.asarray(out, np.float64)
+            ref = np.zeros_like(out)
+        else:
+            out, ref = completion_as_t(out, img)
         hole = img.mask & img.valid
         if not hole.any():
             return out
