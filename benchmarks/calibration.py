@@ -7,7 +7,8 @@ head (or several members) on the repair-time pairs of one split.
         --folds prior/data/folds.csv --fold 0 --model prior/cv/conf/fold0/model.pt
 
 With ``--folds`` and ``--fold`` only the pairs of that fold's models are read (a cross-validation
-fold's model on the meshes it never saw).
+fold's model on the meshes it never saw). A network of offsets reads offset shards
+(``prior/data/pairs_offset``); its identity is the offset 0 in place of ``t`` below.
 
 Over the hole's pixels of every pair it compares the predicted Laplace scale ``b`` (the
 expected absolute error, :func:`srcurvann.inpaint.ensemble.combined_scale` for an ensemble)
@@ -61,10 +62,18 @@ def collect(model, shards, splits, *, only=None, limit: int | None = None, batch
         t = b["input"][:, 0].numpy().astype(np.float64)
         o = b["image"][:, 0].numpy().astype(np.float64)
         mask, valid = b["mask"][:, 0].numpy() > 0.5, b["valid"][:, 0].numpy() > 0.5
-        p = inp.complete_t(t, mask, valid)
-        if inp.last_scale is None:
+        if inp.field == "offset":                     # one image at a time; the identity is 0
+            got = [(inp.complete_field(t[i], mask[i] & valid[i], valid[i]), inp.last_scale)
+                   for i in range(len(t))]
+            p = np.stack([g[0] for g in got]).astype(np.float64)
+            scales = None if got[0][1] is None else np.stack([g[1] for g in got])
+            t = np.zeros_like(t)
+        else:
+            p = inp.complete_t(t, mask, valid)
+            scales = inp.last_scale
+        if scales is None:
             raise SystemExit(f"{model}: the model predicts no scale (no scale head, one member)")
-        s = np.asarray(inp.last_scale, np.float64)
+        s = np.asarray(scales, np.float64)
         for i in range(len(t)):
             h = mask[i] & valid[i]
             if not h.any():
