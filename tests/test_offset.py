@@ -20,6 +20,7 @@ from srcurvann.roi.image import (RenderSettings, roi_image, roi_radius, sample_f
                                  scale_free_t)
 from srcurvann.roi.source import LearnedOffset, OffsetOracle
 from test_repair import bumpy_sphere
+from test_roi_pairs import selected_dir  # noqa: F401  (the fixture: 4 bumpy spheres, 3 splits)
 
 PERF = dict(n_holes=3, min_fraction=0.03, max_fraction=0.06, max_retries=10)
 SMALL = {"ch": 4, "max_ch": 8, "levels": 2}
@@ -38,6 +39,14 @@ def _rois(V, F, cfg):
     out = [roi for _, roi in hole_rois(fill, fill.V, len(p.V), RoiSettings.from_config(cfg))
            if roi is not None]
     return p, fill, out
+
+
+def _one_image():
+    """The first ROI image of a perforated, filled bumpy sphere, with its render settings."""
+    render = RenderSettings.from_config(_cfg(64))
+    V, F = bumpy_sphere(subdiv=4, seed=3)
+    p, fill, rois = _rois(V, F, _cfg(64))
+    return roi_image(rois[0], fill.V, render, H=mean_curvature(fill.V, fill.F)), render, p
 
 
 def test_the_network_input_and_the_offset_over_the_radius_do_not_change_with_scale():
@@ -95,24 +104,11 @@ def test_offset_pairs_are_the_curvature_pairs_holes_read_scale_free():
         mesh_pairs(V, F, **kw, target="normals")
 
 
-def test_the_stage_writes_offset_shards_the_loader_reads_byte_reproducibly(tmp_path):
-    from srcurvann.dataset.select import manifest_text
-    from srcurvann.mesh.io import save_ply
-
-    root = tmp_path / "selected"
-    (root / "meshes").mkdir(parents=True)
-    rows = []
-    for i, split in enumerate(["train", "val"]):
-        V, F = bumpy_sphere(subdiv=3, seed=20 + i)
-        save_ply(root / "meshes" / f"b{i}.ply", V / np.ptp(V, 0).max(), F)
-        rows.append({"name": f"b{i}", "source": f"b{i}.ply", "V": len(V), "F": len(F),
-                     "genus": 0, "scale": 1.0, "center_x": 0, "center_y": 0, "center_z": 0,
-                     "accepted": True, "split": split, "reason": "", "notes": ""})
-    (root / "manifest.csv").write_text(manifest_text(rows))
+def test_the_stage_writes_offset_shards_the_loader_reads_byte_reproducibly(selected_dir, tmp_path):
     cfg = _cfg()
     a, b = tmp_path / "a", tmp_path / "b"
-    roi_pairs_dataset(root, a, seed=0, cfg=cfg)
-    roi_pairs_dataset(root, b, seed=0, cfg=cfg)
+    roi_pairs_dataset(selected_dir, a, seed=0, cfg=cfg)
+    roi_pairs_dataset(selected_dir, b, seed=0, cfg=cfg)
     assert tree_digest(a) == tree_digest(b)
     stats = read_stats(a)
     assert stats["format"] == "offsets" and stats["splits"]["train"]["samples"] > 0
@@ -155,17 +151,12 @@ def test_a_learned_offset_moves_the_new_vertices_by_its_prediction_times_the_rad
     from srcurvann.mesh import topology as topo
     from srcurvann.repair.core import repair_mesh
 
-    cfg = _cfg(64)
-    render = RenderSettings.from_config(cfg)
-    V, F = bumpy_sphere(subdiv=4, seed=3)
-    p, fill, rois = _rois(V, F, cfg)
-    H = mean_curvature(fill.V, fill.F)
+    img, render, p = _one_image()
     net = _Const(0.05)
     src = LearnedOffset(net, render)
     assert src.field == "offset" and not src.probe_ok
-    img = roi_image(rois[0], fill.V, render, H=H)
     out = src(img)
-    R = roi_radius(rois[0])
+    R = roi_radius(img.roi)
     hole = img.mask & img.valid
     assert np.allclose(out[hole], 0.05 * R) and np.all(out[~hole] == 0)
     assert np.array_equal(net.inputs[-1], scale_free_t(img.t, R, render))
@@ -200,11 +191,7 @@ def test_an_offset_model_file_becomes_an_offset_source_and_no_ensemble_member(tm
 def test_a_gain_scales_an_offset_and_gain_zero_moves_nothing():
     from srcurvann.roi.source import Scaled
 
-    cfg = _cfg(64)
-    render = RenderSettings.from_config(cfg)
-    V, F = bumpy_sphere(subdiv=4, seed=3)
-    p, fill, rois = _rois(V, F, cfg)
-    img = roi_image(rois[0], fill.V, render, H=mean_curvature(fill.V, fill.F))
+    img, render, _ = _one_image()
     src = LearnedOffset(_Const(0.05), render)
     full = src(img)
     half = Scaled(src, 0.5)
@@ -227,14 +214,10 @@ class _Unsure(_Const):
 def test_the_confidence_shrinks_an_offset_toward_zero_where_the_network_is_unsure():
     from srcurvann.roi.source import Confident
 
-    cfg = _cfg(64)
-    render = RenderSettings.from_config(cfg)
-    V, F = bumpy_sphere(subdiv=4, seed=3)
-    p, fill, rois = _rois(V, F, cfg)
-    img = roi_image(rois[0], fill.V, render, H=mean_curvature(fill.V, fill.F))
+    img, render, _ = _one_image()
     src = LearnedOffset(_Unsure(0.05), render)
     full = src(img)
-    assert src.scale is not None and np.allclose(src.scale[:, :2], 1e-4 * roi_radius(rois[0]))
+    assert src.scale is not None and np.allclose(src.scale[:, :2], 1e-4 * roi_radius(img.roi))
     out = Confident(src, 1.0)(img)
     hole = img.mask & img.valid
     left, right = hole.copy(), hole.copy()

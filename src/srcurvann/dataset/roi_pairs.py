@@ -54,6 +54,7 @@ from srcurvann.core.seeding import rng_for
 
 TARGETS = ("curvature", "offset")
 
+
 def mesh_pairs(V, F, *, rng, perforations: int, densities, perforate: dict, render, rois,
                hole_sets=None, resolutions=(1.0,), max_faces: int | None = None,
                target: str = "curvature"):
