@@ -93,6 +93,40 @@ stages:
       - pairs_base
     outs:
     - prior/data/pairs_base
+  pairs_offset:
+    wdir: ..
+    cmd: python -m stages.roi_pairs --src prior/data/selected --out prior/data/pairs_offset --preset prior/params.yaml:pairs_offset
+    deps:
+    - stages/roi_pairs.py
+    - src/srcurvann/__init__.py
+    - src/srcurvann/core
+    - src/srcurvann/dataset/__init__.py
+    - src/srcurvann/dataset/augment.py
+    - src/srcurvann/dataset/clean.py
+    - src/srcurvann/dataset/patches.py
+    - src/srcurvann/dataset/perforate.py
+    - src/srcurvann/dataset/roi_pairs.py
+    - src/srcurvann/dataset/select.py
+    - src/srcurvann/dataset/split.py
+    - src/srcurvann/images
+    - src/srcurvann/mesh
+    - src/srcurvann/pipeline.py
+    - src/srcurvann/roi
+    - src/srcurvann/viz.py
+    - prior/data/selected
+    params:
+    - seed
+    - roi_pairs
+    - perforate
+    - repair
+    - patches.image_size
+    - patches.margin
+    - patches.param
+    - curvature
+    - prior/params.yaml:
+      - pairs_offset
+    outs:
+    - prior/data/pairs_offset
   base:
     wdir: ..
     cmd: python -m stages.train --arch curvunet --shards prior/data/pairs_base --out prior/models/base
@@ -137,6 +171,53 @@ stages:
     - prior/models/base:
         persist: true
     - prior/metrics/base:
+        cache: false
+        persist: true
+  offset:
+    wdir: ..
+    cmd: python -m stages.train --arch curvunet --shards prior/data/pairs_offset --out prior/models/offset
+      --logs prior/metrics/offset --preset prior/params.yaml:base --preset prior/params.yaml:offset_train
+    deps:
+    - stages/train.py
+    - src/srcurvann/__init__.py
+    - src/srcurvann/core/__init__.py
+    - src/srcurvann/core/atomic.py
+    - src/srcurvann/core/config.py
+    - src/srcurvann/core/extras.py
+    - src/srcurvann/core/seeding.py
+    - src/srcurvann/core/timings.py
+    - src/srcurvann/data.py
+    - src/srcurvann/images/__init__.py
+    - src/srcurvann/images/colormap.py
+    - src/srcurvann/images/raster.py
+    - src/srcurvann/images/render.py
+    - src/srcurvann/inpaint/__init__.py
+    - src/srcurvann/inpaint/base.py
+    - src/srcurvann/inpaint/classical.py
+    - src/srcurvann/inpaint/ensemble.py
+    - src/srcurvann/inpaint/factory.py
+    - src/srcurvann/inpaint/learned.py
+    - src/srcurvann/inpaint/modelfile.py
+    - src/srcurvann/inpaint/nets
+    - src/srcurvann/inpaint/train.py
+    - src/srcurvann/pipeline.py
+    - src/srcurvann/viz.py
+    - prior/data/pairs_offset
+    params:
+    - seed
+    - data.skip_corrupt
+    - train
+    - patches.image_size
+    - patches.margin
+    - patches.param
+    - curvature
+    - prior/params.yaml:
+      - base
+      - offset_train
+    outs:
+    - prior/models/offset:
+        persist: true
+    - prior/metrics/offset:
         cache: false
         persist: true
   rois:

@@ -1,6 +1,6 @@
 # The prior's cross-validation over source folds (docs/prior.md, "Cross-validation"):
 # `dvc repro prior/crossval/dvc.yaml:cv_table` and the other tables. Its stages read the recipe's
-# data (prior/dvc.yaml: select, folds, pairs_base; pairs_small, for cv_small, is made here) and
+# data (prior/dvc.yaml: select, folds, pairs_base, pairs_offset; pairs_small, for cv_small, is made here) and
 # write under prior/cv/; their values are sections of prior/params.yaml (vars, and each stage's
 # params). A file of its own so that the recipe's lock stays small: DVC reads and rewrites a
 # stage's whole lock file after every stage.
@@ -3297,40 +3297,6 @@ stages:
     outs:
     - prior/reports/cv_conf_planar.md:
         cache: false
-  pairs_offset:
-    wdir: ../..
-    cmd: python -m stages.roi_pairs --src prior/data/selected --out prior/data/pairs_offset --preset prior/params.yaml:pairs_offset
-    deps:
-    - stages/roi_pairs.py
-    - src/srcurvann/__init__.py
-    - src/srcurvann/core
-    - src/srcurvann/dataset/__init__.py
-    - src/srcurvann/dataset/augment.py
-    - src/srcurvann/dataset/clean.py
-    - src/srcurvann/dataset/patches.py
-    - src/srcurvann/dataset/perforate.py
-    - src/srcurvann/dataset/roi_pairs.py
-    - src/srcurvann/dataset/select.py
-    - src/srcurvann/dataset/split.py
-    - src/srcurvann/images
-    - src/srcurvann/mesh
-    - src/srcurvann/pipeline.py
-    - src/srcurvann/roi
-    - src/srcurvann/viz.py
-    - prior/data/selected
-    params:
-    - seed
-    - roi_pairs
-    - perforate
-    - repair
-    - patches.image_size
-    - patches.margin
-    - patches.param
-    - curvature
-    - prior/params.yaml:
-      - pairs_offset
-    outs:
-    - prior/data/pairs_offset
   cv_offset_train:
     foreach: ${cv_folds}
     do:
