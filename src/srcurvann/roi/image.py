@@ -124,8 +124,9 @@ def target_curvature(done, img: RoiImage, render: RenderSettings, *, target: str
 def roi_radius(roi) -> float:
     """The ROI's length ``R``: the radius of a disk of its area, ``sqrt(area / pi)`` (the
     parametrization maps it onto the image's disk)."""
-    V, F = np.asarray(roi.V, np.float64), np.asarray(roi.F, np.int64)
-    a = 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)
+    from srcurvann.mesh.topology import face_areas
+
+    a = face_areas(np.asarray(roi.V, np.float64), np.asarray(roi.F, np.int64))
     return float(np.sqrt(a.sum() / np.pi))
 
 

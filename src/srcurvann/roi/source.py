@@ -142,10 +142,14 @@ class LearnedOffset:
         return np.where(hole, np.asarray(pred, np.float64) * R, 0.0)
 
 
-def completion_as_t(out, img: RoiImage):
-    """A source's completion ``out`` and the rendering as ``t`` images ``(H, W)`` float: an RGB
-    completion is decoded, against the decoded rendering."""
+def completion_as_t(out, img: RoiImage, field: str = "curvature"):
+    """A source's completion ``out`` and the identity's answer as float images ``(H, W)``: for
+    curvature the rendering's ``t`` (an RGB completion is decoded, against the decoded
+    rendering), for offsets the offset 0."""
     out = np.asarray(out)
+    if field == "offset":
+        out = np.asarray(out, np.float64)
+        return out, np.zeros_like(out)
     if out.ndim == 3:
         return color_to_t(out), color_to_t(img.rgb)
     return np.asarray(out, np.float64), img.t
@@ -190,9 +194,7 @@ class Scaled(Wrapped):
         self.last = self.source.last
         if self.gain == 1.0:
             return out
-        if self.field == "offset":
-            return self.gain * np.asarray(out, np.float64)
-        out, ref = completion_as_t(out, img)
+        out, ref = completion_as_t(out, img, self.field)
         return ref + self.gain * (out - ref)
 
 
@@ -211,8 +213,8 @@ class Confident(Wrapped):
     mean 2 b^2)`` over the hole's pixels, keeps the identity whole. The record of the last call
     (:attr:`last`) gives the hole's ``snr`` and its mean ``weight``.
 
-    A source of offsets is shrunk toward the identity's offset, 0 (``t`` above is 0).
-    A source without a scale (no scale head, one member) is passed through unchanged."""
+    A source of offsets is shrunk toward the identity's offset, 0 (``t`` above is 0:
+    :func:`completion_as_t`). A source without a scale (no scale head, one member) is passed through unchanged."""
 
     def __init__(self, source: ImageSource, shrink: float, gate: float = 0.0):
         if not (0 <= shrink < float("inf") and 0 <= gate < float("inf")):   # NaN fails too
@@ -226,11 +228,7 @@ class Confident(Wrapped):
         b = getattr(self.source, "scale", None)
         if b is None:
             return out
-        if self.field == "offset":
-            out = np.asarray(out, np.float64)
-            ref = np.zeros_like(out)
-        else:
-            out, ref = completion_as_t(out, img)
+        out, ref = completion_as_t(out, img, self.field)
         hole = img.mask & img.valid
         if not hole.any():
             return out
