@@ -227,3 +227,42 @@ def test_the_confidence_shrinks_an_offset_toward_zero_where_the_network_is_unsur
     assert np.all(out[~hole] == 0)
     plain = LearnedOffset(_Const(0.05), render)                       # no head: unchanged
     assert np.array_equal(Confident(plain, 1.0)(img), full) and plain.scale is None
+
+
+def test_views_average_an_offset_network_over_the_disk_s_rotations_and_mirrors():
+    from srcurvann.inpaint.factory import load_model
+    from srcurvann.inpaint.views import DihedralViews
+    from srcurvann.repair.core import with_views
+
+    img, render, _ = _one_image()
+    torch.manual_seed(0)
+    G, _, _, gkw = build("curvunet", SMALL | {"output": "offset", "scale": True})
+    torch.nn.init.normal_(G.head.weight, std=0.3)                     # predict something
+    path = REPO / ".pytest_offset_views.pt"
+    try:
+        torch.save({"arch": "curvunet", "generator": gkw, "state_dict": G.state_dict()}, path)
+        net = load_model(path)
+    finally:
+        path.unlink(missing_ok=True)
+    one = LearnedOffset(net, render)
+    assert with_views(one, 1) is one
+    four = with_views(one, 4)
+    assert isinstance(four, LearnedOffset) and isinstance(four.inpainter, DihedralViews)
+    R, hole = roi_radius(img.roi), img.mask & img.valid
+    x = scale_free_t(img.t, R, render)
+    # the mean of the network's own predictions on each transformed input, transformed back
+    from srcurvann.data import dihedral
+    from srcurvann.inpaint.views import ORDER, undo_dihedral
+    preds = []
+    for k in ORDER[:4]:
+        preds.append(undo_dihedral(net.complete_field(dihedral(x, k), dihedral(hole, k),
+                                                      dihedral(img.valid, k)), k))
+    out = four(img)
+    assert np.allclose(out[hole], np.mean(preds, 0)[hole] * R, atol=1e-4)   # float32 batches
+    assert np.all(out[~hole] == 0)
+    # the views' disagreement widens the scale beyond the network's own: 2 b^2 = own + var
+    spread = np.var(preds, 0) * R * R
+    one(img)
+    assert four.scale.shape == hole.shape
+    assert np.all(four.scale[hole] ** 2 >= 0.5 * spread[hole] - 1e-9)
+    assert (four.scale[hole] > one.scale[hole]).mean() > 0.5

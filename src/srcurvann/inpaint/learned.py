@@ -55,16 +55,23 @@ class LearnedInpainter(Inpainter):
         """An offset network's prediction ``(H, W)`` float from its input ``x`` ``(H, W)`` (the
         scale-free curvature) and the ``hole`` and ``valid`` masks ``(H, W)`` bool; unclamped.
         With a scale head, ``last_scale`` is its Laplace scale ``(H, W)`` (else None)."""
+        y = self._fill_field(np.asarray(x)[None], np.asarray(hole)[None], np.asarray(valid)[None])
+        if self.last_scale is not None:
+            self.last_scale = self.last_scale[0]
+        return y[0]
+
+    def _fill_field(self, x, hole, valid):
+        """:meth:`complete_field` on a batch: ``x`` ``(B, H, W)`` float, ``hole`` and ``valid``
+        ``(B, H, W)`` bool; ``last_scale`` ``(B, H, W)`` or None."""
         if self.field != "offset":
             raise TypeError(f"{self.name}: predicts curvature, not offsets")
-        x = np.asarray(x, np.float32)[None, None]
-        hole, valid = np.asarray(hole)[None], np.asarray(valid)[None]
+        x = np.asarray(x, np.float32)[:, None]
         self.last_scale = None
         if not self.has_scale:
-            return self._run(x, hole, valid, clamp=False)[0, 0]
+            return self._run(x, hole, valid, clamp=False)[:, 0]
         y, b = self._run(x, hole, valid, scale=True, clamp=False)
-        self.last_scale = b[0, 0]
-        return y[0, 0]
+        self.last_scale = b[:, 0]
+        return y[:, 0]
 
     @property
     def has_scale(self) -> bool:

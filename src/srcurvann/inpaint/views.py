@@ -1,5 +1,5 @@
-"""Test-time dihedral views: a scalar inpainter's completion averaged over rotated and flipped
-copies of its input.
+"""Test-time dihedral views: a scalar inpainter's completion, or an offset network's prediction,
+averaged over rotated and flipped copies of its input.
 
 A hole's image is a disk parametrization whose rotation and reflection are arbitrary (the
 boundary map's start vertex and the loop's direction), and the networks are trained with a
@@ -65,6 +65,26 @@ class DihedralViews(Inpainter):
     def for_hole(self, edges: int, diameter: float | None = None) -> "DihedralViews":
         served = self.inner.for_hole(edges, diameter)
         return self if served is self.inner else DihedralViews(served, self.views)
+
+    @property
+    def field(self) -> str:
+        return getattr(self.inner, "field", "curvature")
+
+    def complete_field(self, x, hole, valid):
+        """An offset network's prediction ``(H, W)`` averaged over the views of its input ``x``
+        ``(H, W)`` and masks (``inner.complete_field``'s contract); ``last_scale`` the views'
+        combined scale ``(H, W)``. An offset is a scalar on the surface, so a transformed view's
+        prediction is transformed back and nothing else."""
+        ks = ORDER[:self.views]
+        stack = [np.stack([dihedral(np.asarray(a), k) for k in ks]) for a in (x, hole, valid)]
+        pred = np.asarray(self.inner._fill_field(*stack), np.float64)      # (views, H, W)
+        back = np.stack([undo_dihedral(pred[j], k) for j, k in enumerate(ks)])[:, None]
+        scale = getattr(self.inner, "last_scale", None)
+        own = [None] if scale is None else [undo_dihedral(np.asarray(scale)[j], k)[None]
+                                            for j, k in enumerate(ks)]
+        combined = combined_scale(own, back)
+        self.last_scale = None if combined is None else combined[0]
+        return back.mean(0)[0]
 
     def _fill_t(self, t, hole, valid):
         ks = ORDER[:self.views]

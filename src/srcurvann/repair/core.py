@@ -45,7 +45,8 @@ from srcurvann.repair.validate import output_checks_local
 from srcurvann.roi.context import hole_context, hole_record, why_keep_coarse
 from srcurvann.roi.fill import liepa_fill
 from srcurvann.roi.holes import hole_table, select_holes
-from srcurvann.roi.source import Confident, ImageInpainting, RangeClipped, Scaled, check_render
+from srcurvann.roi.source import (Confident, ImageInpainting, LearnedOffset, RangeClipped, Scaled,
+                                 check_render)
 
 
 @dataclass
@@ -71,12 +72,16 @@ class RepairResult:
 
 
 def with_views(source, views: int):
-    """``source`` with its network's completion averaged over ``views`` dihedral views of each
-    image (:class:`~srcurvann.inpaint.views.DihedralViews`) when it wraps a scalar inpainter;
-    any other source (one of offsets among them), or ``views`` 1, is returned as it is."""
+    """``source`` with its network's output averaged over ``views`` dihedral views of each image
+    (:class:`~srcurvann.inpaint.views.DihedralViews`) when it wraps a scalar inpainter: a
+    curvature completion, or an offset source's offsets (:class:`LearnedOffset`). Any other
+    source, or ``views`` 1, is returned as it is."""
     inner = getattr(source, "inpainter", None)
-    if views == 1 or inner is None or not inner.scalar or inner.name == "identity" \
-            or getattr(source, "field", "curvature") != "curvature":
+    if views == 1 or inner is None or not inner.scalar or inner.name == "identity":
+        return source
+    if isinstance(source, LearnedOffset):
+        return LearnedOffset(DihedralViews(inner, views), source.settings)
+    if getattr(source, "field", "curvature") != "curvature":
         return source
     return ImageInpainting(DihedralViews(inner, views))
 
