@@ -141,7 +141,7 @@ cv_offset:              # the learned offset under CV (cv_offset_*): each fold's
 offset2k_train:         # the offset network's learning curve (cv_offset2k_train): cv_offset_train's run resumed from its 1,000-step checkpoint to 2,000 (the rate is constant, so this is the same run as 2,000 steps from scratch)
   train: {steps: 2000, eval_every: 500}
 
-cv_offset2k:            # the offset's learning curve under CV (cv_offset2k_*): each fold's offset network at 1,000 and at 2,000 steps, one fine pass, against the 1,000; the 2,000 also over 4 views, and shrunk by their disagreement
+cv_offset2k:            # the offset's learning curve under CV (cv_offset2k_*): each fold's offset network at 1,000 and at 2,000 steps, one fine pass, against the 1,000; the 2,000 also over 4 views, shrunk by their disagreement, and with a wider context
   cv:
     models: {offset: "prior/cv/offset/fold{fold}/model.pt", offset2k: "prior/cv/offset2k/fold{fold}/model.pt"}
     variants:
@@ -149,6 +149,18 @@ cv_offset2k:            # the offset's learning curve under CV (cv_offset2k_*): 
       offset2k: {set: [], methods: [offset2k], modes: [fine]}
       offset2k_v4: {set: [views=4], methods: [offset2k], modes: [fine]}     # its mean over 4 dihedral views of each image
       offset2k_v4c05: {set: [views=4, confidence=0.5], methods: [offset2k], modes: [fine]}   # ...shrunk where the views disagree (no scale head)
+      offset2k_ctx2: {set: [context=2.0], methods: [offset2k], modes: [fine]}   # a context ring of twice the hole's area (1 in training): the input is scale-free, so the hole looks smaller in a wider view
+    reference: "offset:offset/fine"
+
+offset4k_train:         # ...and on to 4,000 (cv_offset4k_train, resumed from cv_offset2k_train's checkpoint): base's budget, the shipped file's
+  train: {steps: 4000, eval_every: 500}
+
+cv_offset4k:            # the learning curve's last point (cv_offset4k_*): each fold's offset network at 4,000 steps against its 1,000
+  cv:
+    models: {offset: "prior/cv/offset/fold{fold}/model.pt", offset4k: "prior/cv/offset4k/fold{fold}/model.pt"}
+    variants:
+      offset: {set: [], methods: [offset], modes: [fine]}
+      offset4k: {set: [], methods: [offset4k], modes: [fine]}
     reference: "offset:offset/fine"
 
 folds:                  # cross-validation by source: a SHREC'07 class, YCB, TOSCA (both resolutions), the trimesh CAD parts, VTK, each single model: one group
