@@ -3594,8 +3594,8 @@ stages:
     foreach: ${cv_folds}
     do:
       wdir: ../..
-      cmd: mkdir -p prior/cv/offset2k/fold${item} && cp prior/cv/offset/fold${item}/checkpoint.pt prior/cv/offset2k/fold${item}/
-        && python -m stages.train --arch curvunet --shards prior/data/pairs_offset --folds prior/data/folds.csv
+      cmd: mkdir -p prior/cv/offset2k/fold${item} && (test -e prior/cv/offset2k/fold${item}/checkpoint.pt
+        || cp prior/cv/offset/fold${item}/checkpoint.pt prior/cv/offset2k/fold${item}/) && python -m stages.train --arch curvunet --shards prior/data/pairs_offset --folds prior/data/folds.csv
         --out prior/cv/offset2k/fold${item} --logs prior/cv/offset2k/train/fold${item} --preset prior/params.yaml:base
         --preset prior/params.yaml:cv_train --preset prior/params.yaml:offset_train
         --preset prior/params.yaml:offset2k_train folds.hold_out=${item}
@@ -3838,8 +3838,8 @@ stages:
     foreach: ${cv_folds}
     do:
       wdir: ../..
-      cmd: mkdir -p prior/cv/offset4k/fold${item} && cp prior/cv/offset2k/fold${item}/checkpoint.pt prior/cv/offset4k/fold${item}/
-        && python -m stages.train --arch curvunet --shards prior/data/pairs_offset --folds prior/data/folds.csv
+      cmd: mkdir -p prior/cv/offset4k/fold${item} && (test -e prior/cv/offset4k/fold${item}/checkpoint.pt
+        || cp prior/cv/offset2k/fold${item}/checkpoint.pt prior/cv/offset4k/fold${item}/) && python -m stages.train --arch curvunet --shards prior/data/pairs_offset --folds prior/data/folds.csv
         --out prior/cv/offset4k/fold${item} --logs prior/cv/offset4k/train/fold${item} --preset prior/params.yaml:base
         --preset prior/params.yaml:cv_train --preset prior/params.yaml:offset_train
         --preset prior/params.yaml:offset4k_train folds.hold_out=${item}
