@@ -163,6 +163,17 @@ cv_offset4k:            # the learning curve's last point (cv_offset4k_*): each 
       offset4k: {set: [], methods: [offset4k], modes: [fine]}
     reference: "offset:offset/fine"
 
+cv_flat:                # the flat-hole guard under CV (cv_flat_*, main CV and planar slice): repair.flat_angle 5 (the planar slice's own angle, not tuned) on the fold's curvature network, coarse to fine, and on its offset network at 2,000 steps over 4 views
+  cv:
+    models: {offset2k: "prior/cv/offset2k/fold{fold}/model.pt"}
+    variants:
+      floor: {set: [], methods: [identity], modes: [c2f]}
+      model: {set: [], methods: [model], modes: [c2f]}
+      model_flat: {set: [flat_angle=5.0], methods: [model], modes: [c2f]}
+      offset: {set: [views=4], methods: [offset2k], modes: [fine]}
+      offset_flat: {set: [views=4, flat_angle=5.0], methods: [offset2k], modes: [fine]}
+    reference: "model:model/c2f"
+
 folds:                  # cross-validation by source: a SHREC'07 class, YCB, TOSCA (both resolutions), the trimesh CAD parts, VTK, each single model: one group
   folds: {k: 3, pattern: "^(shrec07-[a-z]+|tosca|[a-z0-9]+)"}
 

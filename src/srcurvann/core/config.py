@@ -297,6 +297,7 @@ class RepairConfig:
     sheet_thickness: float = MISSING
     hole_workers: int = MISSING
     min_new_vertices: int = MISSING
+    flat_angle: float = MISSING
     probe: int = MISSING
     probe_gains: List[float] = MISSING
     probe_threshold: float = MISSING

@@ -22,7 +22,8 @@ Holes are repaired independently: each one's context holds the other holes' coar
 are, so the result does not depend on the order of the holes. Everything inside the loop over
 holes is local to the hole. A hole that cannot be handled (the ROI is no disk even with one ring,
 the loop is not simple, it has more than ``max_hole_fraction`` of the mesh's vertices on its
-boundary, fewer than ``min_new_vertices`` new vertices) keeps its coarse fill and is reported in
+boundary, fewer than ``min_new_vertices`` new vertices, all its surrounding faces within
+``flat_angle`` degrees of one plane) keeps its coarse fill and is reported in
 ``warnings``; a hole left open on purpose, or whose fill ran over its time limit, is in ``skipped``.
 """
 from __future__ import annotations
@@ -42,7 +43,7 @@ from srcurvann.repair.hole import repair_hole_task
 from srcurvann.repair.resolve import resolve_crossings
 from srcurvann.repair.settings import RepairSettings
 from srcurvann.repair.validate import output_checks_local
-from srcurvann.roi.context import hole_context, hole_record, why_keep_coarse
+from srcurvann.roi.context import hole_context, hole_flat_angle, hole_record, why_keep_coarse
 from srcurvann.roi.fill import liepa_fill
 from srcurvann.roi.holes import hole_table, select_holes
 from srcurvann.roi.source import (Confident, ImageInpainting, LearnedOffset, RangeClipped, Scaled,
@@ -192,6 +193,11 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
             if why is None and src is None:             # (one warning for the mesh, above)
                 rec["reason"] = "the probe gate keeps Liepa's fill"
                 continue
+            if why is None and s.flat_angle > 0:
+                angle = hole_flat_angle(fill.V, fill.F, vf, hole["loops"][0], fill.m_original)
+                if angle <= s.flat_angle:
+                    why = (f"flat: the faces around it are within {angle:.1f} degrees of one "
+                           f"plane (repair.flat_angle={s.flat_angle:g}), which Liepa's fill is")
             if why is not None:
                 rec["reason"] = why
                 warnings.append(f"hole {hi}: coarse fill only: {why}")

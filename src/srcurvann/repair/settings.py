@@ -78,6 +78,7 @@ class RepairSettings:
     sheet_thickness: float
     hole_workers: int
     min_new_vertices: int
+    flat_angle: float
     probe: int
     probe_gains: tuple
     probe_threshold: float
@@ -124,6 +125,8 @@ class RepairSettings:
                              f"(got {self.confidence}, {self.confidence_gate})")
         if self.clip is not None and not 0 <= self.clip < 0.5:     # NaN fails too
             raise ValueError(f"repair.clip must be null or in [0, 0.5) (got {self.clip})")
+        if not 0 <= self.flat_angle < 90:                  # NaN fails too
+            raise ValueError(f"repair.flat_angle must be in [0, 90) degrees (got {self.flat_angle})")
         if self.views not in VIEWS:
             raise ValueError(f"repair.views must be one of {VIEWS} (got {self.views})")
         if self.hole_workers < 0:

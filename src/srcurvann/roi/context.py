@@ -127,6 +127,36 @@ def why_keep_coarse(hole: dict, n: int, max_hole_fraction: float, min_new_vertic
     return None
 
 
+def hole_flat_angle(V, F, vf, loop, m_original: int) -> float:
+    """How far from one plane the surface around a hole is: the largest angle, in degrees,
+    between the normal of any original face touching the hole's ``loop`` and those faces'
+    area-weighted mean normal (``inf`` when they have no area).
+
+    ``V`` (n, 3) and ``F`` (m, 3) are the filled mesh, ``vf`` its
+    :func:`~srcurvann.mesh.topology.vertex_faces`, ``loop`` the loop's vertex ids and
+    ``m_original`` the count of input faces (``F[:m_original]``). Work is the loop's ring.
+
+    Why: a hole inside a flat face (a scanned base, a CAD face, a cut) holds nothing the ring
+    does not show, and Liepa's fill of it is that plane; a prior trained mostly on round shapes
+    puts a dome there (docs/prior.md, the planar slice)."""
+    fid = np.unique(topo.gather_rows(*vf, np.asarray(loop, np.int64)))
+    fid = fid[fid < m_original]
+    if len(fid) == 0:
+        return float("inf")
+    tri = np.asarray(V, np.float64)[np.asarray(F)[fid]]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])      # twice the area, as length
+    length = np.linalg.norm(n, axis=1)
+    keep = length > 1e-12 * max(float(length.max()), 1e-300)
+    if not keep.any():
+        return float("inf")
+    mean = n[keep].sum(0)
+    if np.linalg.norm(mean) == 0:
+        return float("inf")
+    mean /= np.linalg.norm(mean)
+    cos = (n[keep] / length[keep, None]) @ mean
+    return float(np.degrees(np.arccos(np.clip(cos.min(), -1.0, 1.0))))
+
+
 def hole_record(hi: int, hole: dict) -> dict:
     """The report's record of filled hole ``hi``: its loop, size and ``deformed=False``."""
     return {"hole": hi, "loop_index": int(hole.get("loop_index", hi)),
