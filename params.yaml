@@ -207,7 +207,7 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   sheet_thickness: 0.001        # when the rounds fail on a part that encloses no volume (a decal, a blade modelled by one side), it is given this thickness (share of the bbox diagonal) and joined; 0: left open
   hole_workers: 0               # processes for one mesh's per-hole work (0: every core, up to 4, for a mesh of 64 holes or more repaired alone; 1: in the process)
   min_new_vertices: 0           # holes with fewer new vertices keep Liepa's fill (0: every hole gets the prior; chosen by the prior's CV: docs/prior.md)
-  flat_angle: 0.0               # a hole whose surrounding faces are all within this many degrees of one plane keeps Liepa's fill, that plane (0: off; docs/prior.md)
+  flat_angle: 5.0               # a hole whose surrounding faces are all within this many degrees of one plane keeps Liepa's fill, that plane (0: off; chosen by the prior's CV and planar slice: docs/prior.md)
   probe: 0                      # self-check probes per probed hole: a same-size hole cut next to it, repaired and measured (0: no probe gate, the default: the CV found it costs 4x the time and loses more meshes than it saves)
   probe_gains: [1.0]            # the source's correction scaled by each; the mesh gets the gain its probes liked best
   probe_threshold: 1.0          # ...or probe_fallback for the whole mesh, when the best pooled probe ratio to Liepa (probe_pool) is above this, less probe_margin
