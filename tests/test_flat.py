@@ -54,7 +54,7 @@ def test_a_flat_hole_keeps_liepas_plane_and_a_hole_over_an_edge_is_deformed():
     render = RenderSettings.from_config(_cfg(64))
     kw = dict(image_size=64, margin=3, band_smooth_iters=0)
     liepa = repair_mesh(V, F, None, settings(**kw))
-    off = repair_mesh(V, F, LearnedOffset(_Const(0.05), render), settings(**kw))
+    off = repair_mesh(V, F, LearnedOffset(_Const(0.05), render), settings(**kw, flat_angle=0.0))
     on = repair_mesh(V, F, LearnedOffset(_Const(0.05), render),
                      settings(**kw, flat_angle=5.0))
     n = len(V)
@@ -74,3 +74,11 @@ def test_a_flat_hole_keeps_liepas_plane_and_a_hole_over_an_edge_is_deformed():
     assert np.abs(off.V[top, 2] - 0.5).max() > 1e-3                   # without it: a dome
     moved = np.linalg.norm(on.V[new] - liepa.V[new], axis=1)
     assert moved.max() > 1e-3                                          # the edge's hole moved
+
+
+def test_a_flat_angle_outside_0_to_90_degrees_is_refused_by_name():
+    import pytest
+
+    for bad in (-1.0, 90.0, float("nan")):
+        with pytest.raises(ValueError, match="repair.flat_angle"):
+            settings(flat_angle=bad)
