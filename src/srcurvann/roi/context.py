@@ -128,17 +128,31 @@ def why_keep_coarse(hole: dict, n: int, max_hole_fraction: float, min_new_vertic
 
 
 def hole_flat_angle(V, F, vf, loop, m_original: int) -> float:
-    """How far from one plane the surface around a hole is: the largest angle, in degrees,
-    between the normal of any original face touching the hole's ``loop`` and those faces'
-    area-weighted mean normal (``inf`` when they have no area).
+    """How far from one plane the surface around a hole is: the largest angle between the
+    normal of an input face touching the hole's loop and those faces' area-weighted mean normal.
 
-    ``V`` (n, 3) and ``F`` (m, 3) are the filled mesh, ``vf`` its
-    :func:`~srcurvann.mesh.topology.vertex_faces`, ``loop`` the loop's vertex ids and
-    ``m_original`` the count of input faces (``F[:m_original]``). Work is the loop's ring.
-
-    Why: a hole inside a flat face (a scanned base, a CAD face, a cut) holds nothing the ring
+    Why: a hole inside a flat face (a scanned base, a CAD face, a cut) holds nothing its ring
     does not show, and Liepa's fill of it is that plane; a prior trained mostly on round shapes
-    puts a dome there (docs/prior.md, the planar slice)."""
+    puts a dome there (docs/prior.md, "The flat-hole guard"). Work is the loop's ring.
+
+    Parameters
+    ----------
+    V : (n, 3) float array
+        The filled mesh's vertices.
+    F : (m, 3) int array
+        Its faces; ``F[:m_original]`` are the input's.
+    vf : tuple
+        :func:`~srcurvann.mesh.topology.vertex_faces` of ``F``.
+    loop : (k,) int array
+        The hole's boundary loop (vertex ids).
+    m_original : int
+        The count of input faces.
+
+    Returns
+    -------
+    float
+        Degrees; ``inf`` when no input face with area touches the loop.
+    """
     fid = np.unique(topo.gather_rows(*vf, np.asarray(loop, np.int64)))
     fid = fid[fid < m_original]
     if len(fid) == 0:
