@@ -229,7 +229,7 @@ def test_the_confidence_shrinks_an_offset_toward_zero_where_the_network_is_unsur
     assert np.array_equal(Confident(plain, 1.0)(img), full) and plain.scale is None
 
 
-def test_views_average_an_offset_network_over_the_disk_s_rotations_and_mirrors():
+def test_views_average_an_offset_network_over_the_disk_s_rotations_and_mirrors(tmp_path):
     from srcurvann.inpaint.factory import load_model
     from srcurvann.inpaint.views import DihedralViews
     from srcurvann.repair.core import with_views
@@ -238,12 +238,9 @@ def test_views_average_an_offset_network_over_the_disk_s_rotations_and_mirrors()
     torch.manual_seed(0)
     G, _, _, gkw = build("curvunet", SMALL | {"output": "offset", "scale": True})
     torch.nn.init.normal_(G.head.weight, std=0.3)                     # predict something
-    path = REPO / ".pytest_offset_views.pt"
-    try:
-        torch.save({"arch": "curvunet", "generator": gkw, "state_dict": G.state_dict()}, path)
-        net = load_model(path)
-    finally:
-        path.unlink(missing_ok=True)
+    path = tmp_path / "offset.pt"
+    torch.save({"arch": "curvunet", "generator": gkw, "state_dict": G.state_dict()}, path)
+    net = load_model(path)
     one = LearnedOffset(net, render)
     assert with_views(one, 1) is one
     four = with_views(one, 4)

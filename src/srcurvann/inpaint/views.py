@@ -75,23 +75,25 @@ class DihedralViews(Inpainter):
         ``(H, W)`` and masks (``inner.complete_field``'s contract); ``last_scale`` the views'
         combined scale ``(H, W)``. An offset is a scalar on the surface, so a transformed view's
         prediction is transformed back and nothing else."""
-        ks = ORDER[:self.views]
-        stack = [np.stack([dihedral(np.asarray(a), k) for k in ks]) for a in (x, hole, valid)]
-        pred = np.asarray(self.inner._fill_field(*stack), np.float64)      # (views, H, W)
-        back = np.stack([undo_dihedral(pred[j], k) for j, k in enumerate(ks)])[:, None]
-        scale = getattr(self.inner, "last_scale", None)
-        own = [None] if scale is None else [undo_dihedral(np.asarray(scale)[j], k)[None]
-                                            for j, k in enumerate(ks)]
-        combined = combined_scale(own, back)
-        self.last_scale = None if combined is None else combined[0]
-        return back.mean(0)[0]
+        batch = (np.asarray(a)[None] for a in (x, hole, valid))
+        out = self._over_views(self.inner._fill_field, *batch)
+        if self.last_scale is not None:
+            self.last_scale = self.last_scale[0]
+        return out[0]
 
     def _fill_t(self, t, hole, valid):
+        out = self._over_views(self.inner._fill_t, t, hole, valid)
+        self.last = tuple(self.inner.last[:len(t)]) if self.inner.last else ()
+        return out
+
+    def _over_views(self, fill, x, hole, valid):
+        """``fill`` (an inner batch method, ``(B, H, W)`` in and out) over every view of the
+        batch in one call, each prediction transformed back; the mean ``(B, H, W)``, with
+        ``last_scale`` the views' combined scale."""
         ks = ORDER[:self.views]
-        B = len(t)
-        stack = [np.concatenate([dihedral(a, k) for k in ks]) for a in (t, hole, valid)]
-        pred = np.asarray(self.inner._fill_t(*stack), np.float64)        # (views * B, H, W)
-        self.last = tuple(self.inner.last[:B]) if self.inner.last else ()
+        B = len(x)
+        stack = [np.concatenate([dihedral(a, k) for k in ks]) for a in (x, hole, valid)]
+        pred = np.asarray(fill(*stack), np.float64)                       # (views * B, H, W)
         back = np.stack([undo_dihedral(pred[j * B:(j + 1) * B], k) for j, k in enumerate(ks)])
         scale = getattr(self.inner, "last_scale", None)
         own = [None] if scale is None else [undo_dihedral(np.asarray(scale)[j * B:(j + 1) * B], k)
