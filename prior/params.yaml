@@ -155,13 +155,25 @@ cv_offset2k:            # the offset's learning curve under CV (cv_offset2k_*): 
 offset4k_train:         # ...and on to 4,000 (cv_offset4k_train, resumed from cv_offset2k_train's checkpoint): base's budget, the shipped file's
   train: {steps: 4000, eval_every: 500}
 
-cv_offset4k:            # the learning curve's last point (cv_offset4k_*): each fold's offset network at 4,000 steps against its 1,000
+cv_offset4k:            # the learning curve's last point (cv_offset4k_*): each fold's offset network at 4,000 steps against its 1,000, also over 4 views
   cv:
     models: {offset: "prior/cv/offset/fold{fold}/model.pt", offset4k: "prior/cv/offset4k/fold{fold}/model.pt"}
     variants:
       offset: {set: [], methods: [offset], modes: [fine]}
       offset4k: {set: [], methods: [offset4k], modes: [fine]}
+      offset4k_v4: {set: [views=4], methods: [offset4k], modes: [fine]}     # its mean over 4 dihedral views of each image
     reference: "offset:offset/fine"
+
+offset8k_train:         # ...and on to 8,000 (cv_offset8k_train, resumed from cv_offset4k_train's checkpoint): twice the shipped budget
+  train: {steps: 8000, eval_every: 500}
+
+cv_offset8k:            # the learning curve's next point (cv_offset8k_*): each fold's offset network at 8,000 steps against its 4,000
+  cv:
+    models: {offset4k: "prior/cv/offset4k/fold{fold}/model.pt", offset8k: "prior/cv/offset8k/fold{fold}/model.pt"}
+    variants:
+      offset4k: {set: [], methods: [offset4k], modes: [fine]}
+      offset8k: {set: [], methods: [offset8k], modes: [fine]}
+    reference: "offset4k:offset4k/fine"
 
 cv_flat:                # the flat-hole guard under CV (cv_flat_*, main CV and planar slice): repair.flat_angle 5 (the planar slice's own angle, not tuned) on the fold's curvature network, coarse to fine, and on its offset network at 2,000 steps over 4 views
   cv:

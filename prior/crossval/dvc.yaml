@@ -4078,6 +4078,250 @@ stages:
     outs:
     - prior/reports/cv_offset4k.md:
         cache: false
+  cv_offset8k_train:
+    foreach: ${cv_folds}
+    do:
+      wdir: ../..
+      cmd: mkdir -p prior/cv/offset8k/fold${item} && (test -e prior/cv/offset8k/fold${item}/checkpoint.pt
+        || cp prior/cv/offset4k/fold${item}/checkpoint.pt prior/cv/offset8k/fold${item}/) && python -m stages.train --arch curvunet --shards prior/data/pairs_offset --folds prior/data/folds.csv
+        --out prior/cv/offset8k/fold${item} --logs prior/cv/offset8k/train/fold${item} --preset prior/params.yaml:base
+        --preset prior/params.yaml:cv_train --preset prior/params.yaml:offset_train
+        --preset prior/params.yaml:offset8k_train folds.hold_out=${item}
+      deps:
+      - stages/train.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/core/__init__.py
+      - src/srcurvann/core/atomic.py
+      - src/srcurvann/core/config.py
+      - src/srcurvann/core/extras.py
+      - src/srcurvann/core/seeding.py
+      - src/srcurvann/core/timings.py
+      - src/srcurvann/data.py
+      - src/srcurvann/images/__init__.py
+      - src/srcurvann/images/colormap.py
+      - src/srcurvann/images/raster.py
+      - src/srcurvann/images/render.py
+      - src/srcurvann/inpaint/__init__.py
+      - src/srcurvann/inpaint/base.py
+      - src/srcurvann/inpaint/classical.py
+      - src/srcurvann/inpaint/ensemble.py
+      - src/srcurvann/inpaint/factory.py
+      - src/srcurvann/inpaint/learned.py
+      - src/srcurvann/inpaint/modelfile.py
+      - src/srcurvann/inpaint/nets
+      - src/srcurvann/inpaint/train.py
+      - src/srcurvann/pipeline.py
+      - src/srcurvann/viz.py
+      - prior/data/pairs_offset
+      - prior/data/folds.csv
+      - prior/cv/offset4k/fold${item}/checkpoint.pt
+      params:
+      - seed
+      - data.skip_corrupt
+      - train
+      - patches.image_size
+      - patches.margin
+      - patches.param
+      - curvature
+      - prior/params.yaml:
+        - base
+        - cv_train
+        - offset_train
+        - offset8k_train
+      - folds
+      outs:
+      - prior/cv/offset8k/fold${item}:
+          persist: true
+      - prior/cv/offset8k/train/fold${item}:
+          cache: false
+          persist: true
+  cv_offset8k_repair:
+    foreach: ${cv_folds}
+    do:
+      wdir: ../..
+      cmd: python -m stages.cv_repair --data prior/data --folds prior/data/folds.csv --model prior/cv/models/fold${item}/model.pt
+        --out prior/cv/offset8k/repairs/fold-${item}.json --preset prior/params.yaml:cv_offset8k folds.hold_out=${item}
+      deps:
+      - stages/cv_repair.py
+      - src/srcurvann/__init__.py
+      - src/srcurvann/core/__init__.py
+      - src/srcurvann/core/atomic.py
+      - src/srcurvann/core/config.py
+      - src/srcurvann/core/executor.py
+      - src/srcurvann/core/extras.py
+      - src/srcurvann/core/seeding.py
+      - src/srcurvann/core/timings.py
+      - src/srcurvann/data.py
+      - src/srcurvann/dataset/__init__.py
+      - src/srcurvann/dataset/clean.py
+      - src/srcurvann/dataset/perforate.py
+      - src/srcurvann/dataset/select.py
+      - src/srcurvann/dataset/split.py
+      - src/srcurvann/evaluate/__init__.py
+      - src/srcurvann/evaluate/metrics.py
+      - src/srcurvann/images/__init__.py
+      - src/srcurvann/images/colormap.py
+      - src/srcurvann/images/curvature.py
+      - src/srcurvann/images/parametrize.py
+      - src/srcurvann/images/raster.py
+      - src/srcurvann/images/render.py
+      - src/srcurvann/images/segment.py
+      - src/srcurvann/inpaint/__init__.py
+      - src/srcurvann/inpaint/base.py
+      - src/srcurvann/inpaint/classical.py
+      - src/srcurvann/inpaint/ensemble.py
+      - src/srcurvann/inpaint/factory.py
+      - src/srcurvann/inpaint/learned.py
+      - src/srcurvann/inpaint/modelfile.py
+      - src/srcurvann/inpaint/nets/__init__.py
+      - src/srcurvann/inpaint/nets/aot.py
+      - src/srcurvann/inpaint/nets/common.py
+      - src/srcurvann/inpaint/nets/comodgan.py
+      - src/srcurvann/inpaint/nets/crfill.py
+      - src/srcurvann/inpaint/nets/curvunet.py
+      - src/srcurvann/inpaint/nets/lama.py
+      - src/srcurvann/inpaint/nets/tfill.py
+      - src/srcurvann/inpaint/views.py
+      - src/srcurvann/mesh/__init__.py
+      - src/srcurvann/mesh/grow.py
+      - src/srcurvann/mesh/io.py
+      - src/srcurvann/mesh/normalize.py
+      - src/srcurvann/mesh/texture.py
+      - src/srcurvann/mesh/topology.py
+      - src/srcurvann/pipeline.py
+      - src/srcurvann/prior/__init__.py
+      - src/srcurvann/prior/cv.py
+      - src/srcurvann/repair/__init__.py
+      - src/srcurvann/repair/adapt.py
+      - src/srcurvann/repair/attributes.py
+      - src/srcurvann/repair/completion.py
+      - src/srcurvann/repair/core.py
+      - src/srcurvann/repair/defects.py
+      - src/srcurvann/repair/deform.py
+      - src/srcurvann/repair/gate.py
+      - src/srcurvann/repair/hole.py
+      - src/srcurvann/repair/probe.py
+      - src/srcurvann/repair/ratios.py
+      - src/srcurvann/repair/run.py
+      - src/srcurvann/repair/settings.py
+      - src/srcurvann/repair/parts.py
+      - src/srcurvann/repair/resolve.py
+      - src/srcurvann/repair/surface.py
+      - src/srcurvann/repair/join.py
+      - src/srcurvann/repair/validate.py
+      - src/srcurvann/roi/__init__.py
+      - src/srcurvann/roi/context.py
+      - src/srcurvann/roi/fill.py
+      - src/srcurvann/roi/holes.py
+      - src/srcurvann/roi/image.py
+      - src/srcurvann/roi/source.py
+      - src/srcurvann/viz.py
+      - prior/data/selected
+      - prior/data/perforated
+      - prior/data/folds.csv
+      - prior/cv/models/fold${item}/model.pt
+      - prior/cv/offset4k/fold${item}/model.pt
+      - prior/cv/offset8k/fold${item}/model.pt
+      params:
+      - seed
+      - repair
+      - cv
+      - run.scheduler
+      - prior/params.yaml:
+        - cv_offset8k
+      outs:
+      - prior/cv/offset8k/repairs/fold-${item}.json:
+          cache: false
+  cv_offset8k_table:
+    wdir: ../..
+    cmd: python -m stages.cv_table --src prior/cv/offset8k/repairs --out prior/cv/offset8k.json --report prior/reports/cv_offset8k.md
+      --preset prior/params.yaml:cv_offset8k
+    deps:
+    - stages/cv_table.py
+    - src/srcurvann/__init__.py
+    - src/srcurvann/core/__init__.py
+    - src/srcurvann/core/atomic.py
+    - src/srcurvann/core/config.py
+    - src/srcurvann/core/executor.py
+    - src/srcurvann/core/extras.py
+    - src/srcurvann/core/seeding.py
+    - src/srcurvann/core/timings.py
+    - src/srcurvann/data.py
+    - src/srcurvann/dataset/__init__.py
+    - src/srcurvann/dataset/clean.py
+    - src/srcurvann/dataset/perforate.py
+    - src/srcurvann/dataset/select.py
+    - src/srcurvann/dataset/split.py
+    - src/srcurvann/evaluate/__init__.py
+    - src/srcurvann/evaluate/metrics.py
+    - src/srcurvann/images/__init__.py
+    - src/srcurvann/images/colormap.py
+    - src/srcurvann/images/curvature.py
+    - src/srcurvann/images/parametrize.py
+    - src/srcurvann/images/raster.py
+    - src/srcurvann/images/render.py
+    - src/srcurvann/images/segment.py
+    - src/srcurvann/inpaint/__init__.py
+    - src/srcurvann/inpaint/base.py
+    - src/srcurvann/inpaint/classical.py
+    - src/srcurvann/inpaint/ensemble.py
+    - src/srcurvann/inpaint/factory.py
+    - src/srcurvann/inpaint/learned.py
+    - src/srcurvann/inpaint/modelfile.py
+    - src/srcurvann/inpaint/nets/__init__.py
+    - src/srcurvann/inpaint/nets/aot.py
+    - src/srcurvann/inpaint/nets/common.py
+    - src/srcurvann/inpaint/nets/comodgan.py
+    - src/srcurvann/inpaint/nets/crfill.py
+    - src/srcurvann/inpaint/nets/curvunet.py
+    - src/srcurvann/inpaint/nets/lama.py
+    - src/srcurvann/inpaint/nets/tfill.py
+    - src/srcurvann/inpaint/views.py
+    - src/srcurvann/mesh/__init__.py
+    - src/srcurvann/mesh/grow.py
+    - src/srcurvann/mesh/io.py
+    - src/srcurvann/mesh/normalize.py
+    - src/srcurvann/mesh/texture.py
+    - src/srcurvann/mesh/topology.py
+    - src/srcurvann/pipeline.py
+    - src/srcurvann/prior/__init__.py
+    - src/srcurvann/prior/cv.py
+    - src/srcurvann/repair/__init__.py
+    - src/srcurvann/repair/adapt.py
+    - src/srcurvann/repair/attributes.py
+    - src/srcurvann/repair/completion.py
+    - src/srcurvann/repair/core.py
+    - src/srcurvann/repair/defects.py
+    - src/srcurvann/repair/deform.py
+    - src/srcurvann/repair/gate.py
+    - src/srcurvann/repair/hole.py
+    - src/srcurvann/repair/probe.py
+    - src/srcurvann/repair/ratios.py
+    - src/srcurvann/repair/run.py
+    - src/srcurvann/repair/settings.py
+    - src/srcurvann/repair/parts.py
+    - src/srcurvann/repair/resolve.py
+    - src/srcurvann/repair/surface.py
+    - src/srcurvann/repair/join.py
+    - src/srcurvann/repair/validate.py
+    - src/srcurvann/roi/__init__.py
+    - src/srcurvann/roi/context.py
+    - src/srcurvann/roi/fill.py
+    - src/srcurvann/roi/holes.py
+    - src/srcurvann/roi/image.py
+    - src/srcurvann/roi/source.py
+    - src/srcurvann/viz.py
+    - prior/cv/offset8k/repairs
+    params:
+    - cv
+    - prior/params.yaml:
+      - cv_offset8k
+    metrics:
+    - prior/cv/offset8k.json:
+        cache: false
+    outs:
+    - prior/reports/cv_offset8k.md:
+        cache: false
   cv_offset_planar_repair:
     foreach: ${cv_folds}
     do:
