@@ -173,6 +173,21 @@ def test_a_learned_offset_moves_the_new_vertices_by_its_prediction_times_the_rad
     assert rep.boundary_edges == 0 and rep.nonmanifold_edges == 0
 
 
+def test_an_offset_source_takes_one_fine_pass_whatever_coarse_density_says():
+    from srcurvann.repair.core import repair_mesh
+
+    _, render, p = _one_image()
+    fine = settings(image_size=64, margin=3, band_smooth_iters=0, coarse_density=None, probe=0)
+    c2f = settings(image_size=64, margin=3, band_smooth_iters=0, coarse_density=0.8, probe=0)
+    one, two = _Const(0.05), _Const(0.05)
+    a = repair_mesh(p.V, p.F, LearnedOffset(one, render), fine)
+    b = repair_mesh(p.V, p.F, LearnedOffset(two, render), c2f)
+    holes = sum(r["deformed"] for r in b.holes)
+    assert holes and len(one.inputs) == len(two.inputs) == holes    # one image per hole
+    assert np.array_equal(a.F, b.F) and np.array_equal(a.V, b.V)
+    assert not any("coarse" in r for r in b.holes)                  # no coarse pass ran
+
+
 def test_an_offset_model_file_becomes_an_offset_source_and_no_ensemble_member(tmp_path):
     from srcurvann.inpaint.ensemble import Ensemble
     from srcurvann.inpaint.factory import load_model

@@ -9,7 +9,10 @@ curvature image, its inpainting and a deformation of the new vertices.
    the mesh's own surface), then the probe gate (:mod:`srcurvann.repair.gate`) decides whether the mesh's holes get
    the source, a scaled source, or keep Liepa's fill.
 3. Per hole, its context (:mod:`srcurvann.roi.context`) and its repair on it
-   (:func:`srcurvann.repair.hole.repair_hole`: coarse to fine when ``coarse_density`` is set).
+   (:func:`srcurvann.repair.hole.repair_hole`: coarse to fine when ``coarse_density`` is set,
+   for a curvature source; an offset source, whose network predicts the truth's offset from
+   Liepa's fine fill, takes one fine pass whatever ``coarse_density`` says: a coarse pass
+   would move the fill by the offset twice).
 4. A fill that crosses the surface or itself gets Liepa's positions back, then the
    triangulation alone, then rounds of removing what it crosses and filling again, as MeshFix
    does (:func:`srcurvann.repair.resolve.resolve_crossings`); the output is checked once
@@ -181,7 +184,7 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
                 warnings.append(f"probe gate: gain {probed['gain']:g} (probe ratios "
                                 f"{probed['ratios']})")
         coarse, vfc = None, None
-        if s.coarse_density is not None and src is not None:
+        if s.coarse_density is not None and src is not None and not offsets:   # (module notes)
             coarse = liepa_fill(Vn, F0, density=s.coarse_density,
                                 holes=[h["loop_index"] for h in fill.holes], **fkw)
             vfc = topo.vertex_faces(coarse.F, len(coarse.V))
