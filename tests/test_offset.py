@@ -278,3 +278,25 @@ def test_views_average_an_offset_network_over_the_disk_s_rotations_and_mirrors(t
     assert four.scale.shape == hole.shape
     assert np.all(four.scale[hole] ** 2 >= 0.5 * spread[hole] - 1e-9)
     assert (four.scale[hole] > one.scale[hole]).mean() > 0.5
+
+
+def test_an_offset_network_is_packed_alone_as_a_model_file_with_its_provenance(tmp_path):
+    from srcurvann.inpaint.modelfile import pack, read
+    from srcurvann.repair.run import make_source
+
+    G, _, _, gkw = build("curvunet", SMALL | {"output": "offset"})
+    path = tmp_path / "offset.pt"
+    torch.save({"arch": "curvunet", "generator": gkw, "state_dict": G.state_dict(), "step": 7},
+               path)
+    out = tmp_path / "packed.pt"
+    pack([path], out, provenance={"commit": "abc", "params": "123"})
+    ck = read(out)
+    assert "members" not in ck and ck["step"] == 7 and ck["provenance"]["commit"] == "abc"
+    assert all(torch.equal(ck["state_dict"][k], v) for k, v in G.state_dict().items())
+    src = make_source("curvunet", RenderSettings.from_config(_cfg()), checkpoint=out)
+    assert isinstance(src, LearnedOffset)
+    for bad in ({"small": [path]}, {"gain": 2.0}):
+        with pytest.raises(ValueError, match="packed alone"):
+            pack([path], tmp_path / "no.pt", **bad)
+    with pytest.raises(ValueError, match="packed alone"):
+        pack([path, path], tmp_path / "no.pt")

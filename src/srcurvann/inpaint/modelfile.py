@@ -102,7 +102,9 @@ def load_state(module, state: dict, path, what: str, optional: tuple = ()) -> No
 def pack(paths, out, *, gate=None, gain: float = 1.0, check: str = "agreement",
          small=None, small_edges: int = 0, small_diameter: float = 0.0,
          small_gain: float = 1.0, provenance: dict | None = None) -> None:
-    """Write the model files ``paths`` (one architecture, the same sizes) as one ensemble file;
+    """Write the model files ``paths`` (one architecture, the same sizes) as one ensemble file
+    (an offset network, ``generator.output: offset``, as a model file of its own: one path, no
+    small-hole members, with its provenance);
     ``small`` (model files) serve holes of at most ``small_edges`` boundary edges or at most
     ``small_diameter`` across (:meth:`srcurvann.inpaint.ensemble.Ensemble.for_hole`), with
     ``small_gain``. The file records each member's training ``history`` (the runs that made it,
@@ -112,6 +114,16 @@ def pack(paths, out, *, gate=None, gain: float = 1.0, check: str = "agreement",
     arch, gen = cks[0]["arch"], cks[0].get("generator")
     scks = [read(p) for p in small or []]
     contract = render_contract(cks[0])
+    if (gen or {}).get("output") == "offset":
+        if len(cks) != 1 or scks or gate is not None or gain != 1.0:
+            raise ValueError(f"{paths[0]}: an offset network is packed alone (one model file; no "
+                             f"small-hole members, gate or gain: an ensemble averages curvature)")
+        obj = {k: cks[0][k] for k in ("arch", "generator", "state_dict", "step", "render",
+                                      "history") if cks[0].get(k) is not None}
+        if provenance is not None:
+            obj["provenance"] = dict(provenance)
+        save(out, obj)
+        return
     for p, ck in zip([*paths, *(small or [])], cks + scks):
         if ck["arch"] != arch or ck.get("generator") != gen:
             raise ValueError(f"{p}: another architecture or size than {paths[0]}")
