@@ -430,3 +430,91 @@ def test_the_shipped_prior_is_the_file_the_pipeline_lock_records_with_the_recipe
         (steps["base"], "pixels"), (steps["fairing"], "fairing")]
     assert "small" not in ck and h["small"] == []
     assert "+dirty" not in ck["provenance"]["commit"] and ck["provenance"]["params"]
+
+
+class _Poisoned:
+    """A fairing objective whose loss is NaN at the steps ``bad`` (a fit that broke)."""
+
+    def __init__(self, inner, bad):
+        self.inner, self.bad, self.name, self.clip = inner, set(bad), inner.name, inner.clip
+
+    def fingerprint(self):
+        return self.inner.fingerprint()
+
+    def batch(self, step, size):
+        return step, self.inner.batch(step, size)
+
+    def loss(self, G, batch):
+        step, b = batch
+        loss, terms = self.inner.loss(G, b)
+        return (loss * float("nan") if step in self.bad else loss), terms
+
+    def validate(self, G):
+        return self.inner.validate(G)
+
+
+def test_a_step_whose_loss_is_not_finite_is_skipped_and_nan_weights_are_never_written(
+        rois, start_model, tmp_path):
+    from srcurvann.inpaint.train import finite_weights, objective_step
+
+    out, _ = rois
+    cfg = cfg_with("train.steps=3", f"train.curvunet.init_from={start_model}",
+                   "train.curvunet.generator={ch: 4, max_ch: 8, levels: 2}")
+    obj = _Poisoned(FairingObjective(out, cfg, seed=0), bad={1})
+    G, _, _, _ = build("curvunet", GEN)
+    G.load_state_dict(read(start_model)["state_dict"])
+    opt = torch.optim.Adam(G.parameters(), lr=1e-3)
+    before = {k: v.clone() for k, v in G.state_dict().items()}
+    terms, _ = objective_step(G, obj, 1, 2, opt)
+    assert terms["skipped"] == 1 and finite_weights(G)
+    assert all(torch.equal(before[k], v) for k, v in G.state_dict().items())   # untouched
+    terms, _ = objective_step(G, obj, 2, 2, opt)
+    assert terms["skipped"] == 0 and finite_weights(G)
+    assert any(not torch.equal(before[k], v) for k, v in G.state_dict().items())
+    # the loop skips the poisoned steps and writes a finite model
+    s = train("curvunet", out, tmp_path / "a", objective=_Poisoned(obj.inner, {0, 2}),
+              cfg=to_kwargs(cfg.train), seed=0)
+    assert s["step"] == 3 and finite_weights_of(read(tmp_path / "a" / "model.pt"))
+
+
+def finite_weights_of(ck) -> bool:
+    return all(bool(torch.isfinite(v).all()) for v in ck["state_dict"].values()
+               if v.is_floating_point())
+
+
+def test_the_train_loop_refuses_to_write_weights_that_are_not_finite(rois, start_model,
+                                                                      tmp_path, monkeypatch):
+    import srcurvann.inpaint.train as T
+
+    out, _ = rois
+    cfg = cfg_with("train.steps=2", f"train.curvunet.init_from={start_model}",
+                   "train.curvunet.generator={ch: 4, max_ch: 8, levels: 2}")
+    real = T.objective_step
+
+    def poison(G, objective, step, size, optG):           # a NaN that got past the guard
+        got = real(G, objective, step, size, optG)
+        with torch.no_grad():
+            next(G.parameters()).fill_(float("nan"))
+        return got
+
+    monkeypatch.setattr(T, "objective_step", poison)
+    with pytest.raises(FloatingPointError, match="not finite"):
+        T.train("curvunet", out, tmp_path / "b", objective=FairingObjective(out, cfg, seed=0),
+                cfg=to_kwargs(cfg.train), seed=0)
+    assert not (tmp_path / "b" / "model.pt").exists()
+
+
+def test_the_fairing_operators_are_libigls_and_stay_finite_on_a_face_of_no_area():
+    import igl
+
+    from srcurvann.repair.deform import _operators
+
+    V, F = bumpy_sphere(subdiv=2, seed=3)
+    L, A, _ = _operators(V, F)
+    assert abs(L - igl.cotmatrix(V, F)).max() < 1e-12
+    assert np.allclose(A, igl.massmatrix(V, F, igl.MASSMATRIX_TYPE_VORONOI).diagonal())
+    Vd = np.array([[0, 0, 0], [1, 0, 0], [0.5, 0, 0], [0.5, 1, 0]], float)   # face 0 flat
+    Fd = np.array([[0, 1, 2], [0, 3, 1]])
+    L, A, N = _operators(Vd, Fd)
+    assert np.isfinite(L.toarray()).all() and np.isfinite(A).all() and np.isfinite(N).all()
+    assert not np.isfinite(igl.cotmatrix(Vd, Fd).toarray()).all()    # (libigl's is not)

@@ -389,17 +389,33 @@ def train_step(G, D, scheme, img, mask, valid, *, optG, optD, scaler, weights, a
 def objective_step(G, objective: Objective, step: int, size: int, optG) -> tuple[dict, int]:
     """One generator update on ``objective``'s batch of step ``step``; returns the logged terms
     and the batch size. The gradient norm is clipped to the objective's ``clip`` when it sets
-    one (> 0)."""
+    one (> 0). A step whose loss or gradient is not finite is skipped (``skipped`` 1 in the
+    terms): one NaN would otherwise make every weight NaN, and the file written at the end a
+    network that predicts nothing."""
     batch = objective.batch(step, size)
     G.train()
     loss, terms = objective.loss(G, batch)
     optG.zero_grad(set_to_none=True)
+    terms["skipped"] = 1
+    if not torch.isfinite(loss):
+        return {"g_loss": float(loss.item()), **terms}, len(batch)
     loss.backward()
     clip = float(getattr(objective, "clip", 0) or 0)
+    norm = torch.nn.utils.clip_grad_norm_(G.parameters(), clip if clip > 0 else float("inf"))
     if clip > 0:
-        terms["grad_norm"] = float(torch.nn.utils.clip_grad_norm_(G.parameters(), clip))
+        terms["grad_norm"] = float(norm)
+    if not torch.isfinite(norm):
+        optG.zero_grad(set_to_none=True)
+        return {"g_loss": float(loss.item()), **terms}, len(batch)
+    terms["skipped"] = 0
     optG.step()
     return {"g_loss": float(loss.item()), **terms}, len(batch)
+
+
+def finite_weights(module) -> bool:
+    """Whether every floating-point parameter and buffer of ``module`` is finite."""
+    return all(bool(torch.isfinite(t).all()) for t in (*module.parameters(), *module.buffers())
+               if t.is_floating_point())
 
 
 def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_corrupt: bool = False,
@@ -654,6 +670,10 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
         speed = {"images_per_s": seen / max(elapsed, 1e-9), "seconds": elapsed, "device": str(dev),
                  "world": world, "images": seen}
     if rank == 0 and (stop_after is None or step >= cfg["steps"]):
+        if not finite_weights(averaged()):
+            raise FloatingPointError(f"{out}: the generator's weights are not finite at step "
+                                     f"{step}; model.pt not written (the last finite snapshot "
+                                     f"is under {out / 'snapshots'} when snapshots are on)")
         save(out / "model.pt", {"arch": arch, "generator": gkw, "state_dict": averaged().state_dict(),
                                  "discriminator": dkw, "D": _unwrap(D).state_dict(), "step": step,
                                  "history": run_history(step), **contract})

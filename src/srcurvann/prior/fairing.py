@@ -540,10 +540,12 @@ class FairingObjective:
             e = (fitted_error(r, p, scale=self.scale, cfg=self.cfg) if self.mode == "fitted"
                  else proxy_error(r, p, scale=self.scale))
             lr = torch.log((e + self.eps) / (liepa_error(r) + self.eps))
-            terms.append(lr + self.asym * torch.relu(lr))
-        geo = torch.stack(terms).mean()
+            if torch.isfinite(lr):                 # (a fit that broke teaches nothing)
+                terms.append(lr + self.asym * torch.relu(lr))
+        geo = torch.stack(terms).mean() if terms else torch.zeros((), requires_grad=True)
         l1 = hole_l1(batch, pred)
-        return geo + self.l1 * l1, {"log_ratio": float(geo.item()), "l1": float(l1.item())}
+        return geo + self.l1 * l1, {"log_ratio": float(geo.item()), "l1": float(l1.item()),
+                                    "dropped": len(batch) - len(terms)}
 
     def validate(self, G) -> dict:
         import torch

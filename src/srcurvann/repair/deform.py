@@ -47,12 +47,21 @@ from srcurvann.mesh import topology as topo
 
 
 def _operators(V, F):
-    import igl
-
-    L = igl.cotmatrix(V, F)
-    A = igl.massmatrix(V, F, igl.MASSMATRIX_TYPE_VORONOI).diagonal()
-    N = vertex_normals(V, F)
-    return sp.csr_matrix(L), A, N
+    """``(L, A, N)``: the cotangent Laplacian ``(n,n)`` (libigl's ``cotmatrix`` sign), the
+    mixed Voronoi areas ``(n,)`` and the unit vertex normals ``(n,3)`` of ``(V, F)``, from
+    :func:`_cot_areas_normals`, the operators the fairing's fit uses. Equal to libigl's to
+    rounding, but a face of no area weighs 0 where libigl's gives inf and NaN, so that a fit
+    that folds a face (the fairing member's training linearizes at the faired positions)
+    stays finite."""
+    V = np.asarray(V, np.float64)
+    F = np.asarray(F, np.int64)
+    n = len(V)
+    C, A, N = _cot_areas_normals(V, F)
+    a, b = np.roll(F, -1, 1).reshape(-1), np.roll(F, 1, 1).reshape(-1)   # edge opposite c
+    w = C.reshape(-1)
+    L = sp.coo_matrix((np.r_[w, w, -w, -w], (np.r_[a, b, a, b], np.r_[b, a, a, b])),
+                      shape=(n, n)).tocsr()
+    return L, A, N
 
 
 DENSE_MAX = 160        # unknowns up to which LAPACK's dense Cholesky is the quicker call
