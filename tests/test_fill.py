@@ -51,6 +51,37 @@ def test_a_two_ring_neighbourhood_fills_as_the_whole_mesh_does():
     assert [h["loop_index"] for h in near.holes] == list(range(len(topo.boundary_loops(p.F))))
 
 
+def test_the_fill_solves_cgals_fairing_and_repeats_to_the_bit():
+    """``fill_local`` takes CGAL's refinement and solves its fairing itself: the new vertices are
+    CGAL's ``triangulate_refine_and_fair_hole``'s to rounding, the faces the same, and repeated
+    calls give the same bytes (CGAL's own moves by an ULP from call to call)."""
+    import CGAL.CGAL_Polygon_mesh_processing as pmp
+    from CGAL.CGAL_Kernel import Point_3
+    from CGAL.CGAL_Polyhedron_3 import Polyhedron_3
+
+    from srcurvann.roi.fill import _first_border_halfedge, fill_local
+
+    V, F = bumpy_sphere()
+    p = perforated(V, F)
+    vf = topo.vertex_faces(p.F, len(p.V))
+    for loop in topo.boundary_loops(p.F):
+        Vs, Fs, vid = topo.submesh(p.V, p.F, topo.vertex_ring_faces(p.F, vf, loop, 2))
+        loc = topo.local_ids(vid, loop)
+        P = Polyhedron_3()
+        pmp.polygon_soup_to_polygon_mesh([Point_3(*q) for q in Vs.tolist()], Fs.tolist(), P)
+        for i, v in enumerate(P.vertices()):
+            v.set_id(i)
+        faces, verts = [], []
+        pmp.triangulate_refine_and_fair_hole(P, _first_border_halfedge(P, loc), faces, verts,
+                                             2 ** 0.5)
+        theirs = np.array([[v.point().x(), v.point().y(), v.point().z()] for v in verts])
+        runs = [fill_local(Vs, Fs, loc, 2 ** 0.5) for _ in range(3)]
+        assert len(runs[0][0]) == len(theirs) > 0 and len(runs[0][1]) == len(faces)
+        assert np.abs(runs[0][0] - theirs).max() < 1e-10
+        assert all(np.array_equal(r[0], runs[0][0]) and np.array_equal(r[1], runs[0][1])
+                   for r in runs)
+
+
 def test_holes_not_selected_stay_open_with_their_reason():
     V, F = bumpy_sphere()
     p = perforated(V, F)

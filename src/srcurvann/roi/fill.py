@@ -2,7 +2,8 @@
 neighbourhood, and the fan fill for what CGAL cannot close.
 
 ``liepa_fill`` triangulates each hole with the minimum-weight triangulation, refines it to the
-density of the surrounding surface and fairs it (CGAL's ``triangulate_refine_and_fair_hole``).
+density of the surrounding surface and fairs it (CGAL's ``triangulate_refine_and_fair_hole``,
+its fairing solved in a fixed order: "Exactness").
 
 **Local work.** CGAL reads only the hole and its surroundings: the triangulation reads the loop's
 points, the refinement the edge lengths at the loop vertices, the fairing the cotangent
@@ -16,15 +17,14 @@ independently of each other: two holes within two rings of each other each see t
 
 **Exactness.** The original vertices are never rewritten (the output's first ``n`` rows are the
 input), the new vertices are read at full precision from CGAL's vertex handles and the new faces
-from the facet handles CGAL returns, in the surrounding surface's orientation. CGAL's fairing is
-not bit-reproducible from call to call (its new positions move by about one ULP: its solve sums in
-an order that follows memory addresses), so new vertices are rounded to multiples of
-``FILL_QUANTUM`` times the bounding-box diagonal (1.5e-8 of it): the same input then gives the
-same bytes except when noise straddles a rounding boundary, about once in 1e5 meshes.
-Not covered: CGAL's refinement can also make a different *choice* from call to call. On
-``dev/bumpy-cube`` (perforated by the benchmark rule) one hole gets 221 or 224 new vertices on
-alternate calls in one process, which the rounding cannot undo (the hole error then moves by
-about 1 %); the procedural default run does not hit it (its ``dvc.lock`` reproduces). Left open.
+from the facet handles CGAL returns, in the surrounding surface's orientation. CGAL's own
+fairing is not bit-reproducible from call to call: it numbers its unknowns by memory address,
+so its solve sums in another order and the new positions move by about one ULP. So the fill
+takes CGAL's triangulation and refinement (``triangulate_and_refine_hole``, which repeat to the
+bit) and solves CGAL's fairing system itself in a fixed order (:func:`fair_vertices`: the same
+equations and weights, within 1e-13 of CGAL's on the dev meshes' holes). New vertices are also
+rounded to multiples of ``FILL_QUANTUM`` times the bounding-box diagonal (1.5e-8 of it), so that
+a fill does not carry the last bits of the solver's arithmetic into the outputs' bytes.
 
 **Hole selection.** ``holes`` names the loops to fill (indices into
 :func:`srcurvann.mesh.topology.boundary_loops`, longest first); the rest stay open and are listed
@@ -89,6 +89,91 @@ def fan_fill(V, loop):
     return c, np.stack([b, a, np.full(len(loop), k)], 1)
 
 
+def _cot_clamped(P, Q, R):
+    """Cotangents ``(t,)`` of the angles at ``Q`` of the triangles ``(P, Q, R)`` ``(t,3)`` each,
+    the cosine clamped to [-0.999, 0.999] (CGAL's ``cotangent_3_clamped``)."""
+    a, b = R - Q, P - Q
+    cos = np.einsum("ij,ij->i", a, b) / (np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1))
+    cos = np.clip(np.nan_to_num(cos, nan=0.0), -0.999, 0.999)
+    return cos / np.sqrt(1.0 - cos * cos)
+
+
+def fair_vertices(V, F, free):
+    """CGAL's fairing of ``free`` vertices (``Polygon_mesh_processing::fair`` at its defaults:
+    tangent continuity 1, its secure cotangent weights with Voronoi areas), solved in a fixed
+    order.
+
+    Each free vertex ``v`` satisfies ``(M M x)_v = 0`` with the other vertices fixed, where
+    ``M = W (D - A)``: ``A_vu`` the edge's clamped cotangents, each bounded below by 0, halved
+    and summed over the edge's faces; ``D`` their row sums; ``W_v = 1 / (2 a_v)`` with ``a_v``
+    the mixed Voronoi area (Meyer et al.). CGAL builds the same system but numbers its unknowns
+    by memory address, so its solution moves by an ULP from call to call; this one does not.
+
+    Parameters
+    ----------
+    V : (n,3) float array
+    F : (m,3) int array, oriented triangles (borders allowed)
+    free : (j,) int array, the vertices to move (CGAL's ``vertices_out`` of the refinement)
+
+    Returns
+    -------
+    (j,3) float64 array: the free vertices' faired positions, in the order of ``free``; their
+    positions in ``V`` where the system is singular or its solution not finite (CGAL then
+    also leaves them).
+    """
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import spsolve
+
+    V = np.asarray(V, np.float64)
+    F = np.asarray(F, np.int64)
+    free = np.asarray(free, np.int64)
+    n = len(V)
+    if len(free) == 0:
+        return np.zeros((0, 3))
+    P0, P1, P2 = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    # the half-weight of each directed edge (a -> b) of a face: its opposite angle's cotangent
+    cots = [_cot_clamped(P1, P2, P0), _cot_clamped(P2, P0, P1), _cot_clamped(P0, P1, P2)]
+    heads = [F[:, 0], F[:, 1], F[:, 2]]
+    tails = [F[:, 1], F[:, 2], F[:, 0]]
+    a = np.concatenate(heads)
+    b = np.concatenate(tails)
+    half = np.maximum(np.concatenate(cots), 0.0) / 2.0
+    H = sp.csr_matrix((half, (a, b)), shape=(n, n))           # H[a, b]: edge a -> b's face
+    has = sp.csr_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
+    # around target v, the half-edge u -> v: 0 when it borders no face, else both halves
+    Wt = (H + H.T).multiply(has)                              # Wt[u, v] for u -> v
+    Adj = Wt.T.tocsr()                                        # Adj[v, u] = w(u -> v)
+    # mixed Voronoi areas: a third of a non-obtuse face's cotangent-weighted edges at each corner
+    area = 0.5 * np.linalg.norm(np.cross(P1 - P0, P2 - P0), axis=1)
+    corners = [(P0, P1, P2), (P1, P2, P0), (P2, P0, P1)]
+    dots = [np.einsum("ij,ij->i", Q - C, R - C) for C, Q, R in corners]
+    obtuse_at = [d < 0 for d in dots]
+    obtuse = obtuse_at[0] | obtuse_at[1] | obtuse_at[2]
+    vor = np.zeros(n)
+    for k, (C, Q, R) in enumerate(corners):
+        cq = _cot_clamped(R, Q, C)                            # the angle at Q
+        cr = _cot_clamped(C, R, Q)                            # the angle at R
+        ok = (cq * np.einsum("ij,ij->i", R - C, R - C) +
+              cr * np.einsum("ij,ij->i", Q - C, Q - C)) / 8.0
+        val = np.where(obtuse, np.where(obtuse_at[k], area / 2.0, area / 4.0), ok)
+        np.add.at(vor, F[:, k], val)
+    with np.errstate(divide="ignore"):
+        w = np.where(vor != 0, 1.0 / (2.0 * vor), 0.0)
+    M = sp.diags(w) @ (sp.diags(np.asarray(Adj.sum(1)).ravel()) - Adj)
+    M2 = (M @ M).tocsr()
+    is_free = np.zeros(n, bool)
+    is_free[free] = True
+    fixed = np.flatnonzero(~is_free)
+    A = M2[free][:, free].tocsc()
+    B = -(M2[free][:, fixed] @ V[fixed])
+    try:
+        X = spsolve(A, B)
+    except RuntimeError:                                      # singular
+        return V[free].copy()
+    X = np.asarray(X, np.float64).reshape(len(free), 3)
+    return X if np.isfinite(X).all() else V[free].copy()
+
+
 def _first_border_halfedge(P, loop):
     """The border half-edge of ``loop`` (ids as set by :func:`fill_local`) that CGAL created
     first: where a whole-mesh fill, walking the half-edges in order, starts this hole. The
@@ -142,8 +227,8 @@ def fill_local(Vs, Fs, loop, density: float, refine: bool = True):
     if h is None:
         raise FillError("the hole's boundary is not a border of its surroundings")
     faces_out, verts_out = [], []
-    if refine:
-        pmp.triangulate_refine_and_fair_hole(P, h, faces_out, verts_out, float(density))
+    if refine:                  # CGAL's refinement, then its fairing in a fixed order (module notes)
+        pmp.triangulate_and_refine_hole(P, h, faces_out, verts_out, float(density))
     else:
         pmp.triangulate_hole(P, h, faces_out)
     for j, v in enumerate(verts_out):
@@ -154,7 +239,11 @@ def fill_local(Vs, Fs, loop, density: float, refine: bool = True):
     for f in faces_out:
         e = f.halfedge()
         tris.append((e.vertex().id(), e.next().vertex().id(), e.next().next().vertex().id()))
-    return P_new, np.array(tris, dtype=np.int64).reshape(-1, 3)
+    F_new = np.array(tris, dtype=np.int64).reshape(-1, 3)
+    if len(P_new):
+        P_new = fair_vertices(np.vstack([Vs, P_new]), np.concatenate([Fs, F_new]),
+                              np.arange(k, k + len(P_new)))
+    return P_new, F_new
 
 
 def _fill_child(conn, Vs, Fs, loop, density, refine):
