@@ -173,6 +173,7 @@ pack:                           # an ensemble file's routing (the prior's pack s
   small_diameter: 0.05          # ... or at most this fraction of the bbox diagonal across: the small members
   gain: 1.0
   small_gain: 1.0
+  views: 1                      # the dihedral views the packed file asks for at repair time (what repair.views null takes)
 
 evaluate_images:                # image metrics on the test shards, learned models and these
   classical: [biharmonic, telea, ns]
@@ -221,7 +222,7 @@ repair:                         # coarse Liepa fill + curvature-image inpainting
   adapt_lr: 1.0e-4              # its Adam learning rate
   adapt_probes: 2               # its probes per probed hole (repair.probe_holes holes, both fill densities)
   adapt_batch: 8                # images per step
-  views: 1                      # the prior's completion averaged over this many dihedral views of each image (1, 2, 4, 8; 1: off); --views
+  views: null                   # the prior's completion averaged over this many dihedral views of each image (1, 2, 4, 8; 1: off; null: the model file's own, 1 when it records none); --views
   gain: 1.0                     # the prior's correction of the fill's curvature image times this (1: as predicted; below 1 shrinks it toward the fill's own)
   clip: null                    # the prior's completion of a hole clipped to the q and 1 - q quantiles of the curvature image's known pixels around it (null: off)
   confidence: 0.0               # shrink each pixel's correction r by its predicted Laplace scale b, r^2 / (r^2 + k 2 b^2) with k this (0: off; needs a model with a scale head, or several members)

@@ -300,3 +300,48 @@ def test_an_offset_network_is_packed_alone_as_a_model_file_with_its_provenance(t
             pack([path], tmp_path / "no.pt", **bad)
     with pytest.raises(ValueError, match="packed alone"):
         pack([path, path], tmp_path / "no.pt")
+
+
+def test_a_packed_file_s_views_are_what_a_repair_takes_when_repair_views_is_null(tmp_path):
+    from srcurvann.inpaint.modelfile import pack, read
+    from srcurvann.inpaint.views import DihedralViews
+    from srcurvann.repair.core import repair_mesh, with_views
+    from srcurvann.repair.run import make_source
+
+    _, render, p = _one_image()
+    torch.manual_seed(0)
+    G, _, _, gkw = build("curvunet", SMALL | {"output": "offset"})
+    torch.nn.init.normal_(G.head.weight, std=0.3)                     # predict something
+    bare = tmp_path / "offset.pt"
+    torch.save({"arch": "curvunet", "generator": gkw, "state_dict": G.state_dict()}, bare)
+    out = tmp_path / "packed.pt"
+    pack([bare], out, views=4)
+    assert read(out)["views"] == 4
+    src = make_source("curvunet", render, checkpoint=out)
+    four = with_views(src, None)
+    assert isinstance(four.inpainter, DihedralViews) and four.inpainter.views == 4
+    assert with_views(src, 1) is src                                  # an explicit number wins
+    plain = make_source("curvunet", render, checkpoint=bare)          # a file recording none: 1
+    assert with_views(plain, None) is plain
+    with pytest.raises(ValueError, match="views must be one of"):
+        pack([bare], tmp_path / "no.pt", views=3)
+    # through the repair: null takes the file's 4 views, the same vertices as asking for 4
+    kw = dict(image_size=64, margin=3, band_smooth_iters=0, coarse_density=None, probe=0)
+    got = {v: repair_mesh(p.V, p.F, make_source("curvunet", render, checkpoint=out),
+                          settings(views=v, **kw)).V for v in (None, 4, 1)}
+    assert np.array_equal(got[None], got[4]) and not np.allclose(got[None], got[1])
+    assert np.array_equal(got[None][: len(p.V)], p.V)
+
+
+def test_settings_an_offset_source_cannot_use_are_reported_not_ignored():
+    from srcurvann.repair.core import repair_mesh
+
+    _, render, p = _one_image()
+    kw = dict(image_size=64, margin=3, band_smooth_iters=0, coarse_density=None)
+    quiet = repair_mesh(p.V, p.F, LearnedOffset(_Const(0.05), render), settings(probe=0, **kw))
+    assert not any("not applied" in w for w in quiet.warnings)
+    r = repair_mesh(p.V, p.F, LearnedOffset(_Const(0.05), render),
+                    settings(probe=3, clip=0.02, **kw))
+    said = [w for w in r.warnings if "not applied" in w]
+    assert len(said) == 1 and "repair.probe, repair.clip" in said[0]
+    assert np.array_equal(r.V, quiet.V)                  # and the repair is the same

@@ -467,7 +467,7 @@ def main(argv=None) -> int:
                          "before repairing it (repair.adapt; 0: off)")
     rp.add_argument("--views", type=int, choices=VIEWS, default=None,
                     help="average the prior's completion over this many dihedral views of each "
-                         "image (repair.views; 1: off)")
+                         "image (repair.views; 1: off; default: the model file's own)")
     rp.add_argument("--min-component-faces", type=_count, default=None, metavar="N",
                     help="drop components of fewer than N faces (repair.min_component_faces; "
                          "default: keep every one)")

@@ -262,7 +262,8 @@ def _pack(p, cfg):
     try:
         pack(large, p["out"], small=small or None, small_edges=cfg.pack.small_edges,
              small_diameter=cfg.pack.small_diameter, gain=cfg.pack.gain,
-             small_gain=cfg.pack.small_gain, provenance=provenance(cfg))
+             small_gain=cfg.pack.small_gain, provenance=provenance(cfg),
+             views=int(cfg.pack.views))
     except (CheckpointError, ValueError) as exc:
         print(f"pack: {exc}", file=sys.stderr)
         return 2

@@ -234,6 +234,7 @@ class PackConfig:
     small_diameter: float = MISSING     # ... or this fraction of the bbox diagonal: small members
     gain: float = MISSING
     small_gain: float = MISSING
+    views: int = MISSING                # the dihedral views the file asks for (repair.views null)
 
 
 @dataclass
@@ -311,7 +312,7 @@ class RepairConfig:
     adapt_lr: float = MISSING
     adapt_probes: int = MISSING
     adapt_batch: int = MISSING
-    views: int = MISSING
+    views: Optional[int] = MISSING
     gain: float = MISSING
     clip: Optional[float] = MISSING
     confidence: float = MISSING

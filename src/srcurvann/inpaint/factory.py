@@ -46,8 +46,9 @@ def load_model(path, *, expect_arch: str | None = None, device=None) -> Inpainte
         return out
 
     contract = render_contract(ck)
+    views = int(ck.get("views", 1))
     if "members" not in ck:
-        return _stamp(nets([ck["state_dict"]], "generator")[0], contract, path)
+        return _stamp(nets([ck["state_dict"]], "generator")[0], contract, path, views)
     small = None
     if ck.get("small"):                   # the members that serve small holes
         small = Ensemble(nets(ck["small"]["members"], "small member {i}"),
@@ -55,14 +56,15 @@ def load_model(path, *, expect_arch: str | None = None, device=None) -> Inpainte
     return _stamp(Ensemble(nets(ck["members"], "member {i}"), gate=ck.get("gate"),
                            gain=ck.get("gain", 1.0), check=ck.get("check", "agreement"),
                            small=small, small_edges=ck.get("small_edges", 0),
-                           small_diameter=ck.get("small_diameter", 0.0)), contract, path)
+                           small_diameter=ck.get("small_diameter", 0.0)), contract, path, views)
 
 
-def _stamp(inpainter, contract, path):
-    """Record the file's render contract and path on the inpainter (and its small members)."""
+def _stamp(inpainter, contract, path, views: int = 1):
+    """Record the file's render contract, path and views (``default_views``: what
+    ``repair.views`` null takes) on the inpainter (and its small members)."""
     for inp in (inpainter, getattr(inpainter, "small", None)):
         if inp is not None:
-            inp.render, inp.source_file = contract, str(path)
+            inp.render, inp.source_file, inp.default_views = contract, str(path), views
     return inpainter
 
 

@@ -5,6 +5,8 @@ A *model file* is a ``torch.save`` dict ``{"arch", "generator" (its size keyword
 *ensemble file* adds ``"members"`` (state dicts of one architecture and size), ``"gain"``,
 ``"check"``, ``"gate"`` and, when it routes holes by size, ``"small"`` (``{"members", "gain"}``),
 ``"small_edges"`` and ``"small_diameter"`` (:class:`srcurvann.inpaint.ensemble.Ensemble`).
+A packed file (ensemble or offset network) also records ``"views"``, the dihedral views a repair
+takes when ``repair.views`` is null.
 Files are read with ``weights_only=True``: a model file runs no code when loaded.
 
 **Render contract.** ``"render"``: ``{"image_size", "margin", "param", "transform", "scale"}``, the
@@ -24,6 +26,7 @@ from pathlib import Path
 import torch
 
 from srcurvann.core.atomic import write_bytes
+from srcurvann.inpaint.base import VIEWS
 
 
 class CheckpointError(ValueError):
@@ -101,15 +104,18 @@ def load_state(module, state: dict, path, what: str, optional: tuple = ()) -> No
 
 def pack(paths, out, *, gate=None, gain: float = 1.0, check: str = "agreement",
          small=None, small_edges: int = 0, small_diameter: float = 0.0,
-         small_gain: float = 1.0, provenance: dict | None = None) -> None:
+         small_gain: float = 1.0, provenance: dict | None = None, views: int = 1) -> None:
     """Write the model files ``paths`` (one architecture, the same sizes) as one ensemble file
     (an offset network, ``generator.output: offset``, as a model file of its own: one path, no
     small-hole members, with its provenance);
     ``small`` (model files) serve holes of at most ``small_edges`` boundary edges or at most
     ``small_diameter`` across (:meth:`srcurvann.inpaint.ensemble.Ensemble.for_hole`), with
     ``small_gain``. The file records each member's training ``history`` (the runs that made it,
-    with their true steps) and, when given, ``provenance`` (the commit and params digest of the
-    pipeline run that packed it)."""
+    with their true steps), ``views``, the dihedral views a repair takes of each image when its
+    ``repair.views`` is null (the number the file was cross-validated with), and, when given,
+    ``provenance`` (the commit and params digest of the pipeline run that packed it)."""
+    if views not in VIEWS:
+        raise ValueError(f"{out}: views must be one of {VIEWS} (got {views})")
     cks = [read(p) for p in paths]
     arch, gen = cks[0]["arch"], cks[0].get("generator")
     scks = [read(p) for p in small or []]
@@ -120,6 +126,7 @@ def pack(paths, out, *, gate=None, gain: float = 1.0, check: str = "agreement",
                              f"small-hole members, gate or gain: an ensemble averages curvature)")
         obj = {k: cks[0][k] for k in ("arch", "generator", "state_dict", "step", "render",
                                       "history") if cks[0].get(k) is not None}
+        obj["views"] = int(views)
         if provenance is not None:
             obj["provenance"] = dict(provenance)
         save(out, obj)
@@ -134,7 +141,8 @@ def pack(paths, out, *, gate=None, gain: float = 1.0, check: str = "agreement",
            "state_dict": cks[0]["state_dict"], "gate": list(gate) if gate is not None else None,
            "gain": float(gain), "check": check,
            "discriminator": cks[0].get("discriminator"), "D": cks[0].get("D", {}),
-           "sources": [Path(p).name for p in paths], "step": cks[0].get("step")}
+           "sources": [Path(p).name for p in paths], "step": cks[0].get("step"),
+           "views": int(views)}
     if contract is not None:
         obj["render"] = contract
     obj["history"] = {"members": [ck.get("history") for ck in cks],

@@ -75,12 +75,16 @@ class RepairResult:
     loops: list = field(default_factory=list)       # the input's boundary loops (vertex ids)
 
 
-def with_views(source, views: int):
+def with_views(source, views: int | None):
     """``source`` with its network's output averaged over ``views`` dihedral views of each image
     (:class:`~srcurvann.inpaint.views.DihedralViews`) when it wraps a scalar inpainter: a
-    curvature completion, or an offset source's offsets (:class:`LearnedOffset`). Any other
-    source, or ``views`` 1, is returned as it is."""
+    curvature completion, or an offset source's offsets (:class:`LearnedOffset`). ``views``
+    None takes the number the network's model file asks for (``default_views``, recorded by
+    :func:`~srcurvann.inpaint.modelfile.pack`: the views it was cross-validated with), 1 when
+    it records none. Any other source, or 1 view, is returned as it is."""
     inner = getattr(source, "inpainter", None)
+    if views is None:
+        views = int(getattr(inner, "default_views", 1) or 1)
     if views == 1 or inner is None or not inner.scalar or inner.name == "identity":
         return source
     if isinstance(source, LearnedOffset):
@@ -159,13 +163,19 @@ def repair_mesh(V, F, source=None, settings: RepairSettings | None = None, *,
         vf = topo.vertex_faces(fill.F, len(fill.V))
         eligible = [h for h in fill.holes
                     if why_keep_coarse(h, n, s.max_hole_fraction, s.min_new_vertices) is None]
+        offsets = getattr(source, "field", "curvature") == "offset"
+        unused = [k for k, on in (("adapt", s.adapt > 0), ("probe", s.probe > 0),
+                                  ("clip", s.clip is not None)) if on]
+        if offsets and unused:                      # say so rather than ignore them silently
+            warnings.append(f"repair.{', repair.'.join(unused)}: not applied: "
+                            f"{source.name} predicts offsets, and these fine-tune, judge or "
+                            f"clip curvature images")
         if s.adapt > 0 and source.probe_ok:
             source, adapted = adapt_source(fill, vf, eligible, source, s)
             if adapted is not None:
                 warnings.append(f"adapt: {adapted['steps']} steps on {adapted['pairs']} pairs "
                                 f"from the mesh's own surface ({adapted['seconds']:.1f} s)")
         source = with_views(source, s.views)
-        offsets = getattr(source, "field", "curvature") == "offset"
         if (s.confidence > 0 or s.confidence_gate > 0) and (source.probe_ok or offsets):
             source = Confident(source, s.confidence, s.confidence_gate)
         if s.clip is not None and source.probe_ok:

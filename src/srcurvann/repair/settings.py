@@ -92,7 +92,7 @@ class RepairSettings:
     adapt_lr: float
     adapt_probes: int
     adapt_batch: int
-    views: int
+    views: int | None               # None: the model file's own (its ``views``; 1 when none)
     gain: float
     clip: float | None
     confidence: float
@@ -127,8 +127,8 @@ class RepairSettings:
             raise ValueError(f"repair.clip must be null or in [0, 0.5) (got {self.clip})")
         if not 0 <= self.flat_angle < 90:                  # NaN fails too
             raise ValueError(f"repair.flat_angle must be in [0, 90) degrees (got {self.flat_angle})")
-        if self.views not in VIEWS:
-            raise ValueError(f"repair.views must be one of {VIEWS} (got {self.views})")
+        if self.views is not None and self.views not in VIEWS:
+            raise ValueError(f"repair.views must be null or one of {VIEWS} (got {self.views})")
         if self.hole_workers < 0:
             raise ValueError(f"repair.hole_workers must be 0 (auto) or more (got {self.hole_workers})")
         if self.resolve_rounds < 0 or self.resolve_ring < 1:
