@@ -242,6 +242,19 @@ def test_new_init_weights_under_the_same_name_train_again_from_them(shard_dir, t
     assert all(torch.equal(new[k], v) for k, v in _state(tmp_path / "ft" / "model.pt").items())
 
 
+def test_an_init_file_that_predicts_something_else_is_refused_by_name(shard_dir, tmp_path):
+    """An offset network's weights fit a curvature network's shapes: fine-tuning one as the
+    other would train silently on the wrong target, so the train loop refuses, naming the file."""
+    from srcurvann.inpaint.modelfile import CheckpointError
+
+    G, _, _, gkw = build("curvunet", {**TINY_SIZES["curvunet"]["generator"], "output": "offset"})
+    init = tmp_path / "offset.pt"
+    torch.save({"arch": "curvunet", "generator": gkw, "state_dict": G.state_dict()}, init)
+    with pytest.raises(CheckpointError, match=r"offset.pt: its network predicts 'offset'"):
+        train("curvunet", shard_dir, tmp_path / "ft", seed=1,
+              cfg=tiny_cfg(steps=2, eval_every=0, init_from=str(init)))
+
+
 def test_per_architecture_learning_rates_win(shard_dir, tmp_path):
     """``train.ARCH.lr`` / ``lr_d`` override the section's: a zero generator rate leaves the
     generator exactly at its initialization while the critic still learns, and vice versa."""

@@ -533,6 +533,13 @@ def train(arch: str, shards, out, *, cfg: dict, seed: int, log_dir=None, skip_co
     if not resumed and init_from:      # a fresh run, or one whose checkpoint no longer fits
         src = Path(init_from)
         ck = torch.load(src, map_location=dev, weights_only=True)
+        theirs = (ck.get("generator") or {}).get("output", "residual") if isinstance(ck, dict) \
+            else "residual"
+        if theirs != gkw.get("output", "residual"):   # same weights' shapes, another meaning
+            raise CheckpointError(f"{src}: its network predicts '{theirs}' (generator.output), "
+                                  f"train.{arch}.generator asks for "
+                                  f"'{gkw.get('output', 'residual')}': set "
+                                  f"train.{arch}.generator.output (and roi_pairs.target) to match")
         if "G" in ck or "state_dict" in ck:
             load_state(G, ck.get("G", ck.get("state_dict")), src, "generator",
                        optional=(SCALE_PREFIX,))
