@@ -221,6 +221,32 @@ def test_a_crossing_that_would_take_too_much_of_the_input_leaves_it_whole():
     assert r.checks["manifold"] and r.checks["oriented"] and r.checks["closed"]
 
 
+def test_a_hole_merged_into_a_site_that_fails_is_closed_alone():
+    """A site fails as a whole when one of its fills keeps crossing (the card's opening, with no
+    rounds and no sheet thickness); a hole merged into it whose own fill crosses nothing once
+    the other fill is gone is closed by that fill, and the other stays open."""
+    from srcurvann.repair.resolve import _alone
+    from srcurvann.repair.surface import Surface
+    from srcurvann.roi.fill import FILL_QUANTUM, liepa_fill
+
+    V2, F2 = card_in_opening()
+    low = int(np.argmin(V2[:, 2]))                                  # a second hole, far below:
+    F3 = F2[~(F2 == low).any(1)]                                    # the lowest vertex's fan
+    fill = liepa_fill(V2, F3)
+    S = Surface(fill.V, fill.F, len(F3), fill.holes, FILL_QUANTUM * 2.0)
+    for h in fill.holes:
+        S.index.kill(np.asarray(h["faces"]))
+    z = [V2[h["loops"][0], 2].mean() for h in fill.holes]
+    far, opening = int(np.argmin(z)), int(np.argmax([len(h["loops"][0]) for h in fill.holes]))
+    records = [{"loop_index": h["loop_index"], "edges": len(h["loops"][0])} for h in fill.holes]
+    closed = _alone(S, [{"holes": set(range(len(fill.holes)))}], fill.holes, records, [],
+                    2 ** 0.5, 10.0)
+    assert far in closed and opening not in closed       # the card's opening stays open
+    kept = np.asarray(fill.holes[far]["faces"])
+    assert S.alive[kept].all() and not len(S.crossing(kept)[0])
+    assert "closed alone by its first fill" in records[far]["reason"]
+
+
 def terrain(n=40, relief=0.15, seed=0):
     """A height field over the unit square, normals up: one border loop."""
     rng = np.random.default_rng(seed)

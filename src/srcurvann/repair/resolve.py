@@ -25,7 +25,10 @@ A hole whose fill crosses (:func:`srcurvann.repair.validate.crossing_pairs`) is 
 Removed input faces on another sheet (the fill went through a nearby part of the surface) open a
 hole of their own there, filled in the same round. Holes whose removals touch are merged into one
 *site*, and a site succeeds or fails as a whole: when its last round still crosses, its removed
-input faces are put back and its holes stay open with the reason, so a failure loses nothing.
+input faces are put back, so a failure loses nothing. Its holes are then tried one at a time
+(:func:`_alone`: a hole's first fill, its triangulation, a cap), since a hole merged only
+because its fill met another hole's may fit once that fill is gone; the rest stay open with
+the reason.
 The original vertices never move; a vertex whose faces were all removed stays in the vertex
 array (its row, and every attribute row, keeps its id) without faces.
 
@@ -235,16 +238,20 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
                     max_faces=join_max_faces)
         bad = _settled(S, bad, records, warnings, "a part it crossed was joined to another")
     for site in bad:                               # every round failed: put the input back
-        other = site["other"]
         for f in site["fills"]:
             S.index.kill(f)
         back = site["removed"]
         S.index.revive(S.V, back[~S.alive[back]])
+    alone = _alone(S, bad, holes, records, warnings, density, time_limit_s)
+    for site in bad:
+        other = site["other"]
         for hi in sorted(site["holes"]):
             rec = records[hi]
             if hi in site.get("saved", ()):           # closed before its sheet was tried
                 rec.clear()
                 rec.update(site["saved"][hi])
+                continue
+            if hi in alone:
                 continue
             why = (f"its fill crosses the surface or itself, also after {rounds} rounds of "
                    f"removing what it crosses; left open")
@@ -286,6 +293,57 @@ def resolve_crossings(V, F, n_original: int, m_original: int, holes: list, recor
                     [{"holes": sorted(s["holes"]), "round": s["round"],
                       "removed_faces": int(len(s["removed"]))} for s in done],
                     np.unique(S.F[removed]), filled, joined)
+
+
+def _alone(S: Surface, bad: list, holes: list, records: list, warnings: list,
+           density: float, time_limit_s: float) -> set:
+    """The holes of the failed sites ``bad`` (their input put back) closed one at a time: each
+    hole's first fill, else its triangulation alone, else a cap over its loop's projection,
+    kept where it crosses nothing live. A site fails as a whole when one of its fills keeps
+    crossing, but a hole merged into it only because its fill touched that fill (or what that
+    fill's removal reached) may fit once the other is gone. Returns the holes closed."""
+    closed = set()
+    for site in bad:
+        for hi in sorted(site["holes"]):
+            if hi in site.get("saved", ()) or len(holes[hi]["loops"]) != 1:
+                continue
+            rec, lp = records[hi], np.asarray(holes[hi]["loops"][0], np.int64)
+            if not _open_loop(S, lp):
+                continue
+            faces = np.asarray(holes[hi]["faces"], np.int64)
+            S.index.revive(S.V, faces)
+            how, new = "its first fill", None
+            if len(S.crossing(faces)[0]):
+                S.index.kill(faces)
+                how, new = "the minimum-weight triangulation alone", \
+                    S.fill(lp, density, False, time_limit_s, hi)
+                if new is not None and len(S.crossing(new)[0]):
+                    S.index.kill(new)
+                    new = None
+                if new is None:
+                    new, how = S.cap(lp, hi, False)
+                if new is None:
+                    continue
+                faces = new
+            why = (f"its fill crossed the surface and its site's rounds failed; closed alone "
+                   f"by {how} once the site's other fills were gone")
+            nv = len(holes[hi]["vertices"]) if new is None else \
+                int((np.unique(S.F[faces]) >= S.n_vertices).sum())
+            rec.update(deformed=False, reason=why, resolved=True, new_faces=int(len(faces)),
+                       new_vertices=int(nv))
+            warnings.append(f"hole {hi}: {why}")
+            closed.add(hi)
+    return closed
+
+
+def _open_loop(S: Surface, loop) -> bool:
+    """Whether ``loop`` is a border of the live faces (each of its edges on one live face)."""
+    f = S.faces_at(loop)
+    E = np.sort(np.concatenate([S.F[f][:, [0, 1]], S.F[f][:, [1, 2]], S.F[f][:, [2, 0]]]), 1)
+    L = np.sort(np.stack([loop, np.roll(loop, -1)], 1), 1)
+    u, c = np.unique(E, axis=0, return_counts=True)
+    key = {tuple(e): k for e, k in zip(u.tolist(), c.tolist())}
+    return all(key.get(tuple(e), 0) == 1 for e in L.tolist())
 
 
 def _settled(S: Surface, bad: list, records: list, warnings: list, what: str) -> list:
