@@ -410,9 +410,9 @@ def test_provenance_counts_a_rewritten_dvc_lock_as_clean_and_other_changes_as_di
 def test_the_shipped_prior_is_the_file_the_pipeline_lock_records_with_the_recipes_steps():
     """``src/srcurvann/models/curvunet.pt`` is the ``pack`` stage's output that ``prior/dvc.lock``
     records, byte for byte (``python -m srcurvann.prior.ship``), so the lock names the run that
-    made the package's weights; its one member's history carries ``prior/params.yaml``'s steps
-    (``base``, then the fairing loss), and it has no small-hole members, so that member serves
-    every hole, as the cross-validation chose (``cv_small``)."""
+    made the package's weights; it is the offset network alone, as the cross-validation chose
+    (``cv_offset4k`` against ``cv_fair``), its history ``prior/params.yaml``'s steps and its views
+    the ``pack_offset`` preset's."""
     from srcurvann.inpaint.base import shipped_model
     from srcurvann.prior.ship import file_md5, locked_md5
 
@@ -423,12 +423,10 @@ def test_the_shipped_prior_is_the_file_the_pipeline_lock_records_with_the_recipe
         f"`dvc repro prior/dvc.yaml`, ship it with `python -m srcurvann.prior.ship`")
     recipe = yaml.safe_load((REPO / "prior" / "params.yaml").read_text())
     ck = read(shipped, expect_arch="curvunet")
-    h = ck["history"]
-    steps = {s: recipe[s]["train"]["steps"] for s in ("base", "fairing")}
-    assert len(ck["members"]) == 1 and len(h["members"]) == 1
-    assert [(r["steps"], r["objective"]) for r in h["members"][0]] == [
-        (steps["base"], "pixels"), (steps["fairing"], "fairing")]
-    assert "small" not in ck and h["small"] == []
+    assert "members" not in ck and ck["generator"]["output"] == "offset"
+    assert [(r["steps"], r["objective"]) for r in ck["history"]] == [
+        (recipe["base"]["train"]["steps"], "pixels")]
+    assert ck["views"] == recipe["pack_offset"]["pack"]["views"]
     assert "+dirty" not in ck["provenance"]["commit"] and ck["provenance"]["params"]
 
 
