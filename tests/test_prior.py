@@ -263,7 +263,7 @@ def test_fairing_objective_trains_through_the_loop_resumes_and_records_its_histo
         rois, start_model, tmp_path):
     out, _ = rois
     cfg = cfg_with("train.steps=3", f"train.curvunet.init_from={start_model}",
-                   "train.curvunet.generator={ch: 4, max_ch: 8, levels: 2}")
+                   "train.curvunet.generator={ch: 4, max_ch: 8, levels: 2, output: residual}")
     obj = FairingObjective(out, cfg, seed=0)
     assert obj.batch(2, 2) is not obj.batch(2, 2)
     assert [id(r) for r in obj.batch(2, 2)] == [id(r) for r in obj.batch(2, 2)]
@@ -457,7 +457,7 @@ def test_a_step_whose_loss_is_not_finite_is_skipped_and_nan_weights_are_never_wr
 
     out, _ = rois
     cfg = cfg_with("train.steps=3", f"train.curvunet.init_from={start_model}",
-                   "train.curvunet.generator={ch: 4, max_ch: 8, levels: 2}")
+                   "train.curvunet.generator={ch: 4, max_ch: 8, levels: 2, output: residual}")
     obj = _Poisoned(FairingObjective(out, cfg, seed=0), bad={1})
     G, _, _, _ = build("curvunet", GEN)
     G.load_state_dict(read(start_model)["state_dict"])
@@ -486,7 +486,7 @@ def test_the_train_loop_refuses_to_write_weights_that_are_not_finite(rois, start
 
     out, _ = rois
     cfg = cfg_with("train.steps=2", f"train.curvunet.init_from={start_model}",
-                   "train.curvunet.generator={ch: 4, max_ch: 8, levels: 2}")
+                   "train.curvunet.generator={ch: 4, max_ch: 8, levels: 2, output: residual}")
     real = T.objective_step
 
     def poison(G, objective, step, size, optG):           # a NaN that got past the guard
