@@ -75,7 +75,7 @@ roi_pairs:                      # repair-time pairs (data/roi_pairs): the repair
                                 # the prior's pairs: [{n_holes: 5}, {n_holes: 30, min_fraction: 0.005, max_fraction: 0.02}]
   resolutions: [1.0]            # face-count ratios cycled over perforations: 0.5, 0.25 decimate, 4 subdivides once
   max_faces: 400000             # a resolution variant above this falls back to the model as it is
-  target: offset                # what the pairs teach: offset (the truth's offset along the fill's normals, offset.npy; the shipped prior's), or curvature (target.png)
+  target: curvature             # what the pairs teach: curvature (target.png), or offset (the truth's offset along the fill's normals, offset.npy)
 
 train:                          # one model per architecture (dvc.yaml foreach), fine-tuned from the shipped weights
   archs: [lama, aot, comodgan, crfill, tfill]  # what `dvc repro` trains; models/ARCH/model.pt
@@ -146,7 +146,7 @@ train:                          # one model per architecture (dvc.yaml foreach),
     lr: 1.0e-4                  # the reference's; at 1e-3 the pretraining run learned slowly (val L1 0.235 at 500 steps)
     lr_d: 1.0e-4
   curvunet:                     # scalar residual U-Net on the roi_pairs (train_prior stage), no discriminator
-    generator: {ch: 16, max_ch: 64, levels: 4, output: offset}   # the shipped weights' sizes and output
+    generator: {ch: 16, max_ch: 64, levels: 4}   # the shipped weights' sizes
     discriminator: {}
     init_from: src/srcurvann/models/curvunet.pt  # fine-tune the shipped prior (model card beside it)
 

@@ -68,9 +68,6 @@ small:                  # fine-tuned from base on pairs_small, small-hole pairs 
 pack:                   # the routing of a pack with small members (the CV's fair, fs, bs): holes of at most 30 boundary edges or 0.05 of the diagonal go to them; the shipped file has none
   pack: {small_edges: 30, small_diameter: 0.05, gain: 1.0, small_gain: 1.0}
 
-pack_offset:            # the shipped file's pack: the offset network alone (no routing, gain 1), asking for 4 dihedral views at repair time (cv_offset4k's offset4k_v4; repair.views null takes them)
-  pack: {views: 4}
-
 rois:                   # fairing ROIs: the train split perforated with 9 seeds, the val split with 3; on-policy after base's coarse pass
   rois: {train_seeds: [7, 8, 9, 10, 11, 12, 13, 14, 15], val_seeds: [0, 1, 2], on_policy: true}
 

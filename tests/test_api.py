@@ -50,10 +50,8 @@ def test_repair_arrays_with_options_and_a_report_per_hole():
     with pytest.raises(TypeError, match="unknown option"):
         srcurvann.repair((p.V, p.F), max_edges=3)
     # the probe gate is off by default (the prior's cross-validation); probe=3 runs and reports it
-    # on a curvature source (the shipped offset prior has no curvature image to probe)
     assert report.probe is None
-    (V3, _), on = srcurvann.repair((p.V, p.F), max_hole_edges=limit, probe=3,
-                                   inpainter="biharmonic")
+    (V3, _), on = srcurvann.repair((p.V, p.F), max_hole_edges=limit, probe=3)
     assert on.probe is not None and on.probe["probes"] > 0 and np.array_equal(V3[: len(p.V)], p.V)
     assert on.probe["gain"] in (None, 0.0, 1.0)
 

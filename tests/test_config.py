@@ -19,7 +19,7 @@ def test_repo_params_fit_the_schema():
                             "max_fraction: 0.02}]", "roi_pairs.resolutions=[1.0,0.5,0.25,4.0]",
                             "train.schedule=cosine", "train.ema=0.999", "repair.max_hole_edges=300",
                             "repair.max_hole_diameter=0.05", "repair.keep_border=True",
-                            "train.curvunet.generator={ch: 16, max_ch: 128, levels: 5, output: offset}"])
+                            "train.curvunet.generator={ch: 16, max_ch: 128, levels: 5}"])
 def test_documented_overrides_apply(override):
     key, value = override.split("=", 1)
     cfg = load_params(REPO / "params.yaml", [override])

@@ -263,7 +263,7 @@ def test_fairing_objective_trains_through_the_loop_resumes_and_records_its_histo
         rois, start_model, tmp_path):
     out, _ = rois
     cfg = cfg_with("train.steps=3", f"train.curvunet.init_from={start_model}",
-                   "train.curvunet.generator={ch: 4, max_ch: 8, levels: 2, output: residual}")
+                   "train.curvunet.generator={ch: 4, max_ch: 8, levels: 2}")
     obj = FairingObjective(out, cfg, seed=0)
     assert obj.batch(2, 2) is not obj.batch(2, 2)
     assert [id(r) for r in obj.batch(2, 2)] == [id(r) for r in obj.batch(2, 2)]
@@ -410,9 +410,9 @@ def test_provenance_counts_a_rewritten_dvc_lock_as_clean_and_other_changes_as_di
 def test_the_shipped_prior_is_the_file_the_pipeline_lock_records_with_the_recipes_steps():
     """``src/srcurvann/models/curvunet.pt`` is the ``pack`` stage's output that ``prior/dvc.lock``
     records, byte for byte (``python -m srcurvann.prior.ship``), so the lock names the run that
-    made the package's weights; it is the offset network alone, as the cross-validation chose
-    (``cv_offset4k`` against ``cv_fair``), its history ``prior/params.yaml``'s steps and its views
-    the ``pack_offset`` preset's."""
+    made the package's weights; its one member's history carries ``prior/params.yaml``'s steps
+    (``base``, then the fairing loss), and it has no small-hole members, so that member serves
+    every hole, as the cross-validation chose (``cv_small``)."""
     from srcurvann.inpaint.base import shipped_model
     from srcurvann.prior.ship import file_md5, locked_md5
 
@@ -423,10 +423,12 @@ def test_the_shipped_prior_is_the_file_the_pipeline_lock_records_with_the_recipe
         f"`dvc repro prior/dvc.yaml`, ship it with `python -m srcurvann.prior.ship`")
     recipe = yaml.safe_load((REPO / "prior" / "params.yaml").read_text())
     ck = read(shipped, expect_arch="curvunet")
-    assert "members" not in ck and ck["generator"]["output"] == "offset"
-    assert [(r["steps"], r["objective"]) for r in ck["history"]] == [
-        (recipe["base"]["train"]["steps"], "pixels")]
-    assert ck["views"] == recipe["pack_offset"]["pack"]["views"]
+    h = ck["history"]
+    steps = {s: recipe[s]["train"]["steps"] for s in ("base", "fairing")}
+    assert len(ck["members"]) == 1 and len(h["members"]) == 1
+    assert [(r["steps"], r["objective"]) for r in h["members"][0]] == [
+        (steps["base"], "pixels"), (steps["fairing"], "fairing")]
+    assert "small" not in ck and h["small"] == []
     assert "+dirty" not in ck["provenance"]["commit"] and ck["provenance"]["params"]
 
 
@@ -457,7 +459,7 @@ def test_a_step_whose_loss_is_not_finite_is_skipped_and_nan_weights_are_never_wr
 
     out, _ = rois
     cfg = cfg_with("train.steps=3", f"train.curvunet.init_from={start_model}",
-                   "train.curvunet.generator={ch: 4, max_ch: 8, levels: 2, output: residual}")
+                   "train.curvunet.generator={ch: 4, max_ch: 8, levels: 2}")
     obj = _Poisoned(FairingObjective(out, cfg, seed=0), bad={1})
     G, _, _, _ = build("curvunet", GEN)
     G.load_state_dict(read(start_model)["state_dict"])
@@ -486,7 +488,7 @@ def test_the_train_loop_refuses_to_write_weights_that_are_not_finite(rois, start
 
     out, _ = rois
     cfg = cfg_with("train.steps=2", f"train.curvunet.init_from={start_model}",
-                   "train.curvunet.generator={ch: 4, max_ch: 8, levels: 2, output: residual}")
+                   "train.curvunet.generator={ch: 4, max_ch: 8, levels: 2}")
     real = T.objective_step
 
     def poison(G, objective, step, size, optG):           # a NaN that got past the guard

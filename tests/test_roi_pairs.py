@@ -18,10 +18,7 @@ PERF = dict(n_holes=3, min_fraction=0.03, max_fraction=0.06, max_retries=10)
 
 
 def _cfg(image_size=48, perforations=2):
-    """The curvature pairs (``target.png``), read in both encodings; the offset pairs the
-    params now default to are tested in ``test_offset.py``."""
-    return load_params(REPO / "params.yaml", ["roi_pairs.target=curvature",
-                                              f"patches.image_size={image_size}",
+    return load_params(REPO / "params.yaml", [f"patches.image_size={image_size}",
                                               f"roi_pairs.perforations={perforations}",
                                               "perforate.n_holes=3", "perforate.min_fraction=0.03",
                                               "perforate.max_fraction=0.06"])
