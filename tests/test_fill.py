@@ -82,6 +82,27 @@ def test_the_fill_solves_cgals_fairing_and_repeats_to_the_bit():
                    for r in runs)
 
 
+def test_the_fill_hands_its_freed_heap_back_and_its_result_does_not_change():
+    """``liepa_fill`` ends its loop over holes with :func:`srcurvann.core.heap.release_heap`
+    (glibc's ``malloc_trim``, where there is one), and a fill with it gives the same bytes as
+    one without."""
+    import sys
+    from unittest import mock
+
+    import srcurvann.roi.fill as fill
+    from srcurvann.core.heap import release_heap
+
+    assert release_heap() is sys.platform.startswith("linux")
+    V, F = bumpy_sphere()
+    p = perforated(V, F)
+    with mock.patch.object(fill, "release_heap", wraps=release_heap) as spy:
+        a = fill.liepa_fill(p.V, p.F)
+    assert spy.call_count == 1
+    with mock.patch.object(fill, "release_heap", return_value=False):
+        b = fill.liepa_fill(p.V, p.F)
+    assert np.array_equal(a.V, b.V) and np.array_equal(a.F, b.F) and len(a.holes) > 0
+
+
 def test_holes_not_selected_stay_open_with_their_reason():
     V, F = bumpy_sphere()
     p = perforated(V, F)

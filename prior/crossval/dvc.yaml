@@ -144,6 +144,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -240,6 +241,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -333,6 +335,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -423,6 +426,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -516,6 +520,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -609,6 +614,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -702,6 +708,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -795,6 +802,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -888,6 +896,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -981,6 +990,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -1179,6 +1189,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -1274,6 +1285,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -1421,6 +1433,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -1515,6 +1528,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -1650,6 +1664,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -1745,6 +1760,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -2036,6 +2052,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -2131,6 +2148,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -2385,6 +2403,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -2480,6 +2499,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -2665,6 +2685,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -2761,6 +2782,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -2939,6 +2961,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -3033,6 +3056,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -3125,6 +3149,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -3219,6 +3244,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -3417,6 +3443,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -3512,6 +3539,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -3661,6 +3689,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -3756,6 +3785,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -3905,6 +3935,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -4000,6 +4031,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -4149,6 +4181,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -4244,6 +4277,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -4336,6 +4370,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -4431,6 +4466,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -4523,6 +4559,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -4617,6 +4654,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py
@@ -4709,6 +4747,7 @@ stages:
       - src/srcurvann/core/config.py
       - src/srcurvann/core/executor.py
       - src/srcurvann/core/extras.py
+      - src/srcurvann/core/heap.py
       - src/srcurvann/core/seeding.py
       - src/srcurvann/core/timings.py
       - src/srcurvann/data.py
@@ -4803,6 +4842,7 @@ stages:
     - src/srcurvann/core/config.py
     - src/srcurvann/core/executor.py
     - src/srcurvann/core/extras.py
+    - src/srcurvann/core/heap.py
     - src/srcurvann/core/seeding.py
     - src/srcurvann/core/timings.py
     - src/srcurvann/data.py

@@ -47,6 +47,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from srcurvann.core.heap import release_heap
 from srcurvann.mesh import topology as topo
 from srcurvann.roi.holes import vector_area
 
@@ -391,6 +392,7 @@ def liepa_fill(V, F, *, density: float = 2 ** 0.5, holes=None, skip_reasons=None
         newF.append(F_glob)
         nv += len(P_new)
         nf += len(F_glob)
+    release_heap()                      # the holes' solves leave freed memory scattered
     V_out = np.vstack([V, *newV]) if newV else V.copy()
     F_out = np.concatenate([F, *newF]) if newF else F.copy()
     skipped.sort(key=lambda s: s["loop_index"])
