@@ -338,12 +338,12 @@ def _alone(S: Surface, bad: list, holes: list, records: list, warnings: list,
 
 def _open_loop(S: Surface, loop) -> bool:
     """Whether ``loop`` is a border of the live faces (each of its edges on one live face)."""
-    f = S.faces_at(loop)
-    E = np.sort(np.concatenate([S.F[f][:, [0, 1]], S.F[f][:, [1, 2]], S.F[f][:, [2, 0]]]), 1)
-    L = np.sort(np.stack([loop, np.roll(loop, -1)], 1), 1)
-    u, c = np.unique(E, axis=0, return_counts=True)
-    key = {tuple(e): k for e, k in zip(u.tolist(), c.tolist())}
-    return all(key.get(tuple(e), 0) == 1 for e in L.tolist())
+    n = len(S.V)
+    edges = topo.pair_keys(np.sort(topo.halfedges(S.F[S.faces_at(loop)]), 1), n)
+    ring = topo.pair_keys(np.sort(np.stack([loop, np.roll(loop, -1)], 1), 1), n)
+    u, count = np.unique(edges, return_counts=True)
+    at = np.searchsorted(u, ring).clip(0, max(len(u) - 1, 0))
+    return bool(len(u)) and bool(((u[at] == ring) & (count[at] == 1)).all())
 
 
 def _settled(S: Surface, bad: list, records: list, warnings: list, what: str) -> list:

@@ -145,7 +145,7 @@ def fair_vertices(V, F, free):
     Wt = (H + H.T).multiply(has)                              # Wt[u, v] for u -> v
     Adj = Wt.T.tocsr()                                        # Adj[v, u] = w(u -> v)
     # mixed Voronoi areas: a third of a non-obtuse face's cotangent-weighted edges at each corner
-    area = 0.5 * np.linalg.norm(np.cross(P1 - P0, P2 - P0), axis=1)
+    area = topo.face_areas(V, F)
     corners = [(P0, P1, P2), (P1, P2, P0), (P2, P0, P1)]
     dots = [np.einsum("ij,ij->i", Q - C, R - C) for C, Q, R in corners]
     obtuse_at = [d < 0 for d in dots]
@@ -157,7 +157,7 @@ def fair_vertices(V, F, free):
         ok = (cq * np.einsum("ij,ij->i", R - C, R - C) +
               cr * np.einsum("ij,ij->i", Q - C, Q - C)) / 8.0
         val = np.where(obtuse, np.where(obtuse_at[k], area / 2.0, area / 4.0), ok)
-        np.add.at(vor, F[:, k], val)
+        vor += np.bincount(F[:, k], val, minlength=n)
     with np.errstate(divide="ignore"):
         w = np.where(vor != 0, 1.0 / (2.0 * vor), 0.0)
     M = sp.diags(w) @ (sp.diags(np.asarray(Adj.sum(1)).ravel()) - Adj)
@@ -165,8 +165,9 @@ def fair_vertices(V, F, free):
     is_free = np.zeros(n, bool)
     is_free[free] = True
     fixed = np.flatnonzero(~is_free)
-    A = M2[free][:, free].tocsc()
-    B = -(M2[free][:, fixed] @ V[fixed])
+    rows = M2[free]
+    A = rows[:, free].tocsc()
+    B = -(rows[:, fixed] @ V[fixed])
     try:
         X = spsolve(A, B)
     except RuntimeError:                                      # singular
